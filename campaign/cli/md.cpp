@@ -1,0 +1,134 @@
+// grainpress md --data FILE.data --steps N [--dt 0.1] [--eps-p X] [--rate R]
+//               [--threads T] [--thermo M] [--dump OUT.dump]
+// Loads a LAMMPS data file, runs N steps of the full model (bonds,
+// plasticity, contacts with the cubic term, damping; --rate compacts
+// isotropically at that per-edge true strain rate), prints a thermo table
+// and writes the final state as a LAMMPS dump.
+#include "campaign/cli/md.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "core/forces/forces.hpp"
+#include "core/integrate/velocity_verlet.hpp"
+#include "core/io/lammps_data.hpp"
+#include "core/io/lammps_dump.hpp"
+#include "core/measure/thermo.hpp"
+#include "core/state/system.hpp"
+
+namespace gp::cli {
+
+namespace {
+
+struct MdOptions {
+  std::string data, dump;
+  std::int64_t steps = 0;
+  double dt = 0.1, eps_p = 1.0, rate = 0.0, skin = 0.3;
+  int threads = 0;
+  std::int64_t thermo = 0;
+  std::string cap = "r0";
+};
+
+void print_header() {
+  std::printf("%10s %12s %14s %14s %14s %14s %14s %14s %14s %14s %14s %14s %14s %9s %12s %12s\n", "step", "time",
+              "volume", "pressure", "pxx", "pyy", "pzz", "pxy", "pxz", "pyz", "ke", "e_bond", "e_contact",
+              "contacts", "frac_plastic", "max_strain");
+}
+
+void print_row(const Thermo& t) {
+  std::printf("%10lld %12.6g %14.8g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %9llu %12.6g %12.6g\n",
+              static_cast<long long>(t.step), t.time, t.volume, t.pressure, t.stress.v[0], t.stress.v[1],
+              t.stress.v[2], t.stress.v[3], t.stress.v[4], t.stress.v[5], t.e_kinetic, t.e_bond, t.e_contact,
+              static_cast<unsigned long long>(t.contacts), t.frac_plastic, t.max_strain);
+  std::fflush(stdout);
+}
+
+bool finite(const Thermo& t) {
+  if (!std::isfinite(t.pressure) || !std::isfinite(t.e_kinetic) || !std::isfinite(t.e_bond) ||
+      !std::isfinite(t.e_contact))
+    return false;
+  for (double c : t.stress.v)
+    if (!std::isfinite(c)) return false;
+  return true;
+}
+
+int run_md(const MdOptions& o) {
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  System s = read_lammps_data(o.data);
+  s.effects = Effects::paper();
+  s.model.eps_p = o.eps_p;
+  s.model.cap = o.cap == "r_eq" ? PlasticCap::r_eq : PlasticCap::r0;
+  s.contacts.skin = o.skin;
+  s.check();
+  s.sort_spatially();
+
+  Integrator integ;
+  integ.dt = o.dt;
+  if (o.rate != 0.0) {
+    integ.deformation.reference = s.box;
+    integ.deformation.t_reference = s.time;
+    integ.deformation.compaction = StrainSchedule::constant(o.rate);
+  }
+  integ.setup(s);
+  print_header();
+  const std::int64_t every = o.thermo > 0 ? o.thermo : std::max<std::int64_t>(1, o.steps);
+  print_row(measure_thermo(s, compute_forces(s, true)));
+  for (std::int64_t k = 1; k <= o.steps; ++k) {
+    const bool want = (k % every == 0) || k == o.steps;
+    const ForceTally t = integ.step(s, want);
+    if (want) {
+      const Thermo th = measure_thermo(s, t);
+      print_row(th);
+      if (!finite(th)) {
+        std::fprintf(stderr,
+                     "grainpress md: the state became non-finite at step %lld (timestep %g too large, or "
+                     "overlapping particles in the data file?)\n",
+                     static_cast<long long>(s.step), o.dt);
+        return 3;
+      }
+    }
+  }
+  if (!o.dump.empty()) write_lammps_dump(s, o.dump);
+  std::fprintf(stderr, "grainpress md: %lld steps, %llu contact list builds\n", static_cast<long long>(o.steps),
+               static_cast<unsigned long long>(s.contacts.builds));
+  return 0;
+}
+
+}  // namespace
+
+void setup_md(CLI::App& app) {
+  auto o = std::make_shared<MdOptions>();
+  CLI::App* sub = app.add_subcommand("md", "Run the full model on a LAMMPS data file");
+  sub->add_option("--data", o->data, "LAMMPS data file (atom_style bond or bpm/sphere, with Bonds)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--steps", o->steps, "number of steps")->required()->check(CLI::NonNegativeNumber);
+  sub->add_option("--dt", o->dt, "timestep, tau")->check(CLI::PositiveNumber);
+  sub->add_option("--eps-p", o->eps_p, "plastic yield strain eps_p")->check(CLI::PositiveNumber);
+  sub->add_option("--cap", o->cap, "plastic cap relative to r0 (LAMMPS) or r_eq (paper's wording)")
+      ->check(CLI::IsMember({"r0", "r_eq"}));
+  sub->add_option("--rate", o->rate, "per-edge true strain rate of isotropic compaction, 1/tau");
+  sub->add_option("--skin", o->skin, "neighbour skin, d")->check(CLI::PositiveNumber);
+  sub->add_option("--threads", o->threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--thermo", o->thermo, "print thermo every M steps (default: first and last)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--dump", o->dump, "write the final state as a LAMMPS dump");
+  sub->callback([o]() {
+    int rc = 0;
+    try {
+      rc = run_md(*o);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "grainpress md: %s\n", e.what());
+      rc = 2;
+    }
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace gp::cli

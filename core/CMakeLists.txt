@@ -1,0 +1,6 @@
+# The simulator library: no YAML, SQLite or HDF5 in here.
+file(GLOB_RECURSE GP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(gp_core STATIC ${GP_CORE_SOURCES})
+target_include_directories(gp_core PUBLIC ${PROJECT_SOURCE_DIR})
+find_package(Qhull REQUIRED)
+target_link_libraries(gp_core PUBLIC OpenMP::OpenMP_CXX Qhull::qhullcpp Qhull::qhull_r)

@@ -1,0 +1,34 @@
+#pragma once
+// Bond plasticity: before its force is taken, every step, a bond moves its
+// plastic strain e_p just enough that its elastic strain never exceeds eps_p.
+//   cap r0 (LAMMPS bpm/spring/plastic): e = (r - r0)/r0;
+//     e > e_p + eps_p  ->  e_p = e - eps_p;   e < e_p - eps_p  ->  e_p = e + eps_p
+//   cap r_eq (the paper's wording): |(r - r_eq)/r_eq| <= eps_p with r_eq = (1 + e_p) r0.
+// r_eq = (1 + e_p) r0 either way; with e_p = 0 that is r0 exactly, so an
+// unyielded bond computes the same bits as an elastic one.
+#include "core/state/model.hpp"
+
+namespace gp {
+
+struct BondPlastic {
+  double eps_p;
+  PlasticCap cap;
+
+  // Updates e_p for a bond of current length r; returns true if it moved.
+  bool update(double r, double r0, double& e_p) const {
+    if (cap == PlasticCap::r0) {
+      const double e = (r - r0) / r0;
+      if (e > e_p + eps_p) { e_p = e - eps_p; return true; }
+      if (e < e_p - eps_p) { e_p = e + eps_p; return true; }
+      return false;
+    }
+    const double r_eq = (1.0 + e_p) * r0;
+    const double s = (r - r_eq) / r_eq;
+    if (s > eps_p) { e_p = r / ((1.0 + eps_p) * r0) - 1.0; return true; }
+    if (s < -eps_p) { e_p = r / ((1.0 - eps_p) * r0) - 1.0; return true; }
+    return false;
+  }
+  static double r_eq(double r0, double e_p) { return (1.0 + e_p) * r0; }
+};
+
+}  // namespace gp

@@ -1,0 +1,101 @@
+#include "core/forces/forces.hpp"
+
+#include <array>
+#include <stdexcept>
+#include <vector>
+
+#include "core/effects/viscous_drag.hpp"
+#include "core/effects/wall_spherical.hpp"
+#include "core/forces/bond_loop.hpp"
+#include "core/forces/contact_loop.hpp"
+#include "core/state/system.hpp"
+
+namespace gp {
+
+ForceTally sum_tallies(const ForceTally* blocks, std::size_t n) {
+  CompensatedSum eb, ec, ew, w[6];
+  ForceTally out;
+  for (std::size_t b = 0; b < n; ++b) {
+    eb.add(blocks[b].e_bond); ec.add(blocks[b].e_contact); ew.add(blocks[b].e_wall);
+    for (int c = 0; c < 6; ++c) w[c].add(blocks[b].virial.v[c]);
+    out.contact_entries += blocks[b].contact_entries;
+    out.yield_entries += blocks[b].yield_entries;
+  }
+  out.e_bond = eb.value(); out.e_contact = ec.value(); out.e_wall = ew.value();
+  for (int c = 0; c < 6; ++c) out.virial.v[c] = w[c].value();
+  return out;
+}
+
+namespace {
+
+using BondKernel = void (*)(const BondLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
+using ContactKernel = void (*)(const ContactLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
+
+// Index bits: plastic, damped, tally, triclinic.
+template <std::size_t... I>
+constexpr std::array<BondKernel, sizeof...(I)> make_bond_table(std::index_sequence<I...>) {
+  return {&bond_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
+}
+// Index bits: cubic, damped, weighted, tally.
+template <std::size_t... I>
+constexpr std::array<ContactKernel, sizeof...(I)> make_contact_table(std::index_sequence<I...>) {
+  return {&contact_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
+}
+constexpr auto bond_table = make_bond_table(std::make_index_sequence<16>{});
+constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
+
+void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
+  for (std::size_t i = i0; i < i1; ++i) f[i] = {0, 0, 0};
+}
+
+}  // namespace
+
+ForceTally compute_forces(System& s, bool tally) {
+  Particles& p = s.particles;
+  const Model& m = s.model;
+  const Effects& fx = s.effects;
+  const std::size_t n = p.size();
+  const std::size_t nblocks = (n + force_block_size - 1) / force_block_size;
+
+  BondKernel bond_kernel = nullptr;
+  BondLoopArgs ba{};
+  if (fx.bonds && !s.bonds.empty()) {
+    bond_kernel = bond_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (tally ? 4 : 0) |
+                             (s.box.orthogonal() ? 0 : 8)];
+    ba = {p.x.data(), p.v.data(), p.f.data(), s.bonds.offset.data(), s.bonds.partner.data(),
+          s.bonds.r0.data(), s.bonds.e_p.data(), s.bonds.activated.data(),
+          BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
+  }
+  ContactKernel contact_kernel = nullptr;
+  ContactLoopArgs ca{};
+  if (fx.contacts) {
+    if (!s.contacts.valid()) throw std::logic_error("compute_forces: contact list not built");
+    contact_kernel = contact_table[(fx.contact_cubic ? 1 : 0) | (fx.damping ? 2 : 0) |
+                                   (m.damping_weight ? 4 : 0) | (tally ? 8 : 0)];
+    ca = {p.x.data(), p.v.data(), p.f.data(), s.contacts.offset.data(), s.contacts.entries.data(),
+          ContactHarmonic{m.k_contact}, ContactCubic{m.k_cubic}, PairDamping{m.gamma}, m.d};
+  }
+  const WallSpherical wall{m.wall_centre, m.wall_radius, m.k_wall, m.d};
+  const ViscousDrag drag{m.drag};
+
+  std::vector<ForceTally> blocks(tally ? nblocks : 0);
+  ForceTally scratch;
+  const bool has_bond_rows = bond_kernel != nullptr;
+#pragma omp parallel for schedule(static) firstprivate(scratch)
+  for (std::size_t b = 0; b < nblocks; ++b) {
+    const std::size_t i0 = b * force_block_size;
+    const std::size_t i1 = std::min(n, i0 + force_block_size);
+    ForceTally& t = tally ? blocks[b] : scratch;
+    // bonds assign the force, everything after adds to it
+    if (has_bond_rows) bond_kernel(ba, s.box, i0, i1, t);
+    else zero_rows(p.f.data(), i0, i1);
+    if (contact_kernel) contact_kernel(ca, s.box, i0, i1, t);
+    if (fx.wall)
+      for (std::size_t i = i0; i < i1; ++i) t.e_wall += wall.apply(p.x[i], p.f[i]);
+    if (fx.drag)
+      for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
+  }
+  return tally ? sum_tallies(blocks.data(), nblocks) : ForceTally{};
+}
+
+}  // namespace gp

@@ -1,0 +1,16 @@
+#pragma once
+// LAMMPS dump text files that OVITO opens: one frame per call, columns
+// id type mol x y z vx vy vz fx fy fz excess, floats with 17 significant
+// digits so a dump round-trips exactly.
+#include <ostream>
+#include <string>
+
+namespace gp {
+
+struct System;
+
+// `excess` is each particle's average bond excess strain above eps_p (paper Fig. 2).
+void write_lammps_dump(const System& s, std::ostream& out);
+void write_lammps_dump(const System& s, const std::string& path, bool append = false);
+
+}  // namespace gp

@@ -1,0 +1,142 @@
+#include "core/neighbor/contact_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "core/state/bonds.hpp"
+#include "core/state/particles.hpp"
+
+namespace gp {
+
+namespace {
+
+// Cell grid in fractional coordinates and the stencil that reaches every
+// image within `reach` of a point.
+struct Grid {
+  int n[3];
+  int range[3];
+  explicit Grid(const Box& box, double reach) {
+    const auto w = box.perpendicular_widths();
+    for (int k = 0; k < 3; ++k) {
+      n[k] = std::max(1, static_cast<int>(std::floor(w[k] / reach)));
+      // a sphere of radius `reach` spans reach / w[k] in fractional units
+      range[k] = static_cast<int>(std::ceil(reach / (w[k] / n[k]) - 1e-12));
+      if (range[k] > 127) throw std::runtime_error("contact list: box too flat for the contact range (width " + std::to_string(w[k]) + ")");
+    }
+  }
+  int cell_of(double s, int k) const {
+    const int c = static_cast<int>(std::floor(s * n[k]));
+    return std::clamp(c, 0, n[k] - 1);  // round-off just outside a face
+  }
+};
+
+struct Binned {
+  std::vector<std::uint32_t> start;  // cell c holds order[start[c], start[c+1])
+  std::vector<std::uint32_t> order;
+};
+
+}  // namespace
+
+void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool wrap) {
+  const std::size_t n = p.size();
+  if (wrap)
+    for (std::size_t i = 0; i < n; ++i) box.wrap(p.x[i], p.image[i]);
+  const double reach = cutoff + skin;
+  const double reach2 = reach * reach;
+  const Grid g(box, reach);
+  const std::size_t ncells = std::size_t(g.n[0]) * g.n[1] * g.n[2];
+
+  s_ref.resize(n);
+  std::vector<std::uint32_t> cell(n);
+  Binned bins;
+  bins.start.assign(ncells + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    s_ref[i] = box.to_fractional(p.x[i]);
+    const std::size_t c = (std::size_t(g.cell_of(s_ref[i].z, 2)) * g.n[1] + g.cell_of(s_ref[i].y, 1)) * g.n[0] +
+                          g.cell_of(s_ref[i].x, 0);
+    cell[i] = std::uint32_t(c);
+    ++bins.start[c + 1];
+  }
+  for (std::size_t c = 0; c < ncells; ++c) bins.start[c + 1] += bins.start[c];
+  bins.order.resize(n);
+  {
+    std::vector<std::uint32_t> fill(bins.start.begin(), bins.start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) bins.order[fill[cell[i]]++] = std::uint32_t(i);
+  }
+
+  // Rows are built per fixed block of particles, then concatenated in order.
+  constexpr std::size_t block = 1024;
+  const std::size_t nblocks = (n + block - 1) / block;
+  std::vector<std::vector<ContactEntry>> rows(nblocks);
+  std::vector<std::uint32_t> count(n, 0);
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t b = 0; b < nblocks; ++b) {
+    std::vector<ContactEntry>& out = rows[b];
+    std::vector<ContactEntry> row;
+    for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {
+      row.clear();
+      const int ci[3] = {int(cell[i] % g.n[0]), int(cell[i] / g.n[0] % g.n[1]), int(cell[i] / (std::size_t(g.n[0]) * g.n[1]))};
+      // loop over the stencil of cells (and the periodic images they stand for)
+      for (int oz = -g.range[2]; oz <= g.range[2]; ++oz) {
+        const int cz = ci[2] + oz, wz = int(std::floor(double(cz) / g.n[2])), mz = cz - wz * g.n[2];
+        for (int oy = -g.range[1]; oy <= g.range[1]; ++oy) {
+          const int cy = ci[1] + oy, wy = int(std::floor(double(cy) / g.n[1])), my = cy - wy * g.n[1];
+          for (int ox = -g.range[0]; ox <= g.range[0]; ++ox) {
+            const int cx = ci[0] + ox, wx = int(std::floor(double(cx) / g.n[0])), mx = cx - wx * g.n[0];
+            const std::size_t c = (std::size_t(mz) * g.n[1] + my) * g.n[0] + mx;
+            const Vec3 shift = box.h_times({double(wx), double(wy), double(wz)});
+            for (std::uint32_t q = bins.start[c]; q < bins.start[c + 1]; ++q) {
+              const std::uint32_t j = bins.order[q];
+              if (j == i && wx == 0 && wy == 0 && wz == 0) continue;
+              const Vec3 d = (p.x[j] - p.x[i]) + shift;
+              if (norm2(d) >= reach2) continue;
+              if (bonds && !bonds->empty() && bonds->bonded(i, j)) continue;
+              row.push_back({j, std::int8_t(wx), std::int8_t(wy), std::int8_t(wz)});
+            }
+          }
+        }
+      }
+      std::sort(row.begin(), row.end(), [](const ContactEntry& a, const ContactEntry& c) {
+        if (a.j != c.j) return a.j < c.j;
+        if (a.iz != c.iz) return a.iz < c.iz;
+        if (a.iy != c.iy) return a.iy < c.iy;
+        return a.ix < c.ix;
+      });
+      count[i] = std::uint32_t(row.size());
+      out.insert(out.end(), row.begin(), row.end());
+    }
+  }
+  offset.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) offset[i + 1] = offset[i] + count[i];
+  entries.resize(offset[n]);
+  for (std::size_t b = 0; b < nblocks; ++b)
+    std::copy(rows[b].begin(), rows[b].end(), entries.begin() + offset[std::min(n, b * block)]);
+  box_ref = box;
+  ++builds;
+}
+
+bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
+  if (!valid() || s_ref.size() != p.size()) return true;
+  // Largest displacement since the build, in the current box.
+  double max2 = 0.0;
+  const std::size_t n = p.size();
+#pragma omp parallel for reduction(max : max2) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 ds = box.to_fractional(p.x[i]) - s_ref[i];
+    max2 = std::max(max2, norm2(box.h_times(ds)));
+  }
+  // Affine change of a separation of length d + skin: |(H H_ref^-1 - I) u|
+  // <= ||H H_ref^-1 - I||_F |u|.
+  double frob2 = 0.0;
+  const Vec3 e[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (const Vec3& u : e) {
+    const Vec3 mapped = box.h_times(box_ref.to_fractional(box_ref.lo + u)) - u;
+    frob2 += norm2(mapped);
+  }
+  const double affine = std::sqrt(frob2) * (cutoff + skin);
+  return 2.0 * std::sqrt(max2) + affine > skin;
+}
+
+}  // namespace gp

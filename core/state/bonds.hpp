@@ -1,0 +1,48 @@
+#pragma once
+// Bonds and their plastic history, stored per particle (compressed rows).
+//
+// Every bond (i, j) appears twice, once in the row of i and once in the row
+// of j, each copy with its own built length r0 and plastic strain e_p. Both
+// copies see the same |r| (the minimum image is antisymmetric) and so evolve
+// identically; in exchange each particle sums its own forces in a fixed order,
+// which makes the result independent of the number of threads, and the
+// kernel reads rows front to back. Arrays parallel to `partner` hold the
+// history: the checkpoint of the bonds is exactly these arrays (one copy each).
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace gp {
+
+struct BondPair {
+  std::uint32_t i, j;  // local particle indices
+  double r0;           // built length, units of d
+  double e_p = 0.0;    // plastic strain, r_eq = (1 + e_p) r0
+  bool activated = false;
+};
+
+struct Bonds {
+  std::vector<std::uint32_t> offset;     // row k is [offset[k], offset[k+1])
+  std::vector<std::uint32_t> partner;    // other particle of each entry
+  std::vector<double> r0;                // built length of each entry
+  std::vector<double> e_p;               // plastic strain of each entry
+  std::vector<std::uint8_t> activated;   // 1 once e_p has ever moved
+
+  std::size_t count() const { return partner.size() / 2; }
+  bool empty() const { return partner.empty(); }
+  std::size_t row_begin(std::size_t i) const { return offset[i]; }
+  std::size_t row_end(std::size_t i) const { return offset[i + 1]; }
+
+  // Builds rows for n particles from a list of distinct pairs (i != j);
+  // rows are sorted by partner index.
+  static Bonds from_pairs(std::size_t n, const std::vector<BondPair>& pairs);
+  // Each bond once, with i < j, in row order.
+  std::vector<BondPair> pairs() const;
+  // Bonds are renumbered after particles are permuted (new k = old order[k]).
+  void permute(const std::vector<std::size_t>& order);
+  // Number of bonds whose plastic strain has ever moved.
+  std::size_t count_activated() const;
+  bool bonded(std::size_t i, std::size_t j) const;
+};
+
+}  // namespace gp

@@ -1,0 +1,70 @@
+#include "core/state/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace gp {
+
+namespace {
+// Interleaves the low 21 bits of three integers (Morton order).
+std::uint64_t spread(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+}  // namespace
+
+void System::sort_spatially() {
+  const std::size_t n = size();
+  if (n < 2) return;
+  const auto w = box.perpendicular_widths();
+  std::uint64_t cells[3];
+  for (int k = 0; k < 3; ++k) cells[k] = std::max<std::uint64_t>(1, std::uint64_t(w[k] / model.d));
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 s = box.to_fractional(particles.x[i]);
+    std::uint64_t c[3];
+    for (int k = 0; k < 3; ++k) {
+      const double u = s[k] - std::floor(s[k]);
+      c[k] = std::min<std::uint64_t>(cells[k] - 1, std::uint64_t(u * double(cells[k])));
+    }
+    key[i] = spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2;
+  }
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return key[a] != key[b] ? key[a] < key[b] : particles.id[a] < particles.id[b];
+  });
+  particles.permute(order);
+  if (!bonds.empty()) bonds.permute(order);
+  contacts.invalidate();
+}
+
+void System::check() const {
+  const Particles& p = particles;
+  const std::size_t n = p.n_local;
+  if (p.id.size() != n || p.x.size() != n || p.v.size() != n || p.f.size() != n || p.image.size() != n ||
+      p.type.size() != n || p.grain.size() != n)
+    throw std::invalid_argument("particle arrays of unequal length");
+  if (!(box.lx > 0 && box.ly > 0 && box.lz > 0)) throw std::invalid_argument("box edge lengths must be positive");
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(p.x[i][k]) || !std::isfinite(p.v[i][k]))
+        throw std::invalid_argument("particle " + std::to_string(p.id[i]) + " has a non-finite position or velocity");
+  if (!bonds.empty()) {
+    if (bonds.offset.size() != n + 1) throw std::invalid_argument("bond rows do not match the particle count");
+    for (double r0 : bonds.r0)
+      if (!(r0 > 0)) throw std::invalid_argument("bond with non-positive built length r0");
+  }
+  if (!(model.eps_p > 0)) throw std::invalid_argument("eps_p must be positive");
+  check_effects(effects);
+}
+
+}  // namespace gp

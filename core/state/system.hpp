@@ -1,0 +1,42 @@
+#pragma once
+// Everything one simulation is: box, particles, bonds, the model and the
+// effects it names, the contact list and the clock.
+#include <cstdint>
+
+#include "core/effects/effect_table.hpp"
+#include "core/neighbor/contact_list.hpp"
+#include "core/state/bonds.hpp"
+#include "core/state/box.hpp"
+#include "core/state/model.hpp"
+#include "core/state/particles.hpp"
+
+namespace gp {
+
+struct System {
+  Box box;
+  Particles particles;
+  Bonds bonds;
+  Model model;
+  Effects effects;
+  ContactList contacts;
+
+  // The clock: time = time_origin + (step - step_origin) dt, computed, never
+  // accumulated, so that slow deformations follow the elapsed time exactly.
+  // The origin moves only when the timestep changes.
+  std::int64_t step = 0;
+  double time = 0.0;  // units of tau
+  std::int64_t step_origin = 0;
+  double time_origin = 0.0;
+  double clock_dt = 0.0;  // timestep the clock runs at (0: not yet set)
+
+  bool forces_current = false;  // particles.f belongs to the current state (checkpointed)
+
+  std::size_t size() const { return particles.size(); }
+  // Reorders particles along a space-filling order of cells of about one
+  // diameter, for memory locality of the bond and contact loops (ids kept).
+  void sort_spatially();
+  // Checks sizes, indices and finiteness; throws std::invalid_argument.
+  void check() const;
+};
+
+}  // namespace gp

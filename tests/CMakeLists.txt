@@ -1,0 +1,13 @@
+# Catch2 v2 tests. One executable; tests tagged [long] are the long physics
+# checks and get their own ctest label ("long"); the rest are "unit".
+find_package(Catch2 REQUIRED)
+include(Catch)
+
+file(GLOB GP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(grainpress_tests ${GP_TEST_SOURCES})
+target_link_libraries(grainpress_tests PRIVATE gp_campaign Catch2::Catch2)
+target_compile_definitions(grainpress_tests PRIVATE GP_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           GP_BINARY="$<TARGET_FILE:grainpress>")
+add_dependencies(grainpress_tests grainpress)
+catch_discover_tests(grainpress_tests TEST_SPEC "~[long]" TEST_PREFIX "unit: " PROPERTIES LABELS unit)
+catch_discover_tests(grainpress_tests TEST_SPEC "[long]" TEST_PREFIX "long: " PROPERTIES LABELS long)
