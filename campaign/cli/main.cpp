@@ -1,14 +1,20 @@
 // grainpress: the one command. main only wires the subcommands; each lives
-// in its own file under campaign/cli/.
+// in its own file under campaign/cli/ (an options struct, setup_x, run_x).
 #include <CLI/CLI.hpp>
 
+#include "campaign/cli/build.hpp"
 #include "campaign/cli/md.hpp"
+#include "campaign/cli/measure.hpp"
 #include "campaign/cli/run.hpp"
+#include "campaign/cli/validate.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"grainpress: compaction of elastic-plastic granular matter with a bonded particle model"};
   app.require_subcommand(1);
   gp::cli::setup_md(app);
+  gp::cli::setup_build(app);
+  gp::cli::setup_measure(app);
+  gp::cli::setup_validate(app);
   gp::cli::setup_run(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
