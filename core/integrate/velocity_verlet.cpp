@@ -33,10 +33,20 @@ ForceTally Integrator::step(System& s, bool tally) {
   const std::size_t n = p.size();
   const double half = 0.5 * dt / s.model.mass;
   // half kick and drift
+  if (s.nonaffine.empty()) {
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p.v[i] += half * p.f[i];
-    p.x[i] += dt * p.v[i];
+    for (std::size_t i = 0; i < n; ++i) {
+      p.v[i] += half * p.f[i];
+      p.x[i] += dt * p.v[i];
+    }
+  } else {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      p.v[i] += half * p.f[i];
+      const Vec3 dx = dt * p.v[i];
+      p.x[i] += dx;
+      s.nonaffine[i] += dx;
+    }
   }
   ensure_contacts(s);
   const ForceTally t = compute_forces(s, tally);

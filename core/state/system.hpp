@@ -2,6 +2,7 @@
 // Everything one simulation is: box, particles, bonds, the model and the
 // effects it names, the contact list and the clock.
 #include <cstdint>
+#include <vector>
 
 #include "core/effects/effect_table.hpp"
 #include "core/neighbor/contact_list.hpp"
@@ -28,6 +29,11 @@ struct System {
   std::int64_t step_origin = 0;
   double time_origin = 0.0;
   double clock_dt = 0.0;  // timestep the clock runs at (0: not yet set)
+
+  // Non-affine displacement of each particle: the integral of v dt, which
+  // leaves out the affine remap of the box deformation. Tracked only while
+  // non-empty (resize to n to start; the paper's appendix, Fig. 10).
+  std::vector<Vec3> nonaffine;
 
   bool forces_current = false;  // particles.f belongs to the current state (checkpointed)
 
