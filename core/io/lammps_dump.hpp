@@ -1,7 +1,9 @@
 #pragma once
 // LAMMPS dump text files that OVITO opens: one frame per call, columns
-// id type mol x y z vx vy vz fx fy fz excess, floats with 17 significant
-// digits so a dump round-trips exactly.
+// id type mol x y z ix iy iz vx vy vz fx fy fz excess (x wrapped into the
+// cell, ix iy iz its image flags), sorted by id, floats with 17 significant
+// digits so a dump round-trips exactly. Throws DataFileError if the file
+// cannot be written.
 #include <ostream>
 #include <string>
 

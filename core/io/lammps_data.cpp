@@ -1,0 +1,602 @@
+// LAMMPS data files in and out.
+//
+// Reading follows LAMMPS's read_data: the first line is a title and always
+// skipped; the header holds counts and the box, blank lines and `#` comments
+// are ignored; the header ends at the first line that starts with a word (a
+// section name). A section name is followed by its entries, exactly as many
+// as the header declares for it (Atoms: atoms, Masses: atom types, Bonds:
+// bonds, Pair Coeffs: atom types, ...). LAMMPS skips one line after a section
+// name and then reads blindly; we skip the blank lines there and then insist
+// that the entries are contiguous and that the count matches, so a miscount
+// is reported where it happens instead of shifting every later section.
+// Sections this program has no use for (Angles, Pair Coeffs, ...) are
+// skipped with their declared counts.
+//
+// Every malformed input throws DataFileError "FILE:LINE: expected ..., got ...".
+#include "core/io/lammps_data.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <unordered_map>
+#include <vector>
+
+#include "core/state/system.hpp"
+
+namespace gp {
+
+namespace {
+
+// One line of the file, split into words with the comment removed.
+struct Line {
+  std::size_t number = 0;  // 1-based
+  std::string text;        // the raw line
+  std::vector<std::string> words;
+  std::string comment;     // text after '#', trimmed
+};
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+Line split(std::size_t number, const std::string& raw) {
+  Line l;
+  l.number = number;
+  l.text = raw;
+  std::string body = raw;
+  if (const auto h = raw.find('#'); h != std::string::npos) {
+    body = raw.substr(0, h);
+    l.comment = trim(raw.substr(h + 1));
+  }
+  std::istringstream in(body);
+  for (std::string w; in >> w;) l.words.push_back(w);
+  return l;
+}
+
+std::string quoted(const std::string& s) {
+  const std::string t = trim(s);
+  return t.empty() ? "an empty line" : "'" + t + "'";
+}
+
+std::string join(const std::vector<std::string>& w, std::size_t from, std::size_t to) {
+  std::string s;
+  for (std::size_t k = from; k < to && k < w.size(); ++k) s += (k > from ? " " : "") + w[k];
+  return s;
+}
+
+bool parse_int(const std::string& w, std::int64_t& out) {
+  const char* b = w.data();
+  const char* e = w.data() + w.size();
+  if (b != e && *b == '+') ++b;
+  auto [p, ec] = std::from_chars(b, e, out);
+  return ec == std::errc() && p == e && b != e;
+}
+
+bool parse_double(const std::string& w, double& out) {
+  const char* b = w.data();
+  const char* e = w.data() + w.size();
+  if (b != e && *b == '+') ++b;
+  auto [p, ec] = std::from_chars(b, e, out, std::chars_format::general);
+  return ec == std::errc() && p == e && b != e && std::isfinite(out);
+}
+
+std::string g17(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+bool is_number(const std::string& w) {
+  double d;
+  std::int64_t i;
+  return parse_double(w, d) || parse_int(w, i);
+}
+
+// Header keywords and how many numbers precede each.
+struct HeaderKey {
+  const char* name;
+  int values;
+};
+constexpr HeaderKey header_keys[] = {
+    {"atoms", 1}, {"bonds", 1}, {"angles", 1}, {"dihedrals", 1}, {"impropers", 1},
+    {"atom types", 1}, {"bond types", 1}, {"angle types", 1}, {"dihedral types", 1}, {"improper types", 1},
+    {"extra bond per atom", 1}, {"extra angle per atom", 1}, {"extra dihedral per atom", 1},
+    {"extra improper per atom", 1}, {"extra special per atom", 1},
+    {"ellipsoids", 1}, {"lines", 1}, {"triangles", 1}, {"bodies", 1},
+    {"xlo xhi", 2}, {"ylo yhi", 2}, {"zlo zhi", 2}, {"xy xz yz", 3},
+};
+
+// Sections and the header count that says how many entries each has.
+const std::map<std::string, std::string>& section_counts() {
+  static const std::map<std::string, std::string> m = {
+      {"Atoms", "atoms"}, {"Velocities", "atoms"}, {"Masses", "atom types"}, {"Bonds", "bonds"},
+      {"Angles", "angles"}, {"Dihedrals", "dihedrals"}, {"Impropers", "impropers"},
+      {"Ellipsoids", "ellipsoids"}, {"Lines", "lines"}, {"Triangles", "triangles"},
+      {"Pair Coeffs", "atom types"}, {"PairIJ Coeffs", "atom type pairs"}, {"Bond Coeffs", "bond types"},
+      {"Angle Coeffs", "angle types"}, {"Dihedral Coeffs", "dihedral types"},
+      {"Improper Coeffs", "improper types"}, {"BondBond Coeffs", "angle types"},
+      {"BondAngle Coeffs", "angle types"}, {"MiddleBondTorsion Coeffs", "dihedral types"},
+      {"EndBondTorsion Coeffs", "dihedral types"}, {"AngleTorsion Coeffs", "dihedral types"},
+      {"AngleAngleTorsion Coeffs", "dihedral types"}, {"BondBond13 Coeffs", "dihedral types"},
+      {"AngleAngle Coeffs", "improper types"},
+  };
+  return m;
+}
+
+// Column layout of an Atoms line for one atom_style (0-based columns, -1: absent).
+struct AtomLayout {
+  std::string style;
+  std::size_t columns;  // without image flags
+  int mol, type, x, diameter, density;
+};
+const std::vector<AtomLayout>& atom_layouts() {
+  static const std::vector<AtomLayout> v = {
+      {"bond", 6, 1, 2, 3, -1, -1},      {"molecular", 6, 1, 2, 3, -1, -1},
+      {"bpm/sphere", 8, 1, 2, 5, 3, 4},  {"full", 7, 1, 2, 4, -1, -1},
+      {"atomic", 5, -1, 1, 2, -1, -1},
+  };
+  return v;
+}
+const AtomLayout* layout_named(const std::string& style) {
+  for (const AtomLayout& l : atom_layouts())
+    if (l.style == style) return &l;
+  return nullptr;
+}
+
+struct AtomRecord {
+  std::size_t line;
+  std::int64_t id, mol;
+  std::int32_t type;
+  Vec3 x;
+  std::array<int, 3> image{0, 0, 0};
+  double diameter = 0, density = 0;
+};
+
+class Reader {
+ public:
+  explicit Reader(std::string path) : path_(std::move(path)) {}
+
+  System read();
+
+ private:
+  [[noreturn]] void fail(std::size_t line, const std::string& what) const {
+    throw DataFileError(path_ + ":" + std::to_string(line) + ": " + what);
+  }
+  std::int64_t integer(const Line& l, std::size_t k, const std::string& field) const {
+    std::int64_t v;
+    if (!parse_int(l.words[k], v)) fail(l.number, "expected an integer " + field + " in column " + std::to_string(k + 1) + ", got '" + l.words[k] + "'");
+    return v;
+  }
+  double real(const Line& l, std::size_t k, const std::string& field) const {
+    double v;
+    if (!parse_double(l.words[k], v)) fail(l.number, "expected a finite number " + field + " in column " + std::to_string(k + 1) + ", got '" + l.words[k] + "'");
+    return v;
+  }
+  std::int64_t count(const std::string& key) const {
+    if (key == "atom type pairs") {
+      const std::int64_t n = count("atom types");
+      return n * (n + 1) / 2;
+    }
+    auto it = counts_.find(key);
+    return it == counts_.end() ? 0 : it->second;
+  }
+
+  void read_header();
+  void read_section(const Line& head);
+  void atoms_section(const Line& head, const std::vector<Line>& body);
+  void build(System& s);
+
+  std::string path_;
+  std::vector<Line> lines_;
+  std::size_t pos_ = 0;  // next line to read
+  std::map<std::string, std::int64_t> counts_;
+  std::map<std::string, std::size_t> count_line_;
+  std::optional<std::array<double, 2>> bounds_[3];
+  std::optional<std::array<double, 3>> tilt_;
+  std::size_t tilt_line_ = 0;
+  std::set<std::string> seen_;
+
+  std::vector<AtomRecord> atoms_;
+  const AtomLayout* layout_ = nullptr;
+  std::vector<Line> velocities_, masses_, bonds_;
+};
+
+void Reader::read_header() {
+  static const char* axes[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
+  for (; pos_ < lines_.size(); ++pos_) {
+    const Line& l = lines_[pos_];
+    if (l.words.empty()) continue;
+    // A header line ends with a keyword after its numbers; find which.
+    const HeaderKey* key = nullptr;
+    std::size_t key_words = 0;
+    for (const HeaderKey& h : header_keys) {
+      std::istringstream in(h.name);
+      std::vector<std::string> kw;
+      for (std::string w; in >> w;) kw.push_back(w);
+      if (kw.size() <= l.words.size() && std::equal(kw.begin(), kw.end(), l.words.end() - kw.size()) &&
+          kw.size() > key_words) {
+        key = &h;
+        key_words = kw.size();
+      }
+    }
+    if (!key) {
+      if (is_number(l.words[0]))
+        fail(l.number, "expected a header line such as 'N atoms' or 'xlo xhi', got " + quoted(l.text));
+      return;  // the first section
+    }
+    const std::size_t nv = l.words.size() - key_words;
+    if (nv != std::size_t(key->values))
+      fail(l.number, "expected " + std::to_string(key->values) + " number(s) before '" + key->name + "', got " + quoted(join(l.words, 0, nv)));
+    if (count_line_.count(key->name))
+      fail(l.number, std::string("expected one '") + key->name + "' line, got a second one (first at line " +
+                         std::to_string(count_line_[key->name]) + ")");
+    count_line_[key->name] = l.number;
+    const std::string name = key->name;
+    for (int a = 0; a < 3; ++a)
+      if (name == axes[a]) {
+        const double lo = real(l, 0, std::string("for ") + name.substr(0, 3));
+        const double hi = real(l, 1, std::string("for ") + name.substr(4, 3));
+        if (!(hi > lo)) fail(l.number, "expected " + name.substr(4, 3) + " > " + name.substr(0, 3) + ", got " + quoted(l.text));
+        bounds_[a] = std::array<double, 2>{lo, hi};
+      }
+    if (name == "xy xz yz") {
+      tilt_ = std::array<double, 3>{real(l, 0, "xy"), real(l, 1, "xz"), real(l, 2, "yz")};
+      tilt_line_ = l.number;
+    } else if (key->values == 1) {
+      const std::int64_t n = integer(l, 0, "count of " + name);
+      if (n < 0) fail(l.number, "expected a non-negative count of " + name + ", got " + l.words[0]);
+      counts_[name] = n;
+    }
+  }
+}
+
+void Reader::read_section(const Line& head) {
+  const std::string name = join(head.words, 0, head.words.size());
+  auto it = section_counts().find(name);
+  if (it == section_counts().end())
+    fail(head.number, "expected a section name (Atoms, Velocities, Masses, Bonds, ...), got " + quoted(head.text));
+  if (!seen_.insert(name).second) fail(head.number, "expected one " + name + " section, got a second one");
+  const std::string& counted = it->second;
+  const std::int64_t n = count(counted);
+  ++pos_;
+  while (pos_ < lines_.size() && lines_[pos_].words.empty()) ++pos_;
+  std::vector<Line> body;
+  for (std::int64_t k = 0; k < n; ++k, ++pos_) {
+    if (pos_ >= lines_.size() || lines_[pos_].words.empty() || !is_number(lines_[pos_].words[0])) {
+      const std::size_t at = pos_ < lines_.size() ? lines_[pos_].number : lines_.size() + 1;
+      fail(at, "expected " + std::to_string(n) + " entries in the " + name + " section (the header's '" + counted +
+                   "'), got " + std::to_string(k) + " before " +
+                   (pos_ < lines_.size() ? quoted(lines_[pos_].text) : std::string("the end of the file")));
+    }
+    body.push_back(lines_[pos_]);
+  }
+  // The next non-blank line must start another section (or the file ends).
+  while (pos_ < lines_.size() && lines_[pos_].words.empty()) ++pos_;
+  if (pos_ < lines_.size() && is_number(lines_[pos_].words[0]))
+    fail(lines_[pos_].number, "expected the " + name + " section to end after " + std::to_string(n) +
+                                  " entries (the header's '" + counted + "'), got another entry " +
+                                  quoted(lines_[pos_].text));
+  if (name == "Atoms") atoms_section(head, body);
+  else if (name == "Velocities") velocities_ = std::move(body);
+  else if (name == "Masses") masses_ = std::move(body);
+  else if (name == "Bonds") bonds_ = std::move(body);
+  // Every other section is skipped: nothing in this model uses it.
+}
+
+void Reader::atoms_section(const Line& head, const std::vector<Line>& body) {
+  if (!head.comment.empty()) {
+    std::istringstream in(head.comment);
+    std::string style;
+    in >> style;
+    layout_ = layout_named(style);
+    if (!layout_)
+      fail(head.number, "expected atom style bond, molecular, bpm/sphere, full or atomic after 'Atoms #', got '" + style + "'");
+  } else if (!body.empty()) {
+    // No style comment: infer from the first line's column count.
+    const std::size_t c = body[0].words.size();
+    if (c == 6 || c == 9) layout_ = layout_named("bond");
+    else if (c == 8 || c == 11) layout_ = layout_named("bpm/sphere");
+    else if (c == 7 || c == 10) layout_ = layout_named("full");
+    else
+      fail(body[0].number, "expected 6 or 9 columns (atom_style bond/molecular), 7 or 10 (full) or 8 or 11 "
+                           "(bpm/sphere), got " + std::to_string(c) + "; name the style as 'Atoms # bond'");
+    if (c == 8 || c == 11) {
+      // 8 columns are also atom_style atomic with image flags: the
+      // bpm/sphere reading is taken only if diameter and density look like one.
+      double d, rho;
+      if (!(parse_double(body[0].words[3], d) && parse_double(body[0].words[4], rho) && d > 0 && rho > 0))
+        fail(body[0].number, "expected " + std::to_string(c) +
+                                 " columns to be atom_style bpm/sphere (id mol type diameter density x y z), but "
+                                 "diameter/density are not positive; if this is another style name it as "
+                                 "'Atoms # atomic'");
+    }
+  }
+  const AtomLayout& L = *layout_;
+  atoms_.reserve(body.size());
+  for (const Line& l : body) {
+    const std::size_t c = l.words.size();
+    if (c != L.columns && c != L.columns + 3)
+      fail(l.number, "expected " + std::to_string(L.columns) + " or " + std::to_string(L.columns + 3) +
+                         " columns for atom_style " + L.style + ", got " + std::to_string(c));
+    AtomRecord a;
+    a.line = l.number;
+    a.id = integer(l, 0, "atom id");
+    if (a.id <= 0) fail(l.number, "expected a positive atom id, got " + l.words[0]);
+    a.mol = L.mol >= 0 ? integer(l, L.mol, "molecule id") : 0;
+    if (a.mol < 0 || a.mol > INT32_MAX) fail(l.number, "expected a molecule id in [0, 2^31), got " + l.words[L.mol]);
+    const std::int64_t t = integer(l, L.type, "atom type");
+    if (t < 1 || t > count("atom types"))
+      fail(l.number, "expected an atom type in [1, " + std::to_string(count("atom types")) + "] (header's 'atom types'), got " + l.words[L.type]);
+    a.type = std::int32_t(t);
+    if (L.diameter >= 0) {
+      a.diameter = real(l, L.diameter, "diameter");
+      a.density = real(l, L.density, "density");
+      if (!(a.diameter > 0)) fail(l.number, "expected a positive diameter, got " + l.words[L.diameter]);
+      if (!(a.density > 0)) fail(l.number, "expected a positive density, got " + l.words[L.density]);
+    }
+    a.x = {real(l, L.x, "x"), real(l, L.x + 1, "y"), real(l, L.x + 2, "z")};
+    if (c == L.columns + 3)
+      for (int k = 0; k < 3; ++k) {
+        const std::int64_t im = integer(l, L.columns + k, std::string("image flag i") + "xyz"[k]);
+        if (im < INT32_MIN || im > INT32_MAX) fail(l.number, "expected an image flag within 32 bits, got " + l.words[L.columns + k]);
+        a.image[k] = int(im);
+      }
+    atoms_.push_back(a);
+  }
+}
+
+void Reader::build(System& s) {
+  const std::size_t last = lines_.size() + 1;
+  if (!counts_.count("atoms")) fail(1, "expected an 'N atoms' line in the header, got none");
+  if (!counts_.count("atom types")) fail(1, "expected an 'N atom types' line in the header, got none");
+  static const char* axes[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
+  for (int a = 0; a < 3; ++a)
+    if (!bounds_[a]) fail(1, std::string("expected a '") + axes[a] + "' line in the header, got none");
+  if (count("atoms") > 0 && !seen_.count("Atoms"))
+    fail(last, "expected an Atoms section with " + std::to_string(count("atoms")) + " entries, got none");
+  if (count("bonds") > 0 && !seen_.count("Bonds"))
+    fail(last, "expected a Bonds section with " + std::to_string(count("bonds")) + " entries, got none");
+
+  // Box: lo and edge lengths, tilts within half an edge (what the minimum image needs).
+  Box& box = s.box;
+  box.lo = {(*bounds_[0])[0], (*bounds_[1])[0], (*bounds_[2])[0]};
+  box.lx = (*bounds_[0])[1] - (*bounds_[0])[0];
+  box.ly = (*bounds_[1])[1] - (*bounds_[1])[0];
+  box.lz = (*bounds_[2])[1] - (*bounds_[2])[0];
+  if (tilt_) {
+    box.xy = (*tilt_)[0];
+    box.xz = (*tilt_)[1];
+    box.yz = (*tilt_)[2];
+    // 1e-12: a tilt written as exactly half an edge may round to a hair above it.
+    const double lim = 0.5 * (1.0 + 1e-12);
+    if (std::abs(box.xy) > lim * box.lx || std::abs(box.xz) > lim * box.lx || std::abs(box.yz) > lim * box.ly)
+      fail(tilt_line_, "expected tilts with |xy|, |xz| <= lx/2 and |yz| <= ly/2, got " + quoted(lines_[tilt_line_ - 1].text));
+  }
+
+  // Particles in file order; ids are global ids, molecule ids grain ids.
+  Particles& p = s.particles;
+  const std::size_t n = atoms_.size();
+  p.resize(n);
+  std::unordered_map<std::int64_t, std::size_t> index;
+  index.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const AtomRecord& a = atoms_[i];
+    auto [it, fresh] = index.emplace(a.id, i);
+    if (!fresh)
+      fail(a.line, "expected distinct atom ids, got id " + std::to_string(a.id) + " again (first at line " +
+                       std::to_string(atoms_[it->second].line) + ")");
+    p.id[i] = a.id;
+    p.type[i] = a.type;
+    p.grain[i] = std::int32_t(a.mol);
+    p.x[i] = a.x;
+    p.v[i] = {};
+    p.f[i] = {};
+    p.image[i] = a.image;
+  }
+
+  // Mass: one value for all particles (the model has one m).
+  std::map<std::int32_t, std::size_t> first_of_type;  // type -> first atom record
+  for (std::size_t i = 0; i < n; ++i) first_of_type.emplace(atoms_[i].type, i);
+  if (layout_ && layout_->diameter >= 0) {
+    // bpm/sphere: m = rho pi d^3 / 6 per atom; diameter becomes the model's d.
+    for (std::size_t i = 0; i < n; ++i) {
+      const AtomRecord& a = atoms_[i];
+      const double m = a.density * std::numbers::pi / 6.0 * a.diameter * a.diameter * a.diameter;
+      if (i == 0) {
+        s.model.mass = m;
+        s.model.d = a.diameter;
+        s.contacts.cutoff = a.diameter;
+        continue;
+      }
+      if (a.diameter != atoms_[0].diameter)
+        fail(a.line, "expected every diameter equal to the first atom's " + g17(atoms_[0].diameter) + " (the model has "
+                     "one particle diameter d), got " + g17(a.diameter));
+      // 1e-12 relative: densities written by hand to fewer digits than m.
+      if (std::abs(m - s.model.mass) > 1e-12 * s.model.mass)
+        fail(a.line, "expected every mass (density pi/6 diameter^3) equal to the first atom's, got a different one");
+    }
+  } else if (!masses_.empty()) {
+    std::map<std::int64_t, std::pair<double, std::size_t>> mass;  // type -> (mass, line)
+    for (const Line& l : masses_) {
+      if (l.words.size() != 2) fail(l.number, "expected 2 columns 'type mass' in Masses, got " + std::to_string(l.words.size()));
+      const std::int64_t t = integer(l, 0, "atom type");
+      if (t < 1 || t > count("atom types"))
+        fail(l.number, "expected an atom type in [1, " + std::to_string(count("atom types")) + "], got " + l.words[0]);
+      const double m = real(l, 1, "mass");
+      if (!(m > 0)) fail(l.number, "expected a positive mass, got " + l.words[1]);
+      if (!mass.emplace(t, std::make_pair(m, l.number)).second)
+        fail(l.number, "expected one mass for atom type " + l.words[0] + ", got a second one");
+    }
+    const std::pair<double, std::size_t>* ref = nullptr;
+    for (const auto& [t, i] : first_of_type) {
+      auto it = mass.find(t);
+      if (it == mass.end())
+        fail(atoms_[i].line, "expected atom type " + std::to_string(t) + " to have a mass in Masses, got none");
+      if (!ref) ref = &it->second;
+      else if (it->second.first != ref->first)
+        fail(it->second.second, "expected every atom type in use to have the same mass (" +
+                                    lines_[ref->second - 1].words[1] + " at line " + std::to_string(ref->second) +
+                                    "), got " + lines_[it->second.second - 1].words[1] + " for type " +
+                                    std::to_string(t) + "; the model has one particle mass");
+    }
+    if (ref) s.model.mass = ref->first;
+  }
+
+  // Velocities (angular velocities of bpm/sphere are ignored: no rotation in this model).
+  if (!velocities_.empty()) {
+    const std::size_t want = layout_ && layout_->diameter >= 0 ? 7 : 4;
+    std::vector<std::size_t> line_of(n, 0);
+    for (const Line& l : velocities_) {
+      if (l.words.size() != want && l.words.size() != 4)
+        fail(l.number, "expected " + std::to_string(want) + " columns 'id vx vy vz" + (want == 7 ? " wx wy wz" : "") +
+                           "' in Velocities, got " + std::to_string(l.words.size()));
+      const std::int64_t id = integer(l, 0, "atom id");
+      auto it = index.find(id);
+      if (it == index.end()) fail(l.number, "expected the id of an atom in Atoms, got " + l.words[0]);
+      if (line_of[it->second])
+        fail(l.number, "expected one velocity for atom " + l.words[0] + ", got a second one (first at line " +
+                           std::to_string(line_of[it->second]) + ")");
+      line_of[it->second] = l.number;
+      p.v[it->second] = {real(l, 1, "vx"), real(l, 2, "vy"), real(l, 3, "vz")};
+    }
+  }
+
+  // Bonds: r0 = current length through the minimum image, e_p = 0.
+  std::vector<BondPair> pairs;
+  pairs.reserve(bonds_.size());
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> bond_line;
+  std::unordered_map<std::int64_t, std::size_t> bond_ids;
+  for (const Line& l : bonds_) {
+    if (l.words.size() != 4) fail(l.number, "expected 4 columns 'id type atom1 atom2' in Bonds, got " + std::to_string(l.words.size()));
+    const std::int64_t bid = integer(l, 0, "bond id");
+    if (!bond_ids.emplace(bid, l.number).second)
+      fail(l.number, "expected distinct bond ids, got id " + l.words[0] + " again (first at line " +
+                         std::to_string(bond_ids[bid]) + ")");
+    const std::int64_t bt = integer(l, 1, "bond type");
+    if (bt < 1 || bt > count("bond types"))
+      fail(l.number, "expected a bond type in [1, " + std::to_string(count("bond types")) + "] (header's 'bond types'), got " + l.words[1]);
+    std::uint32_t ends[2];
+    for (int e = 0; e < 2; ++e) {
+      const std::int64_t id = integer(l, 2 + e, "atom id");
+      auto it = index.find(id);
+      if (it == index.end()) fail(l.number, "expected bond atom " + std::to_string(e + 1) + " to be an atom in Atoms, got id " + l.words[2 + e]);
+      ends[e] = std::uint32_t(it->second);
+    }
+    if (ends[0] == ends[1]) fail(l.number, "expected a bond between two different atoms, got atom " + l.words[2] + " twice");
+    const auto key = std::minmax(ends[0], ends[1]);
+    if (auto [it, fresh] = bond_line.emplace(key, l.number); !fresh)
+      fail(l.number, "expected each pair bonded once, got atoms " + l.words[2] + " and " + l.words[3] +
+                         " again (first at line " + std::to_string(it->second) + ")");
+    const double r0 = norm(box.minimum_image(p.x[ends[1]] - p.x[ends[0]]));
+    if (!(r0 > 0)) fail(l.number, "expected a bond of positive length, got atoms " + l.words[2] + " and " + l.words[3] + " at the same place");
+    pairs.push_back({ends[0], ends[1], r0, 0.0, false});
+  }
+  s.bonds = Bonds::from_pairs(n, pairs);
+}
+
+System Reader::read() {
+  std::ifstream in(path_);
+  if (!in) throw DataFileError(path_ + ": cannot open the data file for reading");
+  std::string raw;
+  for (std::size_t k = 1; std::getline(in, raw); ++k) lines_.push_back(split(k, raw));
+  if (lines_.empty()) fail(1, "expected a title line and a header, got an empty file");
+  pos_ = 1;  // line 1 is the title, always skipped (as LAMMPS does)
+  read_header();
+  while (pos_ < lines_.size()) {
+    if (lines_[pos_].words.empty()) { ++pos_; continue; }
+    read_section(lines_[pos_]);
+  }
+  System s;
+  build(s);
+  return s;
+}
+
+// Shortest-path formatting that reads back to the same bits.
+void put(std::FILE* f, double v) { std::fprintf(f, "%.17g", v); }
+
+// An upper bound hi printed so that reading it back gives hi - lo == length
+// exactly: lo + length rounds, so step to a neighbour when it does.
+double upper_bound_for(double lo, double length) {
+  double hi = lo + length;
+  for (int k = 0; k < 8 && hi - lo != length; ++k) hi = std::nextafter(hi, (hi - lo < length) ? INFINITY : -INFINITY);
+  return hi;
+}
+
+}  // namespace
+
+System read_lammps_data(const std::string& path) { return Reader(path).read(); }
+
+void write_lammps_data(const System& s, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw DataFileError(path + ": cannot open the data file for writing");
+  const Particles& p = s.particles;
+  const std::size_t n = p.size();
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  std::int32_t types = 1;
+  for (std::int32_t t : p.type) types = std::max(types, t);
+  std::vector<BondPair> bonds = s.bonds.empty() ? std::vector<BondPair>{} : s.bonds.pairs();
+  for (BondPair& b : bonds)
+    if (p.id[b.i] > p.id[b.j]) std::swap(b.i, b.j);
+  std::sort(bonds.begin(), bonds.end(), [&](const BondPair& a, const BondPair& b) {
+    return std::make_pair(p.id[a.i], p.id[a.j]) < std::make_pair(p.id[b.i], p.id[b.j]);
+  });
+
+  const Box& box = s.box;
+  std::fprintf(f, "LAMMPS data file written by grainpress, timestep = %lld, units = lj\n\n",
+               static_cast<long long>(s.step));
+  std::fprintf(f, "%zu atoms\n%zu bonds\n%d atom types\n1 bond types\n\n", n, bonds.size(), types);
+  const double lo[3] = {box.lo.x, box.lo.y, box.lo.z};
+  const double len[3] = {box.lx, box.ly, box.lz};
+  static const char* axes[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
+  for (int a = 0; a < 3; ++a) {
+    put(f, lo[a]);
+    std::fputc(' ', f);
+    put(f, upper_bound_for(lo[a], len[a]));
+    std::fprintf(f, " %s\n", axes[a]);
+  }
+  if (!box.orthogonal()) {
+    put(f, box.xy); std::fputc(' ', f); put(f, box.xz); std::fputc(' ', f); put(f, box.yz);
+    std::fprintf(f, " xy xz yz\n");
+  }
+  // The model has one particle mass: every type gets it.
+  std::fprintf(f, "\nMasses\n\n");
+  for (std::int32_t t = 1; t <= types; ++t) {
+    std::fprintf(f, "%d ", t);
+    put(f, s.model.mass);
+    std::fputc('\n', f);
+  }
+  std::fprintf(f, "\nAtoms # bond\n\n");
+  for (std::size_t i : order) {
+    std::fprintf(f, "%lld %d %d ", static_cast<long long>(p.id[i]), p.grain[i], p.type[i]);
+    put(f, p.x[i].x); std::fputc(' ', f); put(f, p.x[i].y); std::fputc(' ', f); put(f, p.x[i].z);
+    std::fprintf(f, " %d %d %d\n", p.image[i][0], p.image[i][1], p.image[i][2]);
+  }
+  std::fprintf(f, "\nVelocities\n\n");
+  for (std::size_t i : order) {
+    std::fprintf(f, "%lld ", static_cast<long long>(p.id[i]));
+    put(f, p.v[i].x); std::fputc(' ', f); put(f, p.v[i].y); std::fputc(' ', f); put(f, p.v[i].z);
+    std::fputc('\n', f);
+  }
+  if (!bonds.empty()) {
+    std::fprintf(f, "\nBonds\n\n");
+    std::size_t k = 0;
+    for (const BondPair& b : bonds)
+      std::fprintf(f, "%zu 1 %lld %lld\n", ++k, static_cast<long long>(p.id[b.i]), static_cast<long long>(p.id[b.j]));
+  }
+  const bool ok = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !ok) throw DataFileError(path + ": writing the data file failed");
+}
+
+}  // namespace gp
