@@ -44,6 +44,12 @@ void System::sort_spatially() {
   });
   particles.permute(order);
   if (!bonds.empty()) bonds.permute(order);
+  if (!nonaffine.empty()) {
+    // the tracked non-affine displacements follow their particles
+    std::vector<Vec3> moved(n);
+    for (std::size_t k = 0; k < n; ++k) moved[k] = nonaffine[order[k]];
+    nonaffine = std::move(moved);
+  }
   contacts.invalidate();
 }
 
