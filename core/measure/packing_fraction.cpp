@@ -1,0 +1,115 @@
+#include "core/measure/packing_fraction.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "core/measure/sobol.hpp"
+#include "core/measure/solid_index.hpp"
+#include "core/state/system.hpp"
+
+namespace gp {
+
+namespace {
+
+// SplitMix64's output function: a bijective 64-bit mixer (Steele, Lea &
+// Flood 2014). Used as a counter-based generator: value n of stream `key`
+// is mix(key + n * golden), so point i needs no state from point i - 1.
+inline std::uint64_t mix(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+constexpr std::uint64_t golden = 0x9e3779b97f4a7c15ULL;
+// Uniform in [0, 1) with 53 random bits.
+inline double unit(std::uint64_t u) { return double(u >> 11) * 0x1p-53; }
+
+// Streams of one seed: points for the random sampler, shifts for sobol.
+inline std::uint64_t stream_key(std::uint64_t seed, std::uint64_t stream) {
+  return mix(mix(seed ^ 0x5eed5eed5eed5eedULL) + stream * golden);
+}
+
+// Points are processed in fixed blocks, so the layout never depends on threads.
+constexpr std::size_t block = 4096;
+
+std::uint64_t count_random(const SolidIndex& idx, std::uint64_t key, std::size_t n) {
+  const std::size_t nblocks = (n + block - 1) / block;
+  std::uint64_t hits = 0;
+#pragma omp parallel for schedule(static) reduction(+ : hits)
+  for (std::size_t bl = 0; bl < nblocks; ++bl) {
+    const std::size_t i1 = std::min(n, (bl + 1) * block);
+    for (std::size_t i = bl * block; i < i1; ++i) {
+      const std::uint64_t c = key + 3 * std::uint64_t(i) * golden;
+      const Vec3 f{unit(mix(c + golden)), unit(mix(c + 2 * golden)), unit(mix(c + 3 * golden))};
+      hits += idx.solid_fractional(f);
+    }
+  }
+  return hits;
+}
+
+// First m Sobol points (Gray-code order), rotated by `shift` modulo 1.
+std::uint64_t count_sobol(const SolidIndex& idx, const Sobol3& sob, const Vec3& shift, std::size_t m) {
+  const std::size_t nblocks = (m + block - 1) / block;
+  std::uint64_t hits = 0;
+#pragma omp parallel for schedule(static) reduction(+ : hits)
+  for (std::size_t bl = 0; bl < nblocks; ++bl) {
+    const std::size_t i0 = bl * block, i1 = std::min(m, (bl + 1) * block);
+    Sobol3::Point x = sob.gray(i0);
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (i > i0) sob.step(x, i);
+      Vec3 f;
+      for (int k = 0; k < 3; ++k) {
+        const double u = Sobol3::to_unit(x[k]) + shift[k];
+        f[k] = u >= 1.0 ? u - 1.0 : u;
+      }
+      hits += idx.solid_fractional(f);
+    }
+  }
+  return hits;
+}
+
+}  // namespace
+
+PhiResult measure_phi(const System& s, const PhiOptions& opt) {
+  if (opt.points == 0) throw std::invalid_argument("packing fraction: points must be positive");
+  const bool sobol = opt.sampler == PhiOptions::Sampler::sobol;
+  if (sobol && opt.replicas < 2) throw std::invalid_argument("packing fraction: sobol needs replicas >= 2");
+  if (sobol && opt.points < opt.replicas)
+    throw std::invalid_argument("packing fraction: fewer points than sobol replicas");
+  if (sobol && opt.points / opt.replicas > (std::size_t(1) << 32))
+    throw std::invalid_argument("packing fraction: more than 2^32 sobol points per replica");
+
+  const SolidIndex idx(s, opt.bin_width);
+  PhiResult res;
+  res.hulls = idx.hulls();
+  res.flat_grains = idx.flat_grains();
+  if (!sobol) {
+    const std::uint64_t hits = count_random(idx, stream_key(opt.seed, 0), opt.points);
+    const double n = double(opt.points);
+    res.points = opt.points;
+    res.phi = double(hits) / n;
+    res.phi_err = std::sqrt(res.phi * (1.0 - res.phi) / n);
+    return res;
+  }
+  const Sobol3 sob;
+  const std::size_t R = opt.replicas, m = opt.points / R;
+  const std::uint64_t key = stream_key(opt.seed, 1);
+  std::vector<double> mean(R);
+  for (std::size_t r = 0; r < R; ++r) {
+    const std::uint64_t c = key + 3 * std::uint64_t(r) * golden;
+    const Vec3 shift{unit(mix(c + golden)), unit(mix(c + 2 * golden)), unit(mix(c + 3 * golden))};
+    mean[r] = double(count_sobol(idx, sob, shift, m)) / double(m);
+  }
+  // Mean and standard error of R independent, equally weighted replicas.
+  double sum = 0.0;
+  for (double v : mean) sum += v;
+  const double phi = sum / double(R);
+  double ss = 0.0;
+  for (double v : mean) ss += (v - phi) * (v - phi);
+  res.points = R * m;
+  res.phi = phi;
+  res.phi_err = std::sqrt(ss / double(R - 1) / double(R));
+  return res;
+}
+
+}  // namespace gp
