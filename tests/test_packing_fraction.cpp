@@ -237,15 +237,18 @@ TEST_CASE("phi of an octahedral grain with interior particles is its hull volume
   CHECK(std::abs(r.phi - exact) < 3 * r.phi_err);  // 3 standard errors (statistics; spheres < 1e-5)
 }
 
-TEST_CASE("A grain of fewer than four particles has no hull, its spheres still count", "[phi]") {
+TEST_CASE("A grain of fewer than four or of coplanar particles has no hull, its spheres still count", "[phi]") {
   gp::System s = make_system(gp::Box::cube(5.0));
   add(s, {1, 1, 1}, 2);
   add(s, {2.5, 1, 1}, 2);
   add(s, {1, 2.5, 1}, 2);
+  // and a grain of five coplanar particles (z = 3.5): its hull has no volume either
+  for (int i = 0; i < 5; ++i) add(s, {1.0 + 1.2 * i, 1.0 + 0.7 * (i % 2) + 1.5 * (i / 3), 3.5}, 3);
+  REQUIRE(min_distance(s) >= 1.0);
   const gp::PhiResult r = gp::measure_phi(s, opts(400'000, PhiOptions::Sampler::random));
   CHECK(r.hulls == 0);
-  CHECK(r.flat_grains == 1);
-  const double exact = 3 * v_sphere / 125.0;
+  CHECK(r.flat_grains == 2);
+  const double exact = 8 * v_sphere / 125.0;
   CHECK(std::abs(r.phi - exact) < 3 * r.phi_err);  // 3 standard errors
 }
 
