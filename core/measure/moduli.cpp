@@ -80,27 +80,34 @@ Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
   if (shear) def.shear_rate_xy = rate;
   else def.compaction = StrainSchedule::constant(rate / 3.0);  // per-edge true strain rate
 
-  // the fitted strain, computed from the elapsed time as the box is
-  auto strain_now = [&]() {
-    return shear ? rate * (c.time - def.t_reference) : 3.0 * def.strain_at(c.time);
-  };
-  auto stress_now = [&](const ForceTally& t) {
-    const Sym6 p = stress_of(c, t);
-    return shear ? -p.v[3] : p.trace() / 3.0;
+  // The fitted strain at time t, computed from the elapsed time as the box is.
+  auto strain_at = [&](double t) { return shear ? rate * (t - def.t_reference) : 3.0 * def.strain_at(t); };
+  // A step's force call sees the box from before that step's deformation (the
+  // box changes at the end of the step), so its virial belongs to the strain
+  // and volume of the start of the step: pairing it with the box after the
+  // step would shift every sample but the first by one step of strain.
+  auto stress_of_box = [&](const ForceTally& t, const Box& box) {
+    const Sym6 kin = kinetic_tensor(c);
+    const double V = box.volume();
+    const double pxy = (kin.v[3] + t.virial.v[3]) / V;
+    const double P = (kin.trace() + t.virial.trace()) / (3.0 * V);
+    return shear ? -pxy : P;
   };
   const std::uint64_t act0 = c.bonds.count_activated();
   std::vector<double> x, y;
-  x.push_back(strain_now());
-  y.push_back(stress_now(compute_forces(c, true)));
+  x.push_back(strain_at(c.time));
+  y.push_back(stress_of_box(compute_forces(c, true), c.box));
   const std::int64_t samples = std::min(o.samples, steps);
   std::int64_t next = 1;  // next sample index, at step ceil(next * steps / samples)
   for (std::int64_t k = 1; k <= steps; ++k) {
     const std::int64_t at = (next * steps + samples - 1) / samples;
     const bool want = k == at;
+    const Box box_before = c.box;
+    const double t_before = c.time;
     const ForceTally t = integ.step(c, want);
     if (want) {
-      x.push_back(strain_now());
-      y.push_back(stress_now(t));
+      x.push_back(strain_at(t_before));
+      y.push_back(stress_of_box(t, box_before));
       ++next;
     }
   }
