@@ -267,6 +267,9 @@ void Reader::read_section(const Line& head) {
     fail(head.number, "expected a section name (Atoms, Velocities, Masses, Bonds, ...), got " + quoted(head.text));
   if (!seen_.insert(name).second) fail(head.number, "expected one " + name + " section, got a second one");
   const std::string& counted = it->second;
+  const std::string governing = counted == "atom type pairs" ? "atom types" : counted;
+  if (!counts_.count(governing))
+    fail(head.number, "expected an 'N " + governing + "' line in the header before the " + name + " section, got none");
   const std::int64_t n = count(counted);
   ++pos_;
   while (pos_ < lines_.size() && lines_[pos_].words.empty()) ++pos_;
@@ -524,14 +527,6 @@ System Reader::read() {
 // Shortest-path formatting that reads back to the same bits.
 void put(std::FILE* f, double v) { std::fprintf(f, "%.17g", v); }
 
-// An upper bound hi printed so that reading it back gives hi - lo == length
-// exactly: lo + length rounds, so step to a neighbour when it does.
-double upper_bound_for(double lo, double length) {
-  double hi = lo + length;
-  for (int k = 0; k < 8 && hi - lo != length; ++k) hi = std::nextafter(hi, (hi - lo < length) ? INFINITY : -INFINITY);
-  return hi;
-}
-
 }  // namespace
 
 System read_lammps_data(const std::string& path) { return Reader(path).read(); }
@@ -553,6 +548,10 @@ void write_lammps_data(const System& s, const std::string& path) {
     return std::make_pair(p.id[a.i], p.id[a.j]) < std::make_pair(p.id[b.i], p.id[b.j]);
   });
 
+  // The format stores bounds, not edges: an edge comes back as (lo + L) - lo,
+  // which is L itself when lo = 0 or lo = -L/2 (what the builders use) and
+  // when the box was read from a data file, and otherwise may differ from L
+  // in its last bit. Checkpoints, not data files, are the exact record.
   const Box& box = s.box;
   std::fprintf(f, "LAMMPS data file written by grainpress, timestep = %lld, units = lj\n\n",
                static_cast<long long>(s.step));
@@ -563,7 +562,7 @@ void write_lammps_data(const System& s, const std::string& path) {
   for (int a = 0; a < 3; ++a) {
     put(f, lo[a]);
     std::fputc(' ', f);
-    put(f, upper_bound_for(lo[a], len[a]));
+    put(f, lo[a] + len[a]);
     std::fprintf(f, " %s\n", axes[a]);
   }
   if (!box.orthogonal()) {

@@ -21,7 +21,12 @@ struct DataFileError : std::runtime_error {
 System read_lammps_data(const std::string& path);
 
 // Writes atom_style bond (id molecule type x y z ix iy iz), Velocities and
-// Bonds, floats with 17 significant digits so reading it back is exact.
+// Bonds, floats with 17 significant digits so reading it back is exact
+// (positions, velocities, tilts; edge lengths too when lo + L - lo == L, as
+// for lo = 0, lo = -L/2 and any box read from a data file). Atoms are
+// sorted by id, bonds by (id_i, id_j), all of bond type 1; masses are
+// model.mass for every type. r0 and e_p are not part of the format: a
+// reloaded system's bonds are rebuilt stress-free at their current length.
 void write_lammps_data(const System& s, const std::string& path);
 
 }  // namespace gp
