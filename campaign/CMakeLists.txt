@@ -10,6 +10,12 @@ find_package(valijson REQUIRED)
 file(GLOB_RECURSE GP_CAMPAIGN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER GP_CAMPAIGN_SOURCES EXCLUDE REGEX ".*/cli/main\\.cpp$")
 add_library(gp_campaign STATIC ${GP_CAMPAIGN_SOURCES})
+# The results schema is compiled in (a raw string generated from the .sql file),
+# so the binary needs no source tree; editing the .sql file re-runs CMake.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schemas/results.sql)
+file(READ ${PROJECT_SOURCE_DIR}/schemas/results.sql GP_RESULTS_SQL)
+configure_file(store/results_schema.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/results_schema.cpp @ONLY)
+target_sources(gp_campaign PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/results_schema.cpp)
 target_include_directories(gp_campaign PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(gp_campaign PUBLIC GP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(gp_campaign PUBLIC gp_core CLI11::CLI11 spdlog::spdlog yaml-cpp SQLite::SQLite3

@@ -1,0 +1,762 @@
+#include "campaign/checkpoint/checkpoint.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <unordered_map>
+
+namespace gp::checkpoint {
+
+// A field added to one of these structs must be added to the checkpoint (and
+// schemas/checkpoint.md) too, or a restart silently loses it: these sizes
+// make that a compile error. Update them with the writer and reader.
+static_assert(sizeof(Model) == 120, "gp::Model changed: update write/read of /grainpress/model and schemas/checkpoint.md");
+static_assert(sizeof(Box) == 72, "gp::Box changed: update the checkpoint's box");
+static_assert(sizeof(Deformation) == 192, "gp::Deformation changed: update /grainpress/deformation");
+static_assert(sizeof(ContactList) == 168, "gp::ContactList changed: update /grainpress/contacts");
+static_assert(sizeof(Particles) == 184, "gp::Particles changed: update /particles/all");
+static_assert(sizeof(Bonds) == 120, "gp::Bonds changed: update /grainpress/bonds");
+static_assert(sizeof(System) == 744, "gp::System changed: update the checkpoint");
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(std::array<int, 3>) == 3 * sizeof(int));
+
+namespace {
+
+constexpr int format_version = 1;  // of the /grainpress group; raise when the layout changes
+
+// ---------------------------------------------------------------------------
+// HDF5 errors become exceptions; its automatic printing is off.
+
+herr_t collect(unsigned n, const H5E_error2_t* e, void* data) {
+  auto* s = static_cast<std::string*>(data);
+  if (n < 4 && e->desc && *e->desc) {
+    if (!s->empty()) *s += "; ";
+    *s += e->desc;
+  }
+  return 0;
+}
+
+std::string hdf5_message() {
+  std::string s;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect, &s);
+  H5Eclear2(H5E_DEFAULT);
+  return s;
+}
+
+void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// Owns one HDF5 identifier.
+class Hid {
+ public:
+  Hid() = default;
+  Hid(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Hid(Hid&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
+  Hid& operator=(Hid&& o) noexcept {
+    std::swap(id_, o.id_);
+    std::swap(close_, o.close_);
+    return *this;
+  }
+  ~Hid() {
+    if (id_ >= 0 && close_) close_(id_);
+  }
+  operator hid_t() const { return id_; }
+  hid_t release() {
+    const hid_t id = id_;
+    id_ = -1;
+    return id;
+  }
+
+ private:
+  hid_t id_ = -1;
+  herr_t (*close_)(hid_t) = nullptr;
+};
+
+// Content checksum: the sum (mod 2^64) of one hash per field over its name
+// and bytes, so writer and reader may visit fields in any order but must
+// visit the same fields with the same bytes.
+std::uint64_t field_hash(const std::string& name, const void* data, std::size_t bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  auto mix = [&](std::uint64_t w) {
+    h ^= w;
+    h *= 0x100000001b3ULL;
+    h ^= h >> 29;
+  };
+  for (unsigned char c : name) mix(c);
+  mix(bytes);
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  std::size_t k = 0;
+  for (; k + 8 <= bytes; k += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, p + k, 8);
+    mix(w);
+  }
+  for (; k < bytes; ++k) mix(p[k]);
+  return h * 0x9e3779b97f4a7c15ULL;
+}
+
+template <class T> hid_t mem_type();
+template <> hid_t mem_type<double>() { return H5T_NATIVE_DOUBLE; }
+template <> hid_t mem_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+template <> hid_t mem_type<std::uint64_t>() { return H5T_NATIVE_UINT64; }
+template <> hid_t mem_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+template <> hid_t mem_type<std::uint32_t>() { return H5T_NATIVE_UINT32; }
+template <> hid_t mem_type<std::int8_t>() { return H5T_NATIVE_INT8; }
+template <> hid_t mem_type<std::uint8_t>() { return H5T_NATIVE_UINT8; }
+template <class T> hid_t file_type();
+template <> hid_t file_type<double>() { return H5T_IEEE_F64LE; }
+template <> hid_t file_type<std::int64_t>() { return H5T_STD_I64LE; }
+template <> hid_t file_type<std::uint64_t>() { return H5T_STD_U64LE; }
+template <> hid_t file_type<std::int32_t>() { return H5T_STD_I32LE; }
+template <> hid_t file_type<std::uint32_t>() { return H5T_STD_U32LE; }
+template <> hid_t file_type<std::int8_t>() { return H5T_STD_I8LE; }
+template <> hid_t file_type<std::uint8_t>() { return H5T_STD_U8LE; }
+
+std::string shape(const std::vector<hsize_t>& d) {
+  std::string s = "[";
+  for (std::size_t k = 0; k < d.size(); ++k) s += (k ? "," : "") + std::to_string(d[k]);
+  return s + "]";
+}
+
+// Shared by writer and reader: the file, its name for messages, the checksum.
+class File {
+ public:
+  explicit File(std::string path) : path_(std::move(path)) {}
+  [[noreturn]] void fail(const std::string& what) const {
+    const std::string h = hdf5_message();
+    throw CheckpointError("checkpoint '" + path_ + "': " + what + (h.empty() ? "" : " (HDF5: " + h + ")"));
+  }
+  hid_t check(hid_t id, const std::string& what) const {
+    if (id < 0) fail(what);
+    return id;
+  }
+  void check(herr_t rc, const char* what, const std::string& name) const {
+    if (rc < 0) fail(std::string(what) + " " + name);
+  }
+  Hid file;
+  std::uint64_t checksum = 0;
+
+ protected:
+  std::string path_;
+};
+
+// ---------------------------------------------------------------------------
+
+class Writer : public File {
+ public:
+  explicit Writer(const std::string& path) : File(path) {
+    Hid fapl(check(H5Pcreate(H5P_FILE_ACCESS), "property list"), H5Pclose);
+    // v1.8 object format: metadata checksums, and every HDF5 >= 1.8 reads it
+    check(H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18), "libver", path);
+    check(H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG), "fclose degree", path);
+    // no POSIX locks: they fail on some network file systems; the rename protects readers
+    check(H5Pset_file_locking(fapl, false, true), "file locking", path);
+    file = Hid(check(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "cannot create"), H5Fclose);
+  }
+
+  Hid group(const std::string& name) {
+    return Hid(check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create group " + name), H5Gclose);
+  }
+
+  // A chunked dataset with the Fletcher32 filter; `hash`: part of the content checksum.
+  template <class T>
+  void dataset(const std::string& name, const T* data, std::vector<hsize_t> dims, bool hash = true) {
+    std::size_t count = 1;
+    for (hsize_t d : dims) count *= d;
+    std::vector<hsize_t> maxdims = dims, chunk = dims;
+    for (std::size_t k = 0; k < dims.size(); ++k)
+      if (dims[k] == 0) { maxdims[k] = H5S_UNLIMITED; chunk[k] = 1; }
+    // chunks of at most about 1 MiB: halve the largest dimension until they fit
+    auto chunk_bytes = [&] { std::size_t b = sizeof(T); for (hsize_t c : chunk) b *= c; return b; };
+    while (chunk_bytes() > (1u << 20)) {
+      auto big = std::max_element(chunk.begin(), chunk.end());
+      *big = (*big + 1) / 2;
+    }
+    Hid space(check(H5Screate_simple(int(dims.size()), dims.data(), maxdims.data()), "dataspace " + name), H5Sclose);
+    Hid dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "property list"), H5Pclose);
+    check(H5Pset_chunk(dcpl, int(chunk.size()), chunk.data()), "chunking of", name);
+    check(H5Pset_fletcher32(dcpl), "Fletcher32 filter of", name);
+    Hid ds(check(H5Dcreate2(file, name.c_str(), file_type<T>(), space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name), H5Dclose);
+    if (count > 0) check(H5Dwrite(ds, mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "cannot write", name);
+    if (hash) checksum += field_hash(name, data, count * sizeof(T));
+  }
+  template <class T>
+  void dataset(const std::string& name, const std::vector<T>& v, std::vector<hsize_t> dims, bool hash = true) {
+    dataset(name, v.data(), std::move(dims), hash);
+  }
+
+  // Text as a one-element dataset of a fixed-length string (h5dump shows it).
+  void text(const std::string& name, const std::string& s) {
+    if (s.find('\0') != std::string::npos) fail(name + " contains a NUL byte");
+    Hid type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
+    H5Tset_size(type, std::max<std::size_t>(1, s.size()));
+    H5Tset_strpad(type, H5T_STR_NULLPAD);
+    const hsize_t one = 1;
+    Hid space(check(H5Screate_simple(1, &one, nullptr), "dataspace"), H5Sclose);
+    Hid dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "property list"), H5Pclose);
+    check(H5Pset_chunk(dcpl, 1, &one), "chunking of", name);
+    check(H5Pset_fletcher32(dcpl), "Fletcher32 filter of", name);
+    Hid ds(check(H5Dcreate2(file, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name), H5Dclose);
+    std::string buf = s;
+    buf.resize(std::max<std::size_t>(1, s.size()), '\0');
+    check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "cannot write", name);
+    checksum += field_hash(name, s.data(), s.size());
+  }
+
+  template <class T>
+  void attr_array(const std::string& object, const std::string& name, const T* v, hsize_t n, bool hash = true) {
+    Hid space(check(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr), "dataspace"), H5Sclose);
+    Hid a(check(H5Acreate_by_name(file, object.c_str(), name.c_str(), file_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                "cannot create attribute " + object + "@" + name),
+          H5Aclose);
+    check(H5Awrite(a, mem_type<T>(), v), "cannot write attribute", object + "@" + name);
+    if (hash) checksum += field_hash(object + "@" + name, v, n * sizeof(T));
+  }
+  template <class T>
+  void attr(const std::string& object, const std::string& name, T v, bool hash = true) {
+    attr_array(object, name, &v, 1, hash);
+  }
+  // Fixed-length string attribute(s); one string is a scalar attribute.
+  void attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& v, bool hash = true) {
+    std::size_t len = 1;
+    for (const auto& s : v) len = std::max(len, s.size());
+    std::string buf(len * v.size(), '\0');
+    for (std::size_t k = 0; k < v.size(); ++k) std::memcpy(buf.data() + k * len, v[k].data(), v[k].size());
+    Hid type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
+    H5Tset_size(type, len);
+    H5Tset_strpad(type, H5T_STR_NULLPAD);
+    const hsize_t n = v.size();
+    Hid space(check(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr), "dataspace"), H5Sclose);
+    Hid a(check(H5Acreate_by_name(file, object.c_str(), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                "cannot create attribute " + object + "@" + name),
+          H5Aclose);
+    check(H5Awrite(a, type, buf.data()), "cannot write attribute", object + "@" + name);
+    if (hash)
+      for (const auto& s : v) checksum += field_hash(object + "@" + name, s.data(), s.size());
+  }
+};
+
+// ---------------------------------------------------------------------------
+
+class Reader : public File {
+ public:
+  explicit Reader(const std::string& path) : File(path) {
+    Hid fapl(check(H5Pcreate(H5P_FILE_ACCESS), "property list"), H5Pclose);
+    check(H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG), "fclose degree", path);
+    check(H5Pset_file_locking(fapl, false, true), "file locking", path);
+    file = Hid(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), "cannot open (truncated or damaged?)"), H5Fclose);
+  }
+
+  bool exists(const std::string& name) {
+    // checks every link on the way, as H5Lexists needs the parents to exist
+    std::size_t pos = 0;
+    while ((pos = name.find('/', pos + 1)) != std::string::npos)
+      if (H5Lexists(file, name.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
+    return H5Lexists(file, name.c_str(), H5P_DEFAULT) > 0;
+  }
+
+  std::vector<hsize_t> dims_of(hid_t space) {
+    const int rank = H5Sget_simple_extent_ndims(space);
+    if (rank < 0) fail("bad dataspace");
+    std::vector<hsize_t> d(rank);
+    H5Sget_simple_extent_dims(space, d.data(), nullptr);
+    return d;
+  }
+
+  template <class T>
+  std::vector<T> dataset(const std::string& name, const std::vector<hsize_t>& expected, bool hash = true) {
+    Hid ds(check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "missing dataset " + name), H5Dclose);
+    Hid space(check(H5Dget_space(ds), "dataspace of " + name), H5Sclose);
+    const std::vector<hsize_t> d = dims_of(space);
+    if (d != expected) fail(name + " has shape " + shape(d) + ", expected " + shape(expected));
+    std::size_t count = 1;
+    for (hsize_t x : d) count *= x;
+    std::vector<T> v(count);
+    if (count > 0)
+      check(H5Dread(ds, mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
+            "cannot read (checksum mismatch or truncated file?)", name);
+    if (hash) checksum += field_hash(name, v.data(), count * sizeof(T));
+    return v;
+  }
+  // Length of the first dimension of a dataset (to size the others from it).
+  hsize_t length(const std::string& name) {
+    Hid ds(check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "missing dataset " + name), H5Dclose);
+    Hid space(check(H5Dget_space(ds), "dataspace of " + name), H5Sclose);
+    const auto d = dims_of(space);
+    if (d.empty()) fail(name + " is a scalar, expected an array");
+    return d[0];
+  }
+
+  std::string text(const std::string& name) {
+    Hid ds(check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "missing dataset " + name), H5Dclose);
+    Hid ftype(check(H5Dget_type(ds), "type of " + name), H5Tclose);
+    if (H5Tget_class(ftype) != H5T_STRING) fail(name + " is not a string");
+    const std::size_t len = H5Tget_size(ftype);
+    Hid type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
+    H5Tset_size(type, len);
+    H5Tset_strpad(type, H5T_STR_NULLPAD);
+    std::string buf(len, '\0');
+    check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "cannot read (checksum mismatch or truncated file?)", name);
+    buf.resize(std::strlen(buf.c_str()));
+    checksum += field_hash(name, buf.data(), buf.size());
+    return buf;
+  }
+
+  template <class T>
+  std::vector<T> attr_array(const std::string& object, const std::string& name, hsize_t n, bool hash = true) {
+    const std::string full = object + "@" + name;
+    Hid a(check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "missing attribute " + full), H5Aclose);
+    Hid space(check(H5Aget_space(a), "dataspace of " + full), H5Sclose);
+    const hssize_t have = H5Sget_simple_extent_npoints(space);
+    if (have != hssize_t(n)) fail(full + " has " + std::to_string(have) + " values, expected " + std::to_string(n));
+    std::vector<T> v(n);
+    check(H5Aread(a, mem_type<T>(), v.data()), "cannot read attribute", full);
+    if (hash) checksum += field_hash(full, v.data(), n * sizeof(T));
+    return v;
+  }
+  template <class T>
+  T attr(const std::string& object, const std::string& name) {
+    return attr_array<T>(object, name, 1)[0];
+  }
+  std::vector<std::string> attr_strings(const std::string& object, const std::string& name) {
+    const std::string full = object + "@" + name;
+    Hid a(check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "missing attribute " + full), H5Aclose);
+    Hid ftype(check(H5Aget_type(a), "type of " + full), H5Tclose);
+    if (H5Tget_class(ftype) != H5T_STRING || H5Tis_variable_str(ftype) > 0) fail(full + " is not a fixed-length string");
+    const std::size_t len = H5Tget_size(ftype);
+    Hid space(check(H5Aget_space(a), "dataspace of " + full), H5Sclose);
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    if (n < 0) fail("bad dataspace of " + full);
+    Hid type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
+    H5Tset_size(type, len);
+    H5Tset_strpad(type, H5T_STR_NULLPAD);
+    std::string buf(len * std::size_t(n), '\0');
+    check(H5Aread(a, type, buf.data()), "cannot read attribute", full);
+    std::vector<std::string> out;
+    for (hssize_t k = 0; k < n; ++k) {
+      std::string s(buf.data() + k * len, len);
+      s.resize(std::strlen(s.c_str()));
+      checksum += field_hash(full, s.data(), s.size());
+      out.push_back(std::move(s));
+    }
+    return out;
+  }
+  std::vector<std::string> attribute_names(const std::string& object) {
+    std::vector<std::string> names;
+    auto add = [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+      static_cast<std::vector<std::string>*>(data)->push_back(name);
+      return 0;
+    };
+    hsize_t idx = 0;
+    check(H5Aiterate_by_name(file, object.c_str(), H5_INDEX_NAME, H5_ITER_INC, &idx, add, &names, H5P_DEFAULT),
+          "cannot list attributes of", object);
+    return names;
+  }
+};
+
+// ---------------------------------------------------------------------------
+// Pieces shared by writer and reader.
+
+// The doubles of an array of Vec3 (checked above to be 3 packed doubles).
+const double* doubles(const std::vector<Vec3>& v) { return reinterpret_cast<const double*>(v.data()); }
+
+std::array<double, 9> box_fields(const Box& b) { return {b.lo.x, b.lo.y, b.lo.z, b.lx, b.ly, b.lz, b.xy, b.xz, b.yz}; }
+Box box_from(const std::vector<double>& v) {
+  Box b;
+  b.lo = {v[0], v[1], v[2]};
+  b.lx = v[3]; b.ly = v[4]; b.lz = v[5];
+  b.xy = v[6]; b.xz = v[7]; b.yz = v[8];
+  return b;
+}
+
+// Every field of gp::Model: (attribute name, member).
+struct ModelDouble {
+  const char* name;
+  double Model::*field;
+};
+constexpr ModelDouble model_doubles[] = {
+    {"k", &Model::k},         {"k_contact", &Model::k_contact}, {"k_cubic", &Model::k_cubic},
+    {"gamma", &Model::gamma}, {"d", &Model::d},                 {"mass", &Model::mass},
+    {"eps_p", &Model::eps_p}, {"drag", &Model::drag},           {"wall_radius", &Model::wall_radius},
+    {"k_wall", &Model::k_wall},
+};
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  while (a < s.size()) {
+    std::size_t b = s.find(',', a);
+    if (b == std::string::npos) b = s.size();
+    out.push_back(s.substr(a, b - a));
+    a = b + 1;
+  }
+  return out;
+}
+
+void fsync_path(const std::filesystem::path& p, bool directory, const std::string& what) {
+  const int fd = ::open(p.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) throw CheckpointError("checkpoint '" + what + "': cannot open " + p.string() + " to sync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw CheckpointError("checkpoint '" + what + "': fsync of " + p.string() + " failed: " + std::strerror(err));
+}
+
+void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
+  const Particles& p = s.particles;
+  const hsize_t n = p.n_local;
+  if (p.n_ghost != 0) w.fail("ghost particles cannot be checkpointed (domain decomposition is not supported)");
+  if (p.id.size() != n || p.x.size() != n || p.v.size() != n || p.f.size() != n || p.image.size() != n ||
+      p.type.size() != n || p.grain.size() != n)
+    w.fail("particle arrays of unequal length");
+
+  // H5MD header
+  w.group("/h5md");
+  const std::int32_t version[2] = {1, 1};
+  w.attr_array("/h5md", "version", version, 2, false);
+  w.group("/h5md/author");
+  const char* user = std::getenv("USER");
+  w.attr_strings("/h5md/author", "name", {user && *user ? user : "unknown"}, false);
+  w.group("/h5md/creator");
+  w.attr_strings("/h5md/creator", "name", {"grainpress"}, false);
+  w.attr_strings("/h5md/creator", "version", {"0.1"}, false);
+
+  // particles: time-dependent elements with one frame, fixed id/species/grain
+  w.group("/particles");
+  w.group("/particles/all");
+  w.group("/particles/all/box");
+  w.attr<std::int32_t>("/particles/all/box", "dimension", 3, false);
+  w.attr_strings("/particles/all/box", "boundary", {"periodic", "periodic", "periodic"}, false);
+  auto element = [&](const std::string& name) {
+    w.group(name);
+    w.dataset(name + "/step", &s.step, {1}, false);
+    w.dataset(name + "/time", &s.time, {1}, false);
+  };
+  element("/particles/all/box/edges");
+  // rows are the edge vectors a, b, c (H5MD's triclinic form)
+  const double edges[9] = {s.box.lx, 0, 0, s.box.xy, s.box.ly, 0, s.box.xz, s.box.yz, s.box.lz};
+  w.dataset("/particles/all/box/edges/value", edges, {1, 3, 3}, false);
+  element("/particles/all/position");
+  w.dataset("/particles/all/position/value", doubles(p.x), {1, n, 3});
+  element("/particles/all/velocity");
+  w.dataset("/particles/all/velocity/value", doubles(p.v), {1, n, 3});
+  element("/particles/all/force");
+  w.dataset("/particles/all/force/value", doubles(p.f), {1, n, 3});
+  element("/particles/all/image");
+  w.dataset("/particles/all/image/value", reinterpret_cast<const std::int32_t*>(p.image.data()), {1, n, 3});
+  w.dataset("/particles/all/id", p.id, {n});
+  w.dataset("/particles/all/species", p.type, {n});
+  w.dataset("/particles/all/grain", p.grain, {n});
+
+  // bonds, each once, in the order of Bonds::pairs(); both copies must agree
+  const std::vector<BondPair> pairs = s.bonds.pairs();
+  const hsize_t nb = pairs.size();
+  if (2 * nb != s.bonds.partner.size()) w.fail("bond rows hold " + std::to_string(s.bonds.partner.size()) + " entries, not twice " + std::to_string(nb));
+  std::vector<std::int64_t> ends(2 * nb);
+  std::vector<double> r0(nb), e_p(nb);
+  std::vector<std::uint8_t> activated(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const BondPair& q = pairs[b];
+    ends[2 * b] = p.id[q.i];
+    ends[2 * b + 1] = p.id[q.j];
+    r0[b] = q.r0; e_p[b] = q.e_p; activated[b] = q.activated;
+    // the copy in row j
+    const auto first = s.bonds.partner.begin() + s.bonds.offset[q.j], last = s.bonds.partner.begin() + s.bonds.offset[q.j + 1];
+    const auto it = std::lower_bound(first, last, q.i);
+    const std::size_t k = std::size_t(it - s.bonds.partner.begin());
+    if (it == last || *it != q.i || std::memcmp(&s.bonds.r0[k], &q.r0, 8) != 0 || std::memcmp(&s.bonds.e_p[k], &q.e_p, 8) != 0 ||
+        (s.bonds.activated[k] != 0) != q.activated)
+      w.fail("the two copies of bond " + std::to_string(p.id[q.i]) + "-" + std::to_string(p.id[q.j]) + " disagree (r0, e_p or activated)");
+  }
+  w.group("/connectivity");
+  w.dataset("/connectivity/all_bonds", ends, {nb, 2});
+  {
+    hobj_ref_t ref;
+    w.check(H5Rcreate(&ref, w.file, "/particles/all", H5R_OBJECT, -1), "reference to", "/particles/all");
+    Hid space(w.check(H5Screate(H5S_SCALAR), "dataspace"), H5Sclose);
+    Hid a(w.check(H5Acreate_by_name(w.file, "/connectivity/all_bonds", "particles_group", H5T_STD_REF_OBJ, space, H5P_DEFAULT,
+                                    H5P_DEFAULT, H5P_DEFAULT),
+                  "attribute particles_group"),
+          H5Aclose);
+    w.check(H5Awrite(a, H5T_STD_REF_OBJ, &ref), "cannot write", "particles_group");
+  }
+
+  // what an exact restart needs
+  w.group("/grainpress");
+  w.attr<std::int32_t>("/grainpress", "format_version", format_version);
+  w.group("/grainpress/clock");
+  w.attr("/grainpress/clock", "step", s.step);
+  w.attr("/grainpress/clock", "time", s.time);
+  w.attr("/grainpress/clock", "step_origin", s.step_origin);
+  w.attr("/grainpress/clock", "time_origin", s.time_origin);
+  w.attr("/grainpress/clock", "clock_dt", s.clock_dt);
+  w.attr<std::int32_t>("/grainpress/clock", "forces_current", s.forces_current ? 1 : 0);
+  w.group("/grainpress/box");
+  const auto bf = box_fields(s.box);
+  w.attr_array("/grainpress/box", "lo_l_tilt", bf.data(), 9);
+  w.group("/grainpress/particles");
+  w.attr<std::int64_t>("/grainpress/particles", "n_local", std::int64_t(n));
+  w.attr<std::int64_t>("/grainpress/particles", "n_ghost", 0);
+
+  // non-affine displacement, tracked only while non-empty (length 0 or n)
+  if (!s.nonaffine.empty() && s.nonaffine.size() != n) w.fail("non-affine displacements of unequal length");
+  w.dataset("/grainpress/nonaffine", doubles(s.nonaffine), {s.nonaffine.size(), 3});
+
+  w.group("/grainpress/bonds");
+  w.attr<std::int64_t>("/grainpress/bonds", "rows", std::int64_t(s.bonds.offset.size()));
+  w.dataset("/grainpress/bonds/r0", r0, {nb});
+  w.dataset("/grainpress/bonds/e_p", e_p, {nb});
+  w.dataset("/grainpress/bonds/activated", activated, {nb});
+
+  w.group("/grainpress/model");
+  for (const ModelDouble& f : model_doubles) w.attr("/grainpress/model", f.name, s.model.*f.field);
+  w.attr<std::int32_t>("/grainpress/model", "damping_weight", s.model.damping_weight ? 1 : 0);
+  w.attr_strings("/grainpress/model", "cap", {s.model.cap == PlasticCap::r0 ? "r0" : "r_eq"});
+  w.attr_array("/grainpress/model", "wall_centre", &s.model.wall_centre.x, 3);
+  w.group("/grainpress/effects");
+  w.attr_strings("/grainpress/effects", "names", {join(effect_names(s.effects))});
+
+  const ContactList& c = s.contacts;
+  w.group("/grainpress/contacts");
+  w.attr("/grainpress/contacts", "cutoff", c.cutoff);
+  w.attr("/grainpress/contacts", "skin", c.skin);
+  w.attr<std::uint64_t>("/grainpress/contacts", "builds", c.builds);
+  const auto rf = box_fields(c.box_ref);
+  w.attr_array("/grainpress/contacts", "box_ref", rf.data(), 9);
+  const hsize_t m = c.entries.size();
+  std::vector<std::uint32_t> cj(m);
+  std::vector<std::int8_t> cimg(3 * m);
+  for (std::size_t k = 0; k < m; ++k) {
+    cj[k] = c.entries[k].j;
+    cimg[3 * k] = c.entries[k].ix; cimg[3 * k + 1] = c.entries[k].iy; cimg[3 * k + 2] = c.entries[k].iz;
+  }
+  w.dataset("/grainpress/contacts/offset", c.offset, {c.offset.size()});
+  w.dataset("/grainpress/contacts/partner", cj, {m});
+  w.dataset("/grainpress/contacts/image", cimg, {m, 3});
+  w.dataset("/grainpress/contacts/s_ref", doubles(c.s_ref), {c.s_ref.size(), 3});
+
+  const Deformation& d = x.deformation;
+  w.group("/grainpress/deformation");
+  const auto df = box_fields(d.reference);
+  w.attr_array("/grainpress/deformation", "reference", df.data(), 9);
+  w.attr("/grainpress/deformation", "t_reference", d.t_reference);
+  w.attr("/grainpress/deformation", "shear_rate_xy", d.shear_rate_xy);
+  w.attr("/grainpress/deformation", "shear_rate_xz", d.shear_rate_xz);
+  w.attr("/grainpress/deformation", "shear_rate_yz", d.shear_rate_yz);
+  const std::int32_t u[3] = {d.u_xy, d.u_xz, d.u_yz};
+  w.attr_array("/grainpress/deformation", "u_xy_xz_yz", u, 3);
+  const auto& segs = d.compaction.segments();
+  std::vector<double> seg(2 * segs.size());
+  for (std::size_t k = 0; k < segs.size(); ++k) { seg[2 * k] = segs[k].rate; seg[2 * k + 1] = segs[k].until_strain; }
+  w.dataset("/grainpress/deformation/segments", seg, {segs.size(), 2});
+
+  w.group("/grainpress/job");
+  w.text("/grainpress/job/params", x.job_params);
+  w.text("/grainpress/job/rng_state", x.rng_state);
+  w.attr("/grainpress/job", "max_bond_strain", x.max_bond_strain);
+  w.group("/grainpress/values");
+  for (const auto& [name, value] : x.values) {
+    if (name.empty() || name.find('/') != std::string::npos || name == ".")
+      w.fail("value name '" + name + "' is empty or contains '/'");
+    w.attr("/grainpress/values", name, value);
+  }
+
+  // last: the content checksum over all of the above
+  w.attr<std::uint64_t>("/grainpress", "content_checksum", w.checksum, false);
+}
+
+Checkpoint read_file(Reader& r) {
+  Checkpoint out;
+  System& s = out.system;
+  CheckpointExtra& x = out.extra;
+  if (!r.exists("/h5md") || !r.exists("/particles/all/position/value") || !r.exists("/grainpress"))
+    r.fail("not a grainpress checkpoint (no /h5md, /particles/all/position/value or /grainpress)");
+  const auto fv = r.attr<std::int32_t>("/grainpress", "format_version");
+  if (fv != format_version)
+    r.fail("format version " + std::to_string(fv) + ", this build reads " + std::to_string(format_version));
+
+  s.step = r.attr<std::int64_t>("/grainpress/clock", "step");
+  s.time = r.attr<double>("/grainpress/clock", "time");
+  s.step_origin = r.attr<std::int64_t>("/grainpress/clock", "step_origin");
+  s.time_origin = r.attr<double>("/grainpress/clock", "time_origin");
+  s.clock_dt = r.attr<double>("/grainpress/clock", "clock_dt");
+  s.forces_current = r.attr<std::int32_t>("/grainpress/clock", "forces_current") != 0;
+  s.box = box_from(r.attr_array<double>("/grainpress/box", "lo_l_tilt", 9));
+
+  const std::int64_t n_local = r.attr<std::int64_t>("/grainpress/particles", "n_local");
+  if (r.attr<std::int64_t>("/grainpress/particles", "n_ghost") != 0 || n_local < 0) r.fail("bad particle counts");
+  const hsize_t n = hsize_t(n_local);
+  Particles& p = s.particles;
+  // positions first: their shape is checked before n sizes any allocation
+  const auto pos = r.dataset<double>("/particles/all/position/value", {1, n, 3});
+  p.resize(n);
+  auto vec3s = [&](const std::vector<double>& v, std::vector<Vec3>& dst) {
+    if (!v.empty()) std::memcpy(static_cast<void*>(dst.data()), v.data(), v.size() * sizeof(double));
+  };
+  auto read_vec3s = [&](const std::string& name, std::vector<Vec3>& dst) { vec3s(r.dataset<double>(name, {1, n, 3}), dst); };
+  vec3s(pos, p.x);
+  read_vec3s("/particles/all/velocity/value", p.v);
+  read_vec3s("/particles/all/force/value", p.f);
+  {
+    const auto v = r.dataset<std::int32_t>("/particles/all/image/value", {1, n, 3});
+    if (!v.empty()) std::memcpy(p.image.data(), v.data(), v.size() * sizeof(std::int32_t));
+  }
+  p.id = r.dataset<std::int64_t>("/particles/all/id", {n});
+  p.type = r.dataset<std::int32_t>("/particles/all/species", {n});
+  p.grain = r.dataset<std::int32_t>("/particles/all/grain", {n});
+
+  const hsize_t nna = r.length("/grainpress/nonaffine");
+  if (nna != 0 && nna != n) r.fail("/grainpress/nonaffine has " + std::to_string(nna) + " rows, expected 0 or " + std::to_string(n));
+  s.nonaffine.resize(nna);
+  vec3s(r.dataset<double>("/grainpress/nonaffine", {nna, 3}), s.nonaffine);
+
+  // bonds: global ids back to local indices, rows rebuilt by from_pairs
+  const hsize_t nb = r.length("/connectivity/all_bonds");
+  const auto ends = r.dataset<std::int64_t>("/connectivity/all_bonds", {nb, 2});
+  const auto r0 = r.dataset<double>("/grainpress/bonds/r0", {nb});
+  const auto e_p = r.dataset<double>("/grainpress/bonds/e_p", {nb});
+  const auto activated = r.dataset<std::uint8_t>("/grainpress/bonds/activated", {nb});
+  const auto rows = r.attr<std::int64_t>("/grainpress/bonds", "rows");
+  if (rows != 0 || nb != 0) {
+    if (rows != std::int64_t(n) + 1) r.fail("bond rows " + std::to_string(rows) + " do not match " + std::to_string(n) + " particles");
+    std::unordered_map<std::int64_t, std::uint32_t> local;
+    local.reserve(n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!local.emplace(p.id[i], std::uint32_t(i)).second) r.fail("particle id " + std::to_string(p.id[i]) + " appears twice");
+    std::vector<BondPair> pairs(nb);
+    for (std::size_t b = 0; b < nb; ++b) {
+      auto i = local.find(ends[2 * b]), j = local.find(ends[2 * b + 1]);
+      if (i == local.end() || j == local.end()) r.fail("bond " + std::to_string(b) + " names a particle id not in the file");
+      pairs[b] = {i->second, j->second, r0[b], e_p[b], activated[b] != 0};
+    }
+    try {
+      s.bonds = Bonds::from_pairs(n, pairs);
+    } catch (const std::exception& e) {
+      r.fail(std::string("bonds: ") + e.what());
+    }
+  }
+
+  Model& md = s.model;
+  for (const ModelDouble& f : model_doubles) md.*f.field = r.attr<double>("/grainpress/model", f.name);
+  md.damping_weight = r.attr<std::int32_t>("/grainpress/model", "damping_weight") != 0;
+  const auto cap = r.attr_strings("/grainpress/model", "cap");
+  if (cap.size() != 1 || (cap[0] != "r0" && cap[0] != "r_eq")) r.fail("/grainpress/model@cap must be 'r0' or 'r_eq'");
+  md.cap = cap[0] == "r0" ? PlasticCap::r0 : PlasticCap::r_eq;
+  const auto wc = r.attr_array<double>("/grainpress/model", "wall_centre", 3);
+  md.wall_centre = {wc[0], wc[1], wc[2]};
+  const auto names = r.attr_strings("/grainpress/effects", "names");
+  if (names.size() != 1) r.fail("/grainpress/effects@names must be one string");
+  try {
+    s.effects = effects_from_names(split(names[0]));
+  } catch (const std::exception& e) {
+    r.fail(std::string("effects: ") + e.what());
+  }
+
+  ContactList& c = s.contacts;
+  c.cutoff = r.attr<double>("/grainpress/contacts", "cutoff");
+  c.skin = r.attr<double>("/grainpress/contacts", "skin");
+  c.builds = r.attr<std::uint64_t>("/grainpress/contacts", "builds");
+  c.box_ref = box_from(r.attr_array<double>("/grainpress/contacts", "box_ref", 9));
+  const hsize_t no = r.length("/grainpress/contacts/offset");
+  c.offset = r.dataset<std::uint32_t>("/grainpress/contacts/offset", {no});
+  if (no != 0 && no != n + 1) r.fail("contact list rows do not match the particle count");
+  const hsize_t m = r.length("/grainpress/contacts/partner");
+  const auto cj = r.dataset<std::uint32_t>("/grainpress/contacts/partner", {m});
+  const auto cimg = r.dataset<std::int8_t>("/grainpress/contacts/image", {m, 3});
+  if (no != 0 && c.offset.back() != m) r.fail("contact list offsets do not match its entries");
+  c.entries.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    if (cj[k] >= n) r.fail("contact list names a particle index beyond the count");
+    c.entries[k] = {cj[k], cimg[3 * k], cimg[3 * k + 1], cimg[3 * k + 2], 0};
+  }
+  const hsize_t ns = r.length("/grainpress/contacts/s_ref");
+  const auto sref = r.dataset<double>("/grainpress/contacts/s_ref", {ns, 3});
+  c.s_ref.resize(ns);
+  vec3s(sref, c.s_ref);
+
+  Deformation& d = x.deformation;
+  d.reference = box_from(r.attr_array<double>("/grainpress/deformation", "reference", 9));
+  d.t_reference = r.attr<double>("/grainpress/deformation", "t_reference");
+  d.shear_rate_xy = r.attr<double>("/grainpress/deformation", "shear_rate_xy");
+  d.shear_rate_xz = r.attr<double>("/grainpress/deformation", "shear_rate_xz");
+  d.shear_rate_yz = r.attr<double>("/grainpress/deformation", "shear_rate_yz");
+  const auto u = r.attr_array<std::int32_t>("/grainpress/deformation", "u_xy_xz_yz", 3);
+  d.u_xy = u[0]; d.u_xz = u[1]; d.u_yz = u[2];
+  const hsize_t nseg = r.length("/grainpress/deformation/segments");
+  const auto seg = r.dataset<double>("/grainpress/deformation/segments", {nseg, 2});
+  std::vector<RateSegment> segs(nseg);
+  for (std::size_t k = 0; k < nseg; ++k) segs[k] = {seg[2 * k], seg[2 * k + 1]};
+  try {
+    d.compaction = segs.empty() ? StrainSchedule() : StrainSchedule(segs);
+  } catch (const std::exception& e) {
+    r.fail(std::string("strain schedule: ") + e.what());
+  }
+
+  x.job_params = r.text("/grainpress/job/params");
+  x.rng_state = r.text("/grainpress/job/rng_state");
+  x.max_bond_strain = r.attr<double>("/grainpress/job", "max_bond_strain");
+  for (const std::string& name : r.attribute_names("/grainpress/values")) x.values[name] = r.attr<double>("/grainpress/values", name);
+
+  const auto stored = r.attr_array<std::uint64_t>("/grainpress", "content_checksum", 1, false)[0];
+  if (stored != r.checksum) r.fail("content checksum mismatch: the file is damaged");
+  try {
+    s.check();
+  } catch (const std::exception& e) {
+    r.fail(std::string("restored state is invalid: ") + e.what());
+  }
+  return out;
+}
+
+}  // namespace
+
+void write_checkpoint(const std::filesystem::path& path, const System& s, const CheckpointExtra& extra) {
+  quiet_hdf5();
+  std::filesystem::path tmp = path;
+  tmp += ".tmp";
+  std::error_code ec;
+  std::filesystem::remove(tmp, ec);
+  try {
+    {
+      Writer w(tmp.string());
+      write_file(w, s, extra);
+      w.check(H5Fflush(w.file, H5F_SCOPE_GLOBAL), "cannot flush", tmp.string());
+      const hid_t f = w.file.release();  // closed here, to see its error
+      if (H5Fclose(f) < 0) w.fail("cannot close");
+    }
+    fsync_path(tmp, false, path.string());
+    std::filesystem::rename(tmp, path);
+    const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+    fsync_path(dir, true, path.string());
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::filesystem::remove(tmp, ec);
+    throw CheckpointError("checkpoint '" + path.string() + "': " + e.what());
+  } catch (...) {
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+}
+
+Checkpoint read_checkpoint(const std::filesystem::path& path) {
+  quiet_hdf5();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw CheckpointError("checkpoint '" + path.string() + "': no such file");
+  try {
+    Reader r(path.string());
+    return read_file(r);
+  } catch (const std::bad_alloc&) {
+    throw CheckpointError("checkpoint '" + path.string() + "': sizes beyond memory (damaged file?)");
+  } catch (const std::length_error&) {
+    throw CheckpointError("checkpoint '" + path.string() + "': sizes beyond memory (damaged file?)");
+  }
+}
+
+}  // namespace gp::checkpoint

@@ -1,0 +1,82 @@
+#include "campaign/checkpoint/checkpoint_set.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace gp::checkpoint {
+
+namespace {
+constexpr int step_digits = 12;  // zero padding of the step in file names: names sort by step
+constexpr const char* suffix = ".h5";
+}  // namespace
+
+CheckpointSet::CheckpointSet(std::filesystem::path dir, std::string job_id) : dir_(std::move(dir)), job_id_(std::move(job_id)) {
+  if (job_id_.empty() || job_id_.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
+    throw std::invalid_argument("checkpoint set: job id '" + job_id_ + "' must be letters, digits, '_' or '-'");
+  std::filesystem::create_directories(dir_);
+}
+
+std::filesystem::path CheckpointSet::path_for(std::int64_t step) const {
+  if (step < 0) throw std::invalid_argument("checkpoint set: negative step");
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%0*lld", step_digits, static_cast<long long>(step));
+  return dir_ / (job_id_ + "." + buf + suffix);
+}
+
+std::filesystem::path CheckpointSet::write(const System& s, const CheckpointExtra& extra) const {
+  const auto p = path_for(s.step);
+  write_checkpoint(p, s, extra);
+  return p;
+}
+
+std::vector<CheckpointSet::Entry> CheckpointSet::list() const {
+  std::vector<Entry> out;
+  const std::string prefix = job_id_ + ".";
+  for (const auto& e : std::filesystem::directory_iterator(dir_)) {
+    if (!e.is_regular_file()) continue;
+    const std::string name = e.path().filename().string();
+    if (name.size() <= prefix.size() + 3 || name.compare(0, prefix.size(), prefix) != 0 || !name.ends_with(suffix)) continue;
+    const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - 3);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    out.push_back({std::stoll(digits), e.path()});
+  }
+  std::sort(out.begin(), out.end(), [](const Entry& a, const Entry& b) { return a.step > b.step; });
+  return out;
+}
+
+CheckpointSet::Latest CheckpointSet::latest_good(const std::function<bool(const Checkpoint&)>& accept) const {
+  Latest r;
+  for (const Entry& e : list()) {
+    try {
+      Checkpoint c = read_checkpoint(e.path);
+      if (c.system.step != e.step)
+        throw CheckpointError("checkpoint '" + e.path.string() + "': holds step " + std::to_string(c.system.step) +
+                              ", its name says " + std::to_string(e.step));
+      if (accept && !accept(c)) continue;
+      r.checkpoint = std::move(c);
+      r.path = e.path;
+      r.step = e.step;
+      return r;
+    } catch (const CheckpointError& err) {
+      r.rejected.push_back({e.path, err.what()});
+    }
+  }
+  return r;
+}
+
+std::vector<std::filesystem::path> CheckpointSet::prune(std::size_t keep) const {
+  std::vector<std::filesystem::path> removed;
+  const auto all = list();
+  for (std::size_t k = keep; k < all.size(); ++k)
+    if (std::filesystem::remove(all[k].path)) removed.push_back(all[k].path);
+  // leftovers of writes killed half-way
+  const std::string prefix = job_id_ + ".";
+  for (const auto& e : std::filesystem::directory_iterator(dir_)) {
+    const std::string name = e.path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) == 0 && name.ends_with(".h5.tmp") && std::filesystem::remove(e.path()))
+      removed.push_back(e.path());
+  }
+  return removed;
+}
+
+}  // namespace gp::checkpoint

@@ -1,0 +1,442 @@
+#include "campaign/store/store.hpp"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cstdio>
+#include <stdexcept>
+
+#include "campaign/store/results_schema.hpp"
+
+namespace gp::store {
+
+// ---------------------------------------------------------------------------
+// Names of enumerations, as the schema's CHECK constraints spell them.
+
+namespace {
+constexpr std::string_view kind_names[] = {"build", "compact", "measure"};
+constexpr std::string_view status_names[] = {"pending", "running", "interrupted", "done", "failed", "waiting"};
+constexpr std::string_view histogram_names[] = {"compression", "tension", "linear"};
+constexpr std::string_view level_names[] = {"debug", "info", "warn", "error"};
+
+template <class E, std::size_t N>
+E from_name(std::string_view s, const std::string_view (&names)[N], const char* what) {
+  for (std::size_t k = 0; k < N; ++k)
+    if (names[k] == s) return E(k);
+  std::string known;
+  for (auto n : names) known += (known.empty() ? "" : ", ") + std::string(n);
+  throw std::invalid_argument(std::string("unknown ") + what + " '" + std::string(s) + "' (expected one of " + known + ")");
+}
+}  // namespace
+
+std::string_view to_string(JobKind k) { return kind_names[int(k)]; }
+std::string_view to_string(JobStatus s) { return status_names[int(s)]; }
+std::string_view to_string(HistogramKind k) { return histogram_names[int(k)]; }
+JobKind job_kind_from(std::string_view s) { return from_name<JobKind>(s, kind_names, "job kind"); }
+JobStatus job_status_from(std::string_view s) { return from_name<JobStatus>(s, status_names, "job status"); }
+
+// ---------------------------------------------------------------------------
+
+Store Store::open(const std::string& path, OpenMode mode) {
+  Database db(path, mode);
+  if (mode != OpenMode::read_only) {
+    Transaction t(db);
+    db.exec(results_schema_sql());
+    t.commit();
+  }
+  return Store(std::move(db));
+}
+
+std::int64_t Store::upsert_campaign(const CampaignRow& c) {
+  Transaction t(db_);
+  Statement s = db_.prepare(
+      "INSERT INTO campaigns (name, file, spec) VALUES (?1, ?2, ?3) "
+      "ON CONFLICT (name) DO UPDATE SET file = excluded.file, spec = excluded.spec, "
+      "updated = strftime('%Y-%m-%dT%H:%M:%fZ', 'now') RETURNING id");
+  s.bind(1, c.name).bind(2, c.file).bind(3, c.spec);
+  if (!s.step()) throw SqlError("sqlite: upsert of campaign '" + c.name + "' returned no id", SQLITE_ERROR);
+  const std::int64_t id = s.column_int64(0);
+  s.reset();
+  t.commit();
+  return id;
+}
+
+bool Store::insert_job_if_absent(const JobRow& r) {
+  Transaction t(db_);
+  Statement ins = db_.prepare(
+      "INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed, status) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) ON CONFLICT (id) DO NOTHING");
+  ins.bind(1, r.id).bind(2, r.campaign_id).bind(3, to_string(r.kind)).bind(4, r.parent_id).bind(5, r.params);
+  ins.bind(6, r.eps_p).bind(7, r.seed).bind(8, to_string(r.status));
+  ins.run();
+  const bool inserted = db_.changes() == 1;
+  db_.prepare("INSERT OR IGNORE INTO campaign_jobs (campaign_id, job_id) VALUES (?1, ?2)")
+      .bind(1, r.campaign_id).bind(2, r.id).run();
+  t.commit();
+  return inserted;
+}
+
+namespace {
+constexpr const char* job_columns =
+    "id, campaign_id, kind, parent_id, params, eps_p, seed, status, attempts, error, host, rank, "
+    "started, finished, wall_seconds, particle_steps, branched_from, branch_step";
+
+std::optional<double> opt_double(const Statement& s, int i) {
+  return s.column_is_null(i) ? std::nullopt : std::optional<double>(s.column_double(i));
+}
+std::optional<std::int64_t> opt_int(const Statement& s, int i) {
+  return s.column_is_null(i) ? std::nullopt : std::optional<std::int64_t>(s.column_int64(i));
+}
+
+JobInfo job_from(const Statement& s) {
+  JobInfo j;
+  j.row.id = s.column_text(0);
+  j.row.campaign_id = s.column_int64(1);
+  j.row.kind = job_kind_from(s.column_text(2));
+  j.row.parent_id = s.column_optional_text(3);
+  j.row.params = s.column_text(4);
+  j.row.eps_p = opt_double(s, 5);
+  j.row.seed = opt_int(s, 6);
+  j.status = job_status_from(s.column_text(7));
+  j.row.status = j.status;
+  j.attempts = s.column_int64(8);
+  j.error = s.column_optional_text(9);
+  j.host = s.column_optional_text(10);
+  j.rank = opt_int(s, 11);
+  j.started = s.column_optional_text(12);
+  j.finished = s.column_optional_text(13);
+  j.wall_seconds = s.column_double(14);
+  j.particle_steps = s.column_int64(15);
+  j.branched_from = s.column_optional_text(16);
+  j.branch_step = opt_int(s, 17);
+  return j;
+}
+
+void require_one(Database& db, std::string_view id, const char* what) {
+  if (db.changes() != 1) throw std::invalid_argument(std::string(what) + ": no job with id '" + std::string(id) + "'");
+}
+}  // namespace
+
+std::optional<JobInfo> Store::job(std::string_view id) {
+  Statement s = db_.prepare(std::string("SELECT ") + job_columns + " FROM jobs WHERE id = ?1");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return job_from(s);
+}
+
+std::vector<JobInfo> Store::jobs_with_status(std::span<const JobStatus> statuses) {
+  std::vector<JobInfo> out;
+  Statement s = db_.prepare(std::string("SELECT ") + job_columns + " FROM jobs WHERE status = ?1 ORDER BY created, id");
+  for (JobStatus st : statuses) {
+    s.bind(1, to_string(st));
+    while (s.step()) out.push_back(job_from(s));
+    s.reset();
+  }
+  return out;
+}
+
+std::vector<JobInfo> Store::all_jobs() {
+  std::vector<JobInfo> out;
+  Statement s = db_.prepare(std::string("SELECT ") + job_columns + " FROM jobs ORDER BY created, id");
+  while (s.step()) out.push_back(job_from(s));
+  return out;
+}
+
+void Store::set_job_status(std::string_view id, JobStatus st, std::string_view error) {
+  Transaction t(db_);
+  Statement s = db_.prepare("UPDATE jobs SET status = ?2, error = ?3 WHERE id = ?1");
+  s.bind(1, id).bind(2, to_string(st));
+  error.empty() ? s.bind(3, nullptr) : s.bind(3, error);
+  s.run();
+  require_one(db_, id, "set_job_status");
+  t.commit();
+}
+
+void Store::start_job(std::string_view id, std::string_view host, int rank) {
+  Transaction t(db_);
+  db_.prepare(
+         "UPDATE jobs SET status = 'running', attempts = attempts + 1, host = ?2, rank = ?3, error = NULL, "
+         "started = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), finished = NULL WHERE id = ?1")
+      .bind(1, id).bind(2, host).bind(3, rank).run();
+  require_one(db_, id, "start_job");
+  t.commit();
+}
+
+void Store::finish_job(std::string_view id, JobStatus st, double wall_seconds, std::int64_t particle_steps,
+                       std::string_view error) {
+  if (st != JobStatus::done && st != JobStatus::failed && st != JobStatus::interrupted)
+    throw std::invalid_argument("finish_job: status must be done, failed or interrupted, not " + std::string(to_string(st)));
+  Transaction t(db_);
+  Statement s = db_.prepare(
+      "UPDATE jobs SET status = ?2, error = ?3, finished = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), "
+      "wall_seconds = wall_seconds + ?4, particle_steps = particle_steps + ?5 WHERE id = ?1");
+  s.bind(1, id).bind(2, to_string(st)).bind(4, wall_seconds).bind(5, particle_steps);
+  error.empty() ? s.bind(3, nullptr) : s.bind(3, error);
+  s.run();
+  require_one(db_, id, "finish_job");
+  t.commit();
+}
+
+void Store::set_branch(std::string_view id, std::string_view from_job, std::int64_t step) {
+  Transaction t(db_);
+  db_.prepare("UPDATE jobs SET branched_from = ?2, branch_step = ?3 WHERE id = ?1")
+      .bind(1, id).bind(2, from_job).bind(3, step).run();
+  require_one(db_, id, "set_branch");
+  t.commit();
+}
+
+// ---------------------------------------------------------------------------
+// Time series
+
+namespace {
+constexpr const char* ts_columns =
+    "step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, e_kinetic, e_bond, e_contact, "
+    "contacts, frac_plastic, max_strain";
+}
+
+void Store::append_timeseries(std::string_view job_id, std::span<const TimeseriesRow> rows) {
+  Transaction t(db_);
+  Statement s = db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns +
+                            ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
+  s.bind(1, job_id);
+  for (const TimeseriesRow& r : rows) {
+    s.bind(2, r.step).bind(3, r.time).bind(4, r.strain).bind(5, r.phi).bind(6, r.pressure);
+    for (int k = 0; k < 6; ++k) s.bind(7 + k, r.p[k]);
+    s.bind(13, r.e_kinetic).bind(14, r.e_bond).bind(15, r.e_contact).bind(16, r.contacts);
+    s.bind(17, r.frac_plastic).bind(18, r.max_strain);
+    s.run();
+  }
+  t.commit();
+}
+
+std::int64_t Store::copy_timeseries(std::string_view from_job, std::string_view to_job, std::int64_t up_to_step) {
+  Transaction t(db_);
+  db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns + ", shared_from) SELECT ?2, " +
+              ts_columns + ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
+      .bind(1, from_job).bind(2, to_job).bind(3, up_to_step).run();
+  const std::int64_t n = db_.changes();
+  t.commit();
+  return n;
+}
+
+std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
+  std::vector<TimeseriesRow> out;
+  Statement s = db_.prepare(std::string("SELECT ") + ts_columns + ", shared_from FROM timeseries WHERE job_id = ?1 ORDER BY step");
+  s.bind(1, job_id);
+  while (s.step()) {
+    TimeseriesRow r;
+    r.step = s.column_int64(0);
+    r.time = s.column_double(1);
+    r.strain = s.column_double(2);
+    r.phi = s.column_double(3);
+    r.pressure = s.column_double(4);
+    for (int k = 0; k < 6; ++k) r.p[k] = s.column_double(5 + k);
+    r.e_kinetic = s.column_double(11);
+    r.e_bond = s.column_double(12);
+    r.e_contact = s.column_double(13);
+    r.contacts = s.column_int64(14);
+    r.frac_plastic = s.column_double(15);
+    r.max_strain = s.column_double(16);
+    r.shared_from = s.column_optional_text(17);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+void Store::rewind_job(std::string_view job_id, std::int64_t step) {
+  Transaction t(db_);
+  db_.prepare("DELETE FROM timeseries WHERE job_id = ?1 AND step > ?2").bind(1, job_id).bind(2, step).run();
+  t.commit();
+}
+
+// ---------------------------------------------------------------------------
+// Measurements, histograms, checkpoints, events
+
+void Store::insert_measurement(const MeasurementRow& m) {
+  Transaction t(db_);
+  db_.prepare(
+         "INSERT OR REPLACE INTO measurements (job_id, target_phi, step, strain, phi, phi_err, phi_points, pressure, "
+         "K_P, K_P_err, G_P, G_P_err, nu_P, nu_P_err, frac_plastic, mean_strain, rms_strain, max_strain) "
+         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)")
+      .bind(1, m.job_id).bind(2, m.target_phi).bind(3, m.step).bind(4, m.strain).bind(5, m.phi)
+      .bind(6, m.phi_err).bind(7, m.phi_points).bind(8, m.pressure).bind(9, m.K_P).bind(10, m.K_P_err)
+      .bind(11, m.G_P).bind(12, m.G_P_err).bind(13, m.nu_P).bind(14, m.nu_P_err).bind(15, m.frac_plastic)
+      .bind(16, m.mean_strain).bind(17, m.rms_strain).bind(18, m.max_strain)
+      .run();
+  t.commit();
+}
+
+void Store::insert_histogram(const HistogramRow& h) {
+  if (h.edges.size() != h.counts.size() + 1)
+    throw std::invalid_argument("insert_histogram: " + std::to_string(h.counts.size()) + " counts need " +
+                                std::to_string(h.counts.size() + 1) + " edges, got " + std::to_string(h.edges.size()));
+  for (std::size_t b = 0; b < h.counts.size(); ++b)
+    if (!(h.edges[b] < h.edges[b + 1])) throw std::invalid_argument("insert_histogram: bin edges must increase");
+  Transaction t(db_);
+  db_.prepare("DELETE FROM histograms WHERE job_id = ?1 AND target_phi = ?2 AND kind = ?3")
+      .bind(1, h.job_id).bind(2, h.target_phi).bind(3, to_string(h.kind)).run();
+  Statement s = db_.prepare(
+      "INSERT INTO histograms (job_id, target_phi, kind, bin_lo, bin_hi, count) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  s.bind(1, h.job_id).bind(2, h.target_phi).bind(3, to_string(h.kind));
+  for (std::size_t b = 0; b < h.counts.size(); ++b) s.bind(4, h.edges[b]).bind(5, h.edges[b + 1]).bind(6, h.counts[b]).run();
+  t.commit();
+}
+
+void Store::insert_checkpoint(const CheckpointRow& c) {
+  Transaction t(db_);
+  db_.prepare(
+         "INSERT OR REPLACE INTO checkpoints (job_id, step, time, strain, max_strain, path, checksum_ok) "
+         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
+      .bind(1, c.job_id).bind(2, c.step).bind(3, c.time).bind(4, c.strain).bind(5, c.max_strain).bind(6, c.path)
+      .bind(7, c.checksum_ok ? 1 : 0)
+      .run();
+  t.commit();
+}
+
+void Store::mark_checkpoint_bad(std::string_view job_id, std::int64_t step) {
+  Transaction t(db_);
+  db_.prepare("UPDATE checkpoints SET checksum_ok = 0 WHERE job_id = ?1 AND step = ?2").bind(1, job_id).bind(2, step).run();
+  t.commit();
+}
+
+std::vector<CheckpointRow> Store::checkpoints(std::string_view job_id) {
+  std::vector<CheckpointRow> out;
+  Statement s = db_.prepare(
+      "SELECT step, time, strain, max_strain, path, checksum_ok FROM checkpoints WHERE job_id = ?1 ORDER BY step DESC");
+  s.bind(1, job_id);
+  while (s.step())
+    out.push_back({std::string(job_id), s.column_int64(0), s.column_double(1), s.column_double(2), s.column_double(3),
+                   s.column_text(4), s.column_int64(5) != 0});
+  return out;
+}
+
+void Store::log_event(Level level, std::string_view message, std::optional<std::string_view> job_id) {
+  Transaction t(db_);
+  db_.prepare("INSERT INTO events (job_id, level, message) VALUES (?1, ?2, ?3)")
+      .bind(1, job_id).bind(2, level_names[int(level)]).bind(3, message).run();
+  t.commit();
+}
+
+std::vector<EventRow> Store::events(std::optional<std::string_view> job_id) {
+  std::vector<EventRow> out;
+  Statement s = db_.prepare(job_id ? "SELECT id, time, job_id, level, message FROM events WHERE job_id = ?1 ORDER BY id"
+                                   : "SELECT id, time, job_id, level, message FROM events ORDER BY id");
+  if (job_id) s.bind(1, *job_id);
+  while (s.step())
+    out.push_back({s.column_int64(0), s.column_text(1), s.column_optional_text(2), s.column_text(3), s.column_text(4)});
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// Free-form queries
+
+QueryResult Store::query(std::string_view sql) {
+  Statement s = db_.prepare(sql);
+  if (!s.read_only()) throw SqlError("sqlite: query refused, it would change the database [SQL: " + std::string(sql) + "]", SQLITE_READONLY);
+  QueryResult r;
+  for (int i = 0; i < s.column_count(); ++i) r.columns.push_back(s.column_name(i));
+  while (s.step()) {
+    std::vector<Cell> row(r.columns.size());
+    for (int i = 0; i < int(row.size()); ++i) {
+      switch (s.column_type(i)) {
+        case SQLITE_NULL: break;
+        case SQLITE_INTEGER: row[i] = {Cell::integer, std::to_string(s.column_int64(i))}; break;
+        case SQLITE_FLOAT: {
+          char buf[40];
+          auto [end, ec] = std::to_chars(buf, buf + sizeof buf, s.column_double(i));
+          row[i] = {Cell::real, std::string(buf, end)};
+          break;
+        }
+        case SQLITE_TEXT: row[i] = {Cell::text, s.column_text(i)}; break;
+        default: row[i] = {Cell::blob, s.column_text(i)}; break;
+      }
+    }
+    r.rows.push_back(std::move(row));
+  }
+  return r;
+}
+
+namespace {
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string json_string(const std::string& v) {
+  std::string q = "\"";
+  for (unsigned char c : v) {
+    switch (c) {
+      case '"': q += "\\\""; break;
+      case '\\': q += "\\\\"; break;
+      case '\n': q += "\\n"; break;
+      case '\r': q += "\\r"; break;
+      case '\t': q += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          q += buf;
+        } else {
+          q += char(c);
+        }
+    }
+  }
+  return q + "\"";
+}
+
+std::string json_value(const Cell& c) {
+  switch (c.type) {
+    case Cell::null: return "null";
+    case Cell::integer: return c.value;
+    case Cell::real:  // JSON has no inf or nan
+      return c.value.find_first_of("in") != std::string::npos ? json_string(c.value) : c.value;
+    default: return json_string(c.value);
+  }
+}
+}  // namespace
+
+std::string to_csv(const QueryResult& r) {
+  std::string out;
+  for (std::size_t i = 0; i < r.columns.size(); ++i) out += (i ? "," : "") + csv_field(r.columns[i]);
+  out += "\n";
+  for (const auto& row : r.rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + csv_field(row[i].value);
+    out += "\n";
+  }
+  return out;
+}
+
+std::string to_json(const QueryResult& r) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < r.rows.size(); ++k) {
+    out += k ? ",\n {" : "\n {";
+    for (std::size_t i = 0; i < r.columns.size(); ++i)
+      out += (i ? ", " : "") + json_string(r.columns[i]) + ": " + json_value(r.rows[k][i]);
+    out += "}";
+  }
+  return out + (r.rows.empty() ? "]\n" : "\n]\n");
+}
+
+std::string to_table(const QueryResult& r) {
+  std::vector<std::size_t> w(r.columns.size());
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = r.columns[i].size();
+  for (const auto& row : r.rows)
+    for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::max(w[i], row[i].type == Cell::null ? 4 : row[i].value.size());
+  auto line = [&](auto get) {
+    std::string l;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      std::string v = get(i);
+      l += (i ? "  " : "") + v + std::string(w[i] - std::min(w[i], v.size()), ' ');
+    }
+    while (!l.empty() && l.back() == ' ') l.pop_back();
+    return l + "\n";
+  };
+  std::string out = line([&](std::size_t i) { return r.columns[i]; });
+  for (const auto& row : r.rows) out += line([&](std::size_t i) { return row[i].type == Cell::null ? std::string("NULL") : row[i].value; });
+  return out;
+}
+
+}  // namespace gp::store

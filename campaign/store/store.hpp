@@ -1,0 +1,198 @@
+#pragma once
+// The results store: what the runner and the CLI may do with the results
+// database (schemas/results.sql), and nothing else. Each call is one
+// transaction, so a kill at any moment leaves the database as it was before
+// or after the call, never in between.
+//
+// Resume protocol for a compaction job (so that the rows of a resumed job
+// equal those of an uninterrupted one): append the time series up to a step
+// BEFORE writing the checkpoint of that step; on resume from the checkpoint
+// at step s, call rewind_job(id, s) (drops the rows after s), then go on
+// appending. append_timeseries refuses a step that already exists.
+#include <cmath>
+#include <cstdint>
+#include <initializer_list>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "campaign/store/database.hpp"
+
+namespace gp::store {
+
+enum class JobKind { build, compact, measure };
+enum class JobStatus { pending, running, interrupted, done, failed, waiting };
+std::string_view to_string(JobKind k);
+std::string_view to_string(JobStatus s);
+JobKind job_kind_from(std::string_view s);      // throws std::invalid_argument
+JobStatus job_status_from(std::string_view s);  // throws std::invalid_argument
+
+struct CampaignRow {
+  std::string name;  // unique; submitting a campaign of the same name updates file and spec
+  std::string file;  // path of the YAML file
+  std::string spec;  // its full text
+};
+
+// What the planner knows about a job.
+struct JobRow {
+  std::string id;                   // hash of the canonical parameters
+  std::int64_t campaign_id = 0;
+  JobKind kind = JobKind::compact;
+  std::optional<std::string> parent_id;
+  std::string params;               // canonical parameters (JSON)
+  std::optional<double> eps_p;      // plastic yield strain
+  std::optional<std::int64_t> seed;
+  JobStatus status = JobStatus::pending;  // initial status (pending, or waiting for a branch point)
+};
+
+// A job as stored, with its progress.
+struct JobInfo {
+  JobRow row;
+  JobStatus status = JobStatus::pending;
+  std::int64_t attempts = 0;
+  std::optional<std::string> error, host, started, finished;
+  std::optional<std::int64_t> rank;
+  double wall_seconds = 0;          // s, summed over attempts
+  std::int64_t particle_steps = 0;  // summed over attempts
+  std::optional<std::string> branched_from;
+  std::optional<std::int64_t> branch_step;
+};
+
+// One sample of a compaction. Units: see schemas/results.sql. NaN = not measured (NULL).
+struct TimeseriesRow {
+  std::int64_t step = 0;
+  double time = 0;      // tau
+  double strain = 0;    // per-edge true strain
+  double phi = 0;       // packing fraction (NaN if not measured at this step)
+  double pressure = 0;  // k/d
+  double p[6] = {};     // pressure tensor xx yy zz xy xz yz, k/d
+  double e_kinetic = 0, e_bond = 0, e_contact = 0;  // k d^2
+  std::int64_t contacts = 0;
+  double frac_plastic = 0;
+  double max_strain = 0;  // largest |bond strain| at this step
+  // NULL unless copied from another job by copy_timeseries (read back only)
+  std::optional<std::string> shared_from;
+};
+
+struct MeasurementRow {
+  std::string job_id;
+  double target_phi = 0;
+  std::optional<std::int64_t> step;
+  double strain = NAN, phi = NAN, phi_err = NAN;
+  std::optional<std::int64_t> phi_points;
+  double pressure = NAN;  // k/d
+  double K_P = NAN, K_P_err = NAN, G_P = NAN, G_P_err = NAN, nu_P = NAN, nu_P_err = NAN;  // k/d
+  double frac_plastic = NAN, mean_strain = NAN, rms_strain = NAN, max_strain = NAN;
+};
+
+enum class HistogramKind { compression, tension, linear };
+std::string_view to_string(HistogramKind k);
+
+// Bins [edges[b], edges[b+1]) with counts[b]; edges.size() == counts.size() + 1.
+struct HistogramRow {
+  std::string job_id;
+  double target_phi = 0;
+  HistogramKind kind = HistogramKind::linear;
+  std::vector<double> edges;
+  std::vector<std::int64_t> counts;
+};
+
+struct CheckpointRow {
+  std::string job_id;
+  std::int64_t step = 0;
+  double time = NAN, strain = NAN;
+  double max_strain = NAN;  // running max of |bond strain| over the history (issue 7)
+  std::string path;
+  bool checksum_ok = true;
+};
+
+enum class Level { debug, info, warn, error };
+
+struct EventRow {
+  std::int64_t id = 0;
+  std::string time;
+  std::optional<std::string> job_id;
+  std::string level;
+  std::string message;
+};
+
+// Result of a free-form query: column names and rows of cells; a cell keeps
+// SQLite's type so that JSON can tell numbers from text.
+struct Cell {
+  enum Type { null, integer, real, text, blob } type = null;
+  std::string value;  // integers in decimal, reals in the shortest form that reads back to the same bits
+};
+struct QueryResult {
+  std::vector<std::string> columns;
+  std::vector<std::vector<Cell>> rows;
+};
+std::string to_csv(const QueryResult& r);   // RFC 4180: header line, quoted where needed, NULL empty
+std::string to_json(const QueryResult& r);  // array of objects, one per row, NULL as null
+std::string to_table(const QueryResult& r); // aligned columns for a terminal
+
+class Store {
+ public:
+  // Opens (creating if needed) and applies the schema; read_only for status/query.
+  static Store open(const std::string& path, OpenMode mode = OpenMode::read_write_create);
+
+  // Inserts the campaign or, if one of that name exists, updates file and
+  // spec; returns its id.
+  std::int64_t upsert_campaign(const CampaignRow& c);
+
+  // Inserts the job unless a job with its id exists (then it is reused as it
+  // is: status, attempts and results are kept), and links it to
+  // row.campaign_id either way. Returns true if it was inserted.
+  bool insert_job_if_absent(const JobRow& row);
+  std::optional<JobInfo> job(std::string_view id);
+  std::vector<JobInfo> jobs_with_status(std::span<const JobStatus> statuses);
+  std::vector<JobInfo> jobs_with_status(std::initializer_list<JobStatus> statuses) {
+    return jobs_with_status(std::span<const JobStatus>(statuses.begin(), statuses.size()));
+  }
+  std::vector<JobInfo> all_jobs();
+
+  // Status changes; each throws if the job does not exist.
+  void set_job_status(std::string_view id, JobStatus s, std::string_view error = {});
+  // running: attempts + 1, host, rank, started = now, finished and error cleared.
+  void start_job(std::string_view id, std::string_view host, int rank);
+  // done / failed / interrupted: finished = now, adds wall seconds and particle-steps.
+  void finish_job(std::string_view id, JobStatus s, double wall_seconds, std::int64_t particle_steps,
+                  std::string_view error = {});
+  // Issue 7: the job starts from `from_job`'s checkpoint at `step`.
+  void set_branch(std::string_view id, std::string_view from_job, std::int64_t step);
+
+  // Time series, all rows in one transaction; a step already stored is an error.
+  void append_timeseries(std::string_view job_id, std::span<const TimeseriesRow> rows);
+  // Copies from_job's rows with step <= up_to_step to to_job, marked
+  // shared_from (the original job, also for rows that were copies already).
+  // Returns the number of rows copied.
+  std::int64_t copy_timeseries(std::string_view from_job, std::string_view to_job, std::int64_t up_to_step);
+  std::vector<TimeseriesRow> timeseries(std::string_view job_id);
+  // Resume: drops the job's time series rows after `step` (see top of file).
+  void rewind_job(std::string_view job_id, std::int64_t step);
+
+  // Replaces an earlier measurement of the same job and target.
+  void insert_measurement(const MeasurementRow& m);
+  // Replaces earlier bins of the same job, target and kind.
+  void insert_histogram(const HistogramRow& h);
+  // Records (or re-records) a checkpoint file; mark_checkpoint_bad when a read rejects it.
+  void insert_checkpoint(const CheckpointRow& c);
+  void mark_checkpoint_bad(std::string_view job_id, std::int64_t step);
+  std::vector<CheckpointRow> checkpoints(std::string_view job_id);  // newest first
+
+  void log_event(Level level, std::string_view message, std::optional<std::string_view> job_id = std::nullopt);
+  std::vector<EventRow> events(std::optional<std::string_view> job_id = std::nullopt);
+
+  // One read-only statement (`grainpress query`); a statement that would
+  // write is refused.
+  QueryResult query(std::string_view sql);
+
+  Database& database() { return db_; }
+
+ private:
+  explicit Store(Database db) : db_(std::move(db)) {}
+  Database db_;
+};
+
+}  // namespace gp::store

@@ -1,0 +1,180 @@
+-- grainpress results database (SQLite 3.31 or later: generated columns).
+--
+-- One file per campaign directory, opened in WAL mode so that `grainpress
+-- status` and `sqlite3` can read while a run writes. Applied on every open;
+-- every statement is idempotent (IF NOT EXISTS). The C++ side embeds this
+-- file at build time (campaign/store/results_schema.cpp.in); all SQL that
+-- reads or writes these tables lives in campaign/store/.
+--
+-- Units: d = 1 (particle diameter), m = 1, k = 1 (bond stiffness),
+-- tau = sqrt(m/k). Pressures and moduli in k/d; times in tau; strains
+-- dimensionless. Timestamps are ISO 8601 UTC text ('2026-01-31T12:00:00.000Z').
+-- A real column that was not measured is NULL (a NaN bound from C++ is
+-- stored as NULL by SQLite).
+--
+-- E_eff = 3 K (1 - 2 nu) / (2 - 2 nu^2) with the bulk solid's K = 1.24 k/d and
+-- nu = 1/4 (the paper's normalisation) = 0.992 k/d. It appears in the view
+-- paper_constants and, because a generated column cannot read a table, once
+-- more in timeseries.p_over_eeff and measurements.p_over_eeff.
+
+PRAGMA user_version = 1;  -- schema version; raise it when a table changes
+
+-- The paper's normalising constants, one row.
+CREATE VIEW IF NOT EXISTS paper_constants AS
+SELECT 1.24 AS K,                                             -- bulk modulus of the solid, k/d
+       0.25 AS nu,                                            -- Poisson ratio of the solid
+       3.0 * 1.24 * (1.0 - 2.0 * 0.25) / (2.0 - 2.0 * 0.25 * 0.25) AS E_eff;  -- k/d
+
+CREATE TABLE IF NOT EXISTS campaigns (
+  id        INTEGER PRIMARY KEY,              -- row id
+  name      TEXT NOT NULL UNIQUE,             -- campaign name from the YAML file
+  file      TEXT NOT NULL,                    -- path of the campaign file as given
+  spec      TEXT NOT NULL,                    -- full text of the campaign file at the last submit
+  created   TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),  -- first submit
+  updated   TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))   -- last submit
+);
+
+-- A job is identified by the hash of its canonical parameters, so a job that
+-- two campaigns (or two submits) share is one row.
+CREATE TABLE IF NOT EXISTS jobs (
+  id            TEXT PRIMARY KEY,             -- hash of the canonical parameters
+  campaign_id   INTEGER NOT NULL REFERENCES campaigns(id),  -- campaign that first planned it
+  kind          TEXT NOT NULL CHECK (kind IN ('build', 'compact', 'measure')),
+  parent_id     TEXT REFERENCES jobs(id) DEFERRABLE INITIALLY DEFERRED,  -- job whose output it starts from
+  params        TEXT NOT NULL,                -- canonical parameters (JSON), what the id hashes
+  eps_p         REAL,                         -- plastic yield strain (dimensionless), NULL for build jobs
+  seed          INTEGER,                      -- scene seed / replica
+  status        TEXT NOT NULL DEFAULT 'pending'
+                CHECK (status IN ('pending', 'running', 'interrupted', 'done', 'failed', 'waiting')),
+  attempts      INTEGER NOT NULL DEFAULT 0,   -- times the job was started
+  error         TEXT,                         -- last error message, NULL if none
+  host          TEXT,                         -- host name of the last attempt
+  rank          INTEGER,                      -- MPI rank of the last attempt
+  started       TEXT,                         -- start of the last attempt
+  finished      TEXT,                         -- end of the last attempt
+  wall_seconds  REAL NOT NULL DEFAULT 0,      -- wall time summed over attempts, s
+  particle_steps INTEGER NOT NULL DEFAULT 0,  -- particles x steps computed, summed over attempts
+  branched_from TEXT REFERENCES jobs(id) DEFERRABLE INITIALLY DEFERRED,  -- issue 7: job whose checkpoint it started from
+  branch_step   INTEGER,                      -- step of that checkpoint
+  created       TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status);
+CREATE INDEX IF NOT EXISTS jobs_by_campaign ON jobs(campaign_id);
+
+-- Every campaign a job belongs to (a job shared between campaigns appears once per campaign).
+CREATE TABLE IF NOT EXISTS campaign_jobs (
+  campaign_id INTEGER NOT NULL REFERENCES campaigns(id),
+  job_id      TEXT NOT NULL REFERENCES jobs(id),
+  PRIMARY KEY (campaign_id, job_id)
+) WITHOUT ROWID;
+
+-- The compaction trajectory, one row per sampled step.
+CREATE TABLE IF NOT EXISTS timeseries (
+  job_id      TEXT NOT NULL REFERENCES jobs(id),
+  step        INTEGER NOT NULL,               -- integrator step
+  time        REAL NOT NULL,                  -- tau
+  strain      REAL NOT NULL,                  -- per-edge true strain eps (volumetric 3 eps)
+  phi         REAL,                           -- packing fraction, NULL where not measured
+  pressure    REAL NOT NULL,                  -- P = (sum m v v + virial)/(3V), k/d
+  p_over_eeff REAL GENERATED ALWAYS AS (pressure / (3.0 * 1.24 * (1.0 - 2.0 * 0.25) / (2.0 - 2.0 * 0.25 * 0.25))) VIRTUAL,  -- P/E_eff
+  pxx REAL NOT NULL, pyy REAL NOT NULL, pzz REAL NOT NULL,  -- pressure tensor, k/d
+  pxy REAL NOT NULL, pxz REAL NOT NULL, pyz REAL NOT NULL,  -- k/d
+  e_kinetic   REAL NOT NULL,                  -- total kinetic energy, k d^2
+  e_bond      REAL NOT NULL,                  -- total bond energy, k d^2
+  e_contact   REAL NOT NULL,                  -- total contact energy, k d^2
+  contacts    INTEGER NOT NULL,               -- number of touching non-bonded pairs
+  frac_plastic REAL NOT NULL,                 -- fraction of bonds plastically activated
+  max_strain  REAL NOT NULL,                  -- largest |bond strain| (r - r0)/r0 at this step
+  shared_from TEXT REFERENCES jobs(id),       -- issue 7: NULL, or the job this row was copied from
+  PRIMARY KEY (job_id, step)
+) WITHOUT ROWID;
+
+-- Measurements on a copy of the state at a target packing fraction.
+CREATE TABLE IF NOT EXISTS measurements (
+  job_id       TEXT NOT NULL REFERENCES jobs(id),
+  target_phi   REAL NOT NULL,                 -- requested packing fraction
+  step         INTEGER,                       -- step of the compaction at which it was taken
+  strain       REAL,                          -- per-edge true strain there
+  phi          REAL,                          -- measured packing fraction (Monte Carlo)
+  phi_err      REAL,                          -- its standard error
+  phi_points   INTEGER,                       -- Monte Carlo points used
+  pressure     REAL,                          -- k/d
+  p_over_eeff  REAL GENERATED ALWAYS AS (pressure / (3.0 * 1.24 * (1.0 - 2.0 * 0.25) / (2.0 - 2.0 * 0.25 * 0.25))) VIRTUAL,
+  K_P          REAL, K_P_err REAL,            -- bulk modulus of the packing, k/d, and fit error
+  G_P          REAL, G_P_err REAL,            -- shear modulus, k/d, and fit error
+  nu_P         REAL, nu_P_err REAL,           -- Poisson ratio and its error
+  frac_plastic REAL,                          -- fraction of bonds plastically activated
+  mean_strain  REAL,                          -- mean bond strain (r - r0)/r0
+  rms_strain   REAL,                          -- rms bond strain
+  max_strain   REAL,                          -- largest |bond strain|
+  created      TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  PRIMARY KEY (job_id, target_phi)
+) WITHOUT ROWID;
+
+-- Bond-strain histograms at a target: bonds in compression, tension, or the
+-- linear (signed) distribution. Bins [bin_lo, bin_hi) of strain.
+CREATE TABLE IF NOT EXISTS histograms (
+  job_id     TEXT NOT NULL REFERENCES jobs(id),
+  target_phi REAL NOT NULL,
+  kind       TEXT NOT NULL CHECK (kind IN ('compression', 'tension', 'linear')),
+  bin_lo     REAL NOT NULL,                   -- lower bin edge, strain
+  bin_hi     REAL NOT NULL,                   -- upper bin edge, strain
+  count      INTEGER NOT NULL,                -- bonds in the bin
+  PRIMARY KEY (job_id, target_phi, kind, bin_lo)
+) WITHOUT ROWID;
+
+-- Checkpoint files written for a job (the files themselves are the truth;
+-- this is the index the planner uses to find branch points).
+CREATE TABLE IF NOT EXISTS checkpoints (
+  job_id     TEXT NOT NULL REFERENCES jobs(id),
+  step       INTEGER NOT NULL,                -- step of the saved state
+  time       REAL,                            -- tau
+  strain     REAL,                            -- per-edge true strain
+  max_strain REAL,                            -- issue 7: running max of |bond strain| over the history
+  path       TEXT NOT NULL,                   -- file path
+  checksum_ok INTEGER NOT NULL DEFAULT 1 CHECK (checksum_ok IN (0, 1)),  -- 0 once a read found it damaged
+  created    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  PRIMARY KEY (job_id, step)
+) WITHOUT ROWID;
+
+-- What happened, for people: warnings (a damaged checkpoint skipped), errors, progress.
+CREATE TABLE IF NOT EXISTS events (
+  id      INTEGER PRIMARY KEY,
+  time    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  job_id  TEXT,                               -- NULL for campaign-wide events (no foreign key: logs outlive jobs)
+  level   TEXT NOT NULL CHECK (level IN ('debug', 'info', 'warn', 'error')),
+  message TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS events_by_job ON events(job_id);
+
+-- ---------------------------------------------------------------------------
+-- The paper's curves.
+
+-- Fig. 2: pressure against packing fraction, normalised by E_eff, per eps_p and seed.
+CREATE VIEW IF NOT EXISTS pressure_vs_phi AS
+SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step, t.phi,
+       t.pressure,                                 -- k/d
+       t.pressure / c.E_eff AS p_over_eeff         -- dimensionless
+FROM timeseries t JOIN jobs j ON j.id = t.job_id CROSS JOIN paper_constants c
+WHERE j.kind = 'compact' AND t.phi IS NOT NULL;
+
+-- Fig. 4: moduli of the packing against phi; K_P and G_P also normalised by E_eff.
+CREATE VIEW IF NOT EXISTS moduli_vs_phi AS
+SELECT j.campaign_id, m.job_id, j.eps_p, j.seed, m.target_phi, m.phi, m.phi_err,
+       m.K_P, m.K_P_err, m.G_P, m.G_P_err, m.nu_P, m.nu_P_err,
+       m.K_P / c.E_eff AS K_P_over_eeff, m.G_P / c.E_eff AS G_P_over_eeff
+FROM measurements m JOIN jobs j ON j.id = m.job_id CROSS JOIN paper_constants c;
+
+-- Fig. 3: fraction of plastically activated bonds against phi.
+CREATE VIEW IF NOT EXISTS frac_plastic_vs_phi AS
+SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step, t.phi, t.frac_plastic
+FROM timeseries t JOIN jobs j ON j.id = t.job_id
+WHERE j.kind = 'compact' AND t.phi IS NOT NULL;
+
+-- Appendix: bulk solid, P/K against the true volumetric strain 3 eps.
+CREATE VIEW IF NOT EXISTS bulk_pressure_vs_strain AS
+SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step,
+       3.0 * t.strain AS volumetric_strain,        -- true volumetric strain
+       t.pressure / c.K AS p_over_k                 -- dimensionless
+FROM timeseries t JOIN jobs j ON j.id = t.job_id CROSS JOIN paper_constants c
+WHERE j.kind = 'compact';
