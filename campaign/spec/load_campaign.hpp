@@ -1,0 +1,26 @@
+#pragma once
+// Reading a campaign file: YAML syntax, then the JSON Schema
+// (schemas/campaign.schema.json, loaded at run time), then the checks a
+// schema cannot express, then conversion into a CampaignSpec with every
+// default filled in.
+#include <string>
+#include <vector>
+
+#include "campaign/spec/campaign_spec.hpp"
+#include "campaign/spec/spec_error.hpp"
+
+namespace gp::campaign {
+
+// Throws CampaignError (all errors, sorted by position) if the file is not a
+// valid campaign; never anything else for bad input.
+CampaignSpec load_campaign(const std::string& path);
+
+// The errors of a campaign file; empty when it is valid.
+std::vector<SpecError> validate_campaign(const std::string& path);
+
+// Where the schema is read from: $GRAINPRESS_SCHEMA if set, else
+// GP_SOURCE_DIR/schemas/campaign.schema.json, else ../../schemas next to the
+// running executable. Throws std::runtime_error if none exists.
+std::string schema_path();
+
+}  // namespace gp::campaign
