@@ -255,6 +255,8 @@ void Reader::read_header() {
     } else if (key->values == 1) {
       const std::int64_t n = integer(l, 0, "count of " + name);
       if (n < 0) fail(l.number, "expected a non-negative count of " + name + ", got " + l.words[0]);
+      if (name.ends_with("types") && n > INT32_MAX)
+        fail(l.number, "expected fewer than 2^31 " + name + ", got " + l.words[0]);
       counts_[name] = n;
     }
   }

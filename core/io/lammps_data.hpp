@@ -14,10 +14,19 @@ struct DataFileError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Reads particles (ids, types, molecule ids as grain ids, positions, image
-// flags, velocities if present), the box (orthogonal or triclinic) and the
-// bonds; each bond's r0 is its length at load (minimum image), e_p = 0.
-// Particles keep the file's order; the model and effects are left default.
+// Reads particles (ids, types, molecule ids as grain ids, positions as in the
+// file, image flags, velocities if present), the box (orthogonal or
+// triclinic, |tilt| <= half an edge) and the bonds; each bond's r0 is its
+// length at load (minimum image), e_p = 0. Particles keep the file's order.
+// Atom styles: named by the comment after "Atoms" (bond, molecular,
+// bpm/sphere, full, atomic) or inferred from the column count (6/9: bond,
+// 7/10: full, 8/11: bpm/sphere). Every particle must have the same mass; it
+// becomes model.mass (Masses, or density pi/6 diameter^3 for bpm/sphere,
+// whose one diameter becomes model.d and the contact cutoff; without either,
+// m = 1). Sections with no use here (Angles, Pair Coeffs, ...) are skipped
+// with their declared counts. The rest of the model and the effects are left
+// default. Throws DataFileError "FILE:LINE: expected ..., got ..." for any
+// malformed input.
 System read_lammps_data(const std::string& path);
 
 // Writes atom_style bond (id molecule type x y z ix iy iz), Velocities and
