@@ -158,11 +158,11 @@ SolidIndex::SolidIndex(const System& s, double bin_width) : box_(s.box) {
   const std::size_t n = s.size();
 
   // Bins of at least bin_width d in every perpendicular width; the count is
-  // capped (a huge, nearly empty box) at max(2^22, 16 n) by widening them.
+  // capped (a huge, nearly empty box, or a tiny d) at max(2^20, 16 n) by widening them.
   const auto w = box_.perpendicular_widths();
   double nbd[3];
   for (int k = 0; k < 3; ++k) nbd[k] = std::max(1.0, std::floor(w[k] / (bin_width * d)));
-  const double cap = std::max(double(1u << 22), 16.0 * double(n));
+  const double cap = std::max(double(1u << 20), 16.0 * double(n));
   const double total = nbd[0] * nbd[1] * nbd[2];
   if (total > cap) {
     const double scale = std::cbrt(cap / total);
@@ -171,7 +171,8 @@ SolidIndex::SolidIndex(const System& s, double bin_width) : box_(s.box) {
   Grid g{box_, {long(nbd[0]), long(nbd[1]), long(nbd[2])}};
   for (int k = 0; k < 3; ++k) nb_[k] = std::size_t(g.nb[k]);
   const std::size_t nbins = nb_[0] * nb_[1] * nb_[2];
-  full_.assign(nbins, 0);
+  std::vector<std::uint8_t> full(nbins, 0);
+  std::vector<std::uint32_t> hull_begin, sphere_begin;
 
   // 1. Grains (id > 0) in increasing id, members in particle order.
   std::map<std::int32_t, std::vector<std::size_t>> grains;
@@ -187,22 +188,26 @@ SolidIndex::SolidIndex(const System& s, double bin_width) : box_(s.box) {
   std::vector<std::uint32_t> count(nbins + 1, 0);
   for (const HullCells& c : cells) {
     (c.flat ? flat_ : hulls_) += 1;
-    for (std::size_t b : c.full) full_[b] = 1;
+    for (std::size_t b : c.full) full[b] = 1;
   }
   for (const HullCells& c : cells)
     for (const auto& leaf : c.leaves)
-      if (!full_[leaf.bin]) ++count[leaf.bin];
-  hull_begin_.assign(nbins + 1, 0);
-  for (std::size_t b = 0; b < nbins; ++b) hull_begin_[b + 1] = hull_begin_[b] + count[b];
+      if (!full[leaf.bin]) ++count[leaf.bin];
+  hull_begin.assign(nbins + 1, 0);
+  for (std::size_t b = 0; b < nbins; ++b) {
+    if (std::size_t(hull_begin[b]) + count[b] >= std::size_t(full_flag))
+      throw std::length_error("packing fraction: too many hull entries");
+    hull_begin[b + 1] = hull_begin[b] + count[b];
+  }
   {
     // Entries of a bin are contiguous: place them by a cursor per bin, then
     // lay out their planes in entry order.
-    const std::size_t ne = hull_begin_[nbins];
+    const std::size_t ne = hull_begin[nbins];
     std::vector<std::pair<const HullCells*, const HullCells::Leaf*>> slot(ne);
-    std::vector<std::uint32_t> cursor(hull_begin_.begin(), hull_begin_.end() - 1);
+    std::vector<std::uint32_t> cursor(hull_begin.begin(), hull_begin.end() - 1);
     for (const HullCells& c : cells)
       for (const auto& leaf : c.leaves)
-        if (!full_[leaf.bin]) slot[cursor[leaf.bin]++] = {&c, &leaf};
+        if (!full[leaf.bin]) slot[cursor[leaf.bin]++] = {&c, &leaf};
     entry_.resize(ne + 1);
     std::size_t np = 0;
     for (const auto& [c, leaf] : slot) np += leaf->planes.size();
@@ -236,23 +241,26 @@ SolidIndex::SolidIndex(const System& s, double bin_width) : box_(s.box) {
         for (long a = lo[0]; a <= hi[0]; ++a) {
           Vec3 shift;
           const std::size_t bin = g.wrapped(a, b, c, &shift);
-          if (!full_[bin]) fn(bin, s.particles.x[i] - shift);
+          if (!full[bin]) fn(bin, s.particles.x[i] - shift);
         }
   };
   std::fill(count.begin(), count.end(), 0);
   for (std::size_t i = 0; i < n; ++i) for_each_bin(i, [&](std::size_t bin, const Vec3&) { ++count[bin]; });
-  sphere_begin_.assign(nbins + 1, 0);
+  sphere_begin.assign(nbins + 1, 0);
   for (std::size_t b = 0; b < nbins; ++b) {
-    if (std::size_t(sphere_begin_[b]) + count[b] >= (std::size_t(1) << 32))
+    if (std::size_t(sphere_begin[b]) + count[b] >= (std::size_t(1) << 32))
       throw std::length_error("packing fraction: too many sphere entries");
-    sphere_begin_[b + 1] = sphere_begin_[b] + count[b];
+    sphere_begin[b + 1] = sphere_begin[b] + count[b];
   }
-  centre_.resize(sphere_begin_[nbins]);
-  std::vector<std::uint32_t> cursor(sphere_begin_.begin(), sphere_begin_.end() - 1);
+  centre_.resize(sphere_begin[nbins]);
+  std::vector<std::uint32_t> cursor(sphere_begin.begin(), sphere_begin.end() - 1);
   for (std::size_t i = 0; i < n; ++i)
     for_each_bin(i, [&](std::size_t bin, const Vec3& c) { centre_[cursor[bin]++] = c; });
-}
 
-std::size_t SolidIndex::full_bins() const { return std::size_t(std::count(full_.begin(), full_.end(), 1)); }
+  bin_.resize(nbins + 1);
+  for (std::size_t b = 0; b <= nbins; ++b)
+    bin_[b] = {sphere_begin[b], hull_begin[b] | (b < nbins && full[b] ? full_flag : 0u)};
+  full_bins_ = std::size_t(std::count(full.begin(), full.end(), 1));
+}
 
 }  // namespace gp

@@ -37,19 +37,20 @@ class SolidIndex {
   // Is the point with fractional coordinates f (each in [0, 1)) solid?
   bool solid_fractional(const Vec3& f) const {
     const std::size_t b = bin_of(f);
-    if (full_[b]) return true;
+    const Bin here = bin_[b], next = bin_[b + 1];  // one cache line (mostly)
+    if (here.hull & full_flag) return true;
     const Vec3 p = box_.to_cartesian(f);
-    for (std::uint32_t e = hull_begin_[b]; e < hull_begin_[b + 1]; ++e)
+    for (std::uint32_t e = here.hull, e1 = next.hull & ~full_flag; e < e1; ++e)
       if (inside_planes(p, entry_[e], entry_[e + 1])) return true;
-    for (std::uint32_t k = sphere_begin_[b]; k < sphere_begin_[b + 1]; ++k)
+    for (std::uint32_t k = here.sphere; k < next.sphere; ++k)
       if (norm2(p - centre_[k]) < r2_) return true;
     return false;
   }
 
   std::size_t hulls() const { return hulls_; }            // grains with a hull of non-zero volume
   std::size_t flat_grains() const { return flat_; }       // grains whose particles span no volume
-  std::size_t bins() const { return full_.size(); }
-  std::size_t full_bins() const;
+  std::size_t bins() const { return bin_.size() - 1; }
+  std::size_t full_bins() const { return full_bins_; }
   std::size_t sphere_entries() const { return centre_.size(); }
   std::size_t hull_entries() const { return entry_.empty() ? 0 : entry_.size() - 1; }
 
@@ -75,13 +76,16 @@ class SolidIndex {
   Box box_;
   std::size_t nb_[3] = {1, 1, 1};
   double r2_ = 0.25;                         // sphere radius squared, d^2
-  std::vector<std::uint8_t> full_;           // per bin: entirely inside some hull
-  std::vector<std::uint32_t> hull_begin_;    // per bin: range of hull entries [hull_begin_[b], hull_begin_[b+1])
+  // Per bin (plus a sentinel): first sphere centre and first hull entry; the
+  // ranges end where the next bin's begin. Bit 31 of `hull` marks a bin
+  // entirely inside some hull. Packed together so a point touches one line.
+  static constexpr std::uint32_t full_flag = 0x80000000u;
+  struct Bin { std::uint32_t sphere = 0, hull = 0; };
+  std::vector<Bin> bin_;
   std::vector<std::uint32_t> entry_;         // entry e holds planes [entry_[e], entry_[e+1]) (one past the end: sentinel)
   std::vector<Plane> plane_;                 // facet planes, offsets already shifted to the primary cell
-  std::vector<std::uint32_t> sphere_begin_;  // per bin: range of sphere centres
   std::vector<Vec3> centre_;                 // sphere image centres, cartesian, d
-  std::size_t hulls_ = 0, flat_ = 0;
+  std::size_t hulls_ = 0, flat_ = 0, full_bins_ = 0;
 };
 
 }  // namespace gp

@@ -10,7 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <random>
+#include <ctime>
 
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/solid_index.hpp"
@@ -48,6 +48,10 @@ gp::System grain_scene() {
   return s;
 }
 
+// Process CPU time (all threads): on a shared, loaded machine the wall time
+// includes waiting for a core; cpu_s / points is the work per point.
+double cpu_seconds() { return double(std::clock()) / CLOCKS_PER_SEC; }
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -61,8 +65,8 @@ void run(const char* name, const gp::System& s) {
                 name, s.size(), idx.hulls(), s.box.lx, idx.bins(), idx.full_bins(), idx.sphere_entries(),
                 idx.hull_entries(), seconds_since(t0), omp_get_max_threads());
   }
-  std::printf("%-8s %-7s %9s %8s %10s %10s %12s\n", "sampler", "threads", "points", "total_s", "ns/point", "phi",
-              "phi_err");
+  std::printf("%-8s %-7s %9s %8s %10s %8s %12s %10s %12s\n", "sampler", "threads", "points", "total_s", "ns/point",
+              "cpu_s", "cpu_ns/point", "phi", "phi_err");
   for (auto sm : {gp::PhiOptions::Sampler::random, gp::PhiOptions::Sampler::sobol})
     for (std::size_t n : {std::size_t(1'000'000), std::size_t(10'000'000)})
       for (int threads : {1, 2}) {
@@ -71,10 +75,12 @@ void run(const char* name, const gp::System& s) {
         o.points = n;
         o.sampler = sm;
         const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = cpu_seconds();
         const gp::PhiResult r = gp::measure_phi(s, o);
-        const double t = seconds_since(t0);
-        std::printf("%-8s %-7d %9zu %8.3f %10.1f %10.6f %12.3e\n", sm == gp::PhiOptions::Sampler::random ? "random" : "sobol",
-                    threads, n, t, 1e9 * t / double(n), r.phi, r.phi_err);
+        const double t = seconds_since(t0), c = cpu_seconds() - c0;
+        std::printf("%-8s %-7d %9zu %8.3f %10.1f %8.3f %12.1f %10.6f %12.3e\n",
+                    sm == gp::PhiOptions::Sampler::random ? "random" : "sobol", threads, n, t, 1e9 * t / double(n), c,
+                    1e9 * c / double(n), r.phi, r.phi_err);
       }
 }
 
