@@ -35,15 +35,10 @@ Path P(std::initializer_list<const char*> keys) {
   return p;
 }
 
+// Numbers in messages: six digits are enough to recognise a value.
 std::string fmt_num(double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  // Shortest text that reads back the same, for messages.
-  for (int prec = 1; prec <= 17; ++prec) {
-    char t[64];
-    std::snprintf(t, sizeof t, "%.*g", prec, x);
-    if (std::strtod(t, nullptr) == x) return t;
-  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
   return buf;
 }
 

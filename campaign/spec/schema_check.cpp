@@ -287,12 +287,77 @@ bool starts_with(const std::string& s, const char* prefix) { return s.rfind(pref
 
 }  // namespace
 
+namespace {
+
+// Container types a subschema accepts ("array", "object"), anyOf included.
+std::set<std::string> container_types(const YAML::Node& s) {
+  std::set<std::string> t;
+  if (!s.IsMap()) return t;
+  if (s["anyOf"])
+    for (const auto& b : s["anyOf"])
+      for (const std::string& x : types_of(b)) t.insert(x);
+  for (const std::string& x : types_of(s)) t.insert(x);
+  return t;
+}
+
+}  // namespace
+
+// valijson, in its weak-type mode, takes an empty list for a possible empty
+// mapping and the other way round, and its yaml-cpp adapter then throws when
+// asked for the members. So empty containers are judged here, before it runs:
+// the wrong kind, or empty where at least one entry is needed, is an error.
+void CampaignSchema::check_empty(const YAML::Node& doc, const YAML::Node& n, const Path& p, const std::string& file,
+                                 std::vector<SpecError>& out) const {
+  if (n.IsSequence() || n.IsMap()) {
+    if (n.size() == 0) {
+      bool branch = false;
+      const YAML::Node sub = at(p, &doc, &branch);
+      if (!sub.IsDefined()) return;  // not in the schema: valijson reports the unknown key above it
+      const YAML::Node holder = branch ? at(p) : sub;  // the anyOf itself, to name every form
+      const std::set<std::string> types = container_types(holder);
+      const bool seq = n.IsSequence();
+      const Location where = lookup(doc, p).where;
+      const bool wrong_kind = !types.count(seq ? "array" : "object");
+      const bool needs_entries = seq ? (sub["minItems"] && sub["minItems"].Scalar() != "0")
+                                     : (sub["minProperties"] && sub["minProperties"].Scalar() != "0") ||
+                                           (sub["required"] && sub["required"].size() > 0);
+      if (wrong_kind || needs_entries || (holder.IsMap() && holder["anyOf"])) {
+        const auto names = property_names(sub);
+        std::string msg;
+        if (!seq && !wrong_kind && sub["minProperties"] && !names.empty() && !sub["required"])
+          msg = "expected at least one of " + join(names) + ", got none";
+        else
+          msg = "expected " + expected(holder) + ", got " + describe_value(n);
+        out.push_back(SpecError{file, where.line, where.column, to_string(p), msg});
+      }
+      return;
+    }
+    if (n.IsSequence()) {
+      for (std::size_t i = 0; i < n.size(); ++i) check_empty(doc, n[i], child(p, static_cast<long>(i)), file, out);
+    } else {
+      for (auto it = n.begin(); it != n.end(); ++it)
+        if (it->first.IsScalar()) check_empty(doc, it->second, child(p, it->first.Scalar()), file, out);
+    }
+  }
+}
+
 std::vector<SpecError> CampaignSchema::validate(const YAML::Node& doc, const std::string& file) const {
+  std::vector<SpecError> out;
+  check_empty(doc, doc, Path{}, file, out);
+  if (!out.empty()) return out;
   valijson::Validator validator(valijson::Validator::kWeakTypes);
   valijson::ValidationResults results;
   valijson::adapters::YamlCppAdapter target(doc);
-  std::vector<SpecError> out;
-  if (validator.validate(compiled_->schema, target, &results)) return out;
+  bool valid = false;
+  try {
+    valid = validator.validate(compiled_->schema, target, &results);
+  } catch (const std::exception& e) {
+    // A corner of valijson's adapter not foreseen above: still an error
+    // message, never a crash.
+    out.push_back(SpecError{file, 1, 1, "(top level)", std::string("cannot check this document: ") + e.what()});
+    return out;
+  }
+  if (valid) return out;
 
   auto add = [&](const Location& at, const Path& p, const std::string& msg) {
     out.push_back(SpecError{file, at.line, at.column, to_string(p), msg});

@@ -40,6 +40,8 @@ class CampaignSchema {
 
  private:
   YAML::Node resolve(YAML::Node s) const;  // follows $ref
+  void check_empty(const YAML::Node& doc, const YAML::Node& n, const Path& p, const std::string& file,
+                   std::vector<SpecError>& out) const;
   std::string path_;
   YAML::Node root_;
   struct Compiled;

@@ -1,0 +1,3 @@
+# expect: 1:1 (top level)
+# nothing but comments
+# nothing here

@@ -1,0 +1,14 @@
+# expect: 3:7 name
+# a name that cannot name a directory
+name: 'my study'
+scene:
+  grains:
+    count: 8
+    radius: 3
+sweep:
+  eps_p: [1.0, 0.1]
+protocol:
+  schedule:
+    - {rate: 1.0e-4}
+  stop:
+    phi: 0.9

@@ -1,0 +1,14 @@
+# expect: 12:14 protocol.schedule[0].rate
+# a rate that expands instead of compacting
+name: bad
+scene:
+  grains:
+    count: 8
+    radius: 3
+sweep:
+  eps_p: [1.0, 0.1]
+protocol:
+  schedule:
+    - {rate: -1.0e-4}
+  stop:
+    phi: 0.9

@@ -1,0 +1,13 @@
+# expect: 13:9 protocol.stop
+# no stop condition at all
+name: bad
+scene:
+  grains:
+    count: 8
+    radius: 3
+sweep:
+  eps_p: [1.0, 0.1]
+protocol:
+  schedule:
+    - {rate: 1.0e-4}
+  stop: {}

@@ -1,0 +1,14 @@
+# expect: syntax 9 (top level)
+# YAML syntax: a flow list never closed
+name: bad
+scene:
+  grains:
+    count: 8
+    radius: 3
+sweep:
+  eps_p: [1.0, 0.1
+protocol:
+  schedule:
+    - {rate: 1.0e-4}
+  stop:
+    phi: 0.9
