@@ -203,9 +203,12 @@ TEST_CASE("Junk input of every kind is an error, never a crash", "[spec]") {
     std::vector<SpecError> errors;
     REQUIRE_NOTHROW(errors = validate_campaign(p.string()));
     for (const auto& e : errors) {
+      UNSCOPED_INFO(e.str());
       CHECK(e.line >= 1);
       CHECK(e.column >= 1);
       CHECK(!e.message.empty());
+      // valijson never met a node it could not read (the last-resort message).
+      CHECK(e.message.find("cannot check this document") == std::string::npos);
     }
     if (name.rfind("damaged", 0) != 0) CHECK(!errors.empty());  // damage may leave a valid file
   }

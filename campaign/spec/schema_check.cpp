@@ -304,10 +304,20 @@ std::set<std::string> container_types(const YAML::Node& s) {
 
 // valijson, in its weak-type mode, takes an empty list for a possible empty
 // mapping and the other way round, and its yaml-cpp adapter then throws when
-// asked for the members. So empty containers are judged here, before it runs:
-// the wrong kind, or empty where at least one entry is needed, is an error.
+// asked for the members (or for a null's text). So empty containers and nulls
+// are judged here, before it runs: the wrong kind, empty where at least one
+// entry is needed, or nothing at all, is an error.
 void CampaignSchema::check_empty(const YAML::Node& doc, const YAML::Node& n, const Path& p, const std::string& file,
                                  std::vector<SpecError>& out) const {
+  if (n.IsNull() && !p.empty()) {
+    // `key:` with nothing after it. No field of a campaign takes null, and
+    // valijson's adapter throws when it reads a null as a string.
+    const YAML::Node sub = at(p);
+    if (!sub.IsDefined()) return;
+    const Location where = lookup(doc, p).where;
+    out.push_back(SpecError{file, where.line, where.column, to_string(p), "expected " + expected(sub) + ", got nothing"});
+    return;
+  }
   if (n.IsSequence() || n.IsMap()) {
     if (n.size() == 0) {
       bool branch = false;
