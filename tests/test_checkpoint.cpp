@@ -25,8 +25,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Every scratch file of this run lives under one directory, removed at exit.
+struct ScratchRoot {
+  fs::path path = fs::temp_directory_path() / ("gp_test_checkpoint_" + std::to_string(::getpid()));
+  ~ScratchRoot() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+} scratch_root;
+
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gp_test_checkpoint_" + std::to_string(::getpid())) / name;
+  const fs::path p = scratch_root.path / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -382,4 +391,20 @@ TEST_CASE("latest_good falls back to the previous checkpoint when the newest is 
     CHECK(left[1].step == steps[1]);
     CHECK(!fs::exists(dir / "job0abc.000000000001.h5.tmp"));
   }
+}
+
+TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
+  // Sizes of the structs as campaign/checkpoint/checkpoint.cpp knows them. A
+  // failure here means a field was added: write and read it there, list it in
+  // schemas/checkpoint.md, then update the size (or add it to the exceptions).
+  CHECK(sizeof(Model) == 120);
+  CHECK(sizeof(Box) == 72);
+  CHECK(sizeof(Deformation) == 192);
+  CHECK(sizeof(Particles) == 184);
+  CHECK(sizeof(Bonds) == 120);
+  // Exception: ContactList::build_seconds (8 bytes), a wall-time statistic for
+  // the benchmarks that a restart does not need, may or may not be there.
+  const std::size_t build_seconds = sizeof(ContactList) == 176 ? 8 : 0;
+  CHECK(sizeof(ContactList) == 168 + build_seconds);
+  CHECK(sizeof(System) == 744 + build_seconds);
 }

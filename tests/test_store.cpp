@@ -18,8 +18,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Every scratch file of this run lives under one directory, removed at exit.
+struct ScratchRoot {
+  fs::path path = fs::temp_directory_path() / ("gp_test_store_" + std::to_string(::getpid()));
+  ~ScratchRoot() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+} scratch_root;
+
 std::string fresh_db(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("gp_test_store_" + std::to_string(::getpid()));
+  const fs::path dir = scratch_root.path;
   fs::create_directories(dir);
   const fs::path p = dir / (name + ".sqlite");
   for (const char* ext : {"", "-wal", "-shm"}) fs::remove(fs::path(p.string() + ext));

@@ -13,16 +13,11 @@
 
 namespace gp::checkpoint {
 
-// A field added to one of these structs must be added to the checkpoint (and
-// schemas/checkpoint.md) too, or a restart silently loses it: these sizes
-// make that a compile error. Update them with the writer and reader.
-static_assert(sizeof(Model) == 120, "gp::Model changed: update write/read of /grainpress/model and schemas/checkpoint.md");
-static_assert(sizeof(Box) == 72, "gp::Box changed: update the checkpoint's box");
-static_assert(sizeof(Deformation) == 192, "gp::Deformation changed: update /grainpress/deformation");
-static_assert(sizeof(ContactList) == 168, "gp::ContactList changed: update /grainpress/contacts");
-static_assert(sizeof(Particles) == 184, "gp::Particles changed: update /particles/all");
-static_assert(sizeof(Bonds) == 120, "gp::Bonds changed: update /grainpress/bonds");
-static_assert(sizeof(System) == 744, "gp::System changed: update the checkpoint");
+// A field added to Model, Box, Deformation, ContactList, Particles, Bonds or
+// System must be added here too, or a resumed run silently loses it: the test
+// "The checkpoint covers every field of the state" (tests/test_checkpoint.cpp)
+// checks their sizes and fails until the field is written, read and listed
+// in schemas/checkpoint.md (or declared as not needed for a restart).
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(std::array<int, 3>) == 3 * sizeof(int));
 
 namespace {
