@@ -6,11 +6,16 @@
 #include <catch2/catch.hpp>
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <string>
 
+#include "core/integrate/deformation.hpp"
 #include "core/integrate/velocity_verlet.hpp"
+#include "core/io/lammps_data.hpp"
 #include "core/measure/bond_strain.hpp"
 #include "core/state/system.hpp"
 
@@ -215,4 +220,45 @@ TEST_CASE("Bad histogram ranges are refused with a message", "[strain]") {
   o = {};
   o.linear_min = 0.1; o.linear_max = -0.1;
   CHECK_THROWS_WITH(bond_strain_stats(s, o), Catch::Contains("min < max"));
+}
+
+namespace {
+// Runs a shell command, returns its stdout and sets the exit status.
+std::string run(const std::string& cmd, int& status) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+  status = p ? pclose(p) : -1;
+  return out;
+}
+}  // namespace
+
+TEST_CASE("grainpress measure strains reports the strains against the built lengths of a reference file", "[strain]") {
+  // a perfect FCC lattice compressed uniformly by 1% per edge: every bond has
+  // e = -0.01 (to round-off), against the lattice as built
+  System s = jiggled_fcc(3, 1.0, 0.0, 1.2, 1);
+  // per-process names: several builds may run the tests at once
+  const std::string tag = std::to_string(::getpid());
+  const std::string ref = "/tmp/gp_strains_ref_" + tag + ".data", cur = "/tmp/gp_strains_cur_" + tag + ".data";
+  write_lammps_data(s, ref);
+  const double e[6] = {-0.01, -0.01, -0.01, 0, 0, 0};
+  apply_strain(s, e);
+  write_lammps_data(s, cur);
+  int status = 0;
+  const std::string out =
+      run(std::string(GP_BINARY) + " measure strains --json --data " + cur + " --reference " + ref, status);
+  REQUIRE(status == 0);
+  CHECK(out.find("\"bonds\": 648,") != std::string::npos);  // 6 per particle, 108 particles
+  CHECK(out.find("\"compression_bonds\": 648,") != std::string::npos);
+  const auto at = out.find("\"max\": ");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::stod(out.substr(at + 7)) == Approx(0.01).epsilon(1e-12));  // round-off of 17-digit files
+  // a missing reference: non-zero exit, the message names the file
+  const std::string err = run(std::string(GP_BINARY) + " measure strains --data " + cur +
+                                  " --reference /tmp/gp_no_such_file.data 2>&1", status);
+  CHECK(status != 0);
+  CHECK(err.find("gp_no_such_file.data") != std::string::npos);
+  std::remove(ref.c_str());
+  std::remove(cur.c_str());
 }
