@@ -8,6 +8,7 @@
 #include "core/effects/wall_spherical.hpp"
 #include "core/forces/bond_loop.hpp"
 #include "core/forces/contact_loop.hpp"
+#include "core/state/parallel.hpp"
 #include "core/state/system.hpp"
 
 namespace gp {
@@ -81,7 +82,7 @@ ForceTally compute_forces(System& s, bool tally) {
   std::vector<ForceTally> blocks(tally ? nblocks : 0);
   ForceTally scratch;
   const bool has_bond_rows = bond_kernel != nullptr;
-#pragma omp parallel for schedule(static) firstprivate(scratch)
+#pragma omp parallel for schedule(static) firstprivate(scratch) if (n >= parallel_min_particles)
   for (std::size_t b = 0; b < nblocks; ++b) {
     const std::size_t i0 = b * force_block_size;
     const std::size_t i1 = std::min(n, i0 + force_block_size);

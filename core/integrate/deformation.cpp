@@ -1,3 +1,4 @@
+#include "core/state/parallel.hpp"
 #include "core/integrate/deformation.hpp"
 
 #include <cmath>
@@ -91,12 +92,12 @@ void remap_affine(System& s, const Box& from, const Box& to) {
     // x -> c' + (L'/L)(x - c): the same map, fewer operations
     const Vec3 c0 = from.centre(), c1 = to.centre();
     const double fx = to.lx / from.lx, fy = to.ly / from.ly, fz = to.lz / from.lz;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i)
       x[i] = {c1.x + fx * (x[i].x - c0.x), c1.y + fy * (x[i].y - c0.y), c1.z + fz * (x[i].z - c0.z)};
     return;
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i) x[i] = to.to_cartesian(from.to_fractional(x[i]));
 }
 

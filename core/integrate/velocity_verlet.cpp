@@ -1,3 +1,4 @@
+#include "core/state/parallel.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 
 #include "core/forces/forces.hpp"
@@ -34,13 +35,13 @@ ForceTally Integrator::step(System& s, bool tally) {
   const double half = 0.5 * dt / s.model.mass;
   // half kick and drift
   if (s.nonaffine.empty()) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += half * p.f[i];
       p.x[i] += dt * p.v[i];
     }
   } else {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += half * p.f[i];
       const Vec3 dx = dt * p.v[i];
@@ -51,7 +52,7 @@ ForceTally Integrator::step(System& s, bool tally) {
   ensure_contacts(s);
   const ForceTally t = compute_forces(s, tally);
   // second half kick
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i) p.v[i] += half * p.f[i];
   ++s.step;
   s.time = s.time_origin + double(s.step - s.step_origin) * dt;

@@ -1,3 +1,4 @@
+#include "core/state/parallel.hpp"
 #include "core/measure/excess_strain.hpp"
 
 #include <algorithm>
@@ -12,7 +13,7 @@ std::vector<double> per_particle_excess_strain(const System& s) {
   const Bonds& b = s.bonds;
   std::vector<double> out(n, 0.0);
   if (b.empty()) return out;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t k0 = b.row_begin(i), k1 = b.row_end(i);
     if (k0 == k1) continue;

@@ -1,3 +1,4 @@
+#include "core/state/parallel.hpp"
 #include "core/measure/thermo.hpp"
 
 #include <algorithm>
@@ -13,7 +14,7 @@ Sym6 kinetic_tensor(const System& s) {
   const std::size_t n = s.size();
   const std::size_t nb = (n + force_block_size - 1) / force_block_size;
   std::vector<Sym6> blocks(nb);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
   for (std::size_t b = 0; b < nb; ++b)
     for (std::size_t i = b * force_block_size; i < std::min(n, (b + 1) * force_block_size); ++i)
       blocks[b].add_outer(s.particles.v[i], s.particles.v[i], s.model.mass);
@@ -31,7 +32,7 @@ double max_bond_strain(const System& s) {
   const std::size_t n = s.size();
   const Box& box = s.box;
   double mx = 0.0;
-#pragma omp parallel for reduction(max : mx) schedule(static)
+#pragma omp parallel for reduction(max : mx) schedule(static) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = b.row_begin(i); k < b.row_end(i); ++k) {
       const double r = norm(box.minimum_image(s.particles.x[b.partner[k]] - s.particles.x[i]));

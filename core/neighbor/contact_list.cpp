@@ -1,6 +1,8 @@
+#include "core/state/parallel.hpp"
 #include "core/neighbor/contact_list.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -40,6 +42,7 @@ struct Binned {
 }  // namespace
 
 void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool wrap) {
+  const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = p.size();
   if (wrap)
     for (std::size_t i = 0; i < n; ++i) box.wrap(p.x[i], p.image[i]);
@@ -71,7 +74,7 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
   const std::size_t nblocks = (n + block - 1) / block;
   std::vector<std::vector<ContactEntry>> rows(nblocks);
   std::vector<std::uint32_t> count(n, 0);
-#pragma omp parallel for schedule(dynamic)
+#pragma omp parallel for schedule(dynamic) if (n >= parallel_min_particles)
   for (std::size_t b = 0; b < nblocks; ++b) {
     std::vector<ContactEntry>& out = rows[b];
     std::vector<ContactEntry> row;
@@ -115,6 +118,7 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
     std::copy(rows[b].begin(), rows[b].end(), entries.begin() + offset[std::min(n, b * block)]);
   box_ref = box;
   ++builds;
+  build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
@@ -122,7 +126,7 @@ bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
   // Largest displacement since the build, in the current box.
   double max2 = 0.0;
   const std::size_t n = p.size();
-#pragma omp parallel for reduction(max : max2) schedule(static)
+#pragma omp parallel for reduction(max : max2) schedule(static) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 ds = box.to_fractional(p.x[i]) - s_ref[i];
     max2 = std::max(max2, norm2(box.h_times(ds)));

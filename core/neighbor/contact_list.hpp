@@ -39,6 +39,7 @@ class ContactList {
   std::vector<std::uint32_t> offset;
   std::vector<ContactEntry> entries;
   std::uint64_t builds = 0;
+  double build_seconds = 0.0;  // wall time spent building, for the benchmarks
 
   bool valid() const { return !offset.empty(); }
   // Wraps positions into the box and builds the rows from scratch.

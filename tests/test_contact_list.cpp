@@ -1,0 +1,113 @@
+// The contact list equals a brute-force search on random periodic
+// configurations, orthogonal and tilted, flat and strongly compressed, and
+// no pair comes within d unlisted before the list says it must be rebuilt.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <set>
+#include <tuple>
+
+#include "core/integrate/velocity_verlet.hpp"
+#include "core/neighbor/contact_list.hpp"
+#include "scenes.hpp"
+
+using namespace gp;
+using namespace gp::test;
+
+namespace {
+
+using Key = std::tuple<std::uint32_t, std::uint32_t, int, int, int>;
+
+// Every (i, j, image) with |x_j + h image - x_i| < reach, all images that
+// can reach, excluding bonded pairs and a particle with itself unshifted.
+std::set<Key> brute_force(const System& s, double reach) {
+  std::set<Key> out;
+  const auto w = s.box.perpendicular_widths();
+  int R[3];
+  for (int k = 0; k < 3; ++k) R[k] = int(std::ceil(reach / w[k])) + 1;
+  for (std::uint32_t i = 0; i < s.size(); ++i)
+    for (std::uint32_t j = 0; j < s.size(); ++j) {
+      if (!s.bonds.empty() && s.bonds.bonded(i, j)) continue;
+      for (int ix = -R[0]; ix <= R[0]; ++ix)
+        for (int iy = -R[1]; iy <= R[1]; ++iy)
+          for (int iz = -R[2]; iz <= R[2]; ++iz) {
+            if (i == j && ix == 0 && iy == 0 && iz == 0) continue;
+            const Vec3 d = s.particles.x[j] + s.box.h_times({double(ix), double(iy), double(iz)}) - s.particles.x[i];
+            if (norm2(d) < reach * reach) out.insert({i, j, ix, iy, iz});
+          }
+    }
+  return out;
+}
+
+std::set<Key> listed(const ContactList& c) {
+  std::set<Key> out;
+  for (std::uint32_t i = 0; i + 1 < c.offset.size(); ++i)
+    for (std::uint32_t k = c.offset[i]; k < c.offset[i + 1]; ++k) {
+      const ContactEntry& e = c.entries[k];
+      out.insert({i, e.j, e.ix, e.iy, e.iz});
+    }
+  return out;
+}
+
+void check_against_brute_force(System& s) {
+  s.contacts.build(s.particles, &s.bonds, s.box);
+  const std::set<Key> expect = brute_force(s, s.contacts.cutoff + s.contacts.skin);
+  const std::set<Key> got = listed(s.contacts);
+  REQUIRE(got.size() == s.contacts.entries.size());  // no duplicates
+  REQUIRE(got == expect);
+}
+
+Box tilted(double side) {
+  Box b = Box::cube(side);
+  b.xy = 0.45 * side; b.xz = -0.3 * side; b.yz = 0.2 * side;
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("The contact list equals brute force in an orthogonal box", "[neighbor]") {
+  System s = random_gas(400, Box::cube(7.0), 71);
+  bond_all_within(s, 0.8);  // some pairs bonded: they must be excluded
+  check_against_brute_force(s);
+}
+
+TEST_CASE("The contact list equals brute force in a tilted box", "[neighbor]") {
+  System s = random_gas(400, tilted(7.0), 72);
+  bond_all_within(s, 0.8);
+  check_against_brute_force(s);
+}
+
+TEST_CASE("The contact list equals brute force in flat boxes thinner than the contact range", "[neighbor]") {
+  // widths below d + skin: particles see several images of each other and of themselves
+  for (Box b : {Box{{0, 0, 0}, 9.0, 9.0, 0.9}, Box{{1, -2, 3}, 0.7, 8.0, 1.1}}) {
+    System s = random_gas(120, b, 73);
+    check_against_brute_force(s);
+  }
+  Box b{{0, 0, 0}, 8.0, 6.0, 0.8};
+  b.xy = 3.5; b.xz = 0.3; b.yz = -0.35;
+  System s = random_gas(100, b, 74);
+  check_against_brute_force(s);
+}
+
+TEST_CASE("The contact list stays exact through a large compaction, and is rebuilt in time", "[neighbor]") {
+  for (bool tilt : {false, true}) {
+    System s = random_gas(300, tilt ? tilted(9.5) : Box::cube(9.5), 75);
+    random_velocities(s, 0.5, 76);
+    s.effects.contacts = true;  // the dynamics move particles; the list must follow
+    Integrator integ;
+    integ.deformation.reference = s.box;
+    integ.deformation.compaction = StrainSchedule::constant(2e-2);  // volume to ~e^-3.6 in 600 steps
+    integ.setup(s);
+    for (int k = 0; k < 600; ++k) {
+      integ.step(s, false);
+      if (k % 50 == 0 || k == 599) {
+        // completeness between rebuilds: every pair closer than d is listed
+        const std::set<Key> close = brute_force(s, s.model.d);
+        const std::set<Key> got = listed(s.contacts);
+        for (const Key& key : close) REQUIRE(got.count(key) == 1);
+      }
+    }
+    REQUIRE(s.contacts.builds > 3);
+    check_against_brute_force(s);
+  }
+}

@@ -1,0 +1,182 @@
+// Velocity Verlet conserves momentum to round-off and energy without
+// damping; with damping energy only decreases; the compaction box follows
+// L(0) exp(-rate t) from the elapsed time.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include <cmath>
+#include <utility>
+
+#include "core/forces/forces.hpp"
+#include "core/integrate/velocity_verlet.hpp"
+#include "core/measure/thermo.hpp"
+#include "scenes.hpp"
+
+using namespace gp;
+using namespace gp::test;
+
+namespace {
+
+// A bonded, jiggled lattice with random velocities where contacts happen:
+// bonds only to nearest neighbours (within 1.2 d) so next-nearest pairs at
+// about 1.41 d collide once things move.
+System lively_solid(int n, std::uint64_t seed) {
+  System s = cubic_lattice(n, 1.0);
+  jiggle(s, 0.2, seed);
+  bond_all_within(s, 1.2);
+  random_velocities(s, 0.6, seed + 1);
+  s.effects = Effects::paper();
+  return s;
+}
+
+Vec3 momentum(const System& s) {
+  Vec3 p{};
+  for (const Vec3& v : s.particles.v) p += s.model.mass * v;
+  return p;
+}
+
+double energy(const System& s, const ForceTally& t) {
+  return measure_thermo(s, t).e_kinetic + t.e_bond + t.e_contact;
+}
+
+}  // namespace
+
+TEST_CASE("Momentum is conserved to round-off, with damping, contacts and plasticity", "[integrate]") {
+  System s = lively_solid(6, 31);
+  s.model.eps_p = 0.02;
+  // remove the initial drift so that conservation is checked against zero
+  const Vec3 p0 = momentum(s);
+  for (Vec3& v : s.particles.v) v -= (1.0 / double(s.size())) * p0;
+  Integrator integ;
+  ForceTally t;
+  for (int k = 0; k < 2000; ++k) t = integ.step(s, false);
+  const Vec3 p = momentum(s);
+  double scale = 0;
+  for (const Vec3& v : s.particles.v) scale += norm(v);
+  // each step adds at most ~eps * sum|f| dt of rounding; 2000 steps of
+  // forces O(1): a bound of 1e-11 per particle-velocity scale is ~100x that
+  for (int a = 0; a < 3; ++a) REQUIRE(std::abs(p[a]) < 1e-11 * std::max(1.0, scale));
+  REQUIRE(s.bonds.count_activated() > 0);  // the test did exercise plasticity
+  REQUIRE(measure_thermo(s, integ.step(s, true)).contacts > 0);
+}
+
+namespace {
+
+// Mean energy over the first and the last `window` steps of `steps` steps of
+// NVE, after an equilibration (the start is a jiggled lattice, and the mean
+// offset of the Verlet oscillation about the shadow energy depends on the
+// state, so it must settle first).
+std::pair<double, double> nve_drift(System s, double dt, long steps) {
+  Integrator integ;
+  integ.dt = dt;
+  const long equilibrate = long(2000 / dt), window = steps / 20;
+  for (long k = 0; k < equilibrate; ++k) integ.step(s, false);
+  double first = 0, last = 0;
+  for (long k = 1; k <= steps; ++k) {
+    const bool a = k <= window, b = k > steps - window;
+    const ForceTally t = integ.step(s, a || b);
+    if (a || b) (a ? first : last) += energy(s, t) / double(window);
+  }
+  return {first, last};
+}
+
+}  // namespace
+
+TEST_CASE("Without damping, NVE energy does not drift over 1e5 steps at dt = 0.1", "[integrate][long]") {
+  System s = lively_solid(5, 41);
+  s.effects.damping = false;
+  s.effects.plasticity = false;
+  SECTION("harmonic bonds (a smooth force field): drift below 2e-4 of the energy") {
+    // Velocity Verlet is symplectic: no secular drift for smooth forces; what
+    // remains over 1e5 steps is the wandering of the window means (measured:
+    // 1.6e-5 relative). Bound: 2e-4, ten times that.
+    s.effects.contacts = false;
+    s.effects.contact_cubic = false;
+    const auto [first, last] = nve_drift(s, 0.1, 100000);
+    INFO("E start " << first << " end " << last);
+    REQUIRE(std::abs(last - first) < 2e-4 * std::abs(first));
+  }
+  SECTION("with contacts the kink of k(d - r) at r = d drifts, and the drift vanishes faster than dt^2") {
+    // The contact force is continuous at r = d but its derivative jumps
+    // there; each contact opening or closing costs the integrator an
+    // O(dt^2)-or-worse energy error (measured: 0.4% over 1e5 steps at dt =
+    // 0.1, 0.08% at 0.05, 0.007% at 0.025). Bounds: 1% at dt = 0.1, and
+    // halving dt divides the drift by more than 4 (second order).
+    const auto [f1, l1] = nve_drift(s, 0.1, 100000);
+    const auto [f2, l2] = nve_drift(s, 0.05, 200000);
+    INFO("dt 0.1: drift " << l1 - f1 << "; dt 0.05: drift " << l2 - f2);
+    REQUIRE(std::abs(l1 - f1) < 1e-2 * std::abs(f1));
+    REQUIRE(std::abs(l2 - f2) * 4 < std::abs(l1 - f1));
+  }
+}
+
+TEST_CASE("With damping, energy only decreases", "[integrate]") {
+  System s = lively_solid(5, 51);
+  Integrator integ;
+  double prev = 1e300;
+  // sampled every 20 steps (2 tau): damping Gamma = sqrt(k m) removes far more
+  // than the O((omega dt)^2) Verlet oscillation between samples
+  for (int k = 0; k < 60; ++k) {
+    ForceTally t;
+    for (int q = 0; q < 20; ++q) t = integ.step(s, q == 19);
+    const double e = energy(s, t);
+    REQUIRE(e <= prev);
+    prev = e;
+  }
+}
+
+TEST_CASE("The compaction box follows L(0) exp(-rate t) from the elapsed time, to round-off", "[integrate][long]") {
+  System s = cubic_lattice(3, 1.5);
+  s.effects.bonds = false;
+  Integrator integ;
+  integ.dt = 0.1;
+  const double rate = 1e-9;
+  integ.deformation.reference = s.box;
+  integ.deformation.compaction = StrainSchedule::constant(rate);
+  const double L0 = s.box.lx;
+  const std::int64_t steps = 1000000;
+  for (std::int64_t k = 0; k < steps; ++k) integ.step(s, false);
+  // t = 1e5 tau, strain 1e-4: L = L0 exp(-1e-4), good to a few ulps. A
+  // factor multiplied in every step would carry ~1e6 roundings (~1e-10).
+  REQUIRE(s.time == double(steps) * 0.1);
+  REQUIRE(s.box.lx == Approx(L0 * std::exp(-1e-4)).epsilon(4e-16));
+}
+
+TEST_CASE("A piecewise rate schedule integrates to the strain of its segments", "[integrate]") {
+  StrainSchedule sch({{1e-3, 0.01}, {1e-2, 0.05}, {1e-1}});
+  REQUIRE(sch.strain_at(0.0) == 0.0);
+  REQUIRE(sch.strain_at(5.0) == Approx(5e-3).epsilon(1e-15));
+  REQUIRE(sch.strain_at(10.0) == Approx(0.01).epsilon(1e-15));
+  REQUIRE(sch.strain_at(12.0) == Approx(0.03).epsilon(1e-15));
+  REQUIRE(sch.strain_at(14.0 + 1.0) == Approx(0.05 + 0.1).epsilon(1e-14));
+  REQUIRE(sch.rate_at(11.0) == 1e-2);
+}
+
+TEST_CASE("1 thread and 2 threads give identical bits after 1000 steps of a bonded solid with contacts and plasticity", "[integrate][threads]") {
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    // above parallel_min_particles, so that 2 threads really split the blocks
+    System s = random_gas(6000, Box::cube(17.5), 61);
+    bond_all_within(s, 1.2);
+    s.effects = Effects::paper();
+    s.model.eps_p = 0.05;
+    Integrator integ;
+    integ.deformation.reference = s.box;
+    integ.deformation.compaction = StrainSchedule::constant(2e-3);  // 0.2 strain in 1000 steps
+    s.sort_spatially();
+    ForceTally t;
+    for (int k = 0; k < 1000; ++k) t = integ.step(s, k == 999);
+    return std::make_pair(s, measure_thermo(s, t));
+  };
+  const int saved = omp_get_max_threads();
+  auto [a, ta] = run(1);
+  auto [b, tb] = run(2);
+  omp_set_num_threads(saved);
+  REQUIRE(a.particles.x == b.particles.x);
+  REQUIRE(a.particles.v == b.particles.v);
+  REQUIRE(a.bonds.e_p == b.bonds.e_p);
+  for (int c = 0; c < 6; ++c) REQUIRE(ta.stress.v[c] == tb.stress.v[c]);
+  REQUIRE(ta.contacts > 0);
+  REQUIRE(ta.frac_plastic > 0.0);
+}

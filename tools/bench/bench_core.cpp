@@ -1,0 +1,131 @@
+// The production workload of the simulator core (issue 2): a bulk amorphous
+// bonded solid (bonds within 1.5 d, about 15 per particle) of side 32 d
+// (about 40,000 particles), compressed at a per-edge true strain rate of
+// 1e-4 with eps_p = 0.05 for 2,000 steps at dt = 0.1. Reports ns per
+// particle-step for elastic bonds only, bonds + plasticity and the full
+// model, on 1 and 2 threads, and the share of contact-list rebuilds; then
+// the cost of the thread-count-independent bond rows against a half list.
+//   bench_core [side=32] [steps=2000]
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <sys/utsname.h>
+
+#include "core/build/bulk_solid.hpp"
+#include "core/forces/forces.hpp"
+#include "core/integrate/velocity_verlet.hpp"
+#include "core/measure/thermo.hpp"
+#include "core/state/system.hpp"
+
+using namespace gp;
+using clk = std::chrono::steady_clock;
+
+namespace {
+
+struct Result {
+  double ns_per_particle_step;
+  double rebuild_share;
+  std::uint64_t builds;
+};
+
+Result run(System s, const Effects& fx, int threads, int steps) {
+  omp_set_num_threads(threads);
+  s.effects = fx;
+  s.model.eps_p = 0.05;
+  Integrator integ;
+  integ.dt = 0.1;
+  integ.deformation.reference = s.box;
+  integ.deformation.t_reference = s.time;
+  integ.deformation.compaction = StrainSchedule::constant(1e-4);
+  integ.setup(s);
+  for (int k = 0; k < 20; ++k) integ.step(s, false);  // warm caches
+  const std::uint64_t b0 = s.contacts.builds;
+  const double bs0 = s.contacts.build_seconds;
+  const auto t0 = clk::now();
+  for (int k = 0; k < steps; ++k) integ.step(s, false);
+  const double secs = std::chrono::duration<double>(clk::now() - t0).count();
+  return {1e9 * secs / (double(steps) * double(s.size())), (s.contacts.build_seconds - bs0) / secs,
+          s.contacts.builds - b0};
+}
+
+// The alternative the rows replace: each bond once (i < j), forces scattered
+// to both ends. Serial (with threads it would need atomics or colouring, and
+// its sums would depend on the partition). Same arithmetic per bond as the
+// elastic damped kernel.
+double half_list_ns(System& s, int reps) {
+  const std::vector<BondPair> pairs = s.bonds.pairs();
+  std::vector<std::uint32_t> bi(pairs.size()), bj(pairs.size());
+  std::vector<double> r0(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) { bi[k] = pairs[k].i; bj[k] = pairs[k].j; r0[k] = pairs[k].r0; }
+  const PeriodicImage<false> image(s.box);
+  std::vector<Vec3>& x = s.particles.x;
+  std::vector<Vec3>& v = s.particles.v;
+  std::vector<Vec3>& f = s.particles.f;
+  const auto t0 = clk::now();
+  for (int r = 0; r < reps; ++r) {
+    for (Vec3& fi : f) fi = {0, 0, 0};
+    for (std::size_t k = 0; k < bi.size(); ++k) {
+      const std::uint32_t i = bi[k], j = bj[k];
+      const Vec3 d = image(x[j] - x[i]);
+      const double rr = std::sqrt(norm2(d));
+      const double F = (rr - r0[k]) + dot(d, v[j] - v[i]) / rr;
+      const Vec3 fv = (F / rr) * d;
+      f[i] += fv;
+      f[j] -= fv;
+    }
+  }
+  return 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (double(reps) * double(s.size()));
+}
+
+double rows_ns(System& s, const Effects& fx, int reps) {
+  s.effects = fx;
+  const auto t0 = clk::now();
+  for (int r = 0; r < reps; ++r) compute_forces(s, false);
+  return 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (double(reps) * double(s.size()));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double side = argc > 1 ? std::atof(argv[1]) : 32.0;
+  const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
+  utsname u{};
+  uname(&u);
+  std::printf("# bench_core: bulk solid side %g d, %d steps, rate 1e-4, eps_p 0.05, dt 0.1\n", side, steps);
+  std::printf("# host %s, %s %s, %d hardware threads\n", u.nodename, u.sysname, u.machine, omp_get_num_procs());
+  const auto tb = clk::now();
+  BuildReport rep;
+  System s = bulk_solid(side, 1, &rep);
+  std::printf("# built %zu particles, %zu bonds (%.2f per particle) in %.1f s\n", rep.particles, rep.bonds,
+              rep.bonds_per_particle, std::chrono::duration<double>(clk::now() - tb).count());
+  Effects elastic{};
+  elastic.bonds = true;
+  elastic.damping = true;
+  Effects plastic = elastic;
+  plastic.plasticity = true;
+  const Effects full = Effects::paper();
+  std::printf("%-22s %8s %16s %14s %8s\n", "model", "threads", "ns/particle-step", "rebuild share", "builds");
+  double one[3] = {0, 0, 0};
+  const Effects models[3] = {elastic, plastic, full};
+  const char* names[3] = {"elastic bonds+damping", "bonds+plasticity", "full model"};
+  for (int m = 0; m < 3; ++m)
+    for (int t : {1, 2}) {
+      const Result r = run(s, models[m], t, steps);
+      if (t == 1) one[m] = r.ns_per_particle_step;
+      std::printf("%-22s %8d %16.2f %13.1f%% %8llu", names[m], t, r.ns_per_particle_step, 100 * r.rebuild_share,
+                  static_cast<unsigned long long>(r.builds));
+      if (t == 2) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
+      std::printf("\n");
+    }
+  omp_set_num_threads(1);
+  const int reps = 50;
+  const double rows = rows_ns(s, elastic, reps);
+  const double half = half_list_ns(s, reps);
+  std::printf("# bond force loop alone, 1 thread: rows (each bond twice, fixed order) %.2f ns/particle, "
+              "half list (scatter, serial) %.2f ns/particle: rows cost %.2fx\n",
+              rows, half, rows / half);
+  return 0;
+}
