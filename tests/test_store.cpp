@@ -147,6 +147,8 @@ TEST_CASE("Submitting a job whose id exists reuses it: one row, status kept", "[
   CHECK_FALSE(st.insert_job_if_absent(compact_job(c1, "abc123", 0.1, 7)));
   CHECK_FALSE(st.insert_job_if_absent(compact_job(c2, "abc123", 0.1, 7)));  // shared with an extended campaign
   CHECK(count(st, "SELECT count(*) FROM jobs") == 1);
+  JobRow other = compact_job(c1, "abc123", 0.2, 7);  // same id, other parameters: a planner bug
+  CHECK_THROWS_AS(st.insert_job_if_absent(other), std::logic_error);
   CHECK(count(st, "SELECT count(*) FROM campaign_jobs") == 2);
   const auto j = st.job("abc123");
   REQUIRE(j);

@@ -113,7 +113,10 @@ template <> hid_t file_type<std::uint8_t>() { return H5T_STD_U8LE; }
 
 std::string shape(const std::vector<hsize_t>& d) {
   std::string s = "[";
-  for (std::size_t k = 0; k < d.size(); ++k) s += (k ? "," : "") + std::to_string(d[k]);
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    if (k) s += ',';
+    s += std::to_string(d[k]);
+  }
   return s + "]";
 }
 

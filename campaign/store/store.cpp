@@ -71,6 +71,14 @@ bool Store::insert_job_if_absent(const JobRow& r) {
   ins.bind(6, r.eps_p).bind(7, r.seed).bind(8, to_string(r.status));
   ins.run();
   const bool inserted = db_.changes() == 1;
+  if (!inserted) {
+    // the id is a hash of the parameters: the same id with other parameters is a planner bug
+    Statement q = db_.prepare("SELECT params, kind FROM jobs WHERE id = ?1");
+    q.bind(1, r.id);
+    if (q.step() && (q.column_text(0) != r.params || q.column_text(1) != to_string(r.kind)))
+      throw std::logic_error("insert_job_if_absent: job '" + r.id + "' exists with other parameters (" + q.column_text(0) +
+                             ") than now (" + r.params + ")");
+  }
   db_.prepare("INSERT OR IGNORE INTO campaign_jobs (campaign_id, job_id) VALUES (?1, ?2)")
       .bind(1, r.campaign_id).bind(2, r.id).run();
   t.commit();
@@ -400,10 +408,16 @@ std::string json_value(const Cell& c) {
 
 std::string to_csv(const QueryResult& r) {
   std::string out;
-  for (std::size_t i = 0; i < r.columns.size(); ++i) out += (i ? "," : "") + csv_field(r.columns[i]);
+  for (std::size_t i = 0; i < r.columns.size(); ++i) {
+    if (i) out += ',';
+    out += csv_field(r.columns[i]);
+  }
   out += "\n";
   for (const auto& row : r.rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + csv_field(row[i].value);
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      if (i) out += ',';
+      out += csv_field(row[i].value);
+    }
     out += "\n";
   }
   return out;
