@@ -118,7 +118,7 @@ def fig03_pressure(ctx: Context):
     if not P:
         raise Skip("no pressure against phi (pressure_vs_phi is empty)")
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    ins = ax.inset_axes([0.56, 0.1, 0.41, 0.42])
+    ins = ax.inset_axes([0.56, 0.16, 0.41, 0.4])
     for e, (phi, p) in P.items():
         phi_p, pp = positive(phi, p)
         ax.plot(phi_p, pp, "-", color=ctx.colour(e), label=eps_label(e))
@@ -126,6 +126,9 @@ def fig03_pressure(ctx: Context):
         ins.plot(x, y, "-", color=ctx.colour(e), lw=1)
     ax.axvline(1.0, ls="--", color="gray", lw=1)
     ax.set_yscale("log")
+    top = max((positive(phi, p)[1].max(initial=0) for phi, p in P.values()), default=0)
+    if top > 0:   # six decades: the pre-jamming rattle floor would otherwise squash the curves
+        ax.set_ylim(bottom=max(ax.get_ylim()[0], 1e-6 * top))
     ax.set_xlabel(r"packing fraction $\phi$")
     ax.set_ylabel(r"$P / E_\mathrm{eff}$")
     ax.legend(loc="upper left", fontsize=8)

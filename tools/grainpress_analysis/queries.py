@@ -71,7 +71,8 @@ SNAPSHOT_TABLE = f"""
 SELECT j.eps_p, s.target_phi, s.path FROM snapshots s JOIN jobs j ON j.id = s.job_id
 WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, s.target_phi"""
 SNAPSHOT_EVENTS = f"""
-SELECT j.eps_p, e.message FROM events e LEFT JOIN jobs j ON j.id = e.job_id
+SELECT j.eps_p, (SELECT MIN(m.target_phi) FROM measurements m WHERE m.job_id = e.job_id), e.message
+FROM events e LEFT JOIN jobs j ON j.id = e.job_id
 WHERE e.message LIKE '%snapshot%' AND (e.job_id IS NULL OR {IN_CAMPAIGN}) ORDER BY e.id"""
 
 
@@ -158,7 +159,7 @@ def snapshot_paths(con, db_path: str, campaign=None) -> List[Tuple[Optional[floa
         except sqlite3.DatabaseError:
             found = []
     if not found:
-        for e, msg in _rows(con, SNAPSHOT_EVENTS, campaign):
+        for e, t, msg in _rows(con, SNAPSHOT_EVENTS, campaign):
             for p in _PATH.findall(msg):
-                found.append((e, None, p))
+                found.append((e, t, p))
     return [(e, t, p if os.path.isabs(p) else os.path.join(base, p)) for e, t, p in found]
