@@ -670,7 +670,8 @@ Checkpoint read_file(Reader& r) {
   const hsize_t m = r.length("/grainpress/contacts/partner");
   const auto cj = r.dataset<std::uint32_t>("/grainpress/contacts/partner", {m});
   const auto cimg = r.dataset<std::int8_t>("/grainpress/contacts/image", {m, 3});
-  if (no != 0 && c.offset.back() != m) r.fail("contact list offsets do not match its entries");
+  if (no != 0 && (c.offset.front() != 0 || c.offset.back() != m || !std::is_sorted(c.offset.begin(), c.offset.end())))
+    r.fail("contact list offsets do not match its entries");
   c.entries.resize(m);
   for (std::size_t k = 0; k < m; ++k) {
     if (cj[k] >= n) r.fail("contact list names a particle index beyond the count");
