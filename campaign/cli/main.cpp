@@ -3,9 +3,13 @@
 #include <CLI/CLI.hpp>
 
 #include "campaign/cli/build.hpp"
+#include "campaign/cli/export.hpp"
 #include "campaign/cli/md.hpp"
 #include "campaign/cli/measure.hpp"
+#include "campaign/cli/plan.hpp"
+#include "campaign/cli/query.hpp"
 #include "campaign/cli/run.hpp"
+#include "campaign/cli/status.hpp"
 #include "campaign/cli/validate.hpp"
 
 int main(int argc, char** argv) {
@@ -15,7 +19,11 @@ int main(int argc, char** argv) {
   gp::cli::setup_build(app);
   gp::cli::setup_measure(app);
   gp::cli::setup_validate(app);
+  gp::cli::setup_plan(app);
   gp::cli::setup_run(app);
+  gp::cli::setup_status(app);
+  gp::cli::setup_query(app);
+  gp::cli::setup_export(app);
   CLI11_PARSE(app, argc, argv);
   return 0;
 }

@@ -1,16 +1,28 @@
+// grainpress run FILE [--db results.sqlite] [--workdir DIR] [--threads T]
+// Runs every pending job of the campaign and resumes every interrupted one
+// (campaign/run/runner.hpp has the decisions: defaults, order, exit status
+// 0 done / 1 a job failed / 2 bad input / 75 interrupted, MPI).
 #include "campaign/cli/run.hpp"
 
-#include <cstdio>
 #include <memory>
 #include <string>
+
+#include "campaign/run/runner.hpp"
 
 namespace gp::cli {
 
 void setup_run(CLI::App& app) {
-  auto file = std::make_shared<std::string>();
-  CLI::App* sub = app.add_subcommand("run", "Run (or resume) every pending job of a campaign");
-  sub->add_option("file", *file, "campaign YAML file")->required()->check(CLI::ExistingFile);
-  sub->callback([file]() { std::printf("grainpress run %s: nothing to run yet (the campaign engine is not built)\n", file->c_str()); });
+  auto o = std::make_shared<run::RunOptions>();
+  CLI::App* sub = app.add_subcommand("run", "Run (or resume) every pending job of a campaign; works under mpirun");
+  sub->add_option("file", o->file, "campaign YAML file")->required();
+  sub->add_option("--db", o->db, "results database (default: <workdir>/results.sqlite)");
+  sub->add_option("--workdir", o->workdir, "work directory for scenes and checkpoints (default: ./grainpress-work/<name>)");
+  sub->add_option("--threads", o->threads, "OpenMP threads per rank (default: all cores; 1 under mpirun)")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([o]() {
+    const int rc = run::run_campaign(*o);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
 }
 
 }  // namespace gp::cli

@@ -1,5 +1,5 @@
 #pragma once
-// grainpress run: run a campaign file.
+// grainpress run FILE [--db DB] [--workdir DIR] [--threads T]: run or resume a campaign.
 #include <CLI/CLI.hpp>
 
 namespace gp::cli {

@@ -1,0 +1,80 @@
+// grainpress status [FILE] [--db DB] [--json]
+// One line per job: id, kind, status, eps_p, seed, attempts, wall time, and
+// its progress (compaction: last stored step, strain, phi, P/E_eff; failed:
+// the error). Reads the database read-only, so it works while a run writes.
+#include "campaign/cli/status.hpp"
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "campaign/cli/db_option.hpp"
+#include "campaign/store/store.hpp"
+
+namespace gp::cli {
+
+namespace {
+
+struct StatusOptions {
+  std::string file, db;
+  bool json = false;
+};
+
+int run_status(const StatusOptions& o) {
+  store::Store db = store::Store::open(resolve_db(o.db, o.file), store::OpenMode::read_only);
+  if (o.json) {
+    std::printf("%s\n", store::to_json(db.query(
+        "SELECT j.id, j.kind, j.status, j.eps_p, j.seed, j.attempts, j.wall_seconds, j.particle_steps, j.error, "
+        "t.step, t.strain, t.phi, t.p_over_eeff FROM jobs j LEFT JOIN timeseries t ON t.job_id = j.id AND t.step = "
+        "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) ORDER BY j.kind, j.eps_p, j.id")).c_str());
+    return 0;
+  }
+  // Last row of each compaction.
+  const store::QueryResult last = db.query(
+      "SELECT t.job_id, t.step, t.strain, t.phi, t.p_over_eeff FROM timeseries t "
+      "JOIN (SELECT job_id, MAX(step) AS s FROM timeseries GROUP BY job_id) m ON m.job_id = t.job_id AND m.s = t.step");
+  std::map<std::string, std::string> progress;
+  for (const auto& r : last.rows) {
+    char b[160];
+    std::snprintf(b, sizeof b, "step %s strain %.4f phi %.4f P/E_eff %.3e", r[1].value.c_str(), std::stod(r[2].value),
+                  r[3].type == store::Cell::null ? 0.0 : std::stod(r[3].value), std::stod(r[4].value));
+    progress[r[0].value] = b;
+  }
+  std::size_t counts[6] = {};
+  std::printf("%-16s %-8s %-11s %8s %5s %4s %9s  %s\n", "id", "kind", "status", "eps_p", "seed", "att", "wall", "progress");
+  for (const store::JobInfo& j : db.all_jobs()) {
+    counts[int(j.status)]++;
+    char eps[32] = "-";
+    if (j.row.eps_p) std::snprintf(eps, sizeof eps, "%.4g", *j.row.eps_p);
+    std::string prog = progress.count(j.row.id) ? progress[j.row.id] : "";
+    if (j.error) prog += (prog.empty() ? "" : "; ") + ("error: " + *j.error);
+    std::printf("%-16s %-8s %-11s %8s %5lld %4lld %8.1fs  %s\n", j.row.id.c_str(),
+                std::string(store::to_string(j.row.kind)).c_str(), std::string(store::to_string(j.status)).c_str(), eps,
+                static_cast<long long>(j.row.seed.value_or(0)), static_cast<long long>(j.attempts), j.wall_seconds,
+                prog.c_str());
+  }
+  std::printf("%zu pending, %zu running, %zu interrupted, %zu done, %zu failed, %zu waiting\n", counts[0], counts[1],
+              counts[2], counts[3], counts[4], counts[5]);
+  return 0;
+}
+
+}  // namespace
+
+void setup_status(CLI::App& app) {
+  auto o = std::make_shared<StatusOptions>();
+  CLI::App* sub = app.add_subcommand("status", "Show every job of a results database with its state and progress");
+  sub->add_option("file", o->file, "campaign YAML file (finds its default database)");
+  sub->add_option("--db", o->db, "results database");
+  sub->add_flag("--json", o->json, "one JSON array instead of text");
+  sub->callback([o]() {
+    try {
+      run_status(*o);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "grainpress status: %s\n", e.what());
+      throw CLI::RuntimeError(2);
+    }
+  });
+}
+
+}  // namespace gp::cli

@@ -1,0 +1,254 @@
+// The planner (decisions at the top of plan.hpp).
+#include "campaign/plan/plan.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <tuple>
+#include <ostream>
+#include <sstream>
+
+namespace gp::campaign {
+
+std::uint64_t fnv1a64(const std::string& s) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string job_id_of(const std::string& canonical) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64(canonical)));
+  return buf;
+}
+
+const PlannedJob* Plan::find(const std::string& id) const {
+  for (const PlannedJob& j : jobs)
+    if (j.id == id) return &j;
+  return nullptr;
+}
+
+std::vector<const PlannedJob*> Plan::children(const std::string& id) const {
+  std::vector<const PlannedJob*> out;
+  for (const PlannedJob& j : jobs)
+    if (j.parent == id) out.push_back(&j);
+  return out;
+}
+
+namespace {
+
+constexpr double pi = 3.14159265358979323846;
+constexpr double number_density = 1.23;  // particles per d^3 of the solid (DESIGN.md)
+
+// Atom count from a LAMMPS data file's header ("N atoms"); 0 if not found.
+double data_file_atoms(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  for (int k = 0; k < 50 && std::getline(in, line); ++k) {
+    long long n = 0;
+    char word[16] = {};
+    if (std::sscanf(line.c_str(), "%lld %15s", &n, word) == 2 && std::string(word) == "atoms") return double(n);
+  }
+  return 0;
+}
+
+double initial_phi(const SceneSpec& s) { return s.kind == SceneKind::bulk ? 0.644 : 0.60; }
+
+// Per-edge strain at which phi0 exp(3 eps) reaches phi.
+double strain_to_phi(double phi0, double phi) { return phi > phi0 ? std::log(phi / phi0) / 3.0 : 0.0; }
+
+std::string num(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+std::string human(double x) {
+  char buf[40];
+  if (x >= 1e12) std::snprintf(buf, sizeof buf, "%.2fT", x / 1e12);
+  else if (x >= 1e9) std::snprintf(buf, sizeof buf, "%.2fG", x / 1e9);
+  else if (x >= 1e6) std::snprintf(buf, sizeof buf, "%.2fM", x / 1e6);
+  else if (x >= 1e3) std::snprintf(buf, sizeof buf, "%.1fk", x / 1e3);
+  else std::snprintf(buf, sizeof buf, "%.0f", x);
+  return buf;
+}
+
+std::string duration(double s) {
+  char buf[40];
+  if (s < 120) std::snprintf(buf, sizeof buf, "%.1f s", s);
+  else if (s < 7200) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
+  else if (s < 2 * 86400) std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  else std::snprintf(buf, sizeof buf, "%.1f d", s / 86400);
+  return buf;
+}
+
+}  // namespace
+
+double estimate_particles(const SceneSpec& scene) {
+  switch (scene.kind) {
+    case SceneKind::grains:
+      return double(scene.grains.count) * std::round(number_density * 4.0 / 3.0 * pi * std::pow(scene.grains.radius, 3));
+    case SceneKind::bulk: return std::round(number_density * std::pow(scene.bulk.side, 3));
+    case SceneKind::from_data: return data_file_atoms(scene.from_data.path);
+  }
+  return 0;
+}
+
+std::pair<double, double> estimate_compaction(const SceneSpec& scene, const ProtocolSpec& p) {
+  const double phi0 = initial_phi(scene);
+  double stop = std::numeric_limits<double>::infinity();
+  if (p.stop.has_phi()) stop = std::min(stop, strain_to_phi(phi0, p.stop.phi));
+  if (p.stop.has_volumetric_strain()) stop = std::min(stop, p.stop.volumetric_strain / 3.0);
+  if (p.stop.has_pressure() && !std::isfinite(stop)) stop = strain_to_phi(phi0, 0.95);
+  double eps = 0, steps = 0;
+  for (const RateStep& r : p.schedule) {
+    double end = stop;
+    if (r.has_until_strain()) end = std::min(end, r.until_strain);
+    if (r.has_until_phi()) end = std::min(end, strain_to_phi(phi0, r.until_phi));
+    if (end > eps && r.rate > 0) {
+      steps += (end - eps) / (r.rate * p.dt);
+      eps = end;
+    }
+    if (eps >= stop) break;
+  }
+  return {eps, std::ceil(steps)};
+}
+
+std::string target_file_name(const std::string& compact_id, double target_phi) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%s.phi%.6g.h5", compact_id.c_str(), target_phi);
+  return buf;
+}
+
+Plan make_plan(const CampaignSpec& c) {
+  Plan plan;
+  std::vector<PlannedJob> builds, compacts, measures;
+  std::map<std::string, bool> seen;
+  const double speed = ns_per_particle_step * 1e-9;
+  for (std::size_t v = 0; v < c.variants.size(); ++v) {
+    const Variant& var = c.variants[v];
+    const double n = estimate_particles(var.scene);
+    for (std::uint64_t seed : c.seeds) {
+      PlannedJob b;
+      b.kind = store::JobKind::build;
+      b.canonical = canonical(var.scene, var.scene.kind == SceneKind::from_data ? 0 : seed);
+      b.id = job_id_of(b.canonical);
+      b.variant = v;
+      b.seed = seed;
+      b.particles = n;
+      b.memory_bytes = n * bytes_per_particle;
+      // Builders quench with FIRE: a few thousand force calls of contacts only (~1/3 the full model).
+      b.steps = 5000;
+      b.particle_steps = n * b.steps / 3;
+      b.wall_seconds = b.particle_steps * speed;
+      if (!seen[b.id]) {
+        seen[b.id] = true;
+        builds.push_back(b);
+      }
+      for (double eps_p : c.eps_p) {
+        const CompactionJob cj = compaction_job(c, v, seed, eps_p);
+        PlannedJob j;
+        j.kind = store::JobKind::compact;
+        j.canonical = canonical(cj);
+        j.id = job_id_of(j.canonical);
+        j.parent = b.id;
+        j.variant = v;
+        j.seed = seed;
+        j.eps_p = eps_p;
+        j.particles = n;
+        j.memory_bytes = n * bytes_per_particle;
+        std::tie(j.strain, j.steps) = estimate_compaction(var.scene, var.protocol);
+        j.particle_steps = n * j.steps;
+        j.wall_seconds = j.particle_steps * speed;
+        if (seen[j.id]) continue;  // the same job from another variant
+        seen[j.id] = true;
+        compacts.push_back(j);
+        for (std::size_t t = 0; t < var.measure.targets.size(); ++t) {
+          const double target = var.measure.targets[t];
+          PlannedJob m;
+          m.kind = store::JobKind::measure;
+          m.canonical = j.id + "|" + canonical(var.measure, target);
+          m.id = job_id_of(m.canonical);
+          m.parent = j.id;
+          m.variant = v;
+          m.seed = seed;
+          m.eps_p = eps_p;
+          m.target_phi = target;
+          m.target_index = t;
+          m.particles = n;
+          m.memory_bytes = n * bytes_per_particle;
+          const double dt = var.protocol.dt;
+          m.steps = var.measure.moduli ? (var.measure.bulk_strain + var.measure.shear_strain) / 1e-5 / dt : 0;
+          // phi: ~50 ns per point and particle-independent; counted as particle-steps at the model's speed
+          m.particle_steps = n * m.steps + double(var.measure.phi_points) * 50e-9 / speed;
+          m.wall_seconds = m.particle_steps * speed;
+          measures.push_back(m);
+        }
+      }
+    }
+  }
+  for (auto* list : {&builds, &compacts, &measures})
+    for (PlannedJob& j : *list) plan.jobs.push_back(std::move(j));
+  return plan;
+}
+
+std::string params_json(const PlannedJob& j) {
+  std::string s = "{\"canonical\": \"" + j.canonical + "\"";
+  if (j.kind == store::JobKind::measure) s += ", \"target_phi\": " + num(j.target_phi);
+  s += ", \"variant\": " + std::to_string(j.variant) + "}";
+  return s;
+}
+
+store::JobRow job_row(const PlannedJob& j, std::int64_t campaign_id) {
+  store::JobRow r;
+  r.id = j.id;
+  r.campaign_id = campaign_id;
+  r.kind = j.kind;
+  if (!j.parent.empty()) r.parent_id = j.parent;
+  r.params = params_json(j);
+  if (j.kind != store::JobKind::build) r.eps_p = j.eps_p;
+  r.seed = std::int64_t(j.seed);
+  r.status = store::JobStatus::pending;
+  return r;
+}
+
+void print_plan(const CampaignSpec& c, const Plan& plan, std::ostream& out) {
+  std::size_t nb = 0, nc = 0, nm = 0;
+  double ps = 0, wall = 0, mem = 0;
+  for (const PlannedJob& j : plan.jobs) {
+    (j.kind == store::JobKind::build ? nb : j.kind == store::JobKind::compact ? nc : nm)++;
+    ps += j.particle_steps;
+    wall += j.wall_seconds;
+    mem = std::max(mem, j.memory_bytes);
+  }
+  char line[512];
+  out << "campaign " << c.name << " (" << c.file << "): " << nb << " build, " << nc << " compaction, " << nm
+      << " measurement jobs\n";
+  out << "share_trajectories: " << (c.share_trajectories ? "requested, but not implemented yet (issue 7): " : "off: ")
+      << "every compaction runs from step 0\n";
+  std::snprintf(line, sizeof line, "%-16s %-8s %-16s %6s %8s %9s %10s %10s %9s %12s %10s\n", "id", "kind", "parent",
+                "seed", "eps_p", "target", "particles", "memory", "strain", "part-steps", "wall");
+  out << line;
+  for (const PlannedJob& j : plan.jobs) {
+    char eps[32] = "-", tgt[32] = "-", strain[32] = "-";
+    if (j.kind != store::JobKind::build) std::snprintf(eps, sizeof eps, "%.4g", j.eps_p);
+    if (j.kind == store::JobKind::measure) std::snprintf(tgt, sizeof tgt, "%.4g", j.target_phi);
+    if (j.kind == store::JobKind::compact) std::snprintf(strain, sizeof strain, "%.4f", j.strain);
+    std::snprintf(line, sizeof line, "%-16s %-8s %-16s %6llu %8s %9s %10.0f %10s %9s %12s %10s\n", j.id.c_str(),
+                  std::string(store::to_string(j.kind)).c_str(), j.parent.empty() ? "-" : j.parent.c_str(),
+                  static_cast<unsigned long long>(j.seed), eps, tgt, j.particles, (human(j.memory_bytes) + "B").c_str(),
+                  strain, human(j.particle_steps).c_str(), duration(j.wall_seconds).c_str());
+    out << line;
+  }
+  std::snprintf(line, sizeof line,
+                "total: %s particle-steps, %s on one rank at %.0f ns/particle-step (measured on this machine, "
+                "see campaign/plan/plan.hpp); largest job needs ~%sB\n",
+                human(ps).c_str(), duration(wall).c_str(), ns_per_particle_step, human(mem).c_str());
+  out << line;
+}
+
+}  // namespace gp::campaign

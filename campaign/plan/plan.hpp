@@ -1,0 +1,101 @@
+#pragma once
+// The planner: a validated CampaignSpec expanded into a job graph with stable
+// ids, and what each job will cost.
+//
+// Decisions (issue 4):
+//  - Three kinds of job. build: one per distinct (scene, seed) over all
+//    variants, saved as a checkpoint file <workdir>/scenes/<id>.h5 (exact
+//    bits, r0 included; a LAMMPS data file would lose r0). compact: one per
+//    variant x seed x eps_p, starts from its build job's scene. measure: one
+//    per compaction x target phi, runs on the checkpoint the compaction writes
+//    when it first passes the target (<workdir>/targets/<compact id>.phi<t>.h5).
+//  - Job id = FNV-1a 64 of the canonical string, as 16 lower-case hex digits.
+//    FNV-1a is byte-wise, so it is the same on every platform and compiler.
+//    build: fnv(canonical(scene, seed)); compact: fnv(canonical(job));
+//    measure: fnv(compact id + "|" + canonical(measure, target)). Adding an
+//    eps_p, a seed or a target adds jobs and keeps every old id.
+//  - share_trajectories (issue 7) is not implemented yet: every compaction
+//    runs from step 0 (the plan says so). The job model keeps it open: a
+//    compact job's parent is its build job; a branched job will record
+//    branched_from / branch_step in the jobs table.
+//  - Cost: particles from the scene (grains: count x 1.23 (4/3) pi R^3;
+//    bulk: round(1.23 side^3); data file: its atom count). Steps of a
+//    compaction from the rate schedule and the stop condition, assuming
+//    phi = phi0 exp(3 eps) (eps = per-edge true strain) with phi0 = 0.60 for
+//    a packing of grains and 0.644 for a bulk solid (the paper's phi_c and the
+//    solid's density); a pressure-only stop is costed as phi = 0.95. That law
+//    overestimates the strain once the packing is dense (phi saturates), so
+//    the estimate is an upper bound there. Measurement: the moduli's two
+//    deformations (strain / rate 1e-5 / dt steps each) plus phi points.
+//  - Wall time = particle-steps x ns_per_particle_step (below), measured on
+//    this machine.
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "campaign/spec/campaign_spec.hpp"
+#include "campaign/store/store.hpp"
+
+namespace gp::campaign {
+
+// Speed of the full model (bonds, plasticity, contacts, cubic term, damping)
+// on this machine, 2 OpenMP threads, ns per particle-step, including the
+// compaction's phi tracking and thermo rows. Source: `grainpress run
+// campaigns/quickstart.yaml` (8 grains of R = 3 d, ~1,100 particles):
+// sum(particle_steps) / sum(wall_seconds) over its compaction jobs.
+inline constexpr double ns_per_particle_step = 250.0;
+
+// Memory of the state, bytes per particle: positions, velocities, forces,
+// images, ids (100 B), ~15 bond entries x 21 B (partner, r0, e_p, flag),
+// ~25 contact candidates x 8 B and the contact reference (224 B); doubled for
+// the copy a measurement or checkpoint holds.
+inline constexpr double bytes_per_particle = 2 * 640.0;
+
+std::uint64_t fnv1a64(const std::string& s);
+std::string job_id_of(const std::string& canonical);  // 16 hex digits of fnv1a64
+
+struct PlannedJob {
+  std::string id;
+  store::JobKind kind = store::JobKind::compact;
+  std::string parent;        // build job of a compaction, compaction of a measurement; empty for builds
+  std::string canonical;     // what the id hashes (for a measurement: parent id + "|" + its string)
+  std::size_t variant = 0;
+  std::uint64_t seed = 1;
+  double eps_p = std::numeric_limits<double>::quiet_NaN();      // compact and measure
+  double target_phi = std::numeric_limits<double>::quiet_NaN(); // measure only
+  std::size_t target_index = 0;                                 // measure only
+  // Estimates
+  double particles = 0;
+  double memory_bytes = 0;
+  double strain = 0;          // compaction: per-edge true strain to the stop condition
+  double steps = 0;
+  double particle_steps = 0;
+  double wall_seconds = 0;
+};
+
+struct Plan {
+  std::vector<PlannedJob> jobs;  // dependency order: builds, then compactions, then measurements
+  const PlannedJob* find(const std::string& id) const;
+  std::vector<const PlannedJob*> children(const std::string& id) const;
+};
+
+Plan make_plan(const CampaignSpec& c);
+
+// Estimated particles of a scene (data file: read its header).
+double estimate_particles(const SceneSpec& scene);
+// Per-edge true strain and steps to the stop condition (see top of file).
+std::pair<double, double> estimate_compaction(const SceneSpec& scene, const ProtocolSpec& p);
+
+// The JSON stored in jobs.params.
+std::string params_json(const PlannedJob& j);
+store::JobRow job_row(const PlannedJob& j, std::int64_t campaign_id);
+
+// The table `grainpress plan` prints.
+void print_plan(const CampaignSpec& c, const Plan& plan, std::ostream& out);
+
+// Where a measurement's input is written by its compaction.
+std::string target_file_name(const std::string& compact_id, double target_phi);
+
+}  // namespace gp::campaign

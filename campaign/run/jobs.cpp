@@ -1,0 +1,503 @@
+// The jobs of a campaign.
+//
+// Decisions (issue 4):
+//  - build: the scene is built by core/build, spatially sorted, its clock
+//    reset to step 0, and saved as a checkpoint <workdir>/scenes/<id>.h5 (the
+//    exact bits, r0 included). A scene file that reads back is reused.
+//    grains.smooth = false and grains.jamming_expansion are not options of
+//    the builders yet: the builder always smooths and expands until no two
+//    grains touch (a warning event says so when they differ from defaults).
+//  - compact: starts from the scene (effects, model with eps_p and skin of
+//    the variant set, forces computed once) or resumes from the newest
+//    checkpoint that reads back and belongs to the same canonical job.
+//    A resume never recomputes forces (System::forces_current) and first
+//    drops the time-series rows after the checkpoint's step, so the rows
+//    end identical to an uninterrupted run. Every thermo_every steps (and at
+//    step 0) a row: thermo, and phi from tracking_points random points seeded
+//    from (job, step). The stop conditions, until_phi segment ends and the
+//    targets are judged on those rows (never between them), so they fall on
+//    the same steps in any run. A segment ending at until_phi is turned into
+//    an until_strain segment at the strain of the row that crossed it, and the
+//    schedule so resolved is part of the checkpointed Deformation.
+//  - checkpoints: on policy (every_seconds of wall time since the last one in
+//    this attempt, and each time the strain passes a multiple of every_strain),
+//    on a signal, and at the end; a checkpoint is a snapshot and never
+//    changes the state, so wall-clock checkpoints leave the trajectory's bits
+//    alone. At each target a separate file <workdir>/targets/<id>.phi<t>.h5
+//    (never pruned) that the measurement job reads. The running max of
+//    |bond strain| (issue 7) is taken over the rows.
+//  - measure: phi with the campaign's points and sampler (seed from the
+//    measurement's id), pressure of the state, moduli, bond-strain statistics
+//    (always: they give the row's frac_plastic and moments; the histogram
+//    rows only when asked), a LAMMPS dump when asked. Rows are keyed by the
+//    compaction's id and the target. A target the compaction never reached
+//    (its stop came first) fails the measurement with that message.
+//  - Build and measurement jobs are not interruptible (a signal is honoured
+//    once they finish); compactions stop within one step.
+//  - Testing hook: GRAINPRESS_TEST_KILL_AT=step:N raises SIGKILL after step N
+//    (rows up to N committed, no checkpoint); =checkpoint[:K] kills the
+//    process half-way through writing its K-th checkpoint (default 1st),
+//    leaving a truncated "<file>.tmp" as a real kill would.
+#include "campaign/run/jobs.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+
+#include "campaign/checkpoint/checkpoint_set.hpp"
+#include "campaign/run/progress.hpp"
+#include "core/build/bulk_solid.hpp"
+#include "core/build/grain_packing.hpp"
+#include "core/forces/forces.hpp"
+#include "core/integrate/velocity_verlet.hpp"
+#include "core/io/lammps_data.hpp"
+#include "core/io/lammps_dump.hpp"
+#include "core/measure/bond_strain.hpp"
+#include "core/measure/moduli.hpp"
+#include "core/measure/packing_fraction.hpp"
+#include "core/measure/thermo.hpp"
+
+namespace gp::run {
+
+namespace fs = std::filesystem;
+using campaign::PlannedJob;
+using checkpoint::Checkpoint;
+using checkpoint::CheckpointExtra;
+using checkpoint::CheckpointSet;
+
+fs::path scene_path(const fs::path& w, const std::string& id) { return w / "scenes" / (id + ".h5"); }
+fs::path checkpoint_dir(const fs::path& w) { return w / "checkpoints"; }
+fs::path target_path(const fs::path& w, const std::string& id, double t) {
+  return w / "targets" / campaign::target_file_name(id, t);
+}
+fs::path snapshot_path(const fs::path& w, const std::string& id, double t) {
+  fs::path p = w / "snapshots" / campaign::target_file_name(id, t);
+  p.replace_extension(".dump");
+  return p;
+}
+
+std::uint64_t tracking_seed(const std::string& job_id, std::int64_t step) {
+  return campaign::fnv1a64(job_id) ^ (std::uint64_t(step) * 0x9E3779B97F4A7C15ull);
+}
+
+namespace {
+
+const double nan = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------- test hooks
+struct KillAt {
+  std::int64_t step = -1;
+  int checkpoint = 0;  // kill during the K-th checkpoint write (0: never)
+};
+KillAt kill_at() {
+  KillAt k;
+  if (const char* e = std::getenv("GRAINPRESS_TEST_KILL_AT")) {
+    const std::string s = e;
+    if (s.rfind("step:", 0) == 0) k.step = std::stoll(s.substr(5));
+    else if (s.rfind("checkpoint", 0) == 0) k.checkpoint = s.size() > 11 ? std::stoi(s.substr(11)) : 1;
+  }
+  return k;
+}
+
+// ---------------------------------------------------------------- build
+JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
+  const fs::path out = scene_path(ctx.workdir, job.id);
+  if (fs::exists(out)) {
+    try {
+      if (checkpoint::read_checkpoint(out).extra.job_params == job.canonical) return {};
+    } catch (const checkpoint::CheckpointError& e) {
+      ctx.sink->log_event(store::Level::warn, std::string("scene file rejected, rebuilding: ") + e.what(), job.id);
+    }
+  }
+  const campaign::SceneSpec& sc = ctx.spec->variants.at(job.variant).scene;
+  System s;
+  switch (sc.kind) {
+    case campaign::SceneKind::grains: {
+      GrainPackingOptions o;
+      o.grains = std::size_t(sc.grains.count);
+      o.radius = sc.grains.radius;
+      o.seed = job.seed;
+      o.p_target = 2.0 * sc.grains.jamming_pressure;  // P R / k  ->  P (2R) / k, the builder's unit
+      o.grain.packing.number_density = sc.grains.solid.phi_insert * 6.0 / 3.14159265358979323846;
+      if (!sc.grains.smooth || sc.grains.solid.bond_cutoff != 1.5)
+        ctx.sink->log_event(store::Level::warn,
+                            "grains.smooth = false and solid.bond_cutoff != 1.5 are not supported by the builder yet: "
+                            "built smoothed, bonds within 1.5 d",
+                            job.id);
+      s = grain_packing(o);
+      break;
+    }
+    case campaign::SceneKind::bulk: {
+      AmorphousOptions o;
+      o.side = sc.bulk.side;
+      o.seed = job.seed;
+      o.number_density = sc.bulk.solid.phi_insert * 6.0 / 3.14159265358979323846;
+      s = bulk_solid(o);
+      break;
+    }
+    case campaign::SceneKind::from_data: s = read_lammps_data(sc.from_data.path); break;
+  }
+  s.sort_spatially();
+  s.step = 0;
+  s.time = 0;
+  s.step_origin = 0;
+  s.time_origin = 0;
+  s.clock_dt = 0;
+  s.nonaffine.clear();
+  s.forces_current = false;
+  s.particles.v.assign(s.size(), Vec3{0, 0, 0});
+  s.contacts.invalidate();
+  fs::create_directories(out.parent_path());
+  CheckpointExtra extra;
+  extra.job_params = job.canonical;
+  checkpoint::write_checkpoint(out, s, extra);
+  JobOutcome r;
+  r.particle_steps = 0;
+  return r;
+}
+
+// ---------------------------------------------------------------- compaction
+// The schedule as the Deformation runs it: until_strain segments as they
+// are; the first until_phi segment open-ended until its row crosses it.
+// Returns the index of that pending segment, or -1.
+int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& segs, std::size_t from, double strain) {
+  for (std::size_t i = from; i < p.schedule.size(); ++i) {
+    const campaign::RateStep& r = p.schedule[i];
+    if (r.has_until_strain()) {
+      if (r.until_strain > strain) segs.push_back({r.rate, r.until_strain});
+    } else if (r.has_until_phi()) {
+      segs.push_back({r.rate});
+      return int(i);
+    } else {
+      segs.push_back({r.rate});
+      return -1;
+    }
+  }
+  if (segs.empty() || std::isfinite(segs.back().until_strain)) segs.push_back({p.schedule.back().rate});
+  return -1;
+}
+
+store::TimeseriesRow make_row(const Thermo& th, double strain, double phi) {
+  store::TimeseriesRow r;
+  r.step = th.step;
+  r.time = th.time;
+  r.strain = strain;
+  r.phi = phi;
+  r.pressure = th.pressure;
+  for (int k = 0; k < 6; ++k) r.p[k] = th.stress.v[k];
+  r.e_kinetic = th.e_kinetic;
+  r.e_bond = th.e_bond;
+  r.e_contact = th.e_contact;
+  r.contacts = std::int64_t(th.contacts);
+  r.frac_plastic = th.frac_plastic;
+  r.max_strain = th.max_strain;
+  return r;
+}
+
+bool finite(const Thermo& t) {
+  return std::isfinite(t.pressure) && std::isfinite(t.e_kinetic) && std::isfinite(t.e_bond) && std::isfinite(t.e_contact);
+}
+
+double value(const CheckpointExtra& x, const char* key, double fallback) {
+  auto it = x.values.find(key);
+  return it == x.values.end() ? fallback : it->second;
+}
+
+JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
+  const campaign::CampaignSpec& spec = *ctx.spec;
+  const campaign::Variant& var = spec.variants.at(job.variant);
+  const campaign::ProtocolSpec& prot = var.protocol;
+  const campaign::MeasureSpec& meas = var.measure;
+  const campaign::CompactionJob cj = campaign::compaction_job(spec, job.variant, job.seed, job.eps_p);
+  CheckpointSet set(checkpoint_dir(ctx.workdir), job.id);
+  const KillAt kill = kill_at();
+  static int checkpoints_written = 0;  // this process, for the kill hook
+
+  System s;
+  Integrator integ;
+  integ.dt = prot.dt;
+  // Job state beside the System, all in the checkpoint's values.
+  int phi_segment = -1;       // spec index of the pending until_phi segment
+  std::size_t next_target = 0;
+  double next_strain_ckpt = std::isfinite(spec.checkpoint.every_strain) ? spec.checkpoint.every_strain : INFINITY;
+  double max_strain_hist = 0.0;
+  bool finished = false;
+  double last_phi = nan;
+
+  auto latest = set.latest_good([&](const Checkpoint& c) { return c.extra.job_params == job.canonical; });
+  for (const auto& rej : latest.rejected) {
+    ctx.sink->log_event(store::Level::warn,
+                        "checkpoint " + rej.path.string() + " is damaged (" + rej.reason + "); falling back to an older one",
+                        job.id);
+    for (const auto& e : set.list())
+      if (e.path == rej.path) ctx.sink->mark_checkpoint_bad(job.id, e.step);
+  }
+  if (latest.found()) {
+    Checkpoint& c = *latest.checkpoint;
+    s = std::move(c.system);
+    integ.deformation = c.extra.deformation;
+    phi_segment = int(value(c.extra, "phi_segment", -1));
+    next_target = std::size_t(value(c.extra, "next_target", 0));
+    next_strain_ckpt = value(c.extra, "next_strain_checkpoint", next_strain_ckpt);
+    finished = value(c.extra, "finished", 0) != 0;
+    last_phi = value(c.extra, "phi", nan);
+    max_strain_hist = c.extra.max_bond_strain;
+    ctx.sink->rewind_job(job.id, s.step);
+    ctx.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s.step) +
+                                                (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
+                        job.id);
+  } else {
+    s = checkpoint::read_checkpoint(scene_path(ctx.workdir, job.parent)).system;
+    s.effects = cj.effects;
+    s.model = cj.model;
+    s.contacts.skin = prot.skin;
+    s.contacts.invalidate();
+    s.forces_current = false;
+    integ.deformation.reference = s.box;
+    integ.deformation.t_reference = s.time;
+    std::vector<RateSegment> segs;
+    phi_segment = extend_schedule(prot, segs, 0, 0.0);
+    integ.deformation.compaction = StrainSchedule(segs);
+    ctx.sink->rewind_job(job.id, -1);
+  }
+
+  const std::size_t n = s.size();
+  JobOutcome out;
+  Progress progress(job.id, ctx.rank);
+  auto last_ckpt = std::chrono::steady_clock::now();
+  std::vector<store::TimeseriesRow> rows;
+
+  auto flush = [&] {
+    ctx.sink->append_timeseries(job.id, rows);
+    rows.clear();
+  };
+  auto extra_now = [&] {
+    CheckpointExtra x;
+    x.job_params = job.canonical;
+    x.deformation = integ.deformation;
+    x.rng_state = "none: phi samples are seeded from (job, step)";
+    x.max_bond_strain = max_strain_hist;
+    x.values["phi_segment"] = phi_segment;
+    x.values["next_target"] = double(next_target);
+    x.values["next_strain_checkpoint"] = next_strain_ckpt;
+    x.values["finished"] = finished ? 1 : 0;
+    x.values["phi"] = last_phi;
+    return x;
+  };
+  auto checkpoint_now = [&] {
+    flush();
+    const CheckpointExtra x = extra_now();
+    if (kill.checkpoint > 0 && ++checkpoints_written == kill.checkpoint) {
+      // Test hook: a kill half-way through the write.
+      const fs::path tmp = set.path_for(s.step).string() + ".tmp";
+      checkpoint::write_checkpoint(tmp, s, x);
+      fs::resize_file(tmp, fs::file_size(tmp) / 2);
+      std::raise(SIGKILL);
+    }
+    const fs::path p = set.write(s, x);
+    store::CheckpointRow row;
+    row.job_id = job.id;
+    row.step = s.step;
+    row.time = s.time;
+    row.strain = integ.deformation.strain_at(s.time);
+    row.max_strain = max_strain_hist;
+    row.path = fs::absolute(p).string();
+    ctx.sink->insert_checkpoint(row);
+    set.prune(std::size_t(std::max(1, spec.checkpoint.keep)));
+    last_ckpt = std::chrono::steady_clock::now();
+  };
+
+  // One row: thermo and phi of the current state; judges targets, segment ends, stop.
+  auto take_row = [&](const ForceTally& tally) {
+    const Thermo th = measure_thermo(s, tally);
+    if (!finite(th)) throw std::runtime_error("the state became non-finite at step " + std::to_string(s.step) +
+                                              " (timestep too large or rate too fast?)");
+    PhiOptions po;
+    po.points = tracking_points;
+    po.seed = tracking_seed(job.id, s.step);
+    const double phi = measure_phi(s, po).phi;
+    last_phi = phi;
+    const double strain = integ.deformation.strain_at(s.time);
+    max_strain_hist = std::max(max_strain_hist, th.max_strain);
+    rows.push_back(make_row(th, strain, phi));
+    if (phi_segment >= 0 && phi >= prot.schedule[std::size_t(phi_segment)].until_phi) {
+      std::vector<RateSegment> segs = integ.deformation.compaction.segments();
+      segs.back().until_strain = strain;
+      phi_segment = extend_schedule(prot, segs, std::size_t(phi_segment) + 1, strain);
+      integ.deformation.compaction = StrainSchedule(segs);
+    }
+    while (next_target < meas.targets.size() && phi >= meas.targets[next_target]) {
+      flush();
+      const fs::path tp = target_path(ctx.workdir, job.id, meas.targets[next_target]);
+      fs::create_directories(tp.parent_path());
+      checkpoint::write_checkpoint(tp, s, extra_now());
+      ++next_target;
+    }
+    const campaign::StopSpec& st = prot.stop;
+    if ((st.has_phi() && phi >= st.phi) || (st.has_pressure() && th.pressure / e_eff() >= st.pressure) ||
+        (st.has_volumetric_strain() && 3.0 * strain >= st.volumetric_strain))
+      finished = true;
+    progress.update(s.step, phi, th.pressure / e_eff(), integ.deformation.compaction.rate_at(s.time - integ.deformation.t_reference),
+                    prot.dt, next_target < meas.targets.size() ? meas.targets[next_target] : nan);
+  };
+
+  if (!latest.found()) {
+    integ.setup(s);
+    take_row(compute_forces(s, true));  // same forces again (deterministic), with the tally
+    if (!finished) checkpoint_now();    // step 0: a resume never rebuilds the start
+  }
+  const std::int64_t every = std::max<std::int64_t>(1, prot.thermo_every);
+  while (!finished) {
+    const bool want = (s.step + 1) % every == 0;
+    const ForceTally tally = integ.step(s, want);
+    out.particle_steps += std::int64_t(n);
+    if (want) take_row(tally);
+    if (kill.step >= 0 && s.step == kill.step) {
+      flush();
+      std::raise(SIGKILL);
+    }
+    bool due = *ctx.stop != 0 || finished;
+    const double strain = integ.deformation.strain_at(s.time);
+    if (strain >= next_strain_ckpt) {
+      while (next_strain_ckpt <= strain) next_strain_ckpt += spec.checkpoint.every_strain;
+      due = true;
+    }
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt).count() >=
+        spec.checkpoint.every_seconds)
+      due = true;
+    if (due) checkpoint_now();
+    if (*ctx.stop != 0 && !finished) {
+      progress.finish("interrupted at step " + std::to_string(s.step) + ", checkpoint written");
+      out.status = store::JobStatus::interrupted;
+      return out;
+    }
+  }
+  flush();
+  if (next_target < meas.targets.size())
+    ctx.sink->log_event(store::Level::warn,
+                        "stopped before reaching target phi " + std::to_string(meas.targets[next_target]), job.id);
+  progress.finish("done at step " + std::to_string(s.step) + ", phi " + std::to_string(last_phi));
+  return out;
+}
+
+// ---------------------------------------------------------------- measurement
+JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
+  const campaign::Variant& var = ctx.spec->variants.at(job.variant);
+  const campaign::MeasureSpec& m = var.measure;
+  const fs::path in = target_path(ctx.workdir, job.parent, job.target_phi);
+  JobOutcome out;
+  if (!fs::exists(in)) {
+    out.status = store::JobStatus::failed;
+    out.error = "compaction " + job.parent + " never reached phi " + std::to_string(job.target_phi) +
+                " (its stop condition came first, or the target was added after it finished: no state to measure)";
+    return out;
+  }
+  const Checkpoint c = checkpoint::read_checkpoint(in);
+  const System& s = c.system;
+
+  store::MeasurementRow row;
+  row.job_id = job.parent;
+  row.target_phi = job.target_phi;
+  row.step = s.step;
+  row.strain = c.extra.deformation.strain_at(s.time);
+
+  PhiOptions po;
+  po.points = std::size_t(m.phi_points);
+  po.sampler = m.phi_sampler == campaign::Sampler::sobol ? PhiOptions::Sampler::sobol : PhiOptions::Sampler::random;
+  po.seed = campaign::fnv1a64(job.id);
+  const PhiResult phi = measure_phi(s, po);
+  row.phi = phi.phi;
+  row.phi_err = phi.phi_err;
+  row.phi_points = std::int64_t(phi.points);
+
+  {
+    System copy = s;
+    row.pressure = measure_thermo(copy, compute_forces(copy, true)).pressure;
+  }
+  if (m.moduli) {
+    ModuliOptions mo;
+    mo.bulk_strain = m.bulk_strain;
+    mo.shear_strain = m.shear_strain;
+    mo.dt = var.protocol.dt;
+    const ModuliResult r = measure_moduli(s, mo);
+    out.particle_steps += std::int64_t(s.size()) * (r.steps_bulk + r.steps_shear);
+    row.K_P = r.K_P;
+    row.K_P_err = r.K_P_err;
+    row.G_P = r.G_P;
+    row.G_P_err = r.G_P_err;
+    row.nu_P = r.nu_P;
+    row.nu_P_err = r.nu_P_err;
+  }
+  StrainHistogramOptions ho;
+  const bool log = m.strain_spacing == campaign::Spacing::log;
+  if (log) {
+    ho.log_bins = std::size_t(m.strain_bins);
+    ho.log_min = m.strain_lo;
+    ho.log_max = m.strain_hi;
+  } else {
+    ho.linear_bins = std::size_t(m.strain_bins);
+    ho.linear_min = m.strain_lo;
+    ho.linear_max = m.strain_hi;
+  }
+  const BondStrainStats bs = bond_strain_stats(s, ho);
+  row.frac_plastic = bs.frac_plastic;
+  row.mean_strain = bs.mean;
+  row.rms_strain = bs.rms;
+  row.max_strain = bs.max;
+  if (m.strains) {
+    auto put = [&](store::HistogramKind kind, const StrainHistogram& h) {
+      store::HistogramRow hr;
+      hr.job_id = job.parent;
+      hr.target_phi = job.target_phi;
+      hr.kind = kind;
+      hr.edges = h.edges;
+      hr.counts.assign(h.counts.begin(), h.counts.end());
+      ctx.sink->insert_histogram(hr);
+    };
+    if (log) {
+      put(store::HistogramKind::compression, bs.compression);
+      put(store::HistogramKind::tension, bs.tension);
+    } else {
+      put(store::HistogramKind::linear, bs.linear);
+    }
+  }
+  if (m.snapshot) {
+    const fs::path snap = snapshot_path(ctx.workdir, job.parent, job.target_phi);
+    fs::create_directories(snap.parent_path());
+    write_lammps_dump(s, snap.string());
+  }
+  ctx.sink->insert_measurement(row);
+  store::CheckpointRow cr;  // the measurement's input, so `grainpress export` finds it
+  cr.job_id = job.id;
+  cr.step = s.step;
+  cr.time = s.time;
+  cr.strain = row.strain;
+  cr.max_strain = c.extra.max_bond_strain;
+  cr.path = fs::absolute(in).string();
+  ctx.sink->insert_checkpoint(cr);
+  return out;
+}
+
+}  // namespace
+
+JobOutcome run_job(const JobContext& ctx, const PlannedJob& job) {
+  try {
+    switch (job.kind) {
+      case store::JobKind::build: return run_build(ctx, job);
+      case store::JobKind::compact: return run_compaction(ctx, job);
+      case store::JobKind::measure: return run_measurement(ctx, job);
+    }
+  } catch (const std::exception& e) {
+    JobOutcome o;
+    o.status = store::JobStatus::failed;
+    o.error = e.what();
+    return o;
+  }
+  return {};
+}
+
+}  // namespace gp::run

@@ -1,0 +1,44 @@
+#pragma once
+// The three kinds of job, each one function: build a scene, compact it
+// (through the phi targets, with checkpoints, resumable), measure at a target.
+// Decisions are written at the top of jobs.cpp.
+#include <atomic>
+#include <csignal>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "campaign/plan/plan.hpp"
+#include "campaign/run/sink.hpp"
+
+namespace gp::run {
+
+// What a job may touch while it runs.
+struct JobContext {
+  const campaign::CampaignSpec* spec = nullptr;
+  std::filesystem::path workdir;  // scenes/, checkpoints/, targets/, snapshots/ live here
+  ResultSink* sink = nullptr;
+  const volatile std::sig_atomic_t* stop = nullptr;  // set by SIGINT/SIGTERM (signals.hpp)
+  int rank = 0;
+};
+
+struct JobOutcome {
+  store::JobStatus status = store::JobStatus::done;  // done, interrupted or failed
+  std::string error;
+  std::int64_t particle_steps = 0;  // computed in this attempt
+};
+
+JobOutcome run_job(const JobContext& ctx, const campaign::PlannedJob& job);
+
+// Files of the work directory.
+std::filesystem::path scene_path(const std::filesystem::path& workdir, const std::string& build_id);
+std::filesystem::path checkpoint_dir(const std::filesystem::path& workdir);
+std::filesystem::path target_path(const std::filesystem::path& workdir, const std::string& compact_id, double target_phi);
+std::filesystem::path snapshot_path(const std::filesystem::path& workdir, const std::string& compact_id, double target_phi);
+
+// The seed of the cheap phi estimate of a compaction's row at `step`: depends
+// on the job and the step only, so a resumed run samples the same points.
+std::uint64_t tracking_seed(const std::string& job_id, std::int64_t step);
+inline constexpr std::size_t tracking_points = 20000;  // phi error ~ sqrt(phi(1-phi)/2e4) ~ 3.5e-3
+
+}  // namespace gp::run

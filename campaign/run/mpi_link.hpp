@@ -1,0 +1,64 @@
+#pragma once
+// The messages between rank 0 (scheduler, owns the database) and the worker
+// ranks of `mpirun -np N grainpress run FILE`.
+//
+//   worker -> 0   tag_ready    (empty)                 I am idle
+//   0 -> worker   tag_job      job id                  run it (rank 0 has marked it running)
+//   0 -> worker   tag_stop     (empty)                 no more work: leave
+//   worker -> 0   tag_sink     one ResultSink call     commit it ...
+//   0 -> worker   tag_ack      error text (empty: ok)  ... done (the worker waits for this)
+//   worker -> 0   tag_done     id, status, wall s, particle-steps, error
+//
+// A sink call is serialised as bytes: an op code, then its fields in order
+// (integers and doubles in the machine's own representation: the ranks of
+// one run share an architecture; strings as length + bytes). Rows arrive
+// whole or not at all, and the worker writes a checkpoint only after the
+// rows before it are acknowledged, so a kill of either side leaves the
+// database and the checkpoints consistent.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "campaign/run/sink.hpp"
+
+namespace gp::run {
+
+enum MpiTag : int { tag_ready = 1, tag_job, tag_stop, tag_sink, tag_ack, tag_done };
+
+// Sends each call to rank 0 and blocks until it is committed; throws
+// std::runtime_error with rank 0's message if the commit failed.
+class MpiSink final : public ResultSink {
+ public:
+  void append_timeseries(const std::string& job, std::span<const store::TimeseriesRow> rows) override;
+  void rewind_job(const std::string& job, std::int64_t step) override;
+  void insert_checkpoint(const store::CheckpointRow& c) override;
+  void mark_checkpoint_bad(const std::string& job, std::int64_t step) override;
+  void insert_measurement(const store::MeasurementRow& m) override;
+  void insert_histogram(const store::HistogramRow& h) override;
+  void log_event(store::Level level, const std::string& message, const std::string& job) override;
+
+ private:
+  void call(const std::vector<char>& msg);
+};
+
+// Rank 0: applies one serialised sink call to the store (throws on failure).
+void apply_sink_call(const std::vector<char>& msg, ResultSink& local);
+
+// Point-to-point helpers (MPI_COMM_WORLD, bytes).
+void mpi_send(int dest, int tag, const std::vector<char>& bytes);
+void mpi_send(int dest, int tag, const std::string& s);
+// Receives one message of `tag` (any tag if < 0) from `source` (any if < 0).
+std::vector<char> mpi_recv(int source, int tag, int* from = nullptr, int* got_tag = nullptr);
+
+// Job completion report.
+struct DoneMsg {
+  std::string id;
+  std::string status;
+  double wall_seconds = 0;
+  std::int64_t particle_steps = 0;
+  std::string error;
+};
+std::vector<char> encode(const DoneMsg& d);
+DoneMsg decode_done(const std::vector<char>& b);
+
+}  // namespace gp::run

@@ -1,0 +1,50 @@
+#pragma once
+// Where a running job sends what it produces. One rank owns the database
+// (issue 4): a job on that rank writes through LocalSink; a job on another
+// MPI rank writes through MpiSink (campaign/run/mpi_link.hpp), which ships
+// each call to rank 0 and waits for its commit. Every call is synchronous:
+// when it returns the rows are committed, so a checkpoint written after it
+// never runs ahead of the database (the resume protocol of store.hpp).
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "campaign/store/store.hpp"
+
+namespace gp::run {
+
+class ResultSink {
+ public:
+  virtual ~ResultSink() = default;
+  virtual void append_timeseries(const std::string& job, std::span<const store::TimeseriesRow> rows) = 0;
+  virtual void rewind_job(const std::string& job, std::int64_t step) = 0;
+  virtual void insert_checkpoint(const store::CheckpointRow& c) = 0;
+  virtual void mark_checkpoint_bad(const std::string& job, std::int64_t step) = 0;
+  virtual void insert_measurement(const store::MeasurementRow& m) = 0;
+  virtual void insert_histogram(const store::HistogramRow& h) = 0;
+  virtual void log_event(store::Level level, const std::string& message, const std::string& job) = 0;
+};
+
+class LocalSink final : public ResultSink {
+ public:
+  explicit LocalSink(store::Store& s) : s_(s) {}
+  void append_timeseries(const std::string& job, std::span<const store::TimeseriesRow> rows) override {
+    if (!rows.empty()) s_.append_timeseries(job, rows);
+  }
+  void rewind_job(const std::string& job, std::int64_t step) override { s_.rewind_job(job, step); }
+  void insert_checkpoint(const store::CheckpointRow& c) override { s_.insert_checkpoint(c); }
+  void mark_checkpoint_bad(const std::string& job, std::int64_t step) override { s_.mark_checkpoint_bad(job, step); }
+  void insert_measurement(const store::MeasurementRow& m) override { s_.insert_measurement(m); }
+  void insert_histogram(const store::HistogramRow& h) override { s_.insert_histogram(h); }
+  void log_event(store::Level level, const std::string& message, const std::string& job) override {
+    if (job.empty()) s_.log_event(level, message);
+    else s_.log_event(level, message, std::string_view(job));
+  }
+
+ private:
+  store::Store& s_;
+};
+
+}  // namespace gp::run
