@@ -11,3 +11,14 @@ target_compile_definitions(grainpress_tests PRIVATE GP_TEST_DIR="${CMAKE_CURRENT
 add_dependencies(grainpress_tests grainpress)
 catch_discover_tests(grainpress_tests TEST_SPEC "~[long]" TEST_PREFIX "unit: " PROPERTIES LABELS unit)
 catch_discover_tests(grainpress_tests TEST_SPEC "[long]" TEST_PREFIX "long: " PROPERTIES LABELS long)
+
+# Python analysis and figures (tools/plot, tools/analyse, tools/grainpress_analysis):
+# unittest on synthetic data, no C++ build needed. Debian's python3 (numpy and
+# matplotlib from its packages), not whatever python3 comes first on PATH.
+find_program(GP_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT GP_SYSTEM_PYTHON3)
+  find_program(GP_SYSTEM_PYTHON3 python3)
+endif()
+add_test(NAME "unit: python analysis"
+         COMMAND ${GP_SYSTEM_PYTHON3} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/python -v)
+set_tests_properties("unit: python analysis" PROPERTIES LABELS unit TIMEOUT 300)
