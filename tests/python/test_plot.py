@@ -129,6 +129,19 @@ class PlotPartialDatabase(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("/nonexistent/results.sqlite", r.stderr)
 
+    def test_snapshot_in_the_runners_layout_is_found(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            db = synthetic_db.build(os.path.join(tmp, "r.sqlite"), with_bulk=False, with_snapshot=False)
+            os.makedirs(os.path.join(tmp, "snapshots"))
+            # campaign/run/jobs.cpp: <workdir>/snapshots/<compaction id>.phi<target %.6g>.dump
+            synthetic_db.write_dump(os.path.join(tmp, "snapshots", "compact-0.05.phi0.7.dump"),
+                                    np.random.default_rng(2), grains=2)
+            from grainpress_analysis import queries
+            con = queries.connect(db)
+            found = queries.snapshot_paths(con, db)
+            con.close()
+            self.assertEqual(found, [(0.05, 0.7, os.path.join(tmp, "snapshots", "compact-0.05.phi0.7.dump"))])
+
     def test_snapshot_given_on_the_command_line_is_rendered(self):
         with tempfile.TemporaryDirectory() as tmp:
             dump = os.path.join(tmp, "s.dump")

@@ -65,11 +65,16 @@ FROM bulk_pressure_vs_strain v JOIN jobs j ON j.id = v.job_id
 WHERE v.eps_p IS NOT NULL AND {IS_BULK} AND {IN_CAMPAIGN}
 ORDER BY v.eps_p, v.volumetric_strain"""
 
-# Snapshot files: a `snapshots` table if the runner keeps one, else paths that
-# event messages mention ("snapshot ... FILE.dump").
+# Snapshot files: a `snapshots` table if the runner keeps one; else the
+# runner's layout (campaign/run/jobs.cpp: <workdir>/snapshots/<compaction
+# id>.phi<target %.6g>.dump, the database being <workdir>/results.sqlite);
+# else paths that event messages mention ("snapshot ... FILE.dump").
 SNAPSHOT_TABLE = f"""
 SELECT j.eps_p, s.target_phi, s.path FROM snapshots s JOIN jobs j ON j.id = s.job_id
 WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, s.target_phi"""
+SNAPSHOT_CANDIDATES = f"""
+SELECT j.eps_p, m.target_phi, j.parent_id FROM measurements m JOIN jobs j ON j.id = m.job_id
+WHERE j.parent_id IS NOT NULL AND {IN_CAMPAIGN} ORDER BY j.eps_p, m.target_phi"""
 SNAPSHOT_EVENTS = f"""
 SELECT j.eps_p, (SELECT MIN(m.target_phi) FROM measurements m WHERE m.job_id = e.job_id), e.message
 FROM events e LEFT JOIN jobs j ON j.id = e.job_id
@@ -158,6 +163,11 @@ def snapshot_paths(con, db_path: str, campaign=None) -> List[Tuple[Optional[floa
             found = [(e, t, p) for e, t, p in _rows(con, SNAPSHOT_TABLE, campaign)]
         except sqlite3.DatabaseError:
             found = []
+    if not found:
+        for e, t, parent in _rows(con, SNAPSHOT_CANDIDATES, campaign):
+            p = os.path.join(base, "snapshots", "%s.phi%.6g.dump" % (parent, t))
+            if os.path.isfile(p):
+                found.append((e, t, p))
     if not found:
         for e, t, msg in _rows(con, SNAPSHOT_EVENTS, campaign):
             for p in _PATH.findall(msg):
