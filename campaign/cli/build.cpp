@@ -17,7 +17,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "core/build/bulk_solid.hpp"
@@ -40,8 +42,8 @@ struct BuildCommon {
 };
 
 struct BulkCmd { BuildCommon c; double side = 10.0; };
-struct GrainCmd { BuildCommon c; double radius = 4.0; };
-struct PackingCmd { BuildCommon c; std::size_t grains = 16; double radius = 4.0; std::size_t templates = 4; double p_target = 1e-4; };
+struct GrainCmd { BuildCommon c; double radius = 4.0; double wall_radius = 0.0; };
+struct PackingCmd { BuildCommon c; std::size_t grains = 16; double radius = 4.0; std::size_t templates = 4; double p_target = 1e-4; double wall_radius = 0.0; };
 
 std::string num(double x) {
   if (!std::isfinite(x)) return "null";
@@ -95,12 +97,19 @@ void common_options(CLI::App* sub, BuildCommon& c) {
       ->check(CLI::NonNegativeNumber);
 }
 
+// Fails before a long build if the output cannot be written.
+void check_writable(const std::string& path) {
+  std::ofstream f(path, std::ios::app);
+  if (!f) throw std::runtime_error(path + ": cannot open the output data file for writing");
+}
+
 // Runs a build, turning exceptions into a message and exit code 2.
 template <class F>
-void guarded(const char* name, int threads, F&& f) {
+void guarded(const char* name, const BuildCommon& c, F&& f) {
   int rc = 0;
   try {
-    if (threads > 0) omp_set_num_threads(threads);
+    if (c.threads > 0) omp_set_num_threads(c.threads);
+    check_writable(c.out);
     f();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "grainpress build %s: %s\n", name, e.what());
@@ -122,7 +131,7 @@ void setup_build(CLI::App& app) {
       ->check(CLI::Range(3.0 + 1e-9, 1e6));
   common_options(b, bulk->c);
   b->callback([bulk]() {
-    guarded("bulk", bulk->c.threads, [&] {
+    guarded("bulk", bulk->c, [&] {
       BuildReport r;
       const System s = bulk_solid(bulk->side, bulk->c.seed, &r);
       finish("bulk", bulk->c, s, r, ", \"side\": " + num(bulk->side), "");
@@ -132,11 +141,18 @@ void setup_build(CLI::App& app) {
   auto grain_cmd = std::make_shared<GrainCmd>();
   CLI::App* g = build->add_subcommand("grain", "One grain: a sphere cut from the amorphous solid, smoothed, bonded");
   g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(CLI::PositiveNumber);
+  g->add_option("--wall-radius", grain_cmd->wall_radius,
+                 "smoothing wall radius, units of d (default R: centres end within R - d/2; R + 0.5 keeps them within R)")
+      ->check(CLI::PositiveNumber);
   common_options(g, grain_cmd->c);
   g->callback([grain_cmd]() {
-    guarded("grain", grain_cmd->c.threads, [&] {
+    guarded("grain", grain_cmd->c, [&] {
       BuildReport r;
-      const System s = grain(grain_cmd->radius, grain_cmd->c.seed, &r);
+      GrainOptions o;
+      o.radius = grain_cmd->radius;
+      o.seed = grain_cmd->c.seed;
+      o.wall_radius = grain_cmd->wall_radius;
+      const System s = grain(o, &r);
       finish("grain", grain_cmd->c, s, r, ", \"radius\": " + num(grain_cmd->radius), "");
     });
   });
@@ -149,15 +165,18 @@ void setup_build(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   p->add_option("--pressure", pk->p_target, "target pressure of the DEM sphere packing, k_sphere/(2R)")
       ->check(CLI::PositiveNumber);
+  p->add_option("--wall-radius", pk->wall_radius, "smoothing wall radius of the grains, units of d (default R)")
+      ->check(CLI::PositiveNumber);
   common_options(p, pk->c);
   p->callback([pk]() {
-    guarded("packing", pk->c.threads, [&] {
+    guarded("packing", pk->c, [&] {
       GrainPackingOptions o;
       o.grains = pk->grains;
       o.radius = pk->radius;
       o.seed = pk->c.seed;
       o.templates = pk->templates;
       o.p_target = pk->p_target;
+      o.grain.wall_radius = pk->wall_radius;
       GrainPackingReport r;
       const System s = grain_packing(o, &r);
       char text[512];
