@@ -1,0 +1,71 @@
+// The planner: job ids are hashes of canonical parameters, so an extended
+// campaign keeps every old id, and ids do not depend on the process.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <set>
+
+#include "campaign/plan/plan.hpp"
+#include "campaign/spec/load_campaign.hpp"
+#include "campaign_fixture.hpp"
+
+using namespace gp::campaign;
+using gp::store::JobKind;
+
+namespace {
+std::set<std::string> ids(const Plan& p) {
+  std::set<std::string> s;
+  for (const auto& j : p.jobs) s.insert(j.id);
+  return s;
+}
+}  // namespace
+
+TEST_CASE("FNV-1a 64 matches its published test vectors", "[plan]") {
+  // Test vectors from the FNV reference (Fowler, Noll, Vo; isthe.com/chongo/tech/comp/fnv).
+  CHECK(fnv1a64("") == 0xcbf29ce484222325ull);
+  CHECK(fnv1a64("a") == 0xaf63dc4c8601ec8cull);
+  CHECK(fnv1a64("foobar") == 0x85944171f73967e8ull);
+  CHECK(job_id_of("a") == "af63dc4c8601ec8c");
+}
+
+TEST_CASE("A campaign with one more eps_p keeps every job id of the original", "[plan]") {
+  const auto dir = gp_test::scratch_dir("plan_extend");
+  const Plan a = make_plan(load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]"), "a.yaml")));
+  const Plan b = make_plan(load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[0.05, 1.0, 0.02]"), "b.yaml")));
+  // 1 build + 2 compactions x (1 + 2 targets); the extension adds one compaction and its 2 measurements.
+  CHECK(a.jobs.size() == 7);
+  CHECK(b.jobs.size() == 10);
+  const auto ia = ids(a), ib = ids(b);
+  for (const auto& id : ia) CHECK(ib.count(id) == 1);
+  CHECK(ia.size() == a.jobs.size());  // no two jobs share an id
+  // Graph shape: every compaction's parent is the one build, every measurement's a compaction.
+  for (const auto& j : b.jobs) {
+    if (j.kind == JobKind::build) CHECK(j.parent.empty());
+    else REQUIRE(b.find(j.parent) != nullptr);
+    if (j.kind == JobKind::compact) CHECK(b.find(j.parent)->kind == JobKind::build);
+    if (j.kind == JobKind::measure) CHECK(b.find(j.parent)->kind == JobKind::compact);
+  }
+}
+
+TEST_CASE("Job ids are the same in another process", "[plan]") {
+  const auto dir = gp_test::scratch_dir("plan_process");
+  const auto file = gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]"));
+  const std::string out = (dir / "plan.txt").string();
+  REQUIRE(std::system((std::string(GP_BINARY) + " plan " + file.string() + " > " + out).c_str()) == 0);
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& j : make_plan(load_campaign(file.string())).jobs) CHECK(text.find(j.id) != std::string::npos);
+}
+
+TEST_CASE("The cost of a compaction follows its rate schedule and stop strain", "[plan]") {
+  const auto dir = gp_test::scratch_dir("plan_cost");
+  const Plan p = make_plan(load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0]"))));
+  for (const auto& j : p.jobs) {
+    if (j.kind != JobKind::compact) continue;
+    // stop at volumetric strain 0.09 = per-edge 0.03, at 2e-4 / tau and dt 0.1: 0.03 / 2e-5 = 1500 steps
+    CHECK(j.strain == Approx(0.03).epsilon(1e-12));
+    CHECK(j.steps == 1500);
+    CHECK(j.particle_steps == Approx(j.particles * 1500));
+    CHECK(j.particles == std::round(1.23 * 216));
+  }
+}

@@ -1,0 +1,126 @@
+// The runner: a campaign runs to completion once; an interrupted or killed
+// run resumes to the same bits and the same database rows as one never
+// interrupted; a damaged newest checkpoint is skipped with a warning.
+#include <catch2/catch.hpp>
+
+#include "campaign_fixture.hpp"
+
+using namespace gp_test;
+
+namespace {
+
+// The uninterrupted reference of the fast tiny campaign, run once per process.
+const fs::path& reference_workdir() {
+  static const fs::path w = [] {
+    const fs::path dir = scratch_dir("reference");
+    const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
+    const int rc = grainpress("run " + file.string() + " --workdir " + (dir / "work").string() + " --threads 1");
+    REQUIRE(rc == 0);
+    return dir / "work";
+  }();
+  return w;
+}
+
+void resume_and_compare(const fs::path& file, const fs::path& work) {
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1") == 0);
+  std::string why;
+  CHECK(same_final_states(reference_workdir(), work, &why));
+  INFO(why);
+  CHECK(results_of(reference_workdir() / "results.sqlite") == results_of(work / "results.sqlite"));
+}
+
+}  // namespace
+
+TEST_CASE("A campaign run to completion runs nothing again", "[run]") {
+  const fs::path db = reference_workdir() / "results.sqlite";
+  // 1 build + 2 compactions + 4 measurements, all done; 2 x (1500/50 + 1) rows.
+  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'") == 7);
+  CHECK(count(db, "SELECT COUNT(*) FROM timeseries") == 2 * 31);
+  CHECK(count(db, "SELECT COUNT(*) FROM measurements WHERE K_P > 0 AND G_P > 0") == 4);
+  const std::int64_t attempts = count(db, "SELECT SUM(attempts) FROM jobs");
+  CHECK(attempts == 7);
+  const fs::path file = reference_workdir().parent_path() / "tiny.yaml";
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + reference_workdir().string()) == 0);
+  CHECK(count(db, "SELECT SUM(attempts) FROM jobs") == attempts);
+}
+
+TEST_CASE("A compaction stopped by SIGTERM checkpoints, exits 75 and resumes to the same bits", "[run]") {
+  // Slower rate (1.5e4 steps per compaction) so that the signal lands mid-run; its own reference.
+  const fs::path dir = scratch_dir("sigterm");
+  const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]", "[0.665, 0.68]", 900, "2.0e-5"));
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + (dir / "ref").string() + " --threads 1") == 0);
+  const fs::path work = dir / "work";
+  const pid_t pid = spawn_grainpress({"run", file.string(), "--workdir", work.string(), "--threads", "1"});
+  REQUIRE(wait_for_rows(work / "results.sqlite", 40));
+  kill(pid, SIGTERM);
+  CHECK(wait_status(pid) == 75);
+  CHECK(count(work / "results.sqlite", "SELECT COUNT(*) FROM jobs WHERE status = 'interrupted'") == 1);
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1") == 0);
+  std::string why;
+  CHECK(same_final_states(dir / "ref", work, &why));
+  INFO(why);
+  CHECK(results_of(dir / "ref" / "results.sqlite") == results_of(work / "results.sqlite"));
+}
+
+TEST_CASE("A compaction killed with SIGKILL resumes to the same bits and rows", "[run]") {
+  const fs::path dir = scratch_dir("sigkill");
+  const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
+  SECTION("after step 900: rows beyond the checkpoint of step 750 must be dropped") {
+    const fs::path work = dir / "step";
+    CHECK(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1",
+                     "GRAINPRESS_TEST_KILL_AT=step:900") == -1);  // killed: no exit status
+    CHECK(count(work / "results.sqlite", "SELECT MAX(step) FROM timeseries") == 900);
+    CHECK(count(work / "results.sqlite", "SELECT COUNT(*) FROM jobs WHERE status = 'running'") == 1);
+    resume_and_compare(file, work);
+  }
+  SECTION("half-way through writing a checkpoint") {
+    const fs::path work = dir / "ckpt";
+    CHECK(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1",
+                     "GRAINPRESS_TEST_KILL_AT=checkpoint:3") == -1);
+    bool tmp_left = false;
+    for (const auto& e : fs::directory_iterator(work / "checkpoints")) tmp_left |= e.path().extension() == ".tmp";
+    CHECK(tmp_left);
+    resume_and_compare(file, work);
+  }
+  SECTION("at a random moment, mid-step") {
+    const fs::path work = dir / "random";
+    const fs::path slow = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"), "tiny.yaml");
+    const pid_t pid = spawn_grainpress({"run", slow.string(), "--workdir", work.string(), "--threads", "1"});
+    REQUIRE(wait_for_rows(work / "results.sqlite", 10));
+    kill(pid, SIGKILL);
+    wait_status(pid);
+    resume_and_compare(file, work);
+  }
+}
+
+TEST_CASE("A damaged newest checkpoint is detected, an older one used, and a warning logged", "[run]") {
+  const fs::path dir = scratch_dir("damaged");
+  const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
+  for (const char* damage : {"truncate", "corrupt"}) {
+    const fs::path work = dir / damage;
+    CHECK(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1",
+                     "GRAINPRESS_TEST_KILL_AT=step:1100") == -1);
+    // Newest checkpoint: step 1000 (every 250 steps, 0.005 strain at 2e-5 per step).
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(work / "checkpoints"))
+      if (e.path().extension() == ".h5") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    REQUIRE(files.size() >= 2);
+    const fs::path newest = files.back();
+    REQUIRE(newest.string().find("000000001000") != std::string::npos);
+    if (std::string(damage) == "truncate") {
+      fs::resize_file(newest, fs::file_size(newest) / 2);
+    } else {
+      std::fstream f(newest, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(std::streamoff(fs::file_size(newest) / 2));
+      const std::string junk(64, '\x5a');
+      f.write(junk.data(), std::streamsize(junk.size()));
+    }
+    resume_and_compare(file, work);
+    CHECK(count(work / "results.sqlite",
+                "SELECT COUNT(*) FROM events WHERE level = 'warn' AND message LIKE '%000000001000.h5 is damaged%'") == 1);
+    // It resumed from the previous one (step 750); the rewritten step-1000 checkpoint is recorded good again.
+    CHECK(count(work / "results.sqlite",
+                "SELECT COUNT(*) FROM events WHERE message LIKE 'resumed from checkpoint at step 750 (fell back%'") == 1);
+  }
+}
