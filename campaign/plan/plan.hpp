@@ -43,9 +43,11 @@ namespace gp::campaign {
 // Speed of the full model (bonds, plasticity, contacts, cubic term, damping)
 // on this machine, 2 OpenMP threads, ns per particle-step, including the
 // compaction's phi tracking and thermo rows. Source: `grainpress run
-// campaigns/quickstart.yaml` (8 grains of R = 3 d, ~1,100 particles):
-// sum(particle_steps) / sum(wall_seconds) over its compaction jobs.
-inline constexpr double ns_per_particle_step = 250.0;
+// campaigns/quickstart.yaml --threads 2` (8 grains of R = 3 d, 1,112
+// particles): sum(particle_steps) / sum(wall_seconds) over its compaction
+// jobs = 1.00e8 / 28.3 s = 283 ns (2026-12, this 2-core machine, shared
+// with other builds: load average ~12, so an idle machine is faster).
+inline constexpr double ns_per_particle_step = 280.0;
 
 // Memory of the state, bytes per particle: positions, velocities, forces,
 // images, ids (100 B), ~15 bond entries x 21 B (partner, r0, e_p, flag),
