@@ -14,8 +14,9 @@ option(GP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 
 # Floating point: no contraction into FMAs, so the elastic and plastic bond
 # kernels compute the same bits while no bond yields, and results do not
-# depend on what the compiler chose to fuse.
-add_compile_options(-Wall -Wextra -ffp-contract=off)
+# depend on what the compiler chose to fuse. No errno from sqrt: the kernels
+# never take the root of a negative number, and the check costs a branch.
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)
 if(GP_NATIVE)
   add_compile_options(-march=native)
 endif()

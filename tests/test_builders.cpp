@@ -201,16 +201,16 @@ TEST_CASE("A grain of radius 4 d has 1.23 (4/3) pi R^3 particles, stays inside t
   const double expected = 1.23 * 4.0 / 3.0 * M_PI * R * R * R;  // 329.7
   REQUIRE(std::abs(double(g.size()) - expected) < 0.05 * expected);
   REQUIRE(r.particles == g.size());
-  // The wall (radius R) pushes centres back inside R - d/2 with stiffness
+  // The wall (radius R + d/2) pushes centres back inside R with stiffness
   // k_wall = k; a particle pressed outward by its contacts sits F/k_wall
-  // beyond. Contact overlaps in the squeezed surface shell stay below 0.15 d,
-  // so no centre lies beyond R - d/2 + 0.15 d (well inside the issue's R + d/2);
-  // and the outermost centres do reach R - d/2 - 0.1 d (the wall was felt,
-  // the surface is pressed flat against it).
+  // beyond, and the residual contact forces of the quench (pressure ~3e-3
+  // k/d) are far below 0.15 k d: no centre lies beyond R + 0.15 d (inside
+  // the issue's R + d/2); and the cut at R reaches the surface: at density
+  // 1.23 the outermost of ~330 centres lies within 0.1 d of R.
   double r_max = 0.0;
   for (const Vec3& x : grain_offsets(g)) r_max = std::max(r_max, norm(x));
-  REQUIRE(r_max < R - 0.5 + 0.15);
-  REQUIRE(r_max > R - 0.5 - 0.1);
+  REQUIRE(r_max < R + 0.15);
+  REQUIRE(r_max > R - 0.1);
   require_bonded_exactly_within(g, 1.5);
   for (std::int32_t id : g.particles.grain) REQUIRE(id == 1);
   REQUIRE(g.effects == Effects::paper());

@@ -142,7 +142,7 @@ void setup_build(CLI::App& app) {
   CLI::App* g = build->add_subcommand("grain", "One grain: a sphere cut from the amorphous solid, smoothed, bonded");
   g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(CLI::PositiveNumber);
   g->add_option("--wall-radius", grain_cmd->wall_radius,
-                 "smoothing wall radius, units of d (default R: centres end within R - d/2; R + 0.5 keeps them within R)")
+                 "smoothing wall radius, units of d (default R + d/2: centres stay within R, density kept)")
       ->check(CLI::PositiveNumber);
   common_options(g, grain_cmd->c);
   g->callback([grain_cmd]() {
@@ -165,7 +165,7 @@ void setup_build(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   p->add_option("--pressure", pk->p_target, "target pressure of the DEM sphere packing, k_sphere/(2R)")
       ->check(CLI::PositiveNumber);
-  p->add_option("--wall-radius", pk->wall_radius, "smoothing wall radius of the grains, units of d (default R)")
+  p->add_option("--wall-radius", pk->wall_radius, "smoothing wall radius of the grains, units of d (default R + d/2)")
       ->check(CLI::PositiveNumber);
   common_options(p, pk->c);
   p->callback([pk]() {

@@ -11,7 +11,10 @@ System grain(const GrainOptions& o, BuildReport* report) {
   const double R = o.radius;
   if (!(R > 0) || !std::isfinite(R)) throw std::invalid_argument("grain: radius must be positive");
   const double cut = o.cut_radius > 0 ? o.cut_radius : R;
-  const double wall = o.wall_radius > 0 ? o.wall_radius : R;
+  // default: the wall touches the surfaces of particles centred at R, so it
+  // smooths the corrugation without compressing the grain (a wall at R would
+  // push centres to R - d/2 and raise the core density from 1.23 to 1.6 at R = 4)
+  const double wall = o.wall_radius > 0 ? o.wall_radius : R + 0.5;  // units of d (particle diameter 1)
 
   // (1) the packing the grain is cut from
   AmorphousOptions po = o.packing;

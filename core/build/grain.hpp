@@ -7,7 +7,8 @@
 // whose centres lie within cut_radius (default R) of the packing's centre;
 // (3) relax them with harmonic contacts between all pairs plus the wall of
 // WallSpherical (it pushes centres back inside wall_radius - d/2; default
-// wall_radius = R) until converged; (4) remove the wall; (5) bond all pairs
+// wall_radius = R + d/2, touching the particles centred at R, so the grain
+// keeps the density of the solid it was cut from) until converged; (4) remove the wall; (5) bond all pairs
 // within 1.5 d. The grain sits at the centre of a periodic cube of side
 // 2R + 4 d, wide enough that it never meets its own images; grain id 1.
 #include <cstdint>
@@ -21,7 +22,7 @@ struct GrainOptions {
   double radius = 4.0;       // R, units of d
   std::uint64_t seed = 1;
   double cut_radius = 0.0;   // <= 0: R
-  double wall_radius = 0.0;  // <= 0: R (centres end within R - d/2, up to the wall's compliance)
+  double wall_radius = 0.0;  // <= 0: R + d/2 (centres end within R, up to the wall's compliance)
   double k_wall = 1.0;       // wall stiffness, units k
   AmorphousOptions packing;  // side and seed are set from radius and seed
   FireOptions relax;         // smoothing relaxation (FIRE), f_tol 1e-10 k d

@@ -52,9 +52,10 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         }
         r_eq = BondPlastic::r_eq(r_eq, e_p);
       }
+      const double inv_r = 1.0 / r;
       double F = a.spring.force(r, r_eq);  // attractive when positive
-      if constexpr (Damped) F += a.damping.force(dot(d, a.v[j] - vi) / r);
-      const double s = F / r;
+      if constexpr (Damped) F += a.damping.force(dot(d, a.v[j] - vi) * inv_r);
+      const double s = F * inv_r;
       fi += s * d;
       if constexpr (Tally) {
         // each bond is met twice: half its energy and virial per visit
