@@ -264,10 +264,12 @@ TEST_CASE("A packing of 16 grains of radius 3 d: no two grains closer than d, bo
     REQUIRE(b.r0 == len);
     REQUIRE(len < 1.5);
   }
-  // the box grew, slightly (grain surfaces sit d/2 inside R, so about
-  // (d/2 - compliance) / R relative)
+  // the box grew, slightly: the DEM spheres have diameter 2R while grain
+  // particles are centred within R (up to the wall's compliance), so two
+  // grains touch at centre distances of at most 2R + d: the expansion lies
+  // between 1 and (2R + d)/(2R) = 7/6
   REQUIRE(r.expansion > 1.0);
-  REQUIRE(r.expansion < 1.1);
+  REQUIRE(r.expansion < 7.0 / 6.0);
   REQUIRE(r.phi == Approx(16 * 4.0 / 3.0 * M_PI * 27.0 / s.box.volume()).epsilon(1e-12));
   std::printf("16 grains R = 3: %zu particles, %.3f bonds per particle, DEM phi %.4f, expansion %.5f, phi (hulls of R) %.4f\n",
               s.size(), r.bonds_per_particle, r.dem_phi, r.expansion, r.phi);

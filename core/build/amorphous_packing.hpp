@@ -24,7 +24,13 @@ struct AmorphousOptions {
   double number_density = 1.23;  // particles per d^3: N = round(density L^3)
   std::uint64_t seed = 1;
   QuenchMethod method = QuenchMethod::fire;
-  FireOptions fire;              // f_tol 1e-10 k d by default
+  // FIRE stops when every |f_i| < 1e-4 k d. Tighter costs far more (side
+  // 12 d: 1,080 steps at 1e-4, 12,873 at 1e-6, 15,381 at 1e-10) for the same
+  // structure (bonds per particle 14.99 vs 14.96), and leaves a residual
+  // pressure of 4e-3 k/d, near the 6e-3 of DESIGN's damped LAMMPS quench
+  // (2.3e-3 at 1e-10). The bonded solid is stress-free at any tolerance:
+  // every pair within 1.5 d becomes a bond with r0 its built length.
+  FireOptions fire = [] { FireOptions f; f.f_tol = 1e-4; return f; }();
   // Damped quench: drag coefficient (m/tau), stop when KE/N < ke_tol (k d^2),
   // error after max_steps (dt = 0.1 tau).
   double drag = 0.5;

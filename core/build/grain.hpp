@@ -25,7 +25,9 @@ struct GrainOptions {
   double wall_radius = 0.0;  // <= 0: R + d/2 (centres end within R, up to the wall's compliance)
   double k_wall = 1.0;       // wall stiffness, units k
   AmorphousOptions packing;  // side and seed are set from radius and seed
-  FireOptions relax;         // smoothing relaxation (FIRE), f_tol 1e-10 k d
+  // smoothing relaxation (FIRE) against the wall until every |f_i| < 1e-4 k d
+  // (the surface is then flat to ~1e-4 d; see AmorphousOptions::fire)
+  FireOptions relax = [] { FireOptions f; f.f_tol = 1e-4; return f; }();
 };
 
 System grain(double radius, std::uint64_t seed, BuildReport* report = nullptr);

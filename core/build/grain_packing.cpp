@@ -59,7 +59,9 @@ System grain_packing(const GrainPackingOptions& o, GrainPackingReport* report) {
     steps += gr.quench_steps;
   }
 
-  // the DEM packing of spheres of diameter 2R (computed in units of 2R)
+  // the DEM packing of spheres of diameter D = 2R (computed in units of D);
+  // grain particles are centred within R, so grains placed at those centres
+  // overlap by up to d and the expansion below, up to (2R + d)/(2R), parts them
   SpherePackingOptions so;
   so.n = o.grains;
   so.seed = dem_seed;

@@ -29,6 +29,19 @@ struct BondPlastic {
     return false;
   }
   static double r_eq(double r0, double e_p) { return (1.0 + e_p) * r0; }
+
+  // Lengths outside which update() may move e_p, widened by a relative
+  // margin so that a screen with them never misses a bond update() would
+  // move (round-off of the two forms differs by a few ulps).
+  double upper(double r0, double e_p) const {
+    const double hi = cap == PlasticCap::r0 ? r0 + (e_p + eps_p) * r0 : r_eq(r0, e_p) * (1.0 + eps_p);
+    return hi - screen_margin * r0;
+  }
+  double lower(double r0, double e_p) const {
+    const double lo = cap == PlasticCap::r0 ? r0 + (e_p - eps_p) * r0 : r_eq(r0, e_p) * (1.0 - eps_p);
+    return lo + screen_margin * r0;
+  }
+  static constexpr double screen_margin = 1e-12;
 };
 
 }  // namespace gp

@@ -3,6 +3,19 @@
 // the forces on itself in row order. Compile-time switches decide once what
 // the loop computes, so an elastic run pays nothing for plasticity and an
 // undamped one reads no velocities.
+//
+// A row is processed in chunks of up to `chunk` bonds, in three passes:
+//   1. gather the partners' positions (and velocities) into small local
+//      arrays (scalar loads);
+//   2. compute every bond's force in a loop over those arrays that the
+//      compiler vectorises (sqrt, one division, rounding of the minimum
+//      image, all IEEE-exact, so a lane computes the same bits as a scalar);
+//      plasticity is only screened here, conservatively;
+//   3. for the (rare) bonds the screen flagged, apply the exact yield rule
+//      and recompute that bond's force with the same formula; then add the
+//      forces in row order.
+// The order of additions is the row order whatever the vector width, so the
+// result does not depend on the machine's SIMD or the thread count.
 #include <cmath>
 
 #include "core/effects/bond_harmonic.hpp"
@@ -28,39 +41,95 @@ struct BondLoopArgs {
   PairDamping damping;
 };
 
+namespace detail {
+
+// One bond's force over r (s = F / r), attractive when positive; the single
+// formula both the vector pass and the scalar fix-up use.
+template <bool Damped>
+inline double bond_force_over_r(const BondLoopArgs& a, double r, double r_eq, double d_dot_dv) {
+  const double inv_r = 1.0 / r;
+  double F = a.spring.force(r, r_eq);
+  if constexpr (Damped) F += a.damping.force(d_dot_dv * inv_r);
+  return F * inv_r;
+}
+
+}  // namespace detail
+
 template <bool Plastic, bool Damped, bool Tally, bool Triclinic>
 void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
+  constexpr std::uint32_t chunk = 32;
   const PeriodicImage<Triclinic> image(box);
+  // The screen (BondPlastic::upper/lower) may flag a bond the exact yield
+  // rule then leaves alone, never the reverse.
+  alignas(64) double dx[chunk], dy[chunk], dz[chunk], dvx[chunk], dvy[chunk], dvz[chunk];
+  alignas(64) double r_[chunk], req_[chunk], s_[chunk];
+  alignas(64) std::int64_t flag[chunk];
   for (std::size_t i = i0; i < i1; ++i) {
     const Vec3 xi = a.x[i];
     Vec3 vi;
     if constexpr (Damped) vi = a.v[i];
     Vec3 fi{0, 0, 0};
-    // loop over the bonds of particle i
-    for (std::uint32_t k = a.offset[i]; k < a.offset[i + 1]; ++k) {
-      const std::uint32_t j = a.partner[k];
-      const Vec3 d = image(a.x[j] - xi);  // from i to j
-      const double r = std::sqrt(norm2(d));
-      double r_eq = a.r0[k];
-      if constexpr (Plastic) {
-        // yield first, then take the force with the updated r_eq
-        double e_p = a.e_p[k];
-        if (a.plastic.update(r, r_eq, e_p)) {
-          a.e_p[k] = e_p;
-          a.activated[k] = 1;
-          if constexpr (Tally) ++t.yield_entries;
+    // loop over the bonds of particle i, a chunk at a time
+    for (std::uint32_t k0 = a.offset[i]; k0 < a.offset[i + 1]; k0 += chunk) {
+      const std::uint32_t m = std::min(chunk, a.offset[i + 1] - k0);
+      const std::uint32_t* partner = a.partner + k0;
+      const double* r0 = a.r0 + k0;
+      // 1. gather
+      for (std::uint32_t q = 0; q < m; ++q) {
+        const Vec3& xj = a.x[partner[q]];
+        dx[q] = xj.x - xi.x; dy[q] = xj.y - xi.y; dz[q] = xj.z - xi.z;
+        if constexpr (Damped) {
+          const Vec3& vj = a.v[partner[q]];
+          dvx[q] = vj.x - vi.x; dvy[q] = vj.y - vi.y; dvz[q] = vj.z - vi.z;
         }
-        r_eq = BondPlastic::r_eq(r_eq, e_p);
       }
-      const double inv_r = 1.0 / r;
-      double F = a.spring.force(r, r_eq);  // attractive when positive
-      if constexpr (Damped) F += a.damping.force(dot(d, a.v[j] - vi) * inv_r);
-      const double s = F * inv_r;
-      fi += s * d;
-      if constexpr (Tally) {
-        // each bond is met twice: half its energy and virial per visit
-        t.e_bond += 0.5 * a.spring.energy(r, r_eq);
-        t.virial.add_outer(d, d, -0.5 * s);
+      // 2. forces, vectorised
+      const double* e_p = a.e_p + k0;
+      std::int64_t any_flag = 0;
+#pragma omp simd reduction(+ : any_flag)
+      for (std::uint32_t q = 0; q < m; ++q) {
+        const Vec3 d = image(Vec3{dx[q], dy[q], dz[q]});
+        dx[q] = d.x; dy[q] = d.y; dz[q] = d.z;
+        const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+        double r_eq = r0[q];
+        if constexpr (Plastic) {
+          const double ep = e_p[q];
+          const std::int64_t fl = (r > a.plastic.upper(r0[q], ep)) | (r < a.plastic.lower(r0[q], ep));
+          flag[q] = fl;
+          any_flag += fl;
+          r_eq = BondPlastic::r_eq(r0[q], ep);
+        }
+        double ddv = 0.0;
+        if constexpr (Damped) ddv = d.x * dvx[q] + d.y * dvy[q] + d.z * dvz[q];
+        r_[q] = r;
+        req_[q] = r_eq;
+        s_[q] = detail::bond_force_over_r<Damped>(a, r, r_eq, ddv);
+      }
+      // 3. exact yield rule for the flagged bonds (plasticity first, then the
+      //    force with the updated r_eq), then the sum in row order
+      if constexpr (Plastic) {
+        if (any_flag) {
+          for (std::uint32_t q = 0; q < m; ++q) {
+            if (!flag[q]) continue;
+            double ep = a.e_p[k0 + q];
+            if (!a.plastic.update(r_[q], r0[q], ep)) continue;
+            a.e_p[k0 + q] = ep;
+            a.activated[k0 + q] = 1;
+            if constexpr (Tally) ++t.yield_entries;
+            req_[q] = BondPlastic::r_eq(r0[q], ep);
+            double ddv = 0.0;
+            if constexpr (Damped) ddv = dx[q] * dvx[q] + dy[q] * dvy[q] + dz[q] * dvz[q];
+            s_[q] = detail::bond_force_over_r<Damped>(a, r_[q], req_[q], ddv);
+          }
+        }
+      }
+      for (std::uint32_t q = 0; q < m; ++q) {
+        fi.x += s_[q] * dx[q]; fi.y += s_[q] * dy[q]; fi.z += s_[q] * dz[q];
+        if constexpr (Tally) {
+          // each bond is met twice: half its energy and virial per visit
+          t.e_bond += 0.5 * a.spring.energy(r_[q], req_[q]);
+          t.virial.add_outer({dx[q], dy[q], dz[q]}, {dx[q], dy[q], dz[q]}, -0.5 * s_[q]);
+        }
       }
     }
     a.f[i] = fi;

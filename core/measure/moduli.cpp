@@ -93,10 +93,25 @@ Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
     const double P = (kin.trace() + t.virial.trace()) / (3.0 * V);
     return shear ? -pxy : P;
   };
+  // The control: the same state run alongside without deformation. A state
+  // taken from a compaction is still relaxing; subtracting the control's
+  // stress removes that drift, which at compaction rates faster than
+  // quasi-static can exceed the stress the probe strain adds.
+  System ctrl;
+  Integrator integ_ctrl;
+  integ_ctrl.dt = o.dt;
+  if (o.subtract_control) ctrl = c;
+  auto stress_of_ctrl = [&](const ForceTally& t) {
+    const Sym6 kin = kinetic_tensor(ctrl);
+    const double V = ctrl.box.volume();
+    return shear ? -(kin.v[3] + t.virial.v[3]) / V : (kin.trace() + t.virial.trace()) / (3.0 * V);
+  };
   const std::uint64_t act0 = c.bonds.count_activated();
   std::vector<double> x, y;
   x.push_back(strain_at(c.time));
   y.push_back(stress_of_box(compute_forces(c, true), c.box));
+  const double y_start = y.back();  // the state's own stress, before any subtraction
+  if (o.subtract_control) y.back() -= stress_of_ctrl(compute_forces(ctrl, true));
   const std::int64_t samples = std::min(o.samples, steps);
   std::int64_t next = 1;  // next sample index, at step ceil(next * steps / samples)
   for (std::int64_t k = 1; k <= steps; ++k) {
@@ -105,15 +120,17 @@ Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
     const Box box_before = c.box;
     const double t_before = c.time;
     const ForceTally t = integ.step(c, want);
+    ForceTally tc;
+    if (o.subtract_control) tc = integ_ctrl.step(ctrl, want);
     if (want) {
       x.push_back(strain_at(t_before));
-      y.push_back(stress_of_box(t, box_before));
+      y.push_back(stress_of_box(t, box_before) - (o.subtract_control ? stress_of_ctrl(tc) : 0.0));
       ++next;
     }
   }
   Ramp r;
   r.fit = least_squares(x.data(), y.data(), x.size());
-  r.y0 = y.front();
+  r.y0 = y_start;
   r.steps = steps;
   r.yielded = c.bonds.count_activated() - act0;
   return r;

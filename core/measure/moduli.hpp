@@ -46,6 +46,9 @@ struct ModuliOptions {
   std::int64_t samples = 50;       // stress samples per deformation (>= 3), evenly in strain, plus the start
   bool bulk = true;                // measure K_P
   bool shear = true;               // measure G_P
+  // Fit the stress minus that of an undeformed copy run alongside (twice the
+  // cost): removes the relaxation of a state that is not quite at rest.
+  bool subtract_control = true;
 };
 
 // A least-squares line y = intercept + slope x with the standard error of the
