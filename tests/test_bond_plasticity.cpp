@@ -38,7 +38,7 @@ struct Leg {
 
 }  // namespace
 
-TEST_CASE("A bond yields at eps_p and caps its force: Fig. 1 loop, cap relative to r0 (LAMMPS)", "[plasticity]") {
+TEST_CASE("A bond yields at eps_p and caps its force: Fig. 1 loop - cap relative to r0 (LAMMPS)", "[plasticity]") {
   const double eps_p = 0.1, r0 = 1.0;
   System s = two_particles(r0);
   s.model.eps_p = eps_p;
@@ -65,7 +65,7 @@ TEST_CASE("A bond yields at eps_p and caps its force: Fig. 1 loop, cap relative 
   CHECK(s.bonds.e_p[0] == s.bonds.e_p[1]);  // both copies of the bond agree to the bit
 }
 
-TEST_CASE("With the cap relative to r_eq (the paper's wording), |(r - r_eq)/r_eq| never exceeds eps_p", "[plasticity]") {
+TEST_CASE("With the cap relative to r_eq (the paper's wording) - |(r - r_eq)/r_eq| never exceeds eps_p", "[plasticity]") {
   const double eps_p = 0.1, r0 = 1.0;
   System s = two_particles(r0);
   s.model.eps_p = eps_p;
@@ -102,7 +102,7 @@ TEST_CASE("Below eps_p a plastic bond computes the elastic force to the bit", "[
   CHECK(a.bonds.e_p[0] == 0.0);
 }
 
-TEST_CASE("eps_p at the edges: 1e-4 yields at once without division trouble, 10 never yields", "[plasticity]") {
+TEST_CASE("eps_p at the edges: 1e-4 yields at once without division trouble - 10 never yields", "[plasticity]") {
   System tiny = two_particles(1.0), huge = two_particles(1.0);
   tiny.model.eps_p = 1e-4;
   huge.model.eps_p = 10.0;

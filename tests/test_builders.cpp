@@ -61,7 +61,7 @@ bool same_positions(const System& a, const System& b) {
 
 }  // namespace
 
-TEST_CASE("Random doubles take the 53 high bits of mt19937_64 and are uniform in [0, 1)", "[build]") {
+TEST_CASE("Random doubles take the 53 high bits of mt19937_64 and are uniform in the unit interval", "[build]") {
   BuildRng a(42), b(42);
   std::mt19937_64 ref(42);
   double sum = 0.0;
@@ -77,7 +77,7 @@ TEST_CASE("Random doubles take the 53 high bits of mt19937_64 and are uniform in
   REQUIRE(std::abs(sum / n - 0.5) < 5 * std::sqrt(1.0 / 12.0 / n));
 }
 
-TEST_CASE("Random rotations are proper rotations, uniform on the sphere of directions", "[build]") {
+TEST_CASE("Random rotations are proper rotations - uniform on the sphere of directions", "[build]") {
   BuildRng rng(7);
   Vec3 mean{};
   const int n = 20000;
@@ -119,7 +119,7 @@ TEST_CASE("FIRE finds the equal spacing of three particles on a periodic ring of
   for (const Vec3& v : s.particles.v) REQUIRE(norm(v) == 0.0);
 }
 
-TEST_CASE("The amorphous solid has number density 1.23 / d^3, is jammed at a small residual pressure, and bonds about 15 neighbours", "[build]") {
+TEST_CASE("The amorphous solid has number density 1.23 / d^3 - is jammed at a small residual pressure - and bonds about 15 neighbours", "[build]") {
   AmorphousOptions o;
   o.side = 8.0;
   o.seed = 11;
@@ -148,7 +148,7 @@ TEST_CASE("The amorphous solid has number density 1.23 / d^3, is jammed at a sma
               s.size(), r.phi, r.pressure, r.bonds_per_particle);
 }
 
-TEST_CASE("bond_within bonds every pair closer than 1.5 d and no other, through periodic images", "[build]") {
+TEST_CASE("bond_within bonds every pair closer than 1.5 d and no other - through periodic images", "[build]") {
   System s = bulk_solid(6.0, 5);
   REQUIRE(require_bonded_exactly_within(s, 1.5) > 0);
   // a box narrower than two cutoffs is refused
@@ -159,7 +159,7 @@ TEST_CASE("bond_within bonds every pair closer than 1.5 d and no other, through 
   REQUIRE_THROWS_AS(bond_within(narrow, 1.5), std::invalid_argument);
 }
 
-TEST_CASE("The same seed gives the same amorphous packing bit for bit, for any thread count; another seed differs", "[build]") {
+TEST_CASE("The same seed gives the same amorphous packing bit for bit - for any thread count - another seed differs", "[build]") {
   AmorphousOptions o;
   o.side = 6.0;
   o.seed = 3;
@@ -176,7 +176,7 @@ TEST_CASE("The same seed gives the same amorphous packing bit for bit, for any t
   REQUIRE_FALSE(same_positions(a, c));
 }
 
-TEST_CASE("The damped quench with viscous drag also ends at rest, jammed at a small pressure", "[build]") {
+TEST_CASE("The damped quench with viscous drag also ends at rest - jammed at a small pressure", "[build]") {
   AmorphousOptions o;
   o.side = 5.0;
   o.seed = 2;
@@ -194,7 +194,7 @@ TEST_CASE("The damped quench with viscous drag also ends at rest, jammed at a sm
   REQUIRE(same_positions(s, amorphous_packing(o)));
 }
 
-TEST_CASE("A grain of radius 4 d has 1.23 (4/3) pi R^3 particles, stays inside the smoothing wall, and bonds every pair within 1.5 d", "[build]") {
+TEST_CASE("A grain of radius 4 d has 1.23 (4/3) pi R^3 particles - stays inside the smoothing wall - and bonds every pair within 1.5 d", "[build]") {
   const double R = 4.0;
   BuildReport r;
   System g = grain(R, 1, &r);
@@ -234,7 +234,7 @@ TEST_CASE("The DEM packing of spheres reaches its target pressure", "[build]") {
   REQUIRE(p.phi < 0.70);
 }
 
-TEST_CASE("A packing of 16 grains of radius 3 d: no two grains closer than d, bonds never cross grains, ids 1..N", "[build]") {
+TEST_CASE("A packing of 16 grains of radius 3 d: no two grains closer than d - bonds never cross grains - ids 1..N", "[build]") {
   GrainPackingReport r;
   System s = grain_packing(16, 3.0, 1, &r);
   REQUIRE(s.size() == r.particles);
@@ -300,7 +300,7 @@ TEST_CASE("Every builder's scene survives a LAMMPS data file round trip", "[buil
   std::remove(path.c_str());
 }
 
-TEST_CASE("The same seed gives the same packing of grains bit for bit; another seed differs", "[build][long]") {
+TEST_CASE("The same seed gives the same packing of grains bit for bit - another seed differs", "[build][long]") {
   const System a = grain_packing(8, 3.0, 21);
   const System b = grain_packing(8, 3.0, 21);
   REQUIRE(same_positions(a, b));

@@ -95,7 +95,7 @@ TEST_CASE("Every example campaign in campaigns/ validates", "[spec]") {
   }
 }
 
-TEST_CASE("Every bad campaign fails with an error at the line, column and field its first line names", "[spec]") {
+TEST_CASE("Every bad campaign fails with an error at the line - column and field its first line names", "[spec]") {
   const auto files = yaml_files(source_dir / "tests" / "bad_campaigns");
   REQUIRE(files.size() >= 20);
   for (const fs::path& f : files) {
@@ -163,7 +163,7 @@ TEST_CASE("grainpress validate prints ok or the errors and exits 0 or 2", "[spec
   CHECK(missing.out.find("/nonexistent/campaign.yaml:1:1: (top level): cannot open the file") == 0);
 }
 
-TEST_CASE("Junk input of every kind is an error, never a crash", "[spec]") {
+TEST_CASE("Junk input of every kind is an error - never a crash", "[spec]") {
   std::vector<std::pair<std::string, std::string>> junk = {
       {"empty.yaml", ""},
       {"spaces.yaml", "   \n\n  \n"},
@@ -343,7 +343,7 @@ name: b
   CHECK(canonical(compaction_job(cc, 0, 1, 0.1)) == ja);
 }
 
-TEST_CASE("Swept parameters become variants, checked like the fields they replace", "[spec]") {
+TEST_CASE("Swept parameters become variants - checked like the fields they replace", "[spec]") {
   std::string t = minimal;
   t.replace(t.find("sweep:\n  eps_p: [1.0, 0.1]\n"), 27,
             "sweep:\n  eps_p: [1.0, 0.1]\n  parameters:\n    protocol.dt: [0.05, 0.1, 0.2]\n    model.k_cubic: [0, 50]\n");

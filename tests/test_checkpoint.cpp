@@ -190,7 +190,7 @@ void flip_byte(const fs::path& p, std::size_t at) {
 
 }  // namespace
 
-TEST_CASE("A checkpoint read back is the written System, bit for bit in every array and field", "[checkpoint]") {
+TEST_CASE("A checkpoint read back is the written System - bit for bit in every array and field", "[checkpoint]") {
   const Scene sc = make_scene();
   const System& s = sc.s;
   // the scene exercises what a checkpoint must carry
@@ -293,7 +293,7 @@ TEST_CASE("A checkpoint file is laid out as H5MD 1.1", "[checkpoint]") {
   H5Fclose(f);
 }
 
-TEST_CASE("Truncated or corrupted checkpoints are rejected with an exception, never a crash", "[checkpoint]") {
+TEST_CASE("Truncated or corrupted checkpoints are rejected with an exception - never a crash", "[checkpoint]") {
   const Scene sc = make_scene();
   const fs::path dir = scratch("damage");
   const fs::path good = dir / "good.h5";

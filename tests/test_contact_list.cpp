@@ -89,7 +89,7 @@ TEST_CASE("The contact list equals brute force in flat boxes thinner than the co
   check_against_brute_force(s);
 }
 
-TEST_CASE("The contact list stays exact through a large compaction, and is rebuilt in time", "[neighbor]") {
+TEST_CASE("The contact list stays exact through a large compaction - and is rebuilt in time", "[neighbor]") {
   for (bool tilt : {false, true}) {
     System s = random_gas(300, tilt ? tilted(9.5) : Box::cube(9.5), 75);
     random_velocities(s, 0.5, 76);

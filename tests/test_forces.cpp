@@ -45,7 +45,7 @@ void check_gradient(System& s) {
 
 }  // namespace
 
-TEST_CASE("Bond forces are minus the gradient of the bond energy, also with r_eq != r0", "[forces]") {
+TEST_CASE("Bond forces are minus the gradient of the bond energy - also with r_eq != r0", "[forces]") {
   System s = cubic_lattice(5, 1.0);
   jiggle(s, 0.3, 11);
   bond_all_within(s, 1.5);

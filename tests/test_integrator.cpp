@@ -42,7 +42,7 @@ double energy(const System& s, const ForceTally& t) {
 
 }  // namespace
 
-TEST_CASE("Momentum is conserved to round-off, with damping, contacts and plasticity", "[integrate]") {
+TEST_CASE("Momentum is conserved to round-off - with damping - contacts and plasticity", "[integrate]") {
   System s = lively_solid(6, 31);
   s.model.eps_p = 0.02;
   // remove the initial drift so that conservation is checked against zero
@@ -83,7 +83,7 @@ std::pair<double, double> nve_drift(System s, double dt, long steps) {
 
 }  // namespace
 
-TEST_CASE("Without damping, NVE energy does not drift over 1e5 steps at dt = 0.1", "[integrate][long]") {
+TEST_CASE("Without damping - NVE energy does not drift over 1e5 steps at dt = 0.1", "[integrate][long]") {
   System s = lively_solid(5, 41);
   s.effects.damping = false;
   s.effects.plasticity = false;
@@ -112,7 +112,7 @@ TEST_CASE("Without damping, NVE energy does not drift over 1e5 steps at dt = 0.1
   }
 }
 
-TEST_CASE("With damping, energy only decreases", "[integrate]") {
+TEST_CASE("With damping - energy only decreases", "[integrate]") {
   System s = lively_solid(5, 51);
   Integrator integ;
   double prev = 1e300;
@@ -127,7 +127,7 @@ TEST_CASE("With damping, energy only decreases", "[integrate]") {
   }
 }
 
-TEST_CASE("The compaction box follows L(0) exp(-rate t) from the elapsed time, to round-off", "[integrate][long]") {
+TEST_CASE("The compaction box follows L(0) exp(-rate t) from the elapsed time - to round-off", "[integrate][long]") {
   System s = cubic_lattice(3, 1.5);
   s.effects.bonds = false;
   Integrator integ;

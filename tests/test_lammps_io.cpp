@@ -213,7 +213,7 @@ DumpFrame read_dump(const std::string& path) {
 
 }  // namespace
 
-TEST_CASE("A data file read, written and read again gives the same system to the bit", "[io]") {
+TEST_CASE("A data file read - written and read again gives the same system to the bit", "[io]") {
   const std::string dir = fresh_dir();
   // lo off zero, so xhi - xlo rounds: the writer must still give back lx exactly.
   const Box box{{-1.3, 0.3, -2.7}, 3.9, 3.9, 4.3};  // 0.3 + 3.9 - 0.3 != 3.9 in doubles

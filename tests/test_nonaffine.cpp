@@ -71,7 +71,7 @@ TEST_CASE("A perfect lattice under affine compaction has no non-affine displacem
   CHECK(st.rms <= st.max);
 }
 
-TEST_CASE("A disordered solid under compaction moves non-affinely, by its unwrapped displacement minus the affine map",
+TEST_CASE("A disordered solid under compaction moves non-affinely - by its unwrapped displacement minus the affine map",
           "[nonaffine]") {
   System s = jiggled_fcc(3, 1.0, 0.2, 1.5, 5);
   std::vector<Vec3> x0(s.size());
@@ -124,7 +124,7 @@ TEST_CASE("The spatial sort keeps each particle's non-affine displacement", "[no
   CHECK(moved_any);
 }
 
-TEST_CASE("Non-affine statistics are the mean, RMS and max of |u| over particles", "[nonaffine]") {
+TEST_CASE("Non-affine statistics are the mean - RMS and max of |u| over particles", "[nonaffine]") {
   System s;
   s.box = Box::cube(10);
   for (int i = 0; i < 4; ++i) s.particles.add(i + 1, {1.0 + 2 * i, 5, 5});

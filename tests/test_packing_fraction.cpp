@@ -89,7 +89,7 @@ struct Rotation {
 
 }  // namespace
 
-TEST_CASE("The Sobol points are Joe and Kuo's and form a (1,m,3)-net", "[phi]") {
+TEST_CASE("The Sobol points are Joe and Kuo's and form a digital net of strength 1", "[phi]") {
   const gp::Sobol3 sob;
   // The first 8 points in Gray-code order as published (scipy.stats.qmc.Sobol,
   // scramble=False, which uses the same Joe-Kuo direction numbers).
@@ -237,7 +237,7 @@ TEST_CASE("phi of an octahedral grain with interior particles is its hull volume
   CHECK(std::abs(r.phi - exact) < 3 * r.phi_err);  // 3 standard errors (statistics; spheres < 1e-5)
 }
 
-TEST_CASE("A grain of fewer than four or of coplanar particles has no hull, its spheres still count", "[phi]") {
+TEST_CASE("A grain of fewer than four or of coplanar particles has no hull - its spheres still count", "[phi]") {
   gp::System s = make_system(gp::Box::cube(5.0));
   add(s, {1, 1, 1}, 2);
   add(s, {2.5, 1, 1}, 2);

@@ -44,7 +44,7 @@ TEST_CASE("A campaign run to completion runs nothing again", "[run]") {
   CHECK(count(db, "SELECT SUM(attempts) FROM jobs") == attempts);
 }
 
-TEST_CASE("A compaction stopped by SIGTERM checkpoints, exits 75 and resumes to the same bits", "[run]") {
+TEST_CASE("A compaction stopped by SIGTERM checkpoints - exits 75 and resumes to the same bits", "[run]") {
   // Slower rate (1.5e4 steps per compaction) so that the signal lands mid-run; its own reference.
   const fs::path dir = scratch_dir("sigterm");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]", "[0.665, 0.68]", 900, "2.0e-5"));
@@ -93,7 +93,7 @@ TEST_CASE("A compaction killed with SIGKILL resumes to the same bits and rows", 
   }
 }
 
-TEST_CASE("A damaged newest checkpoint is detected, an older one used, and a warning logged", "[run]") {
+TEST_CASE("A damaged newest checkpoint is detected - an older one used - and a warning logged", "[run]") {
   const fs::path dir = scratch_dir("damaged");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
   for (const char* damage : {"truncate", "corrupt"}) {

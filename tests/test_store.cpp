@@ -80,7 +80,7 @@ TEST_CASE("The embedded schema is schemas/results.sql as it is in the source tre
   CHECK(results_schema_sql() == ss.str());
 }
 
-TEST_CASE("The results database runs in WAL mode with foreign keys on, and reopens without change", "[store]") {
+TEST_CASE("The results database runs in WAL mode with foreign keys on - and reopens without change", "[store]") {
   const std::string path = fresh_db("wal");
   {
     Store st = Store::open(path);
@@ -134,7 +134,7 @@ TEST_CASE("Errors name the SQL and SQLite's message", "[store]") {
   CHECK_THROWS_WITH(st.query("DELETE FROM jobs"), Catch::Contains("refused"));
 }
 
-TEST_CASE("Submitting a job whose id exists reuses it: one row, status kept", "[store]") {
+TEST_CASE("Submitting a job whose id exists reuses it: one row - status kept", "[store]") {
   Store st = Store::open(fresh_db("jobs"));
   const std::int64_t c1 = st.upsert_campaign({"paper", "paper.yaml", "v1"});
   CHECK(st.upsert_campaign({"paper", "paper.yaml", "v2"}) == c1);  // same name: same campaign, spec updated
@@ -177,7 +177,7 @@ TEST_CASE("Submitting a job whose id exists reuses it: one row, status kept", "[
   CHECK_THROWS_AS(st.finish_job("def456", JobStatus::running, 0, 0), std::invalid_argument);
 }
 
-TEST_CASE("The views give P/E_eff, moduli and P/K against 3 eps from the stored rows", "[store]") {
+TEST_CASE("The views give P/E_eff - moduli and P/K against 3 eps from the stored rows", "[store]") {
   Store st = Store::open(fresh_db("views"));
   const std::int64_t c = st.upsert_campaign({"c", "c.yaml", ""});
   st.insert_job_if_absent(compact_job(c, "j", 0.05, 2));
@@ -234,7 +234,7 @@ TEST_CASE("The views give P/E_eff, moduli and P/K against 3 eps from the stored 
   CHECK(count(st, "SELECT count(*) FROM bulk_pressure_vs_strain") == 2);
 }
 
-TEST_CASE("Copied time series are marked with the job they come from, and rewind drops rows after a checkpoint", "[store]") {
+TEST_CASE("Copied time series are marked with the job they come from - and rewind drops rows after a checkpoint", "[store]") {
   Store st = Store::open(fresh_db("share"));
   const std::int64_t c = st.upsert_campaign({"c", "c.yaml", ""});
   for (const char* id : {"elastic", "plastic1", "plastic2"}) st.insert_job_if_absent(compact_job(c, id, 0.1, 1));
@@ -260,7 +260,7 @@ TEST_CASE("Copied time series are marked with the job they come from, and rewind
   CHECK(st.timeseries("elastic").size() == 10);
 }
 
-TEST_CASE("Histograms, checkpoints and events are stored and read back", "[store]") {
+TEST_CASE("Histograms - checkpoints and events are stored and read back", "[store]") {
   Store st = Store::open(fresh_db("misc"));
   const std::int64_t c = st.upsert_campaign({"c", "c.yaml", ""});
   st.insert_job_if_absent(compact_job(c, "j", 0.1, 1));
