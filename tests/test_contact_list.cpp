@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "core/integrate/velocity_verlet.hpp"
+#include "core/measure/thermo.hpp"
 #include "core/neighbor/contact_list.hpp"
 #include "scenes.hpp"
 
@@ -110,4 +111,51 @@ TEST_CASE("The contact list stays exact through a large compaction - and is rebu
     REQUIRE(s.contacts.builds > 3);
     check_against_brute_force(s);
   }
+}
+
+TEST_CASE("Shear beyond half a box flips the tilt back and the contact list stays exact", "[neighbor][shear]") {
+  System s = random_gas(300, Box::cube(8.0), 77);
+  random_velocities(s, 0.2, 78);
+  s.effects.contacts = true;
+  s.effects.damping = true;
+  Integrator integ;
+  integ.deformation.reference = s.box;
+  integ.deformation.shear_rate_xy = 2e-2;  // gamma = 1.6 after 800 steps: the tilt passes lx/2 three times
+  integ.setup(s);
+  int flips_seen = 0;
+  double last_xy = s.box.xy;
+  for (int k = 0; k < 800; ++k) {
+    integ.step(s, false);
+    // LAMMPS's convention: the tilt stays within half an edge (plus round-off)
+    REQUIRE(std::abs(s.box.xy) <= 0.5 * s.box.lx * (1 + 1e-9));
+    if (s.box.xy < last_xy) ++flips_seen;
+    last_xy = s.box.xy;
+    if (k % 40 == 0 || k == 799) {
+      const std::set<Key> close = brute_force(s, s.model.d);
+      const std::set<Key> got = listed(s.contacts);
+      for (const Key& key : close) REQUIRE(got.count(key) == 1);
+    }
+  }
+  REQUIRE(flips_seen >= 2);
+  check_against_brute_force(s);
+}
+
+TEST_CASE("Bonds see the right image through tilt flips", "[neighbor][shear]") {
+  // A bonded lattice sheared to gamma = 1.6 affinely: the longest bond, along
+  // y, stretches to sqrt(1 + gamma^2) = 1.89 of its length (strain 0.89); a
+  // bond seen through a wrong image would be box-sized (strain ~ 7).
+  System s = cubic_lattice(8, 1.0);
+  bond_all_within(s, 1.2);
+  s.effects.bonds = true;
+  Integrator integ;
+  integ.deformation.reference = s.box;
+  integ.deformation.shear_rate_xy = 2e-2;
+  for (int k = 0; k < 800; ++k) integ.step(s, false);
+  REQUIRE(std::abs(s.box.xy) <= 0.5 * s.box.lx * (1 + 1e-9));
+  const double gamma = 2e-2 * s.time;
+  REQUIRE(gamma == Approx(1.6));
+  // with no forces beyond bonds, the lattice follows the remap, up to the
+  // bonds' own response, which is bounded by the affine strain
+  REQUIRE(max_bond_strain(s) < std::sqrt(1 + gamma * gamma) - 1 + 0.05);
+  REQUIRE(max_bond_strain(s) > 0.1);
 }
