@@ -10,12 +10,10 @@
 //   2. compute every bond's force in a loop over those arrays that the
 //      compiler vectorises (sqrt, one division, rounding of the minimum
 //      image, all IEEE-exact, so a lane computes the same bits as a scalar);
-//      with the cap relative to r0 (the default) the yield rule runs right
-//      there, branch-free; with the cap relative to r_eq it is only
-//      screened, conservatively;
-//   3. store the moved plastic strains (for the r_eq cap: apply the exact
-//      rule to the screened bonds and recompute their forces with the same
-//      formula); then add the forces in row order.
+//      plasticity is only screened here, conservatively;
+//   3. for the (rare) bonds the screen flagged, apply the exact yield rule
+//      and recompute that bond's force with the same formula; then add the
+//      forces in row order.
 // The order of additions is the row order whatever the vector width, so the
 // result does not depend on the machine's SIMD or the thread count.
 #include <cmath>
@@ -64,8 +62,7 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
   // The screen (BondPlastic::upper/lower) may flag a bond the exact yield
   // rule then leaves alone, never the reverse.
   alignas(64) double dx[chunk], dy[chunk], dz[chunk], dvx[chunk], dvy[chunk], dvz[chunk];
-  alignas(64) double r_[chunk], req_[chunk], s_[chunk], ep_new[chunk];
-  const bool cap_r0 = a.plastic.cap == PlasticCap::r0;
+  alignas(64) double r_[chunk], req_[chunk], s_[chunk];
   alignas(64) std::int64_t flag[chunk];
   for (std::size_t i = i0; i < i1; ++i) {
     const Vec3 xi = a.x[i];
@@ -97,24 +94,10 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         double r_eq = r0[q];
         if constexpr (Plastic) {
           const double ep = e_p[q];
-          if (cap_r0) {
-            // the yield rule itself, branch-free (the same operations as
-            // BondPlastic::update): capped bonds stay on the vector path
-            const double e = (r - r0[q]) / r0[q];
-            const double eps = a.plastic.eps_p;
-            const double moved = e > ep + eps ? e - eps : (e < ep - eps ? e + eps : ep);
-            const std::int64_t fl = moved != ep;
-            ep_new[q] = moved;
-            flag[q] = fl;
-            any_flag += fl;
-            r_eq = BondPlastic::r_eq(r0[q], moved);
-          } else {
-            // cap relative to r_eq: screen here, apply the rule below
-            const std::int64_t fl = (r > a.plastic.upper(r0[q], ep)) | (r < a.plastic.lower(r0[q], ep));
-            flag[q] = fl;
-            any_flag += fl;
-            r_eq = BondPlastic::r_eq(r0[q], ep);
-          }
+          const std::int64_t fl = (r > a.plastic.upper(r0[q], ep)) | (r < a.plastic.lower(r0[q], ep));
+          flag[q] = fl;
+          any_flag += fl;
+          r_eq = BondPlastic::r_eq(r0[q], ep);
         }
         double ddv = 0.0;
         if constexpr (Damped) ddv = d.x * dvx[q] + d.y * dvy[q] + d.z * dvz[q];
@@ -129,18 +112,14 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
           for (std::uint32_t q = 0; q < m; ++q) {
             if (!flag[q]) continue;
             double ep = a.e_p[k0 + q];
-            if (cap_r0) {
-              ep = ep_new[q];  // already applied to the force above
-            } else {
-              if (!a.plastic.update(r_[q], r0[q], ep)) continue;
-              req_[q] = BondPlastic::r_eq(r0[q], ep);
-              double ddv = 0.0;
-              if constexpr (Damped) ddv = dx[q] * dvx[q] + dy[q] * dvy[q] + dz[q] * dvz[q];
-              s_[q] = detail::bond_force_over_r<Damped>(a, r_[q], req_[q], ddv);
-            }
+            if (!a.plastic.update(r_[q], r0[q], ep)) continue;
             a.e_p[k0 + q] = ep;
             a.activated[k0 + q] = 1;
             if constexpr (Tally) ++t.yield_entries;
+            req_[q] = BondPlastic::r_eq(r0[q], ep);
+            double ddv = 0.0;
+            if constexpr (Damped) ddv = dx[q] * dvx[q] + dy[q] * dvy[q] + dz[q] * dvz[q];
+            s_[q] = detail::bond_force_over_r<Damped>(a, r_[q], req_[q], ddv);
           }
         }
       }
