@@ -3,4 +3,7 @@ file(GLOB_RECURSE GP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(gp_core STATIC ${GP_CORE_SOURCES})
 target_include_directories(gp_core PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(Qhull REQUIRED)
-target_link_libraries(gp_core PUBLIC OpenMP::OpenMP_CXX Qhull::qhullcpp Qhull::qhull_r)
+# Qhull through its reentrant C library only: linking libqhullcpp as well
+# replaces qh_fprintf with its C++ version, which aborts when the C interface
+# reports a degenerate hull (seen in the debug build).
+target_link_libraries(gp_core PUBLIC OpenMP::OpenMP_CXX Qhull::qhull_r)
