@@ -60,6 +60,29 @@ inline void bond_all_within(System& s, double cutoff) {
   s.bonds = Bonds::from_pairs(n, pairs);
 }
 
+// FCC lattice of n^3 cubic cells, nearest-neighbour distance a, jiggled by
+// up to +-amp/2 per coordinate, bonded within `cutoff`, r0 = the built
+// lengths, the paper's effects: a stress-free disordered solid.
+inline System jiggled_fcc(int n, double a, double amp, double cutoff, std::uint64_t seed) {
+  const double c = a * std::sqrt(2.0);
+  System s;
+  s.box = Box::cube(n * c);
+  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  std::mt19937_64 g(seed);
+  std::int64_t id = 1;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        for (const Vec3& b : basis) {
+          Vec3 p{(x + b.x + 0.25) * c, (y + b.y + 0.25) * c, (z + b.z + 0.25) * c};
+          if (amp > 0) p += amp * Vec3{uniform(g) - 0.5, uniform(g) - 0.5, uniform(g) - 0.5};
+          s.particles.add(id++, p);
+        }
+  bond_all_within(s, cutoff);
+  s.effects = Effects::paper();
+  return s;
+}
+
 inline double total_energy_tally(const System& s, double e_bond, double e_contact, double e_wall) {
   double ke = 0;
   for (const Vec3& v : s.particles.v) ke += 0.5 * s.model.mass * norm2(v);

@@ -12,40 +12,13 @@
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/nonaffine.hpp"
 #include "core/state/system.hpp"
+#include "scenes.hpp"
 
 using namespace gp;
 
 namespace {
 
-double unit(std::mt19937_64& g) { return double(g() >> 11) * 0x1.0p-53; }
-
-// FCC lattice of n^3 cubic cells, nearest-neighbour distance a, jiggled by up
-// to +-amp/2 per coordinate, bonded within `cutoff`, r0 = built lengths.
-System jiggled_fcc(int n, double a, double amp, double cutoff, std::uint64_t seed) {
-  const double c = a * std::sqrt(2.0);
-  System s;
-  s.box = Box::cube(n * c);
-  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
-  std::mt19937_64 g(seed);
-  std::int64_t id = 1;
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-        for (const Vec3& b : basis) {
-          Vec3 p{(x + b.x + 0.25) * c, (y + b.y + 0.25) * c, (z + b.z + 0.25) * c};
-          if (amp > 0) p += amp * Vec3{unit(g) - 0.5, unit(g) - 0.5, unit(g) - 0.5};
-          s.particles.add(id++, p);
-        }
-  std::vector<BondPair> pairs;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    for (std::size_t j = i + 1; j < s.size(); ++j) {
-      const double r = norm(s.box.minimum_image(s.particles.x[j] - s.particles.x[i]));
-      if (r < cutoff) pairs.push_back({std::uint32_t(i), std::uint32_t(j), r});
-    }
-  s.bonds = Bonds::from_pairs(s.size(), pairs);
-  s.effects = Effects::paper();
-  return s;
-}
+using gp::test::jiggled_fcc;
 
 Integrator compaction(const System& s, double rate) {
   Integrator integ;
