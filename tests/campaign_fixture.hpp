@@ -71,10 +71,15 @@ namespace gp_test {
 // wall clocks: the time series, measurements and histograms (every column
 // but the creation time), and which jobs are done. Paths, timings, hosts,
 // attempts and events are left out on purpose.
-inline std::string results_of(const fs::path& db) {
+// With `sharing` false the marks of shared trajectories (timeseries.shared_from)
+// are left out too, to compare a branched run with one from step 0.
+inline std::string results_of(const fs::path& db, bool sharing = true) {
   gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
   std::string out;
-  out += gp::store::to_csv(s.query("SELECT * FROM timeseries ORDER BY job_id, step"));
+  out += gp::store::to_csv(s.query(
+      std::string("SELECT job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, e_kinetic, e_bond, "
+                  "e_contact, contacts, frac_plastic, max_strain") +
+      (sharing ? ", shared_from" : "") + " FROM timeseries ORDER BY job_id, step"));
   out += gp::store::to_csv(s.query(
       "SELECT job_id, target_phi, step, strain, phi, phi_err, phi_points, pressure, K_P, K_P_err, G_P, G_P_err, nu_P, "
       "nu_P_err, frac_plastic, mean_strain, rms_strain, max_strain FROM measurements ORDER BY job_id, target_phi"));

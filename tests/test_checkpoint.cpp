@@ -406,5 +406,9 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // the benchmarks that a restart does not need, may or may not be there.
   const std::size_t build_seconds = sizeof(ContactList) == 176 ? 8 : 0;
   CHECK(sizeof(ContactList) == 168 + build_seconds);
-  CHECK(sizeof(System) == 744 + build_seconds);
+  // Exception: System::watch_bond_strain and watched_bond_strain (9 bytes, 8
+  // with the padding after forces_current),
+  // which the compaction job that switches them on keeps in its checkpoint's
+  // job values (campaign/run/jobs.cpp), not in the state.
+  CHECK(sizeof(System) == 744 + 8 + build_seconds);
 }

@@ -1,7 +1,8 @@
 // grainpress status [FILE] [--db DB] [--json]
 // One line per job: id, kind, status, eps_p, seed, attempts, wall time, and
 // its progress (compaction: last stored step, strain, phi, P/E_eff; failed:
-// the error). Reads the database read-only, so it works while a run writes.
+// the error; a waiting branch of a shared trajectory, and where a branch
+// started). Reads the database read-only, so it works while a run writes.
 #include "campaign/cli/status.hpp"
 
 #include <cstdio>
@@ -26,6 +27,7 @@ int run_status(const StatusOptions& o) {
   if (o.json) {
     std::printf("%s\n", store::to_json(db.query(
         "SELECT j.id, j.kind, j.status, j.eps_p, j.seed, j.attempts, j.wall_seconds, j.particle_steps, j.error, "
+        "j.branched_from, j.branch_step, "
         "t.step, t.strain, t.phi, t.p_over_eeff FROM jobs j LEFT JOIN timeseries t ON t.job_id = j.id AND t.step = "
         "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) ORDER BY j.kind, j.eps_p, j.id")).c_str());
     return 0;
@@ -48,6 +50,10 @@ int run_status(const StatusOptions& o) {
     char eps[32] = "-";
     if (j.row.eps_p) std::snprintf(eps, sizeof eps, "%.4g", *j.row.eps_p);
     std::string prog = progress.count(j.row.id) ? progress[j.row.id] : "";
+    if (j.status == store::JobStatus::waiting)
+      prog = "waiting for the trunk of its shared trajectory to reach its eps_p" + (prog.empty() ? "" : "; " + prog);
+    if (j.branched_from && j.branch_step)
+      prog += (prog.empty() ? "" : "; ") + ("branched from " + *j.branched_from + " at step " + std::to_string(*j.branch_step));
     if (j.error) prog += (prog.empty() ? "" : "; ") + ("error: " + *j.error);
     std::printf("%-16s %-8s %-11s %8s %5lld %4lld %8.1fs  %s\n", j.row.id.c_str(),
                 std::string(store::to_string(j.row.kind)).c_str(), std::string(store::to_string(j.status)).c_str(), eps,

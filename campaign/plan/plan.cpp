@@ -1,6 +1,7 @@
 // The planner (decisions at the top of plan.hpp).
 #include "campaign/plan/plan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -118,6 +119,16 @@ std::pair<double, double> estimate_compaction(const SceneSpec& scene, const Prot
   return {eps, std::ceil(steps)};
 }
 
+double estimate_branch_strain(const SceneSpec& scene, double eps_p) {
+  // Jamming at phi_c = 0.60 for grains (the paper's 0.5992), then the
+  // largest bond strain grows about linearly with the per-edge strain past
+  // jamming, max|e| ~ 3 (eps - eps_c) (the elastic limit of the reduced
+  // study in campaigns/paper-small.yaml). A bulk solid is loaded from the
+  // start: max|e| ~ 3 eps.
+  const double eps_c = scene.kind == SceneKind::bulk ? 0.0 : strain_to_phi(initial_phi(scene), 0.60);
+  return eps_c + eps_p / 3.0;
+}
+
 std::string target_file_name(const std::string& compact_id, double target_phi) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%s.phi%.6g.h5", compact_id.c_str(), target_phi);
@@ -149,8 +160,15 @@ Plan make_plan(const CampaignSpec& c) {
         seen[b.id] = true;
         builds.push_back(b);
       }
+      const bool share = c.share_trajectories && var.effects.bonds && var.effects.plasticity && c.eps_p.size() > 1;
+      double trunk_eps = -INFINITY;
+      for (double e : c.eps_p) trunk_eps = std::max(trunk_eps, e);
+      std::string trunk_id;
+      const std::size_t group_begin = compacts.size();
       for (double eps_p : c.eps_p) {
         const CompactionJob cj = compaction_job(c, v, seed, eps_p);
+        CompactionJob shared = cj;
+        shared.model.eps_p = 0.0;
         PlannedJob j;
         j.kind = store::JobKind::compact;
         j.canonical = canonical(cj);
@@ -159,9 +177,11 @@ Plan make_plan(const CampaignSpec& c) {
         j.variant = v;
         j.seed = seed;
         j.eps_p = eps_p;
+        j.trajectory = job_id_of("trajectory|" + canonical(shared));
         j.particles = n;
         j.memory_bytes = n * bytes_per_particle;
         std::tie(j.strain, j.steps) = estimate_compaction(var.scene, var.protocol);
+        if (share && eps_p == trunk_eps) trunk_id = j.id;
         j.particle_steps = n * j.steps;
         j.wall_seconds = j.particle_steps * speed;
         if (seen[j.id]) continue;  // the same job from another variant
@@ -189,6 +209,26 @@ Plan make_plan(const CampaignSpec& c) {
           measures.push_back(m);
         }
       }
+      if (share && !trunk_id.empty()) {
+        // The trunk first, then its branches with the steps they share.
+        auto first = compacts.begin() + std::ptrdiff_t(group_begin);
+        std::stable_partition(first, compacts.end(), [&](const PlannedJob& j) { return j.id == trunk_id; });
+        PlannedJob& trunk = *first;
+        std::vector<std::pair<double, std::string>> order;
+        for (auto it = first + 1; it != compacts.end(); ++it) {
+          PlannedJob& b = *it;
+          b.trunk = trunk_id;
+          ProtocolSpec upto = var.protocol;
+          upto.stop = StopSpec{};
+          upto.stop.volumetric_strain = 3.0 * std::min(estimate_branch_strain(var.scene, b.eps_p), b.strain);
+          b.shared_steps = estimate_compaction(var.scene, upto).second;
+          b.particle_steps = n * (b.steps - b.shared_steps);
+          b.wall_seconds = b.particle_steps * speed;
+          order.emplace_back(b.eps_p, b.id);
+        }
+        std::sort(order.begin(), order.end());
+        for (const auto& [e, id] : order) trunk.branches.push_back(id);
+      }
     }
   }
   for (auto* list : {&builds, &compacts, &measures})
@@ -212,24 +252,51 @@ store::JobRow job_row(const PlannedJob& j, std::int64_t campaign_id) {
   r.params = params_json(j);
   if (j.kind != store::JobKind::build) r.eps_p = j.eps_p;
   r.seed = std::int64_t(j.seed);
-  r.status = store::JobStatus::pending;
+  r.status = j.trunk.empty() ? store::JobStatus::pending : store::JobStatus::waiting;
   return r;
 }
 
 void print_plan(const CampaignSpec& c, const Plan& plan, std::ostream& out) {
-  std::size_t nb = 0, nc = 0, nm = 0;
-  double ps = 0, wall = 0, mem = 0;
+  std::size_t nb = 0, nc = 0, nm = 0, branches = 0;
+  double ps = 0, wall = 0, mem = 0, saved = 0;
   for (const PlannedJob& j : plan.jobs) {
     (j.kind == store::JobKind::build ? nb : j.kind == store::JobKind::compact ? nc : nm)++;
     ps += j.particle_steps;
     wall += j.wall_seconds;
     mem = std::max(mem, j.memory_bytes);
+    if (!j.trunk.empty()) {
+      ++branches;
+      saved += j.particles * j.shared_steps;
+    }
   }
   char line[512];
   out << "campaign " << c.name << " (" << c.file << "): " << nb << " build, " << nc << " compaction, " << nm
       << " measurement jobs\n";
-  out << "share_trajectories: " << (c.share_trajectories ? "requested, but not implemented yet (issue 7): " : "off: ")
-      << "every compaction runs from step 0\n";
+  if (!c.share_trajectories) out << "share_trajectories: off: every compaction runs from step 0\n";
+  else if (branches == 0) out << "share_trajectories: on, but no group of compactions differs only in eps_p\n";
+  else {
+    std::snprintf(line, sizeof line,
+                  "share_trajectories: on: %zu compaction(s) branch off the largest eps_p of their group "
+                  "where their own eps_p is first reached, saving ~%s particle-steps (%.0f%% of the compactions)\n",
+                  branches, human(saved).c_str(), 100 * saved / std::max(1.0, saved + [&] {
+                    double cps = 0;
+                    for (const PlannedJob& j : plan.jobs)
+                      if (j.kind == store::JobKind::compact) cps += j.particle_steps;
+                    return cps;
+                  }()));
+    out << line;
+    for (const PlannedJob& j : plan.jobs) {
+      if (j.branches.empty()) continue;
+      std::snprintf(line, sizeof line, "  trunk %s (eps_p %.4g)\n", j.id.c_str(), j.eps_p);
+      out << line;
+      for (const std::string& b : j.branches) {
+        const PlannedJob* bj = plan.find(b);
+        std::snprintf(line, sizeof line, "    branch %s (eps_p %.4g): ~%s of %s steps shared\n", b.c_str(), bj->eps_p,
+                      human(bj->shared_steps).c_str(), human(bj->steps).c_str());
+        out << line;
+      }
+    }
+  }
   std::snprintf(line, sizeof line, "%-16s %-8s %-16s %6s %8s %9s %10s %10s %9s %12s %10s\n", "id", "kind", "parent",
                 "seed", "eps_p", "target", "particles", "memory", "strain", "part-steps", "wall");
   out << line;

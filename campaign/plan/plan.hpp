@@ -14,10 +14,21 @@
 //    build: fnv(canonical(scene, seed)); compact: fnv(canonical(job));
 //    measure: fnv(compact id + "|" + canonical(measure, target)). Adding an
 //    eps_p, a seed or a target adds jobs and keeps every old id.
-//  - share_trajectories (issue 7) is not implemented yet: every compaction
-//    runs from step 0 (the plan says so). The job model keeps it open: a
-//    compact job's parent is its build job; a branched job will record
-//    branched_from / branch_step in the jobs table.
+//  - share_trajectories (issue 7, default on): the compactions of one
+//    (variant, seed) that differ only in eps_p form a group when the
+//    effects include bonds and plasticity and the group has two or more
+//    eps_p. Its largest eps_p is the trunk: it runs from step 0 and watches
+//    the running maximum of |r - r0|/r0 on every force call. Every other job
+//    of the group is a branch: it waits (status 'waiting') until the trunk
+//    knows the last state whose running maximum is still <= the branch's
+//    eps_p, then starts from that state (campaign/run/jobs.cpp). A job's
+//    parent stays its build job (the scene it comes from); `trunk` and
+//    `branches` say who shares with whom. The trunk comes first in the plan
+//    so that a serial run computes it before its branches.
+//  - Every compaction of a group draws its phi-tracking points from the
+//    group's trajectory id (the canonical string without eps_p), so a
+//    branch's rows before and after its branch point are the rows a run from
+//    step 0 would write.
 //  - Cost: particles from the scene (grains: count x 1.23 (4/3) pi R^3;
 //    bulk: round(1.23 side^3); data file: its atom count). Steps of a
 //    compaction from the rate schedule and the stop condition, assuming
@@ -68,6 +79,9 @@ struct PlannedJob {
   double eps_p = std::numeric_limits<double>::quiet_NaN();      // compact and measure
   double target_phi = std::numeric_limits<double>::quiet_NaN(); // measure only
   std::size_t target_index = 0;                                 // measure only
+  std::string trajectory;             // compact: id of the canonical string without eps_p
+  std::string trunk;                  // compact branch: the job it branches from (empty: from step 0)
+  std::vector<std::string> branches;  // compact trunk: the jobs branching off it, eps_p ascending
   // Estimates
   double particles = 0;
   double memory_bytes = 0;
@@ -75,6 +89,7 @@ struct PlannedJob {
   double steps = 0;
   double particle_steps = 0;
   double wall_seconds = 0;
+  double shared_steps = 0;    // branch: steps taken from the trunk instead of computed (estimate)
 };
 
 struct Plan {
@@ -89,6 +104,10 @@ Plan make_plan(const CampaignSpec& c);
 double estimate_particles(const SceneSpec& scene);
 // Per-edge true strain and steps to the stop condition (see top of file).
 std::pair<double, double> estimate_compaction(const SceneSpec& scene, const ProtocolSpec& p);
+
+// Per-edge strain at which the largest |bond strain| of a compaction first
+// reaches eps_p (estimate for the plan; see plan.cpp for its source).
+double estimate_branch_strain(const SceneSpec& scene, double eps_p);
 
 // The JSON stored in jobs.params.
 std::string params_json(const PlannedJob& j);

@@ -32,10 +32,27 @@
 //    rows only when asked), a LAMMPS dump when asked. Rows are keyed by the
 //    compaction's id and the target. A target the compaction never reached
 //    (its stop came first) fails the measurement with that message.
+//  - Shared trajectories (issue 7; which jobs share is decided in plan.hpp).
+//    The trunk switches on System::watch_bond_strain and keeps, at every row
+//    and before every checkpoint, an in-memory copy of its state (`held`).
+//    When the watched maximum passes a branch's eps_p, the held copy (whose
+//    maximum was still <= that eps_p) is written, with the branch's model and
+//    canonical string, to <workdir>/branches/<branch id>.h5 and the branch is
+//    released (waiting -> pending). Branches whose eps_p the trunk never
+//    reaches start from its final state. So a branch point lies at most one
+//    row (thermo_every steps) before the step where the branch's eps_p is
+//    first exceeded. A branch without checkpoints of its own starts from its
+//    branch file: its rows up to the branch step are copied from the trunk
+//    (marked shared_from), the target files the trunk wrote before that step
+//    are copied with the branch's model, and it runs on as if resumed. The
+//    bits are those of a run from step 0 because no bond of the branch can
+//    have yielded before (core/forces/bond_loop.hpp, the Watch switch). A
+//    branch whose trunk failed, or finished without releasing it (a branch
+//    added to the sweep later), runs from step 0.
 //  - Build and measurement jobs are not interruptible (a signal is honoured
 //    once they finish); compactions stop within one step.
 //  - Testing hook: GRAINPRESS_TEST_KILL_AT=step:N raises SIGKILL after step N
-//    (rows up to N committed, no checkpoint); =checkpoint[:K] kills the
+//    (rows up to N committed, no checkpoint); step:N@ID only in job ID; =checkpoint[:K] kills the
 //    process half-way through writing its K-th checkpoint (default 1st),
 //    leaving a truncated "<file>.tmp" as a real kill would.
 #include "campaign/run/jobs.hpp"
@@ -47,6 +64,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign/run/progress.hpp"
@@ -74,6 +92,7 @@ fs::path checkpoint_dir(const fs::path& w) { return w / "checkpoints"; }
 fs::path target_path(const fs::path& w, const std::string& id, double t) {
   return w / "targets" / campaign::target_file_name(id, t);
 }
+fs::path branch_path(const fs::path& w, const std::string& id) { return w / "branches" / (id + ".h5"); }
 fs::path snapshot_path(const fs::path& w, const std::string& id, double t) {
   fs::path p = w / "snapshots" / campaign::target_file_name(id, t);
   p.replace_extension(".dump");
@@ -92,11 +111,16 @@ const double nan = std::numeric_limits<double>::quiet_NaN();
 struct KillAt {
   std::int64_t step = -1;
   int checkpoint = 0;  // kill during the K-th checkpoint write (0: never)
+  std::string job;     // only in this job (empty: any)
 };
 KillAt kill_at() {
   KillAt k;
   if (const char* e = std::getenv("GRAINPRESS_TEST_KILL_AT")) {
-    const std::string s = e;
+    std::string s = e;
+    if (const auto at = s.find('@'); at != std::string::npos) {
+      k.job = s.substr(at + 1);
+      s.resize(at);
+    }
     if (s.rfind("step:", 0) == 0) k.step = std::stoll(s.substr(5));
     else if (s.rfind("checkpoint", 0) == 0) k.checkpoint = s.size() > 11 ? std::stoi(s.substr(11)) : 1;
   }
@@ -236,8 +260,20 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     for (const auto& e : set.list())
       if (e.path == rej.path) ctx.sink->mark_checkpoint_bad(job.id, e.step);
   }
-  if (latest.found()) {
-    Checkpoint& c = *latest.checkpoint;
+  // A branch of a shared trajectory with no checkpoint of its own starts from
+  // the state its trunk left for it.
+  std::optional<Checkpoint> branch_start;
+  if (!latest.found() && !job.trunk.empty() && fs::exists(branch_path(ctx.workdir, job.id))) {
+    try {
+      Checkpoint c = checkpoint::read_checkpoint(branch_path(ctx.workdir, job.id));
+      if (c.extra.job_params == job.canonical) branch_start = std::move(c);
+    } catch (const checkpoint::CheckpointError& e) {
+      ctx.sink->log_event(store::Level::warn, std::string("branch file rejected, running from step 0: ") + e.what(),
+                          job.id);
+    }
+  }
+  double watched = 0.0;  // trunk: running max of |r - r0|/r0 over every force call
+  auto restore = [&](Checkpoint& c) {
     s = std::move(c.system);
     integ.deformation = c.extra.deformation;
     phi_segment = int(value(c.extra, "phi_segment", -1));
@@ -245,10 +281,30 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     next_strain_ckpt = value(c.extra, "next_strain_checkpoint", next_strain_ckpt);
     finished = value(c.extra, "finished", 0) != 0;
     last_phi = value(c.extra, "phi", nan);
+    watched = value(c.extra, "watched_bond_strain", 0.0);
     max_strain_hist = c.extra.max_bond_strain;
+  };
+  if (latest.found()) {
+    restore(*latest.checkpoint);
     ctx.sink->rewind_job(job.id, s.step);
     ctx.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s.step) +
                                                 (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
+                        job.id);
+  } else if (branch_start) {
+    restore(*branch_start);
+    ctx.sink->share_trunk_rows(job.trunk, job.id, s.step);
+    // The targets the trunk passed before the branch step: its files with this job's model.
+    for (std::size_t t = 0; t < next_target; ++t) {
+      const fs::path dst = target_path(ctx.workdir, job.id, meas.targets[t]);
+      Checkpoint c = checkpoint::read_checkpoint(target_path(ctx.workdir, job.trunk, meas.targets[t]));
+      c.system.model = cj.model;
+      c.system.effects = cj.effects;
+      c.extra.job_params = job.canonical;
+      c.extra.values.erase("watched_bond_strain");
+      checkpoint::write_checkpoint(dst, c.system, c.extra);
+    }
+    ctx.sink->log_event(store::Level::info,
+                        "branched off " + job.trunk + " at step " + std::to_string(s.step) + " (shared trajectory)",
                         job.id);
   } else {
     s = checkpoint::read_checkpoint(scene_path(ctx.workdir, job.parent)).system;
@@ -264,6 +320,27 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     integ.deformation.compaction = StrainSchedule(segs);
     ctx.sink->rewind_job(job.id, -1);
   }
+
+  // Trunk of shared trajectories: the branches not yet released, eps_p ascending.
+  std::vector<const PlannedJob*> pending;
+  for (const std::string& id : job.branches) {
+    const PlannedJob* b = ctx.plan ? ctx.plan->find(id) : nullptr;
+    if (!b) continue;
+    if (fs::exists(branch_path(ctx.workdir, id))) {
+      // Written by an earlier attempt: release it again (a no-op if it was).
+      try {
+        const Checkpoint c = checkpoint::read_checkpoint(branch_path(ctx.workdir, id));
+        if (c.extra.job_params == b->canonical) {
+          ctx.sink->release_branch(id, job.id, c.system.step);
+          continue;
+        }
+      } catch (const checkpoint::CheckpointError&) {
+      }
+    }
+    pending.push_back(b);
+  }
+  s.watch_bond_strain = !pending.empty();
+  s.watched_bond_strain = watched;
 
   const std::size_t n = s.size();
   JobOutcome out;
@@ -286,9 +363,59 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     x.values["next_strain_checkpoint"] = next_strain_ckpt;
     x.values["finished"] = finished ? 1 : 0;
     x.values["phi"] = last_phi;
+    if (s.watch_bond_strain) x.values["watched_bond_strain"] = s.watched_bond_strain;
     return x;
   };
+
+  // Shared trajectories: the trunk's held state and the release of branches.
+  std::optional<System> held;
+  CheckpointExtra held_extra;
+  double held_watched = 0.0;
+  auto branch_off = [&](const PlannedJob& b, const System& from, CheckpointExtra x) {
+    const campaign::CompactionJob bj = campaign::compaction_job(spec, b.variant, b.seed, b.eps_p);
+    System c = from;
+    c.model = bj.model;
+    c.effects = bj.effects;
+    c.watch_bond_strain = false;
+    c.watched_bond_strain = 0.0;
+    x.job_params = b.canonical;
+    x.values.erase("watched_bond_strain");
+    const fs::path bp = branch_path(ctx.workdir, b.id);
+    fs::create_directories(bp.parent_path());
+    checkpoint::write_checkpoint(bp, c, x);
+    ctx.sink->release_branch(b.id, job.id, c.step);
+  };
+  // Releases every pending branch whose eps_p the watched maximum has passed
+  // (from the held state) and, at the end, all others (from the final state).
+  auto release = [&](bool at_end) {
+    if (pending.empty()) return;
+    flush();  // the trunk's rows up to here are in the database before a branch copies them
+    while (!pending.empty()) {
+      const PlannedJob& b = *pending.front();
+      if (s.watched_bond_strain > b.eps_p) {
+        if (held && held_watched <= b.eps_p) branch_off(b, *held, held_extra);
+        else ctx.sink->release_branch(b.id, job.id, -1);  // no state to share: it runs from step 0
+      } else if (at_end) {
+        branch_off(b, s, extra_now());
+      } else {
+        break;
+      }
+      pending.erase(pending.begin());
+    }
+    if (pending.empty()) {
+      s.watch_bond_strain = false;
+      held.reset();
+    }
+  };
+  auto hold = [&] {
+    if (pending.empty()) return;
+    held = s;
+    held_extra = extra_now();
+    held_watched = s.watched_bond_strain;
+  };
   auto checkpoint_now = [&] {
+    release(false);
+    hold();
     flush();
     const CheckpointExtra x = extra_now();
     if (kill.checkpoint > 0 && ++checkpoints_written == kill.checkpoint) {
@@ -318,7 +445,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
                                               " (timestep too large or rate too fast?)");
     PhiOptions po;
     po.points = tracking_points;
-    po.seed = tracking_seed(job.id, s.step);
+    po.seed = tracking_seed(job.trajectory.empty() ? job.id : job.trajectory, s.step);
     const double phi = measure_phi(s, po).phi;
     last_phi = phi;
     const double strain = integ.deformation.strain_at(s.time);
@@ -345,18 +472,26 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
                     prot.dt, next_target < meas.targets.size() ? meas.targets[next_target] : nan);
   };
 
-  if (!latest.found()) {
+  if (branch_start) {
+    checkpoint_now();  // the branch's own first checkpoint: later resumes start here
+  } else if (!latest.found()) {
     integ.setup(s);
     take_row(compute_forces(s, true));  // same forces again (deterministic), with the tally
     if (!finished) checkpoint_now();    // step 0: a resume never rebuilds the start
   }
+  release(false);
+  hold();
   const std::int64_t every = std::max<std::int64_t>(1, prot.thermo_every);
   while (!finished) {
     const bool want = (s.step + 1) % every == 0;
     const ForceTally tally = integ.step(s, want);
     out.particle_steps += std::int64_t(n);
-    if (want) take_row(tally);
-    if (kill.step >= 0 && s.step == kill.step) {
+    if (want) {
+      take_row(tally);
+      release(false);
+      hold();
+    }
+    if (kill.step >= 0 && s.step == kill.step && (kill.job.empty() || kill.job == job.id)) {
       flush();
       std::raise(SIGKILL);
     }
@@ -376,6 +511,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
       return out;
     }
   }
+  release(true);
   flush();
   if (next_target < meas.targets.size())
     ctx.sink->log_event(store::Level::warn,

@@ -16,6 +16,7 @@ namespace gp::run {
 // What a job may touch while it runs.
 struct JobContext {
   const campaign::CampaignSpec* spec = nullptr;
+  const campaign::Plan* plan = nullptr;  // the trunk of shared trajectories looks up its branches here
   std::filesystem::path workdir;  // scenes/, checkpoints/, targets/, snapshots/ live here
   ResultSink* sink = nullptr;
   const volatile std::sig_atomic_t* stop = nullptr;  // set by SIGINT/SIGTERM (signals.hpp)
@@ -34,10 +35,13 @@ JobOutcome run_job(const JobContext& ctx, const campaign::PlannedJob& job);
 std::filesystem::path scene_path(const std::filesystem::path& workdir, const std::string& build_id);
 std::filesystem::path checkpoint_dir(const std::filesystem::path& workdir);
 std::filesystem::path target_path(const std::filesystem::path& workdir, const std::string& compact_id, double target_phi);
+// The state a branch of a shared trajectory starts from, written by its trunk.
+std::filesystem::path branch_path(const std::filesystem::path& workdir, const std::string& branch_id);
 std::filesystem::path snapshot_path(const std::filesystem::path& workdir, const std::string& compact_id, double target_phi);
 
 // The seed of the cheap phi estimate of a compaction's row at `step`: depends
-// on the job and the step only, so a resumed run samples the same points.
+// on the job's trajectory id (the job without its eps_p) and the step only, so
+// a resumed run and every branch of a shared trajectory sample the same points.
 std::uint64_t tracking_seed(const std::string& job_id, std::int64_t step);
 inline constexpr std::size_t tracking_points = 20000;  // phi error ~ sqrt(phi(1-phi)/2e4) ~ 3.5e-3
 

@@ -9,7 +9,7 @@ namespace gp::run {
 
 namespace {
 
-enum Op : std::uint8_t { op_ts = 1, op_rewind, op_ckpt, op_bad, op_meas, op_hist, op_log };
+enum Op : std::uint8_t { op_ts = 1, op_rewind, op_ckpt, op_bad, op_meas, op_hist, op_log, op_release, op_share };
 
 struct Writer {
   std::vector<char> b;
@@ -124,6 +124,15 @@ void MpiSink::log_event(store::Level level, const std::string& message, const st
   call(w.pod(op_log).pod(int(level)).str(message).str(job).b);
 }
 
+void MpiSink::release_branch(const std::string& branch, const std::string& trunk, std::int64_t step) {
+  Writer w;
+  call(w.pod(op_release).str(branch).str(trunk).pod(step).b);
+}
+void MpiSink::share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) {
+  Writer w;
+  call(w.pod(op_share).str(trunk).str(branch).pod(step).b);
+}
+
 void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
   Reader r{msg};
   switch (r.pod<std::uint8_t>()) {
@@ -200,6 +209,18 @@ void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
       const auto level = store::Level(r.pod<int>());
       const std::string message = r.str();
       local.log_event(level, message, r.str());
+      return;
+    }
+    case op_release: {
+      const std::string branch = r.str();
+      const std::string trunk = r.str();
+      local.release_branch(branch, trunk, r.pod<std::int64_t>());
+      return;
+    }
+    case op_share: {
+      const std::string trunk = r.str();
+      const std::string branch = r.str();
+      local.share_trunk_rows(trunk, branch, r.pod<std::int64_t>());
       return;
     }
   }

@@ -9,6 +9,10 @@
 //   0 -> worker   tag_ack      error text (empty: ok)  ... done (the worker waits for this)
 //   worker -> 0   tag_done     id, status, wall s, particle-steps, error
 //
+// A trunk of shared trajectories releases its branches with sink calls
+// (release_branch), so rank 0 learns of a branch point while the trunk
+// still runs and hands the branch to the next idle rank.
+//
 // A sink call is serialised as bytes: an op code, then its fields in order
 // (integers and doubles in the machine's own representation: the ranks of
 // one run share an architecture; strings as length + bytes). Rows arrive
@@ -36,6 +40,8 @@ class MpiSink final : public ResultSink {
   void insert_measurement(const store::MeasurementRow& m) override;
   void insert_histogram(const store::HistogramRow& h) override;
   void log_event(store::Level level, const std::string& message, const std::string& job) override;
+  void release_branch(const std::string& branch, const std::string& trunk, std::int64_t step) override;
+  void share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) override;
 
  private:
   void call(const std::vector<char>& msg);

@@ -59,6 +59,15 @@ struct Scheduler {
   bool any_failed = false;
   bool interrupted = false;
 
+  // A waiting branch runs from step 0 when no trunk will release it: none
+  // planned (sharing switched off), or its trunk is done or failed in this
+  // run without having released it.
+  bool trunk_gone(const PlannedJob& j, std::map<std::string, JobStatus>& st) const {
+    if (j.trunk.empty()) return true;
+    if (assigned.count(j.trunk)) return false;
+    return st[j.trunk] == JobStatus::done || attempted.count(j.trunk) > 0;
+  }
+
   // The next job that may start, or nullptr.
   const PlannedJob* next() {
     std::map<std::string, JobStatus> st;
@@ -66,7 +75,8 @@ struct Scheduler {
     for (const PlannedJob& j : plan.jobs) {
       if (assigned.count(j.id) || attempted.count(j.id)) continue;
       const JobStatus s = st[j.id];
-      if (s == JobStatus::done || s == JobStatus::waiting) continue;
+      if (s == JobStatus::done) continue;
+      if (s == JobStatus::waiting && !trunk_gone(j, st)) continue;
       if (!j.parent.empty() && st[j.parent] != JobStatus::done) continue;
       return &j;
     }
@@ -108,7 +118,7 @@ JobOutcome timed_run(const JobContext& ctx, const PlannedJob& j, double* wall) {
 int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, store::Store& db, const fs::path& workdir) {
   Scheduler sch{plan, db};
   LocalSink sink(db);
-  JobContext ctx{&c, workdir, &sink, stop_flag(), 0};
+  JobContext ctx{&c, &plan, workdir, &sink, stop_flag(), 0};
   while (*stop_flag() == 0) {
     const PlannedJob* j = sch.next();
     if (!j) break;
@@ -175,7 +185,7 @@ int run_scheduler(const campaign::Plan& plan, store::Store& db, int size) {
 // Ranks 1..N-1.
 void run_worker(const campaign::CampaignSpec& c, const campaign::Plan& plan, const fs::path& workdir, int rank) {
   MpiSink sink;
-  JobContext ctx{&c, workdir, &sink, stop_flag(), rank};
+  JobContext ctx{&c, &plan, workdir, &sink, stop_flag(), rank};
   mpi_send(0, tag_ready, std::string());
   for (;;) {
     int tag = 0;

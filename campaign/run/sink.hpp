@@ -25,6 +25,9 @@ class ResultSink {
   virtual void insert_measurement(const store::MeasurementRow& m) = 0;
   virtual void insert_histogram(const store::HistogramRow& h) = 0;
   virtual void log_event(store::Level level, const std::string& message, const std::string& job) = 0;
+  // Shared trajectories (store.hpp: release_branch, share_trunk_rows).
+  virtual void release_branch(const std::string& branch, const std::string& trunk, std::int64_t step) = 0;
+  virtual void share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) = 0;
 };
 
 class LocalSink final : public ResultSink {
@@ -41,6 +44,12 @@ class LocalSink final : public ResultSink {
   void log_event(store::Level level, const std::string& message, const std::string& job) override {
     if (job.empty()) s_.log_event(level, message);
     else s_.log_event(level, message, std::string_view(job));
+  }
+  void release_branch(const std::string& branch, const std::string& trunk, std::int64_t step) override {
+    s_.release_branch(branch, trunk, step);
+  }
+  void share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) override {
+    s_.share_trunk_rows(trunk, branch, step);
   }
 
  private:

@@ -194,6 +194,19 @@ void Store::set_branch(std::string_view id, std::string_view from_job, std::int6
   t.commit();
 }
 
+bool Store::release_branch(std::string_view id, std::string_view trunk, std::int64_t step) {
+  Transaction t(db_);
+  Statement u = db_.prepare(
+      "UPDATE jobs SET status = 'pending', branched_from = ?2, branch_step = ?3 WHERE id = ?1 AND status = 'waiting'");
+  u.bind(1, id);
+  if (step >= 0) u.bind(2, trunk).bind(3, step);
+  else u.bind(2, nullptr).bind(3, nullptr);
+  u.run();
+  const bool changed = db_.changes() > 0;
+  t.commit();
+  return changed;
+}
+
 // ---------------------------------------------------------------------------
 // Time series
 
@@ -224,6 +237,20 @@ std::int64_t Store::copy_timeseries(std::string_view from_job, std::string_view 
               ts_columns + ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
       .bind(1, from_job).bind(2, to_job).bind(3, up_to_step).run();
   const std::int64_t n = db_.changes();
+  t.commit();
+  return n;
+}
+
+std::int64_t Store::share_trunk_rows(std::string_view trunk, std::string_view branch, std::int64_t step) {
+  Transaction t(db_);
+  db_.prepare("DELETE FROM timeseries WHERE job_id = ?1").bind(1, branch).run();
+  db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns + ", shared_from) SELECT ?2, " +
+              ts_columns + ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
+      .bind(1, trunk).bind(2, branch).bind(3, step).run();
+  const std::int64_t n = db_.changes();
+  db_.prepare("UPDATE jobs SET branched_from = ?2, branch_step = ?3 WHERE id = ?1")
+      .bind(1, branch).bind(2, trunk).bind(3, step).run();
+  require_one(db_, branch, "share_trunk_rows");
   t.commit();
   return n;
 }

@@ -163,6 +163,14 @@ class Store {
                   std::string_view error = {});
   // Issue 7: the job starts from `from_job`'s checkpoint at `step`.
   void set_branch(std::string_view id, std::string_view from_job, std::int64_t step);
+  // Shared trajectories: a waiting branch becomes pending, recording its
+  // trunk and branch step (step < 0: no shared state, it runs from step 0).
+  // A job that is not waiting is left alone. Returns true if it changed.
+  bool release_branch(std::string_view id, std::string_view trunk, std::int64_t step);
+  // A branch starting from its trunk's state at `step`: in one transaction,
+  // drops the branch's rows, copies the trunk's rows with step <= `step`
+  // (marked shared_from) and records the branch. Returns the rows copied.
+  std::int64_t share_trunk_rows(std::string_view trunk, std::string_view branch, std::int64_t step);
 
   // Time series, all rows in one transaction; a step already stored is an error.
   void append_timeseries(std::string_view job_id, std::span<const TimeseriesRow> rows);

@@ -14,8 +14,13 @@
 //   3. for the (rare) bonds the screen flagged, apply the exact yield rule
 //      and recompute that bond's force with the same formula; then add the
 //      forces in row order.
+// With Watch, pass 2 also takes the largest |r - r0|/r0 of the rows, with the
+// very r and the very expression the yield rule uses for an unyielded bond,
+// so "watched maximum <= eps_p" means exactly "no bond would have yielded at
+// eps_p" (shared trajectories, issue 7).
 // The order of additions is the row order whatever the vector width, so the
 // result does not depend on the machine's SIMD or the thread count.
+#include <algorithm>
 #include <cmath>
 
 #include "core/effects/bond_harmonic.hpp"
@@ -55,7 +60,7 @@ inline double bond_force_over_r(const BondLoopArgs& a, double r, double r_eq, do
 
 }  // namespace detail
 
-template <bool Plastic, bool Damped, bool Tally, bool Triclinic>
+template <bool Plastic, bool Damped, bool Tally, bool Triclinic, bool Watch>
 void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
   constexpr std::uint32_t chunk = 32;
   const PeriodicImage<Triclinic> image(box);
@@ -86,12 +91,14 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
       // 2. forces, vectorised
       const double* e_p = a.e_p + k0;
       std::int64_t any_flag = 0;
-#pragma omp simd reduction(+ : any_flag)
+      double watched = 0.0;
+#pragma omp simd reduction(+ : any_flag) reduction(max : watched)
       for (std::uint32_t q = 0; q < m; ++q) {
         const Vec3 d = image(Vec3{dx[q], dy[q], dz[q]});
         dx[q] = d.x; dy[q] = d.y; dz[q] = d.z;
         const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
         double r_eq = r0[q];
+        if constexpr (Watch) watched = std::max(watched, std::fabs(r - r0[q]) / r0[q]);
         if constexpr (Plastic) {
           const double ep = e_p[q];
           const std::int64_t fl = (r > a.plastic.upper(r0[q], ep)) | (r < a.plastic.lower(r0[q], ep));
@@ -105,6 +112,7 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         req_[q] = r_eq;
         s_[q] = detail::bond_force_over_r<Damped>(a, r, r_eq, ddv);
       }
+      if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
       // 3. exact yield rule for the flagged bonds (plasticity first, then the
       //    force with the updated r_eq), then the sum in row order
       if constexpr (Plastic) {

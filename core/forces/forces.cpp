@@ -1,5 +1,6 @@
 #include "core/forces/forces.hpp"
 
+#include <algorithm>
 #include <array>
 #include <stdexcept>
 #include <vector>
@@ -21,6 +22,7 @@ ForceTally sum_tallies(const ForceTally* blocks, std::size_t n) {
     for (int c = 0; c < 6; ++c) w[c].add(blocks[b].virial.v[c]);
     out.contact_entries += blocks[b].contact_entries;
     out.yield_entries += blocks[b].yield_entries;
+    out.max_bond_strain = std::max(out.max_bond_strain, blocks[b].max_bond_strain);
   }
   out.e_bond = eb.value(); out.e_contact = ec.value(); out.e_wall = ew.value();
   for (int c = 0; c < 6; ++c) out.virial.v[c] = w[c].value();
@@ -32,17 +34,17 @@ namespace {
 using BondKernel = void (*)(const BondLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
 using ContactKernel = void (*)(const ContactLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
 
-// Index bits: plastic, damped, tally, triclinic.
+// Index bits: plastic, damped, tally, triclinic, watch.
 template <std::size_t... I>
 constexpr std::array<BondKernel, sizeof...(I)> make_bond_table(std::index_sequence<I...>) {
-  return {&bond_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
+  return {&bond_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8), bool(I & 16)>...};
 }
 // Index bits: cubic, damped, weighted, tally.
 template <std::size_t... I>
 constexpr std::array<ContactKernel, sizeof...(I)> make_contact_table(std::index_sequence<I...>) {
   return {&contact_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
 }
-constexpr auto bond_table = make_bond_table(std::make_index_sequence<16>{});
+constexpr auto bond_table = make_bond_table(std::make_index_sequence<32>{});
 constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
 
 void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
@@ -60,9 +62,10 @@ ForceTally compute_forces(System& s, bool tally) {
 
   BondKernel bond_kernel = nullptr;
   BondLoopArgs ba{};
+  const bool watch = s.watch_bond_strain && fx.bonds && !s.bonds.empty();
   if (fx.bonds && !s.bonds.empty()) {
     bond_kernel = bond_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (tally ? 4 : 0) |
-                             (s.box.orthogonal() ? 0 : 8)];
+                             (s.box.orthogonal() ? 0 : 8) | (watch ? 16 : 0)];
     ba = {p.x.data(), p.v.data(), p.f.data(), s.bonds.offset.data(), s.bonds.partner.data(),
           s.bonds.r0.data(), s.bonds.e_p.data(), s.bonds.activated.data(),
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
@@ -79,14 +82,15 @@ ForceTally compute_forces(System& s, bool tally) {
   const WallSpherical wall{m.wall_centre, m.wall_radius, m.k_wall, m.d};
   const ViscousDrag drag{m.drag};
 
-  std::vector<ForceTally> blocks(tally ? nblocks : 0);
+  const bool per_block = tally || watch;
+  std::vector<ForceTally> blocks(per_block ? nblocks : 0);
   ForceTally scratch;
   const bool has_bond_rows = bond_kernel != nullptr;
 #pragma omp parallel for schedule(static) firstprivate(scratch) if (n >= parallel_min_particles)
   for (std::size_t b = 0; b < nblocks; ++b) {
     const std::size_t i0 = b * force_block_size;
     const std::size_t i1 = std::min(n, i0 + force_block_size);
-    ForceTally& t = tally ? blocks[b] : scratch;
+    ForceTally& t = per_block ? blocks[b] : scratch;
     // bonds assign the force, everything after adds to it
     if (has_bond_rows) bond_kernel(ba, s.box, i0, i1, t);
     else zero_rows(p.f.data(), i0, i1);
@@ -96,7 +100,10 @@ ForceTally compute_forces(System& s, bool tally) {
     if (fx.drag)
       for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
   }
-  return tally ? sum_tallies(blocks.data(), nblocks) : ForceTally{};
+  if (!per_block) return ForceTally{};
+  const ForceTally sum = sum_tallies(blocks.data(), nblocks);
+  if (watch) s.watched_bond_strain = std::max(s.watched_bond_strain, sum.max_bond_strain);
+  return tally ? sum : ForceTally{};
 }
 
 }  // namespace gp

@@ -29,6 +29,7 @@ struct ForceTally {
   Sym6 virial;             // sum over pairs of r_ij (x) f_ij, units k d^2
   std::uint64_t contact_entries = 0;  // 2 x pairs closer than d
   std::uint64_t yield_entries = 0;    // 2 x bonds whose e_p moved in this call
+  double max_bond_strain = 0.0;       // largest |r - r0|/r0 of the call (System::watch_bond_strain only)
 
   std::uint64_t contacts() const { return contact_entries / 2; }
 };

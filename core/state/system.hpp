@@ -37,6 +37,14 @@ struct System {
 
   bool forces_current = false;  // particles.f belongs to the current state (checkpointed)
 
+  // Shared trajectories (issue 7): with watch_bond_strain on, every force
+  // call raises watched_bond_strain to the largest |r - r0|/r0 of any bond,
+  // computed with the force pass's own r. While it stays <= eps_p no bond of
+  // a run with that eps_p yields, so that run is this one, bit for bit. Not
+  // part of the physical state: the job that asks for it keeps it.
+  bool watch_bond_strain = false;
+  double watched_bond_strain = 0.0;
+
   std::size_t size() const { return particles.size(); }
   // Reorders particles along a space-filling order of cells of about one
   // diameter, for memory locality of the bond and contact loops (ids kept).

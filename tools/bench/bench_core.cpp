@@ -127,5 +127,25 @@ int main(int argc, char** argv) {
   std::printf("# bond force loop alone, 1 thread: rows (each bond twice, fixed order) %.2f ns/particle, "
               "half list (scatter, serial) %.2f ns/particle: rows cost %.2fx\n",
               rows, half, rows / half);
+  // Shared trajectories (issue 7): the trunk job watches its bond strain on
+  // every force call. Force calls of the full model without and with the
+  // watch, alternating, best of 5 (the VM's noise is one-sided).
+  {
+    System w = s;
+    w.effects = full;
+    w.model.eps_p = 0.05;
+    w.contacts.build(w.particles, &w.bonds, w.box);
+    double best[2] = {1e30, 1e30};
+    for (int rep = 0; rep < 5; ++rep)
+      for (int on = 0; on < 2; ++on) {
+        w.watch_bond_strain = on != 0;
+        const auto t0 = clk::now();
+        for (int r = 0; r < 20; ++r) compute_forces(w, false);
+        best[on] = std::min(best[on], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                                          (20.0 * double(w.size())));
+      }
+    std::printf("# strain watch, 1 thread, full-model force call: %.2f ns/particle without, %.2f with (+%.1f%%)\n",
+                best[0], best[1], 100 * (best[1] / best[0] - 1));
+  }
   return 0;
 }
