@@ -1,55 +1,88 @@
 # What accuracy costs (issue 6): one knob at a time around the paper's
-# settings, on a reduced scene (16 grains of R = 4 d, about 5,300 particles).
-# tools/accuracy compares every run with the finest reference and prints
-# error against wall time. Elastic limit (eps_p = 1.0) and one plastic value.
+# settings, on a reduced scene. tools/accuracy compares every run with the
+# finest reference of its knob and prints error against wall time; the
+# README's "What accuracy costs" shows the result on a 2-core VM.
+#
+# Sized to run in about 25 minutes on one core (measured 2026-12-16: ~180
+# ns/particle-step for this scene, 1,112 particles):
+#  - 8 grains of R = 3 d, one plastic yield strain (eps_p = 0.05: elastic
+#    near jamming, about 6% of the bonds plastic at phi = 0.8), stop at
+#    phi = 0.85. A larger scene or a second eps_p doubles the cost.
+#  - The builder starts this scene at phi = 0.40, far below jamming (about
+#    0.555 here), not at the jammed packing expanded by jamming.expansion
+#    (not an option of the builder yet). Every schedule therefore starts with
+#    the same approach: 1e-4 to strain 0.03 (phi ~ 0.44, no grain touches
+#    another), 1e-5 to strain 0.08 (phi ~ 0.515, still before grains press on
+#    each other), then the rate under test. `grainpress plan` assumes the
+#    packing starts near jamming and underestimates these jobs about 3x.
+#  - Rates 1e-3 to 1e-6 per tau after the approach. The paper's ramp starts
+#    at 1e-9: its 1e-9 and 1e-8 stages alone (strain 2e-3) are 6.5e6 steps,
+#    about 22 minutes on this scene, and its 1e-6 tail doubles that: not
+#    affordable here. What runs instead is a ramp of the same kind, slowest
+#    through the onset of jamming: 1e-6 to phi 0.545, 1e-7 to phi 0.56, 1e-6
+#    to phi 0.60, then the base 1e-5 (the until_phi ends are judged on the
+#    2e4-point phi of the time-series rows, +-0.0035).
+#  - dt 0.0999 is the base within 0.1% in dt (its dt^2 error differs by
+#    0.2%) on a trajectory that is not the same bits: its difference from the
+#    base is the scatter between equivalent runs, the noise floor every other
+#    error is judged against.
+#  - measure.phi.points and measure.phi.sampler: listed as the issue asks,
+#    but NOT run today. They change only the measurement jobs, and the planner
+#    drops a variant whose compaction another variant already has (with its
+#    measurements; the measurements table is keyed by compaction and target,
+#    so two measurements of one state could not both be stored either).
+#    tools/accuracy compares them when a database holds them.
 name: accuracy
 description: >
-  Accuracy against cost: timestep, strain rate (constant and the paper's
-  ramp), Monte Carlo points and sampler, neighbour skin.
+  Accuracy against cost: timestep, strain rate (constant and a ramp through
+  jamming), neighbour skin (and Monte Carlo points and sampler, once the
+  planner runs measurement-only variants), on 8 grains of R = 3 d.
 
 scene:
   grains:
-    count: 16
-    radius: 4.0
+    count: 8
+    radius: 3.0            # d (paper: 10 d)
     jamming:
       expansion: 1.0002
 
+effects: [bonds, plasticity, contacts, contact_cubic, damping]
+
 sweep:
-  eps_p: [1.0, 0.05]
+  eps_p: [0.05]
   seeds: [1]
   combine: one_at_a_time   # every parameter alone, the rest as written below
   parameters:
-    protocol.dt: [0.025, 0.05, 0.2]            # tau (base 0.1, the paper's)
-    protocol.schedule:                          # 1/tau
-      - [{rate: 1.0e-3}]
-      - [{rate: 1.0e-4}]
-      - [{rate: 1.0e-5}]
-      - [{rate: 1.0e-6}]
-      # the paper's ramp, started at 1e-9
-      - [{rate: 1.0e-9, until_strain: 5.0e-4}, {rate: 1.0e-8, until_strain: 2.0e-3},
-         {rate: 1.0e-7, until_strain: 1.0e-2}, {rate: 1.0e-6}]
-    measure.phi.points: [1.0e4, 1.0e5, 1.0e7]  # base 1e6
-    measure.phi.sampler: [sobol]                # base random
-    protocol.skin: [0.1, 0.2, 0.5, 1.0]         # d (base 0.3)
+    protocol.dt: [0.025, 0.05, 0.0999, 0.2]     # tau (base 0.1, the paper's)
+    protocol.schedule:                          # per-edge true strain rates, 1/tau
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08}, {rate: 1.0e-3}]
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08}, {rate: 1.0e-4}]
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08}, {rate: 1.0e-6}]
+      # a ramp through jamming (the paper's ramp from 1e-9 is not affordable, above)
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
+         {rate: 1.0e-6, until_phi: 0.545}, {rate: 1.0e-7, until_phi: 0.56},
+         {rate: 1.0e-6, until_phi: 0.60}, {rate: 1.0e-5}]
+    measure.phi.points: [1.0e4, 1.0e5, 1.0e7]  # base 1e6 (not run today, above)
+    measure.phi.sampler: [sobol]                # base random (not run today, above)
+    protocol.skin: [0.1, 0.5, 1.0]              # d (base 0.3)
 
 protocol:
-  dt: 0.1
-  skin: 0.3
-  # Base: the reduced paper ramp of paper-small.yaml.
+  dt: 0.1                  # tau, the paper's
+  skin: 0.3                # d
+  # Base: the approach, then 1e-5 (ten times the paper's final 1e-6).
   schedule:
-    - {rate: 1.0e-7, until_strain: 5.0e-4}
-    - {rate: 1.0e-6, until_strain: 3.0e-3}
+    - {rate: 1.0e-4, until_strain: 0.03}
+    - {rate: 1.0e-5, until_strain: 0.08}
     - {rate: 1.0e-5}
   stop:
-    phi: 0.99
-  thermo_every: 1000
+    phi: 0.85
+  thermo_every: 100        # steps: 24 rows for the 1e-3 run, 2,000 for the base
 
 measure:
-  # Near jamming, mid-range, and the dense end (issue 6's hard cases).
-  targets: [0.61, 0.65, 0.75, 0.90, 0.98]
+  # Just above jamming (phi_c ~ 0.555 for this scene), mid-range, dense.
+  targets: [0.57, 0.58, 0.60, 0.65, 0.70, 0.80]
   phi:
-    points: 1.0e6
-  moduli: {}
+    points: 1.0e6          # +-0.0005
+  moduli: {}               # the paper's probe strains
   strains:
     bins: 200
     range: [-0.3, 0.3]
