@@ -57,7 +57,17 @@ double data_file_atoms(const std::string& path) {
   return 0;
 }
 
-double initial_phi(const SceneSpec& s) { return s.kind == SceneKind::bulk ? 0.644 : 0.60; }
+// phi of a freshly built scene. A bulk solid: the amorphous solid's 0.644.
+// Grains: the builder packs spheres of radius ~R + d/2 to the verge of
+// jamming (random close packing, 0.64) and phi counts each grain's hull,
+// about (R / (R + d/2))^3 of that sphere: measured 0.323, 0.410 and 0.435
+// for R = 2, 3 and 4 d (campaigns/quickstart.yaml, paper-small.yaml; this
+// law gives 0.328, 0.403, 0.449).
+double initial_phi(const SceneSpec& s) {
+  if (s.kind != SceneKind::grains) return 0.644;
+  const double R = s.grains.radius;
+  return 0.64 * std::pow(R / (R + 0.5), 3);
+}
 
 // Per-edge strain at which phi0 exp(3 eps) reaches phi.
 double strain_to_phi(double phi0, double phi) { return phi > phi0 ? std::log(phi / phi0) / 3.0 : 0.0; }
@@ -120,13 +130,18 @@ std::pair<double, double> estimate_compaction(const SceneSpec& scene, const Prot
 }
 
 double estimate_branch_strain(const SceneSpec& scene, double eps_p) {
-  // Jamming at phi_c = 0.60 for grains (the paper's 0.5992), then the
-  // largest bond strain grows about linearly with the per-edge strain past
-  // jamming, max|e| ~ 3 (eps - eps_c) (the elastic limit of the reduced
-  // study in campaigns/paper-small.yaml). A bulk solid is loaded from the
-  // start: max|e| ~ 3 eps.
-  const double eps_c = scene.kind == SceneKind::bulk ? 0.0 : strain_to_phi(initial_phi(scene), 0.60);
-  return eps_c + eps_p / 3.0;
+  // Measured in the elastic limit (eps_p = 1.0) of campaigns/quickstart.yaml
+  // (R = 3 d), paper-small.yaml (R = 4 d) and an R = 2 d test scene: the
+  // largest bond strain of a packing of grains is 0.01 near phi = 0.53 and
+  // grows about tenfold per 0.11 of phi, for R = 2 to 4 d and rates 2e-4 to
+  // 1e-5. A bulk solid is loaded from the start: max|e| ~ 2.1 eps (the
+  // tests' 6 d cube at 2e-4).
+  // Grains larger than 4 d start closer to jamming (initial_phi); there the
+  // 0.01 point is put 0.02 above the start, a guess no run has checked yet.
+  if (scene.kind != SceneKind::grains) return eps_p / 2.1;
+  const double phi0 = initial_phi(scene);
+  const double phi = std::max(0.53, phi0 + 0.02) + 0.11 * std::log10(eps_p / 0.01);
+  return strain_to_phi(phi0, std::max(phi, phi0));
 }
 
 std::string target_file_name(const std::string& compact_id, double target_phi) {

@@ -32,9 +32,9 @@
 //  - Cost: particles from the scene (grains: count x 1.23 (4/3) pi R^3;
 //    bulk: round(1.23 side^3); data file: its atom count). Steps of a
 //    compaction from the rate schedule and the stop condition, assuming
-//    phi = phi0 exp(3 eps) (eps = per-edge true strain) with phi0 = 0.60 for
-//    a packing of grains and 0.644 for a bulk solid (the paper's phi_c and the
-//    solid's density); a pressure-only stop is costed as phi = 0.95. That law
+//    phi = phi0 exp(3 eps) (eps = per-edge true strain) with phi0 =
+//    0.64 (R / (R + d/2))^3 for a packing of grains (the builder's output,
+//    see plan.cpp) and 0.644 for a bulk solid (the solid's density); a pressure-only stop is costed as phi = 0.95. That law
 //    overestimates the strain once the packing is dense (phi saturates), so
 //    the estimate is an upper bound there. Measurement: the moduli's two
 //    deformations (strain / rate 1e-5 / dt steps each) plus phi points.
