@@ -13,7 +13,10 @@
 //    done, every job that is pending, interrupted, running (left so by a
 //    kill: it resumes from its checkpoints) or failed (retried once per run).
 //    One `run` at a time per database: two concurrent runs would both take
-//    the "running" jobs.
+//    the "running" jobs. A branch of a shared trajectory (plan.hpp) is
+//    'waiting' until its trunk releases it (a sink call, so under MPI rank 0
+//    learns of it while the trunk runs); it runs from step 0 instead if its
+//    trunk is done or failed without releasing it.
 //  - Each state change is one transaction (store.hpp): start_job (running,
 //    attempts + 1, host, rank), finish_job (done / interrupted / failed, wall
 //    seconds, particle-steps, error).
