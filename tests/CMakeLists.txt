@@ -22,3 +22,9 @@ endif()
 add_test(NAME "unit: python analysis"
          COMMAND ${GP_SYSTEM_PYTHON3} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/python -v)
 set_tests_properties("unit: python analysis" PROPERTIES LABELS unit TIMEOUT 300)
+
+# tools/plot on a real database (the quick start plus a tiny bulk solid): ~1 min.
+add_test(NAME "long: tools/plot on the quick start's database"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_real_db.sh $<TARGET_FILE:grainpress> ${CMAKE_SOURCE_DIR}
+                 ${GP_SYSTEM_PYTHON3})
+set_tests_properties("long: tools/plot on the quick start's database" PROPERTIES LABELS long TIMEOUT 900)

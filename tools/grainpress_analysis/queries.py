@@ -73,8 +73,8 @@ SNAPSHOT_TABLE = f"""
 SELECT j.eps_p, s.target_phi, s.path FROM snapshots s JOIN jobs j ON j.id = s.job_id
 WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, s.target_phi"""
 SNAPSHOT_CANDIDATES = f"""
-SELECT j.eps_p, m.target_phi, j.parent_id FROM measurements m JOIN jobs j ON j.id = m.job_id
-WHERE j.parent_id IS NOT NULL AND {IN_CAMPAIGN} ORDER BY j.eps_p, m.target_phi"""
+SELECT j.eps_p, m.target_phi, m.job_id FROM measurements m JOIN jobs j ON j.id = m.job_id
+WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, m.target_phi"""
 SNAPSHOT_EVENTS = f"""
 SELECT j.eps_p, (SELECT MIN(m.target_phi) FROM measurements m WHERE m.job_id = e.job_id), e.message
 FROM events e LEFT JOIN jobs j ON j.id = e.job_id
@@ -164,8 +164,9 @@ def snapshot_paths(con, db_path: str, campaign=None) -> List[Tuple[Optional[floa
         except sqlite3.DatabaseError:
             found = []
     if not found:
-        for e, t, parent in _rows(con, SNAPSHOT_CANDIDATES, campaign):
-            p = os.path.join(base, "snapshots", "%s.phi%.6g.dump" % (parent, t))
+        # measurements are keyed by their compaction's id, which names the file
+        for e, t, compaction in _rows(con, SNAPSHOT_CANDIDATES, campaign):
+            p = os.path.join(base, "snapshots", "%s.phi%.6g.dump" % (compaction, t))
             if os.path.isfile(p):
                 found.append((e, t, p))
     if not found:
