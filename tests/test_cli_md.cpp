@@ -15,6 +15,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -42,16 +43,17 @@ int run(const std::string& args, const std::string& out, const std::string& err)
 
 // A simple cubic lattice of 4^3 particles, spacing 1 d, in a periodic cube of
 // side 4, slightly perturbed, bonded to every particle within 1.5 d (6 edge
-// and 12 face-diagonal neighbours), with random velocities. Returns the
-// kinetic energy of the centre-of-mass motion and the total, m = 1.
+// and 12 face-diagonal neighbours), with random velocities (normal, standard
+// deviation v_sigma per component). Returns the kinetic energy of the
+// centre-of-mass motion and the total, m = 1.
 struct LatticeFile {
   double ke_total = 0, ke_com = 0, sum_vv = 0;
   double sum_bond_dv = 0;  // sum over bonds of d . (v_j - v_i), d = x_j - x_i (minimum image)
   std::string text;
-  LatticeFile() {
+  explicit LatticeFile(double v_sigma = 0.05) {
     std::mt19937_64 rng(7);
     std::uniform_real_distribution<double> jitter(-0.02, 0.02);
-    std::normal_distribution<double> vel(0.0, 0.05);
+    std::normal_distribution<double> vel(0.0, v_sigma);
     const int n = 4;
     const double L = 4.0;
     std::vector<std::array<double, 3>> x, v;
@@ -201,5 +203,57 @@ TEST_CASE("grainpress md refuses a malformed data file naming the file and the l
   REQUIRE(rc != 0);
   REQUIRE(err.find(dir + "/bad.data:" + std::to_string(bad) + ": expected 6 or 9 columns") != std::string::npos);
   REQUIRE_FALSE(std::filesystem::exists(dir + "/out.dump"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("grainpress md stops a too-large timestep within a few steps naming it and leaves the last dump untouched",
+          "[io][cli][hard]") {
+  // The lattice's stiffest mode (mu = 12, see test_hard_cases.cpp) with the
+  // pair damping is stable only for dt < 0.155 tau. At dt = 2 it grows by
+  // |lambda| = 70 per step (lambda^2 + 70 lambda - 23 = 0), at dt = 0.5 by
+  // 7.7 (lambda^2 + 7 lambda - 5 = 0). Thermal noise of 1e-3 d/tau per
+  // component makes a first step of ~4e-3 d at dt = 2 and ~1e-3 d at 0.5;
+  // the guard's 0.1 d is then crossed after ln(25)/ln(70) = 0.8 and
+  // ln(100)/ln(7.7) = 2.3 steps if the noise were all in that mode, and its
+  // share of random noise (1/sqrt(192)) costs ln(14)/ln(70) = 0.6 and
+  // ln(14)/ln(7.7) = 1.3 more: bounds 3 and 7 steps (measured: 1 and 3).
+  const std::string dir = fresh_dir();
+  const LatticeFile lat(1e-3);
+  {
+    std::ofstream f(dir + "/sc.data");
+    f << lat.text;
+  }
+  for (const auto& [dt, within] : {std::pair{"2.0", 3}, std::pair{"0.5", 7}}) {
+    INFO("dt " << dt);
+    const std::string previous = "ITEM: TIMESTEP\n0\n(the dump of an earlier, good run)\n";
+    {
+      std::ofstream f(dir + "/out.dump");
+      f << previous;
+    }
+    const int rc = run("md --data " + dir + "/sc.data --steps 500 --dt " + dt + " --thermo 1 --threads 1 --dump " +
+                           dir + "/out.dump",
+                       dir + "/out.txt", dir + "/err.txt");
+    const std::string err = slurp(dir + "/err.txt");
+    INFO(err);
+    CHECK(rc == 3);
+    CHECK(err.find("likely cause: timestep too large") != std::string::npos);
+    CHECK(err.find("dt = " + std::string(dt == std::string("2.0") ? "2" : "0.5") + " tau") != std::string::npos);
+    // detected within a few steps: "unstable at step N"
+    const std::size_t at = err.find("unstable at step ");
+    REQUIRE(at != std::string::npos);
+    const int step = std::stoi(err.substr(at + 17));
+    CHECK(step >= 1);
+    CHECK(step <= within);
+    // the table ends with the last good step and holds finite numbers only
+    const auto rows = thermo_rows(slurp(dir + "/out.txt"));
+    REQUIRE(!rows.empty());
+    CHECK(rows.back()[0] == step - 1);
+    for (const auto& r : rows)
+      for (double x : r) CHECK(std::isfinite(x));
+    // the dump of the earlier run is not overwritten
+    CHECK(slurp(dir + "/out.dump") == previous);
+  }
+  // the same file at the paper's dt = 0.1 runs to the end
+  CHECK(run("md --data " + dir + "/sc.data --steps 500 --threads 1", dir + "/out.txt", dir + "/err.txt") == 0);
   std::filesystem::remove_all(dir);
 }

@@ -3,7 +3,11 @@
 // Loads a LAMMPS data file, runs N steps of the full model (bonds,
 // plasticity, contacts with the cubic term, damping; --rate compacts
 // isotropically at that per-edge true strain rate), prints a thermo table
-// and writes the final state as a LAMMPS dump.
+// and writes the final state as a LAMMPS dump. Every step is checked by the
+// explosion guard (core/integrate/explosion_guard.hpp): a run going unstable
+// stops within a few steps with the likely cause on stderr and exit status 3,
+// before a bad row is printed, and no dump is written (a dump file of an
+// earlier run is left as it was).
 #include "campaign/cli/md.hpp"
 
 #include <omp.h>
@@ -15,6 +19,7 @@
 #include <string>
 
 #include "core/forces/forces.hpp"
+#include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
@@ -75,12 +80,18 @@ int run_md(const MdOptions& o) {
     integ.deformation.compaction = StrainSchedule::constant(o.rate);
   }
   integ.setup(s);
+  const ExplosionGuard guard(s);
   print_header();
   const std::int64_t every = o.thermo > 0 ? o.thermo : std::max<std::int64_t>(1, o.steps);
   print_row(measure_thermo(s, compute_forces(s, true)));
   for (std::int64_t k = 1; k <= o.steps; ++k) {
     const bool want = (k % every == 0) || k == o.steps;
     const ForceTally t = integ.step(s, want);
+    Instability unstable;
+    if (!guard.check(s, integ, &unstable)) {
+      std::fprintf(stderr, "grainpress md: %s; no dump written\n", unstable.message().c_str());
+      return 3;
+    }
     if (want) {
       const Thermo th = measure_thermo(s, t);
       print_row(th);
