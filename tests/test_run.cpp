@@ -124,3 +124,32 @@ TEST_CASE("A damaged newest checkpoint is detected - an older one used - and a w
                 "SELECT COUNT(*) FROM events WHERE message LIKE 'resumed from checkpoint at step 750 (fell back%'") == 1);
   }
 }
+
+TEST_CASE("An exploding compaction fails within a few steps naming the timestep - its last good checkpoint untouched", "[run]") {
+  const fs::path dir = scratch_dir("explode");
+  std::string text = tiny_campaign_text("[1.0]");
+  const std::string dt = "dt: 0.1";
+  text.replace(text.find(dt), dt.size(), "dt: 1.0");  // the largest the schema allows, ~4x beyond Verlet's limit here
+  const fs::path file = write_campaign(dir, text);
+  const fs::path work = dir / "w";
+  const fs::path db = work / "results.sqlite";
+  CHECK(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1") == 1);
+  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'compact' AND status = 'failed' AND "
+                  "error LIKE 'unstable at step %likely cause: timestep too large%'") == 1);
+  // Detected within a few steps: the unstable mode grows ~(omega dt)^2 ~ 20x per step.
+  gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
+  const std::string err = s.query("SELECT error FROM jobs WHERE kind = 'compact'").rows.at(0).at(0).value;
+  INFO(err);
+  const long long step = std::stoll(err.substr(std::string("unstable at step ").size()));
+  CHECK(step >= 1);
+  CHECK(step <= 10);
+  // Nothing of the unstable steps is stored: the step-0 row and checkpoint
+  // only, and that checkpoint still reads back.
+  CHECK(count(db, "SELECT COUNT(*) FROM timeseries WHERE step > 0") == 0);
+  CHECK(count(db, "SELECT COUNT(*) FROM checkpoints WHERE step > 0") == 0);
+  const std::string id = s.query("SELECT id FROM jobs WHERE kind = 'compact'").rows.at(0).at(0).value;
+  const auto latest = gp::checkpoint::CheckpointSet(work / "checkpoints", id).latest_good();
+  REQUIRE(latest.found());
+  CHECK(latest.checkpoint->system.step == 0);
+  CHECK(latest.rejected.empty());
+}

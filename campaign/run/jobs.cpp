@@ -49,6 +49,12 @@
 //    have yielded before (core/forces/bond_loop.hpp, the Watch switch). A
 //    branch whose trunk failed, or finished without releasing it (a branch
 //    added to the sweep later), runs from step 0.
+//  - Explosions (core/integrate/explosion_guard.hpp): every step of a
+//    compaction is checked before anything of it is stored; an unstable run
+//    fails the job with the guard's message (what moved, the likely cause,
+//    what to change) and leaves the checkpoints as they were, the last good
+//    one included. A retry resumes there and fails the same way, so the
+//    message is what the user sees.
 //  - Build and measurement jobs are not interruptible (a signal is honoured
 //    once they finish); compactions stop within one step.
 //  - Testing hook: GRAINPRESS_TEST_KILL_AT=step:N raises SIGKILL after step N
@@ -71,6 +77,7 @@
 #include "core/build/bulk_solid.hpp"
 #include "core/build/grain_packing.hpp"
 #include "core/forces/forces.hpp"
+#include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
@@ -482,10 +489,12 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   release(false);
   hold();
   const std::int64_t every = std::max<std::int64_t>(1, prot.thermo_every);
+  const ExplosionGuard guard(s);
   while (!finished) {
     const bool want = (s.step + 1) % every == 0;
     const ForceTally tally = integ.step(s, want);
     out.particle_steps += std::int64_t(n);
+    guard.require_stable(s, integ);  // throws before this step reaches a row or a checkpoint
     if (want) {
       take_row(tally);
       release(false);
