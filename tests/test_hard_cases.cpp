@@ -160,8 +160,8 @@ void check_dense_run(const DenseRun& run) {
   CHECK(run.phi >= 0.99);
 
   // Monotone pressure. Below P/E_eff = 1e-4 the grains are still colliding
-  // (kinetic energy up to ~3e-3 k d^2, comparable to the elastic energy) and
-  // P fluctuates by its own size: only finiteness is claimed there. Past it:
+  // (kinetic energy up to 5e-3 k d^2) and P, mostly from collisions,
+  // fluctuates by its own size: only finiteness is claimed there. Past it:
   //  - between samples 100 steps apart P may drop by a rearrangement of a
   //    grain, which releases about its share of the load, 1/8 of P with 8
   //    grains; allowing two grains at once, P_next >= (1 - 2/8) P_prev
@@ -184,7 +184,8 @@ void check_dense_run(const DenseRun& run) {
   // density); the largest contact force in a jammed force network is a few
   // times the mean (exponential tail: max/mean ~ ln(contacts) ~ 10 for 2e4
   // contacts), so no contact carries more than F = 10 P_max rho^(-2/3)
-  // (measured: 1.6 and 1.9 times P rho^(-2/3)). The overlap it takes to
+  // (measured: the closest pair carries 1.75 and 2.2 times P rho^(-2/3) for
+  // eps_p = 1 and 0.01). The overlap it takes to
   // carry F is delta(F), from k delta + 50 k delta^3 = F; without the cubic
   // term delta = F/k would exceed d here and nothing would stop particles
   // passing through each other.

@@ -10,9 +10,10 @@
 // |v| dt > max_step, or when a velocity is NaN or infinite. A sound run stays
 // far below: compaction moves particles by ~1e-3 d per step, and contact
 // forces are only resolved while a step is a small fraction of d. An unstable
-// Verlet mode grows by a factor of about (omega dt)^2 - 2 per step (x30 at
-// dt = 2 on a bonded lattice), so from thermal noise it crosses d/10 within a
-// few steps. A velocity is non-finite one step after a force is, and a
+// Verlet mode grows by a factor of about (omega dt)^2 + c dt - 2 per step far
+// beyond the limit (x70 at dt = 2 on a bonded lattice; x1.5 at 1.2 times the
+// limit), so from thermal noise it crosses d/10 within a few steps (a few
+// tens just beyond the limit). A velocity is non-finite one step after a force is, and a
 // position one step after its velocity, so a velocity check every step also
 // keeps NaN out of every output.
 //
@@ -24,8 +25,8 @@
 // the same bonds share their modes: omega^2 = k mu / m, c = Gamma mu / m,
 // with mu an eigenvalue of N = sum over bonds of (e_i - e_j)(e_i - e_j)^T
 // (x) n n^T. So the bonds are stable for dt < dt_limit, the root of
-// mu_max (k dt^2 + 2 Gamma dt) = 4 m (mu_max from power iteration; 0.22 tau
-// for the paper's parameters on an 18-bond simple cubic lattice, where
+// mu_max (k dt^2 + 2 Gamma dt) = 4 m (mu_max from power iteration; 0.155
+// tau for the paper's parameters on an 18-bond simple cubic lattice, where
 // mu_max = 12; 0.18 tau for the amorphous solid and packings of grains, so
 // the paper's 0.1 is 0.55 of the limit). A dt beyond that limit is named as
 // the cause; below it the contacts are (their stiffness k + 3 k_cubic
@@ -35,10 +36,10 @@
 // input when it is not. The message gives the deepest overlap and its
 // stiffness.
 //
-// Cost: check() reads the velocity array once (measured in
-// tests/test_hard_cases.cpp: about 1 ns per particle, against ~150 ns per
-// particle-step for the full model); the constructor costs ~60 passes over
-// the bond rows.
+// Cost, measured on the 32 d bench solid (40,305 particles, one thread):
+// check() 0.8-1.0 ns per particle, 0.4% of a step of the full model
+// (210-230 ns per particle-step on the loaded machine); the constructor
+// 0.10-0.16 s (60 passes over the bond rows), once per run.
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
