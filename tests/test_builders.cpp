@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -95,6 +96,26 @@ TEST_CASE("Random rotations are proper rotations - uniform on the sphere of dire
   // each component of a uniform unit vector has variance 1/3: 5 sigma
   mean *= 1.0 / n;
   for (int c = 0; c < 3; ++c) REQUIRE(std::abs(mean[c]) < 5 * std::sqrt(1.0 / 3.0 / n));
+}
+
+TEST_CASE("FIRE whose forces go non-finite says so instead of reporting convergence", "[build]") {
+  // A bonded FCC solid in which one bond has a NaN built length, standing in
+  // for a minimisation that blew up: every force it touches is NaN. A NaN
+  // max |f| must not pass for "below the tolerance".
+  System s;
+  s.box = Box::cube(3 * std::sqrt(2.0));
+  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  std::int64_t id = 1;
+  for (int z = 0; z < 3; ++z)
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 3; ++x)
+        for (const Vec3& b : basis)
+          s.particles.add(id++, std::sqrt(2.0) * Vec3{x + b.x + 0.25, y + b.y + 0.25, z + b.z + 0.25});
+  bond_within(s, 1.5);
+  s.bonds.r0[0] = std::numeric_limits<double>::quiet_NaN();
+  s.effects.bonds = true;
+  s.effects.damping = true;
+  REQUIRE_THROWS_WITH(fire_minimise(s, FireOptions{}), Catch::Contains("FIRE went non-finite"));
 }
 
 TEST_CASE("FIRE finds the equal spacing of three particles on a periodic ring of length 2.7 d", "[build]") {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -18,9 +19,15 @@ void refresh_contacts(System& s) {
   }
 }
 
+// Largest |f|; NaN if any force is not finite (std::max would drop a NaN and
+// let a blown-up minimisation report convergence).
 double max_force(const System& s) {
   double m2 = 0.0;
-  for (const Vec3& f : s.particles.f) m2 = std::max(m2, norm2(f));
+  for (const Vec3& f : s.particles.f) {
+    const double f2 = norm2(f);
+    if (!std::isfinite(f2)) return std::numeric_limits<double>::quiet_NaN();
+    m2 = std::max(m2, f2);
+  }
   return std::sqrt(m2);
 }
 
@@ -37,7 +44,12 @@ FireResult fire_minimise(System& s, const FireOptions& o) {
   int n_positive = 0;
   r.max_force = max_force(s);
   // Reductions are serial, in particle order: the same bits for any thread count.
-  while (r.max_force >= o.f_tol) {
+  while (!(r.max_force < o.f_tol)) {  // NaN stays in the loop and is refused below
+    if (!std::isfinite(r.max_force))
+      throw std::runtime_error("FIRE went non-finite after " + std::to_string(r.steps) +
+                               " steps (timestep beyond the stability limit? with pair damping on, velocity Verlet "
+                               "is stable only below ~0.18 tau on a bonded solid; FireOptions::dt_max is " +
+                               std::to_string(o.dt_max) + " tau)");
     if (r.steps >= o.max_steps)
       throw std::runtime_error("FIRE did not converge in " + std::to_string(o.max_steps) + " steps (max |f| = " +
                                std::to_string(r.max_force) + " k d, tolerance " + std::to_string(o.f_tol) + ")");
