@@ -246,8 +246,15 @@ Plan make_plan(const CampaignSpec& c) {
       }
     }
   }
-  for (auto* list : {&builds, &compacts, &measures})
-    for (PlannedJob& j : *list) plan.jobs.push_back(std::move(j));
+  // Builds, then each compaction followed by its measurements, so that a
+  // serial run measures a finished compaction before it starts the next.
+  for (PlannedJob& j : builds) plan.jobs.push_back(std::move(j));
+  for (PlannedJob& c : compacts) {
+    const std::string id = c.id;
+    plan.jobs.push_back(std::move(c));
+    for (PlannedJob& m : measures)
+      if (m.parent == id) plan.jobs.push_back(std::move(m));
+  }
   return plan;
 }
 

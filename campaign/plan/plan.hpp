@@ -93,7 +93,7 @@ struct PlannedJob {
 };
 
 struct Plan {
-  std::vector<PlannedJob> jobs;  // dependency order: builds, then compactions, then measurements
+  std::vector<PlannedJob> jobs;  // dependency order: builds, then each compaction and its measurements
   const PlannedJob* find(const std::string& id) const;
   std::vector<const PlannedJob*> children(const std::string& id) const;
 };

@@ -9,7 +9,7 @@
 //    snapshots/.
 //  - Every run re-plans the file, records the campaign and inserts the
 //    jobs it lacks (existing ids keep their status), then runs, in plan
-//    order (builds, compactions, measurements) and only once the parent is
+//    order (builds, then each compaction and its measurements) and only once the parent is
 //    done, every job that is pending, interrupted, running (left so by a
 //    kill: it resumes from its checkpoints) or failed (retried once per run).
 //    One `run` at a time per database: two concurrent runs would both take
