@@ -196,6 +196,38 @@ TEST_CASE("phi counts the convex hull of a grain: a cube across the periodic bou
   }
 }
 
+TEST_CASE("phi of a grain listed from a surface particle whose far side is beyond half the cell", "[phi]") {
+  // The cube of the test above (side 3, rotated, plus its centre) in a cell of
+  // edge 6, but listed from a vertex: the opposite vertex is 3 sqrt(3) = 5.2 away,
+  // more than half the cell (3) in some component, while every particle is
+  // within 2.6 < 3 of the centre. Unwrapped about the first particle, the far
+  // side would fold back through the boundary (8 grains of R = 3 d meet this
+  // from phi ~ 0.5 on: phi came out 0.0215 low here); unwrapped about the
+  // centre, the hull is the cube. (A plain mean iterated from the first particle
+  // settles here on a wrong unwrap that is its own fixed point; the circular
+  // mean the hull code starts from does not.)
+  const double side = 3.0, exact_v = side * side * side + 7.0 * v_sphere;
+  gp::System s = make_system(gp::Box::cube(6.0));
+  const Rotation rot(0.3, 0.7, -0.4);
+  const Vec3 shift{2.2, 2.9, 3.1};  // anywhere in the cell
+  for (int m = 7; m >= 0; --m)
+    add(s, shift + rot({(m & 1 ? 1.5 : -1.5), (m & 2 ? 1.5 : -1.5), (m & 4 ? 1.5 : -1.5)}), 1);
+  add(s, shift, 1);
+  double far = 0;  // largest component of a true (unwrapped) displacement from the first particle
+  for (int m = 0; m < 8; ++m) {
+    const Vec3 d = rot({(m & 1 ? 1.5 : -1.5), (m & 2 ? 1.5 : -1.5), (m & 4 ? 1.5 : -1.5)}) - rot({1.5, 1.5, 1.5});
+    far = std::max({far, std::abs(d.x), std::abs(d.y), std::abs(d.z)});
+  }
+  REQUIRE(far > 3.0);  // the case this test is about: some component beyond half the cell
+  const double exact = exact_v / s.box.volume();
+  for (auto sm : {PhiOptions::Sampler::random, PhiOptions::Sampler::sobol}) {
+    const gp::PhiResult r = gp::measure_phi(s, opts(1'000'000, sm, 5));
+    INFO("phi " << r.phi << " +- " << r.phi_err << " exact " << exact);
+    CHECK(r.hulls == 1);
+    CHECK(std::abs(r.phi - exact) < 3 * r.phi_err);  // 3 standard errors (statistics)
+  }
+}
+
 TEST_CASE("phi of an octahedral grain with interior particles is its hull volume", "[phi]") {
   // Vertices at distance L = 2.5 on the (rotated) axes plus 30 random interior
   // particles, tiny diameter d = 0.01 so that the spheres add < 1e-5 of the

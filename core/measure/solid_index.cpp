@@ -93,13 +93,40 @@ void classify(const Grid& g, const std::vector<SolidIndex::Plane>& pl, const lon
   classify(g, pl, lo2, hi, keep, out);
 }
 
-// Hull of one grain: unwrap around its first particle, Qhull, classify bins.
+// Hull of one grain: unwrap around its centre, Qhull, classify bins.
 HullCells hull_cells(const System& s, const Grid& g, const std::vector<std::size_t>& members) {
   HullCells out;
   if (members.size() < 4) { out.flat = true; return out; }
   const Box& box = s.box;
-  const Vec3 ref = s.particles.x[members[0]];
-  // Coordinates relative to the reference particle, for Qhull's conditioning.
+  // Unwrap about the grain's centre, not about its first particle: seen from a
+  // surface particle the far side of a grain of radius R lies up to 2R away,
+  // beyond half the cell in small boxes (8 grains of R = 3 d: half an edge is
+  // 5.3 d at phi = 0.7), and the minimum image would fold it back. The centre:
+  // first the circular mean of the fractional coordinates along each cell
+  // vector (it needs no unwrapping and lies at the centre of a centrally
+  // symmetric grain), then the mean of the coordinates unwrapped about the last
+  // estimate until it stops moving. The grain must only lie within half the
+  // cell of its centre (radius R < L/2).
+  Vec3 ref;
+  {
+    const double two_pi = 2.0 * std::acos(-1.0);
+    double sn[3] = {0, 0, 0}, cs[3] = {0, 0, 0};
+    for (std::size_t i : members) {
+      const Vec3 f = box.to_fractional(s.particles.x[i]);
+      for (int k = 0; k < 3; ++k) { sn[k] += std::sin(two_pi * f[k]); cs[k] += std::cos(two_pi * f[k]); }
+    }
+    Vec3 fc;
+    for (int k = 0; k < 3; ++k) fc[k] = std::atan2(sn[k], cs[k]) / two_pi;
+    ref = box.to_cartesian(fc);
+  }
+  for (int pass = 0; pass < 16; ++pass) {
+    Vec3 sum{0, 0, 0};
+    for (std::size_t i : members) sum = sum + box.minimum_image(s.particles.x[i] - ref);
+    const Vec3 step = sum * (1.0 / double(members.size()));
+    ref = ref + step;
+    if (norm(step) < 1e-9 * s.model.d) break;  // d: the particle diameter
+  }
+  // Coordinates relative to the centre, for Qhull's conditioning.
   std::vector<double> xyz;
   xyz.reserve(3 * members.size());
   Vec3 fmin{1e300, 1e300, 1e300}, fmax{-1e300, -1e300, -1e300};

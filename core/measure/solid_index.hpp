@@ -7,8 +7,9 @@
 // Layout: a grid of bins, about bin_width (units of d) wide, in the box's
 // fractional coordinates, so triclinic cells are binned like orthogonal ones.
 //  - Hulls come from Qhull, one per grain, after unwrapping the grain around
-//    its first particle with the minimum image (a grain must be smaller than
-//    half the cell). Each hull is a set of facet half-spaces n.x + b <= 0.
+//    its centre with the minimum image (every particle of a grain must lie
+//    within half the cell of the grain's centre, not of its first particle).
+//    Each hull is a set of facet half-spaces n.x + b <= 0.
 //    An octree walk over bin-index ranges classifies every bin the hull's
 //    bounding box overlaps: outside (dropped), entirely inside (the bin is
 //    marked full: any point in it is solid, no test), or cut by the hull's
