@@ -301,6 +301,27 @@ class AccuracyTool(unittest.TestCase):
         self.assertEqual(con.execute("SELECT COUNT(*) FROM accuracy").fetchone()[0], n)
         con.close()
 
+    def test_the_scatter_of_equivalent_runs_is_their_rms_difference_from_the_base(self):
+        # skin 0.1 as the one "equivalent" run: its P differs from the base's by the
+        # injected (1 - 0.03) / (1 + 0.02) - 1 = -4.9% at every phi (the scatter is an rms, so +4.9%)
+        db = os.path.join(self.tmp.name, "replica.sqlite")
+        build(db)
+        r = subprocess.run([sys.executable, os.path.join(TOOLS, "accuracy"), db, "--figure",
+                            os.path.join(self.tmp.name, "rep"), "--dpi", "40", "--replica", "protocol.skin=0.1"],
+                           capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("scatter: rms of 1 equivalent run(s) minus the base", r.stdout)
+        con = sqlite3.connect(db)
+        rows = con.execute("SELECT phi, rel_error FROM accuracy WHERE knob = 'scatter' AND quantity = 'P'").fetchall()
+        reps = con.execute("SELECT phi, rel_error, rel_uncertainty FROM accuracy WHERE knob = 'replica:protocol.skin' "
+                           "AND quantity = 'P'").fetchall()
+        con.close()
+        self.assertEqual(sorted(p for p, _ in rows), TARGETS)
+        want = abs(0.97 / 1.02 - 1)
+        for (p, v), (_, e, s) in zip(sorted(rows), sorted(reps)):
+            self.assertAlmostEqual(v, abs(e), delta=1e-12)          # one run: the rms is its |difference|
+            self.assertLessEqual(abs(v - want), 4 * s + 2e-4, p)    # the band of the recovery test
+
     def test_a_missing_database_is_exit_status_2(self):
         r = subprocess.run([sys.executable, os.path.join(TOOLS, "accuracy"), os.path.join(self.tmp.name, "no.sqlite")],
                            capture_output=True, text=True, timeout=60)

@@ -42,7 +42,8 @@ campaign), and how (all errors are run minus reference):
            neighbouring targets) to the run's measured phi. Measurement knobs:
            the same state, so -(slope) (phi_run - phi_ref).
   wall     jobs.wall_seconds of the compaction plus its measurement jobs (the
-           scene build, shared by all runs, is not counted).
+           scene build, shared by all runs, is not counted); their
+           particle_steps too, a cost that does not depend on the machine's load.
 
 Uncertainties (one standard error, combined in quadrature over run and
 reference):
@@ -65,14 +66,11 @@ Units: P, K_P, G_P normalised by E_eff = 0.992 k/d; phi dimensionless; wall in s
 import json
 import math
 import re
-import sqlite3
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
-
-from . import E_EFF
 
 # ---------------------------------------------------------------- SQL
 
@@ -81,7 +79,7 @@ IN_CAMPAIGN = """(:campaign IS NULL OR j.id IN (SELECT cj.job_id FROM campaign_j
                   JOIN campaigns c ON c.id = cj.campaign_id WHERE c.name = :campaign))"""
 
 JOBS = f"""
-SELECT j.id, j.kind, j.parent_id, j.params, j.eps_p, j.seed, j.status, j.wall_seconds
+SELECT j.id, j.kind, j.parent_id, j.params, j.eps_p, j.seed, j.status, j.wall_seconds, j.particle_steps
 FROM jobs j WHERE j.kind IN ('compact', 'measure') AND {IN_CAMPAIGN}
 ORDER BY j.kind, j.id"""
 
@@ -114,6 +112,8 @@ CREATE TABLE IF NOT EXISTS accuracy (
   rel_uncertainty REAL,          -- uncertainty / |ref_value|
   wall_seconds  REAL,            -- the run's compaction + measurement jobs, s
   ref_wall_seconds REAL,         -- the reference's, s
+  particle_steps REAL,           -- the run's particles x steps (compaction + measurements): cost free of the machine's load
+  ref_particle_steps REAL,       -- the reference's
   method        TEXT NOT NULL,   -- how the two values were obtained
   created       TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
 );
@@ -121,7 +121,7 @@ CREATE TABLE IF NOT EXISTS accuracy (
 
 COLUMNS = ("campaign", "eps_p", "seed", "knob", "value", "reference", "job_id", "ref_job_id", "quantity", "phi",
            "run_value", "ref_value", "error", "uncertainty", "rel_error", "rel_uncertainty", "wall_seconds",
-           "ref_wall_seconds", "method")
+           "ref_wall_seconds", "particle_steps", "ref_particle_steps", "method")
 
 QUANTITIES = ("P", "phi", "frac_plastic", "K_P", "G_P")
 RELATIVE = {"P", "K_P", "G_P"}
@@ -250,6 +250,8 @@ class Run:
     params: Dict[str, object]                  # flattened compaction + measure.* parameters
     variant: Optional[int]
     wall: float                                # compaction + its measurement jobs, s
+    psteps: float = 0.0                        # their particle-steps (load-independent cost)
+    targets: List[float] = field(default_factory=list)  # targets its measurement jobs were planned at
     measure_ids: List[str] = field(default_factory=list)
     ts: Optional[np.ndarray] = None            # rows: step, time, strain, phi, P, frac_plastic
     meas: Dict[float, tuple] = field(default_factory=dict)  # target -> row of MEASUREMENTS
@@ -263,7 +265,7 @@ def load_runs(con, campaign=None) -> Tuple[List[Run], List[str]]:
     notes = []
     rows = con.execute(JOBS, {"campaign": campaign}).fetchall()
     compacts, measures = {}, defaultdict(list)
-    for jid, kind, parent, params, eps_p, seed, status, wall in rows:
+    for jid, kind, parent, params, eps_p, seed, status, wall, psteps in rows:
         try:
             p = json.loads(params)
         except ValueError:
@@ -271,12 +273,13 @@ def load_runs(con, campaign=None) -> Tuple[List[Run], List[str]]:
             continue
         canon = p.get("canonical", "")
         if kind == "compact":
-            compacts[jid] = (canon, eps_p, seed, status, wall or 0.0, p.get("variant"))
+            compacts[jid] = (canon, eps_p, seed, status, wall or 0.0, p.get("variant"), psteps or 0)
         else:
             spec = canon.split("|", 1)[1] if "|" in canon else canon
-            measures[parent].append((jid, spec, status, wall or 0.0, p.get("variant")))
+            measures[parent].append((jid, spec, status, wall or 0.0, p.get("variant"), psteps or 0,
+                                     p.get("target_phi")))
     runs = []
-    for cid, (canon, eps_p, seed, status, wall, variant) in sorted(compacts.items()):
+    for cid, (canon, eps_p, seed, status, wall, variant, psteps) in sorted(compacts.items()):
         if status != "done":
             notes.append(f"compaction {cid}: {status}, left out")
             continue
@@ -289,7 +292,7 @@ def load_runs(con, campaign=None) -> Tuple[List[Run], List[str]]:
         base.pop("model.eps_p", None)
         base["scene"] = _freeze(cp.get("scene"))
         specs = defaultdict(list)
-        for mid, spec, mstatus, mwall, mvar in measures.get(cid, []):
+        for mid, spec, mstatus, mwall, mvar, mps, mtarget in measures.get(cid, []):
             try:
                 mp = parse_canonical(spec)
             except ValueError as e:
@@ -297,13 +300,14 @@ def load_runs(con, campaign=None) -> Tuple[List[Run], List[str]]:
                 continue
             mp.pop("phi_target", None)
             key = _freeze(mp)
-            specs[key].append((mid, mp, mstatus, mwall, mvar))
+            specs[key].append((mid, mp, mstatus, mwall, mvar, mps, mtarget))
         ts = np.array(con.execute(TIMESERIES, (cid,)).fetchall(), dtype=float).reshape(-1, 6)
         # Measurement rows are keyed by the compaction (campaign/run/jobs.cpp); rows keyed by
         # a measurement job's own id are taken as that job's.
         shared = _measurements(con, cid)
         if not specs:
-            runs.append(Run(cid, eps_p, seed, dict(base), variant, wall, ts=ts, meas=shared))
+            runs.append(Run(cid, eps_p, seed, dict(base), variant, wall, float(psteps), ts=ts, meas=shared,
+                            targets=sorted(shared)))
             continue
         fallback = 0
         for key, ms in specs.items():
@@ -311,7 +315,9 @@ def load_runs(con, campaign=None) -> Tuple[List[Run], List[str]]:
             prm.update({"measure." + k: v for k, v in flatten(ms[0][1]).items()})
             done = [m for m in ms if m[2] == "done"]
             r = Run(cid, eps_p, seed, prm, min((m[4] for m in ms if m[4] is not None), default=variant),
-                    wall + sum(m[3] for m in done), [m[0] for m in done], ts=ts)
+                    wall + sum(m[3] for m in done), float(psteps + sum(m[5] for m in done)),
+                    measure_ids=[m[0] for m in done], ts=ts,
+                    targets=sorted({float(m[6]) for m in ms if m[6] is not None}))
             for mid in r.measure_ids:
                 r.meas.update(_measurements(con, mid))
             if not r.meas:
@@ -640,9 +646,31 @@ class Result:
     references: Dict[Tuple[int, str, float], Run] = field(default_factory=dict)
     notes: List[str] = field(default_factory=list)
     tracking_scatter: List[Tuple[str, float, float]] = field(default_factory=list)  # (run, rms, expected)
+    replica: List[Comparison] = field(default_factory=list)   # equivalent runs against the base
+
+    def scatter(self, quantity: str, phi: Optional[float] = None) -> Tuple[Optional[float], int]:
+        """rms over the replicas of (replica - base), in the units the table shows
+        (relative for P, K_P, G_P): the difference to expect between two equivalent
+        runs. At one phi, or the largest over phi when phi is None; and how many runs."""
+        cs = [c for c in self.replica if c.quantity == quantity and c.shown[0] is not None
+              and np.isfinite(c.shown[0])]
+        if not cs:
+            return None, 0
+        at = sorted({c.phi for c in cs}) if phi is None else [phi]
+        vals = []
+        for p in at:
+            e = [c.shown[0] for c in cs if c.phi == p]
+            if e:
+                vals.append(math.sqrt(float(np.mean(np.square(e)))))
+        n = len({id(c.run) for c in cs})
+        return (max(vals) if vals else None), n
 
 
-def analyse(con, campaign=None, phis: Optional[List[float]] = None) -> Result:
+def analyse(con, campaign=None, phis: Optional[List[float]] = None,
+            replicas: Optional[List[Tuple[str, str]]] = None) -> Result:
+    """replicas: (knob, value label, or '*' for every value) of runs equivalent to the
+    base (values that change nothing systematic, on trajectories that are not the same
+    bits): their differences from the base give the scatter between equivalent runs."""
     runs, notes = load_runs(con, campaign)
     res = Result(campaign, notes=notes)
     if not runs:
@@ -659,7 +687,7 @@ def analyse(con, campaign=None, phis: Optional[List[float]] = None) -> Result:
         base, knobs = assign_knobs(rs, res.notes)
         res.groups.append((base, knobs))
         targets = sorted(base.meas) if base.meas else []
-        group_phis = sorted(phis) if phis else targets
+        group_phis = sorted(phis) if phis else (targets or base.targets)
         for p in group_phis:
             if p not in res.phis:
                 res.phis.append(p)
@@ -682,6 +710,13 @@ def analyse(con, campaign=None, phis: Optional[List[float]] = None) -> Result:
         pm = phi[ok][sel]
         res.tracking_scatter.append((base.compact_id, float(np.sqrt(np.nanmean(np.square(dev)))),
                                      float(np.sqrt(np.mean(pm * (1 - pm) / TRACKING_POINTS)))))
+        for rk, rv in replicas or []:
+            rep = [r for r in knobs.get(rk, []) if r is not base and (rv == "*" or r.label == rv)]
+            if not rep:
+                res.notes.append(f"replica {rk}={rv}: no such run")
+            for r in rep:
+                for p in group_phis:
+                    res.replica += compare(rk, r, base, p, p in targets)
     res.phis.sort()
     if not any(k in MEASUREMENT_KNOBS for _, kn in res.groups for k in kn):
         res.notes.append("no measurement-only variants (phi points, sampler) in the database: the planner "
@@ -690,15 +725,31 @@ def analyse(con, campaign=None, phis: Optional[List[float]] = None) -> Result:
 
 
 def rows(res: Result) -> List[tuple]:
+    """The comparisons, and the replica's rows with knob 'replica:<knob>' against the base."""
     name = res.campaign or "*"
     out = []
-    for c in res.comparisons:
+    for c in res.comparisons + res.replica:
         def f(x):
             return None if x is None or not np.isfinite(x) else float(x)
-        out.append((name, c.run.eps_p, c.run.seed, c.knob, c.run.label or "base", ref_name(c.knob, c.ref),
+        knob = c.knob if not any(c is r for r in res.replica) else "replica:" + c.knob
+        out.append((name, c.run.eps_p, c.run.seed, knob, c.run.label or "base", ref_name(c.knob, c.ref),
                     c.run.compact_id, c.ref.compact_id, c.quantity, c.phi, f(c.run_value), f(c.ref_value),
                     f(c.error), f(c.uncertainty), f(c.rel_error), f(c.rel_uncertainty), c.run.wall, c.ref.wall,
-                    c.method))
+                    c.run.psteps, c.ref.psteps, c.method))
+    if res.replica:
+        runs = sorted({f"{c.knob}={c.run.label}" for c in res.replica})
+        for q in QUANTITIES:
+            for p in res.phis:
+                v, n = res.scatter(q, p)
+                if v is None:
+                    continue
+                rel = q in RELATIVE
+                out.append((name, res.replica[0].run.eps_p, res.replica[0].run.seed, "scatter",
+                            f"rms of {n} run(s) minus the base", "base", res.replica[0].ref.compact_id,
+                            res.replica[0].ref.compact_id, q, p, None, None, None if rel else v, None,
+                            v if rel else None, None, None, res.replica[0].ref.wall, None,
+                            res.replica[0].ref.psteps, "rms over the equivalent runs " + ", ".join(runs)
+                            + " of their difference from the base"))
     return out
 
 
@@ -738,47 +789,55 @@ def ref_name(knob: str, ref: Run) -> str:
     return lab if ref.knob in (None, knob) else f"{ref.knob}={lab}"
 
 
+BLOCKS = (("P", 100.0, "P/E_eff: relative error, %"), ("phi", 1e3, "phi: error, 1e-3"),
+          ("frac_plastic", 1e3, "fraction of plastic bonds: error, 1e-3"),
+          ("K_P", 100.0, "K_P: relative error, %"), ("G_P", 100.0, "G_P: relative error, %"))
+
+
 def format_table(res: Result) -> str:
-    """Per group and knob: the runs by wall time, the P error at each phi*, then the
-    largest |error| over phi* of phi, frac_plastic, K_P and G_P. 'x(s)': error and one
-    standard error; P, K_P, G_P in percent, phi and frac_plastic in units of 1e-3.
-    'ref': the run is the reference there."""
+    """One block per quantity (BLOCKS): per knob its reference, then every run by wall
+    time with its error at each phi* and one standard error in brackets; 'ref' where the
+    run is the reference; last, the scatter between equivalent runs (--replica)."""
     by = defaultdict(list)
     for c in res.comparisons:
-        by[(id(c.run), c.knob)].append(c)
+        by[(id(c.run), c.knob, c.quantity, c.phi)].append(c)
     out = []
     for base, knobs in res.groups:
         out.append(f"eps_p = {base.eps_p:g}, seed {base.seed}: base = compaction {base.compact_id}")
-        head = ["knob", "value", "wall s"] + [f"P% @{p:g}" for p in res.phis] + \
-               ["phi e-3", "f_pl e-3", "K_P %", "G_P %"]
-        lines = []
-        for knob, krs in sorted(knobs.items()):
-            refs = {p: res.references.get((id(base), knob, p)) for p in res.phis}
-            names = sorted({ref_name(knob, r) for r in refs.values() if r is not None})
-            lines.append([knob, "reference: " + ", ".join(names)] + [""] * (len(head) - 2))
-            for r in sorted(krs, key=lambda r: r.wall):
-                cs = by.get((id(r), knob), [])
+        for q, scale, title in BLOCKS:
+            head = ["", "value", "wall s"] + [f"@{p:g}" for p in res.phis]
+            lines = []
+            for knob, krs in sorted(knobs.items()):
+                refs = {p: res.references.get((id(base), knob, p)) for p in res.phis}
+                names = []
+                for r in refs.values():
+                    if r is not None and ref_name(knob, r) not in names:
+                        names.append(ref_name(knob, r))
+                lines.append((f"{knob}  (reference: {'; '.join(names)})", None))
+                for r in sorted(krs, key=lambda r: r.wall):
+                    cells = []
+                    for p in res.phis:
+                        cs = by.get((id(r), knob, q, p))
+                        cells.append(_cell(cs[0], scale) if cs else ("ref" if refs.get(p) is r else "-"))
+                    lines.append(("", [r.label or "base", f"{r.wall:.1f}", *cells]))
+            rep = [c for c in res.replica if c.quantity == q]
+            if rep:
                 cells = []
                 for p in res.phis:
-                    pc = [c for c in cs if c.quantity == "P" and c.phi == p]
-                    cells.append(_cell(pc[0]) if pc else ("ref" if refs.get(p) is r else "-"))
-                worst = []
-                for q, scale in (("phi", 1e3), ("frac_plastic", 1e3), ("K_P", 100.0), ("G_P", 100.0)):
-                    qc = [c for c in cs if c.quantity == q]
-                    worst.append(_cell(_worst(qc), scale) if qc else
-                                 ("ref" if any(v is r for v in refs.values()) else "-"))
-                lines.append(["", r.label or "base", f"{r.wall:.1f}", *cells, *worst])
-        rows_ = [l for l in lines if not l[0]]
-        widths = [max([len(h)] + [len(l[i]) for l in rows_]) for i, h in enumerate(head)]
-        widths[0] = max([len(head[0])] + [len(l[0]) for l in lines])
-        out.append("  ".join(h.ljust(w) for h, w in zip(head, widths)))
-        out.append("  ".join("-" * w for w in widths))
-        for l in lines:
-            if l[0]:   # a knob's header line: its reference, unaligned
-                out.append(f"{l[0]}  ({l[1]})")
-            else:
-                out.append("  ".join(c.ljust(w) for c, w in zip(l, widths)).rstrip())
-        out.append("")
+                    v, n = res.scatter(q, p)
+                    cells.append("-" if v is None else f"{v * scale:.2f}")
+                lines.append((f"scatter: rms of {res.scatter(q)[1]} equivalent run(s) minus the base", None))
+                lines.append(("", ["", "", *cells]))
+            rows_ = [l[1] for l in lines if l[1] is not None]
+            widths = [max([len(h)] + [len(r[i - 1]) for r in rows_]) if i else 2 for i, h in enumerate(head)]
+            out.append(title)
+            out.append("  ".join(h.ljust(w) for h, w in zip(head, widths)).rstrip())
+            for label, cells in lines:
+                if cells is None:
+                    out.append(label)
+                else:
+                    out.append("  ".join(c.ljust(w) for c, w in zip(["", *cells], widths)).rstrip())
+            out.append("")
     return "\n".join(out)
 
 
@@ -804,9 +863,19 @@ def cheapest_within(res: Result, quantity: str, phi: float, tol: float, sigmas: 
 
 # ---------------------------------------------------------------- figure
 
-PANELS = (("P", "low", r"$|\Delta P/P|$ near jamming"), ("P", "high", r"$|\Delta P/P|$ at the densest $\phi^*$"),
-          ("phi", "max", r"$|\Delta\phi|$ (largest over $\phi^*$)"), ("K_P", "max", r"$|\Delta K_P/K_P|$ (largest over $\phi^*$)"))
+PANELS = (("P", "low", r"$|\Delta P/P|$ nearest jamming"), ("P", "high", r"$|\Delta P/P|$ densest"),
+          ("phi", "max", r"$|\Delta\phi|$, largest"), ("frac_plastic", "high", r"$|\Delta f_\mathrm{plastic}|$ densest"),
+          ("K_P", "high", r"$|\Delta K_P/K_P|$ densest"), ("G_P", "high", r"$|\Delta G_P/G_P|$ densest"))
 MARKERS = "osD^vP*Xh<>"
+
+
+def short_label(run: Run) -> str:
+    """A run's label for the figure: a schedule of several segments past what all
+    share is 'ramp', other long labels are cut."""
+    lab = run.label or "base"
+    if run.knob == "protocol.schedule" and lab.startswith("...") and " " in lab:
+        return "ramp"
+    return lab if len(lab) <= 12 else lab[:11] + "~"
 
 
 def _panel_points(res: Result, quantity: str, which: str):
@@ -829,27 +898,28 @@ def _panel_points(res: Result, quantity: str, which: str):
         if w is None:
             continue
         e, s = w.shown
-        pts[knob].append((w.run.wall, abs(e), s if s is not None and np.isfinite(s) else 0.0, w.run.label or "base"))
+        pts[knob].append((w.run.wall, abs(e), s if s is not None and np.isfinite(s) else 0.0, short_label(w.run)))
     return dict(pts), at
 
 
 def pareto_figure(res: Result, title: str = ""):
     """Error against wall time, one marker per knob, four panels (PANELS); hollow
     markers: |error| < 2 standard errors (not distinguishable from noise); the grey
-    steps join the runs no other run beats in both time and error."""
+    steps join the runs no other run beats in both time and error; the red dashes,
+    the rms difference of equivalent runs from the base (res.scatter)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     knobs = sorted({c.knob for c in res.comparisons})
     style = {k: (MARKERS[i % len(MARKERS)], plt.cm.tab10(i % 10)) for i, k in enumerate(knobs)}
-    fig, axes = plt.subplots(2, 2, figsize=(9.5, 7.5))
+    fig, axes = plt.subplots(2, 3, figsize=(12.5, 7.5))
     for ax, (q, which, ylabel) in zip(axes.flat, PANELS):
         pts, at = _panel_points(res, q, which)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("wall time of the run (s)")
-        ax.set_ylabel(ylabel + (f" ($\\phi = {at:g}$)" if at is not None else ""))
+        ax.set_ylabel(ylabel + (f" ($\\phi^* = {at:g}$)" if at is not None else " over $\\phi^*$"))
         allp = []
         for k, ps in sorted(pts.items()):
             m, col = style[k]
@@ -858,7 +928,8 @@ def pareto_figure(res: Result, title: str = ""):
                 noise = e < 2 * s
                 ax.errorbar([wall], [y], yerr=[[min(s, y * 0.9)], [s]], fmt=m, color=col, mfc="white" if noise else col,
                             ms=6, capsize=2, lw=0.8)
-                ax.annotate(lab, (wall, y), textcoords="offset points", xytext=(4, 3), fontsize=6, color=col)
+                ann = ax.annotate(lab, (wall, y), textcoords="offset points", xytext=(4, 3), fontsize=6, color=col)
+                ann.set_in_layout(False)
                 allp.append((wall, y))
             ax.plot([], [], m, color=col, label=k)
         if allp:
@@ -872,9 +943,14 @@ def pareto_figure(res: Result, title: str = ""):
             ax.step(fx, fy, where="post", color="0.6", lw=1, zorder=0)
         if q in RELATIVE:
             ax.axhline(0.01, color="0.4", ls=":", lw=1)
-            ax.text(ax.get_xlim()[0], 0.01, " 1%", va="bottom", fontsize=7, color="0.4")
+            ax.text(0.01, 0.01, "1%", va="bottom", fontsize=7, color="0.4", transform=ax.get_yaxis_transform())
         if not pts:
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
+        v, n = res.scatter(q, at)
+        if v is not None:
+            ax.axhline(max(v, 1e-6), color="tab:red", ls="--", lw=0.8, alpha=0.7)
+            ax.text(0.99, max(v, 1e-6), f"scatter of {n} equivalent runs", va="bottom", ha="right", fontsize=7,
+                    color="tab:red", transform=ax.get_yaxis_transform())
         ax.grid(True, which="major", alpha=0.3)
     handles, labels = axes.flat[0].get_legend_handles_labels()
     if not handles:
