@@ -3,8 +3,9 @@
 # finest reference of its knob and prints error against wall time; the
 # README's "What accuracy costs" shows the result on a 2-core VM.
 #
-# Sized to run in about 25 minutes on one core (measured 2026-12-16: ~180
-# ns/particle-step for this scene, 1,112 particles):
+# Sized for about 25 minutes of one core; measured 2026-12-16 on the 2-core
+# VM with the other core busy: 1,745 s of job wall time (150-275 ns per
+# particle-step for this scene of 1,112 particles, as the load changed):
 #  - 8 grains of R = 3 d, one plastic yield strain (eps_p = 0.05: elastic
 #    near jamming, about 6% of the bonds plastic at phi = 0.8), stop at
 #    phi = 0.85. A larger scene or a second eps_p doubles the cost.
@@ -25,7 +26,9 @@
 #  - dt 0.0999 is the base within 0.1% in dt (its dt^2 error differs by
 #    0.2%) on a trajectory that is not the same bits: its difference from the
 #    base is the scatter between equivalent runs, the noise floor every other
-#    error is judged against.
+#    error is judged against. The skins turned out to be such runs too (they
+#    change the summation order, not the physics): tools/accuracy DB
+#    --replica protocol.dt=0.0999 --replica 'protocol.skin=*'.
 #  - measure.phi.points and measure.phi.sampler: listed as the issue asks,
 #    but NOT run today. They change only the measurement jobs, and the planner
 #    drops a variant whose compaction another variant already has (with its
