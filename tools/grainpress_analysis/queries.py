@@ -73,7 +73,8 @@ SNAPSHOT_TABLE = f"""
 SELECT j.eps_p, s.target_phi, s.path FROM snapshots s JOIN jobs j ON j.id = s.job_id
 WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, s.target_phi"""
 SNAPSHOT_CANDIDATES = f"""
-SELECT j.eps_p, m.target_phi, m.job_id FROM measurements m JOIN jobs j ON j.id = m.job_id
+SELECT j.eps_p, m.target_phi, CASE WHEN j.kind = 'measure' THEN j.parent_id ELSE j.id END
+FROM measurements m JOIN jobs j ON j.id = m.job_id
 WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, m.target_phi"""
 SNAPSHOT_EVENTS = f"""
 SELECT j.eps_p, (SELECT MIN(m.target_phi) FROM measurements m WHERE m.job_id = e.job_id), e.message
@@ -164,7 +165,8 @@ def snapshot_paths(con, db_path: str, campaign=None) -> List[Tuple[Optional[floa
         except sqlite3.DatabaseError:
             found = []
     if not found:
-        # measurements are keyed by their compaction's id, which names the file
+        # the runner keys measurements by their compaction's id, which names the
+        # file; a database keyed by measurement job ids names it by their parent
         for e, t, compaction in _rows(con, SNAPSHOT_CANDIDATES, campaign):
             p = os.path.join(base, "snapshots", "%s.phi%.6g.dump" % (compaction, t))
             if os.path.isfile(p):
