@@ -69,3 +69,38 @@ TEST_CASE("The cost of a compaction follows its rate schedule and stop strain", 
     CHECK(j.particles == std::round(1.23 * 216));
   }
 }
+
+TEST_CASE("Variants that differ only in what they measure share one compaction and each get their measurements", "[plan]") {
+  const auto dir = gp_test::scratch_dir("plan_measure_variants");
+  // Two eps_p (so also a shared trajectory) and a sweep of the phi points
+  // and of the targets: one compaction per eps_p, measured three ways.
+  std::string text = gp_test::tiny_campaign_text("[1.0, 0.02]");
+  text.replace(text.find("  seeds: [3]\n"), 13,
+               "  seeds: [3]\n  combine: one_at_a_time\n  parameters:\n    measure.phi.points: [1.0e5]\n"
+               "    measure.targets: [[0.67]]\n");
+  const Plan p = make_plan(load_campaign(gp_test::write_campaign(dir, text)));
+  std::size_t compactions = 0, measurements = 0, by_measurement = 0;
+  for (const auto& j : p.jobs) {
+    if (j.kind == JobKind::compact) {
+      ++compactions;
+      // the union of the targets: 0.665 and 0.68 of the base, 0.67 of the third variant
+      CHECK(j.targets == std::vector<double>{0.665, 0.67, 0.68});
+    }
+    if (j.kind == JobKind::measure) {
+      ++measurements;
+      by_measurement += j.rows_by_measurement;
+    }
+  }
+  CHECK(compactions == 2);
+  // per compaction: base 2 targets, phi-points variant 2, targets variant 1
+  CHECK(measurements == 2 * 5);
+  CHECK(by_measurement == 2 * 3);
+  CHECK(ids(p).size() == p.jobs.size());
+  // each compaction is followed by its own measurements
+  for (std::size_t k = 0; k < p.jobs.size(); ++k)
+    if (p.jobs[k].kind == JobKind::measure) {
+      std::size_t c = k;
+      while (p.jobs[c].kind == JobKind::measure) --c;
+      CHECK(p.jobs[c].id == p.jobs[k].parent);
+    }
+}

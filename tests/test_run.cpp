@@ -153,3 +153,25 @@ TEST_CASE("An exploding compaction fails within a few steps naming the timestep 
   CHECK(latest.checkpoint->system.step == 0);
   CHECK(latest.rejected.empty());
 }
+
+TEST_CASE("A sweep of what is measured measures the one compaction every way it asks", "[run]") {
+  const fs::path dir = scratch_dir("measure_sweep");
+  std::string text = tiny_campaign_text("[1.0]");
+  text.replace(text.find("  seeds: [3]\n"), 13,
+               "  seeds: [3]\n  combine: one_at_a_time\n  parameters:\n    measure.phi.points: [1.0e5]\n"
+               "    measure.targets: [[0.67]]\n");
+  const fs::path file = write_campaign(dir, text);
+  const fs::path db = dir / "w" / "results.sqlite";
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + (dir / "w").string() + " --threads 1") == 0);
+  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status <> 'done'") == 0);
+  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'compact'") == 1);
+  // The base: rows keyed by the compaction, 2e4 points.
+  CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
+                  "WHERE j.kind = 'compact' AND m.phi_points = 20000") == 2);
+  // The other variants: keyed by their measurement jobs, 1e5 points at the
+  // base targets, and the third variant's own target 0.67.
+  CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
+                  "WHERE j.kind = 'measure' AND m.phi_points = 100000") == 2);
+  CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
+                  "WHERE j.kind = 'measure' AND m.target_phi = 0.67 AND m.phi_points = 20000") == 1);
+}

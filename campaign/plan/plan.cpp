@@ -196,24 +196,42 @@ Plan make_plan(const CampaignSpec& c) {
         j.particles = n;
         j.memory_bytes = n * bytes_per_particle;
         std::tie(j.strain, j.steps) = estimate_compaction(var.scene, var.protocol);
-        if (share && eps_p == trunk_eps) trunk_id = j.id;
         j.particle_steps = n * j.steps;
         j.wall_seconds = j.particle_steps * speed;
-        if (seen[j.id]) continue;  // the same job from another variant
-        seen[j.id] = true;
-        compacts.push_back(j);
+        j.targets = var.measure.targets;
+        PlannedJob* owner = nullptr;  // the compaction these measurements read
+        bool secondary = false;
+        if (seen[j.id]) {
+          // The same compaction from another variant (one differing only in
+          // what it measures): measured here too, at the union of targets.
+          for (PlannedJob& o : compacts)
+            if (o.id == j.id) owner = &o;
+          std::vector<double>& t = owner->targets;
+          t.insert(t.end(), var.measure.targets.begin(), var.measure.targets.end());
+          std::sort(t.begin(), t.end());
+          t.erase(std::unique(t.begin(), t.end()), t.end());
+          secondary = owner->variant != v;
+        } else {
+          seen[j.id] = true;
+          if (share && eps_p == trunk_eps) trunk_id = j.id;
+          compacts.push_back(j);
+          owner = &compacts.back();
+        }
         for (std::size_t t = 0; t < var.measure.targets.size(); ++t) {
           const double target = var.measure.targets[t];
           PlannedJob m;
           m.kind = store::JobKind::measure;
           m.canonical = j.id + "|" + canonical(var.measure, target);
           m.id = job_id_of(m.canonical);
+          if (seen[m.id]) continue;
+          seen[m.id] = true;
           m.parent = j.id;
           m.variant = v;
           m.seed = seed;
           m.eps_p = eps_p;
           m.target_phi = target;
           m.target_index = t;
+          m.rows_by_measurement = secondary;
           m.particles = n;
           m.memory_bytes = n * bytes_per_particle;
           const double dt = var.protocol.dt;

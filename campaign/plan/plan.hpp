@@ -25,6 +25,11 @@
 //    parent stays its build job (the scene it comes from); `trunk` and
 //    `branches` say who shares with whom. The trunk comes first in the plan
 //    so that a serial run computes it before its branches.
+//  - Variants that differ only in what they measure share one compaction
+//    (same canonical string). It writes target states at the union of their
+//    targets, and each variant gets its own measurement jobs; the rows of a
+//    variant other than the compaction's first are keyed by the measurement
+//    job's id (measurements.job_id), since (compaction, target) is taken.
 //  - Every compaction of a group draws its phi-tracking points from the
 //    group's trajectory id (the canonical string without eps_p), so a
 //    branch's rows before and after its branch point are the rows a run from
@@ -82,6 +87,9 @@ struct PlannedJob {
   std::string trajectory;             // compact: id of the canonical string without eps_p
   std::string trunk;                  // compact branch: the job it branches from (empty: from step 0)
   std::vector<std::string> branches;  // compact trunk: the jobs branching off it, eps_p ascending
+  std::vector<double> targets;        // compact: phi targets it writes states at (union over the variants sharing it)
+  bool rows_by_measurement = false;   // measure: its rows are keyed by its own id, not its compaction's
+                                      // (a variant measuring another variant's compaction differently)
   // Estimates
   double particles = 0;
   double memory_bytes = 0;

@@ -242,7 +242,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   const campaign::CampaignSpec& spec = *ctx.spec;
   const campaign::Variant& var = spec.variants.at(job.variant);
   const campaign::ProtocolSpec& prot = var.protocol;
-  const campaign::MeasureSpec& meas = var.measure;
+  const std::vector<double>& targets = job.targets.empty() ? var.measure.targets : job.targets;
   const campaign::CompactionJob cj = campaign::compaction_job(spec, job.variant, job.seed, job.eps_p);
   CheckpointSet set(checkpoint_dir(ctx.workdir), job.id);
   const KillAt kill = kill_at();
@@ -302,8 +302,8 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     ctx.sink->share_trunk_rows(job.trunk, job.id, s.step);
     // The targets the trunk passed before the branch step: its files with this job's model.
     for (std::size_t t = 0; t < next_target; ++t) {
-      const fs::path dst = target_path(ctx.workdir, job.id, meas.targets[t]);
-      Checkpoint c = checkpoint::read_checkpoint(target_path(ctx.workdir, job.trunk, meas.targets[t]));
+      const fs::path dst = target_path(ctx.workdir, job.id, targets[t]);
+      Checkpoint c = checkpoint::read_checkpoint(target_path(ctx.workdir, job.trunk, targets[t]));
       c.system.model = cj.model;
       c.system.effects = cj.effects;
       c.extra.job_params = job.canonical;
@@ -464,9 +464,9 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
       phi_segment = extend_schedule(prot, segs, std::size_t(phi_segment) + 1, strain);
       integ.deformation.compaction = StrainSchedule(segs);
     }
-    while (next_target < meas.targets.size() && phi >= meas.targets[next_target]) {
+    while (next_target < targets.size() && phi >= targets[next_target]) {
       flush();
-      const fs::path tp = target_path(ctx.workdir, job.id, meas.targets[next_target]);
+      const fs::path tp = target_path(ctx.workdir, job.id, targets[next_target]);
       fs::create_directories(tp.parent_path());
       checkpoint::write_checkpoint(tp, s, extra_now());
       ++next_target;
@@ -476,7 +476,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
         (st.has_volumetric_strain() && 3.0 * strain >= st.volumetric_strain))
       finished = true;
     progress.update(s.step, phi, th.pressure / e_eff(), integ.deformation.compaction.rate_at(s.time - integ.deformation.t_reference),
-                    prot.dt, next_target < meas.targets.size() ? meas.targets[next_target] : nan);
+                    prot.dt, next_target < targets.size() ? targets[next_target] : nan);
   };
 
   if (branch_start) {
@@ -522,9 +522,9 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   }
   release(true);
   flush();
-  if (next_target < meas.targets.size())
+  if (next_target < targets.size())
     ctx.sink->log_event(store::Level::warn,
-                        "stopped before reaching target phi " + std::to_string(meas.targets[next_target]), job.id);
+                        "stopped before reaching target phi " + std::to_string(targets[next_target]), job.id);
   progress.finish("done at step " + std::to_string(s.step) + ", phi " + std::to_string(last_phi));
   return out;
 }
@@ -545,7 +545,7 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
   const System& s = c.system;
 
   store::MeasurementRow row;
-  row.job_id = job.parent;
+  row.job_id = job.rows_by_measurement ? job.id : job.parent;
   row.target_phi = job.target_phi;
   row.step = s.step;
   row.strain = c.extra.deformation.strain_at(s.time);
@@ -596,7 +596,7 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
   if (m.strains) {
     auto put = [&](store::HistogramKind kind, const StrainHistogram& h) {
       store::HistogramRow hr;
-      hr.job_id = job.parent;
+      hr.job_id = job.rows_by_measurement ? job.id : job.parent;
       hr.target_phi = job.target_phi;
       hr.kind = kind;
       hr.edges = h.edges;

@@ -741,7 +741,9 @@ CampaignSpec load_campaign(const std::string& path) {
     }
     // Identical variants (a value equal to the base's) would be identical jobs.
     CompactionJob probe{v.scene, 0, v.effects, v.model, v.protocol};
-    if (!seen.insert(canonical(probe) + "|" + canonical(v.measure, 0.0)).second) continue;
+    std::string key = canonical(probe) + "|" + canonical(v.measure, 0.0) + "|targets";
+    for (double t : v.measure.targets) key += " " + canonical(v.measure, t);  // measure strings name their target
+    if (!seen.insert(key).second) continue;
     c.variants.push_back(std::move(v));
   }
   return c;
