@@ -29,17 +29,14 @@
 #    error is judged against. The skins turned out to be such runs too (they
 #    change the summation order, not the physics): tools/accuracy DB
 #    --replica protocol.dt=0.0999 --replica 'protocol.skin=*'.
-#  - measure.phi.points and measure.phi.sampler: listed as the issue asks,
-#    but NOT run today. They change only the measurement jobs, and the planner
-#    drops a variant whose compaction another variant already has (with its
-#    measurements; the measurements table is keyed by compaction and target,
-#    so two measurements of one state could not both be stored either).
-#    tools/accuracy compares them when a database holds them.
+#  - measure.phi.points and measure.phi.sampler change only the measurement
+#    jobs: these variants share the base's compaction and measure its target
+#    states again (their rows are keyed by the measurement job's id).
 name: accuracy
 description: >
   Accuracy against cost: timestep, strain rate (constant and a ramp through
-  jamming), neighbour skin (and Monte Carlo points and sampler, once the
-  planner runs measurement-only variants), on 8 grains of R = 3 d.
+  jamming), neighbour skin, Monte Carlo points and sampler, on 8 grains of
+  R = 3 d.
 
 scene:
   grains:
@@ -64,8 +61,8 @@ sweep:
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
          {rate: 1.0e-6, until_phi: 0.545}, {rate: 1.0e-7, until_phi: 0.56},
          {rate: 1.0e-6, until_phi: 0.60}, {rate: 1.0e-5}]
-    measure.phi.points: [1.0e4, 1.0e5, 1.0e7]  # base 1e6 (not run today, above)
-    measure.phi.sampler: [sobol]                # base random (not run today, above)
+    measure.phi.points: [1.0e4, 1.0e5, 1.0e7]  # base 1e6
+    measure.phi.sampler: [sobol]                # base random
     protocol.skin: [0.1, 0.5, 1.0]              # d (base 0.3)
 
 protocol:
