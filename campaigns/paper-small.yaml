@@ -1,9 +1,14 @@
-# The paper's study reduced to fit 2 cores in about an hour: 64 grains of
+# The paper's study reduced: 64 grains of
 # R = 4 d (about 330 particles each, 21,000 in all) and a schedule 10 times
 # faster than the paper's at each stage. Chosen so the paper's trends still
 # show: the elastic limit's P ~ (phi - phi_c)^{3/2} near jamming, the
 # softening of P and K_P with decreasing eps_p, and G_P nearly independent of
 # it. Finite-size effects are larger (phi_c shifts, more scatter near jamming).
+# Cost, measured 2026-12-16: the elastic run needs 564k steps to phi 0.99
+# (phi saturates above 0.95), ~1.2e10 particle-steps, about an hour of one
+# core unloaded; with shared trajectories the campaign is several
+# core-hours. The builder starts at phi 0.435, so the slow 1e-7 and 1e-6
+# stages below run before jamming, not at it (see README).
 name: paper-small
 description: >
   Reduced paper study: 64 grains of R = 4 d, eps_p from 0.01 to 1.0, rates
@@ -22,7 +27,7 @@ sweep:
 
 protocol:
   dt: 0.1
-  # Per job: 5e4 + 2.5e4 + ~1.6e5 steps, about 5e9 particle-steps.
+  # Per job: 5e4 + 2.5e4 steps, then ~4.9e5 or more at 1e-5 (measured).
   schedule:
     - {rate: 1.0e-7, until_strain: 5.0e-4}
     - {rate: 1.0e-6, until_strain: 3.0e-3}
