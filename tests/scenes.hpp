@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "core/integrate/velocity_verlet.hpp"
 #include "core/state/system.hpp"
 
 namespace gp::test {
@@ -87,6 +88,17 @@ inline double total_energy_tally(const System& s, double e_bond, double e_contac
   double ke = 0;
   for (const Vec3& v : s.particles.v) ke += 0.5 * s.model.mass * norm2(v);
   return ke + e_bond + e_contact + e_wall;
+}
+
+// Isotropic compaction at a constant per-edge true strain rate from the
+// system's current box and time, dt = 0.1 tau (the paper's).
+inline Integrator compaction(const System& s, double rate) {
+  Integrator integ;
+  integ.dt = 0.1;
+  integ.deformation.reference = s.box;
+  integ.deformation.t_reference = s.time;
+  integ.deformation.compaction = StrainSchedule::constant(rate);
+  return integ;
 }
 
 }  // namespace gp::test

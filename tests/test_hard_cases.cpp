@@ -35,15 +35,6 @@ namespace {
 
 constexpr double u_double = DBL_EPSILON / 2;  // unit round-off of double, 1.1e-16
 
-Integrator compaction(const System& s, double rate) {
-  Integrator integ;
-  integ.dt = 0.1;
-  integ.deformation.reference = s.box;
-  integ.deformation.t_reference = s.time;
-  integ.deformation.compaction = StrainSchedule::constant(rate);
-  return integ;
-}
-
 bool all_finite(const System& s) {
   for (std::size_t i = 0; i < s.size(); ++i)
     for (int a = 0; a < 3; ++a)

@@ -18,16 +18,8 @@ using namespace gp;
 
 namespace {
 
+using gp::test::compaction;
 using gp::test::jiggled_fcc;
-
-Integrator compaction(const System& s, double rate) {
-  Integrator integ;
-  integ.dt = 0.1;
-  integ.deformation.reference = s.box;
-  integ.deformation.t_reference = s.time;
-  integ.deformation.compaction = StrainSchedule::constant(rate);
-  return integ;
-}
 
 }  // namespace
 
