@@ -343,6 +343,45 @@ name: b
   CHECK(canonical(compaction_job(cc, 0, 1, 0.1)) == ja);
 }
 
+TEST_CASE("A for_strain segment is read - enters the canonical string - and leaves schedules without it alone", "[spec]") {
+  std::string t = minimal;
+  const std::string open = "    - {rate: 1.0e-4}\n";
+  t.replace(t.find(open), open.size(),
+            "    - {rate: 1.0e-4, until_strain: 0.03}\n    - {rate: 1.0e-5, until_phi: 0.545}\n"
+            "    - {rate: 1.0e-9, for_strain: 1.0e-5}\n    - {rate: 1.0e-8, for_strain: 1.0e-4}\n"
+            "    - {rate: 1.0e-6}\n");
+  const CampaignSpec c = load_campaign(scratch("for_strain.yaml", t).string());
+  const std::vector<RateStep>& s = c.variants[0].protocol.schedule;
+  REQUIRE(s.size() == 5);
+  CHECK(s[2].has_for_strain());
+  CHECK(s[2].for_strain == 1e-5);
+  CHECK(!s[2].has_until_strain());
+  CHECK(!s[2].has_until_phi());
+  CHECK(s[3].for_strain == 1e-4);
+  CHECK(!s[0].has_for_strain());
+  CHECK(!s[4].has_for_strain());
+  // Where a segment ends, from where it starts: until_strain is absolute (a
+  // segment starting beyond it lasts nothing), for_strain relative.
+  CHECK(s[0].end_strain(0.0) == 0.03);
+  CHECK(s[0].end_strain(0.05) == 0.05);
+  CHECK(s[2].end_strain(0.1) == 0.1 + 1e-5);
+  CHECK(std::isinf(s[1].end_strain(0.1)));
+  CHECK(std::isinf(s[4].end_strain(0.1)));
+
+  const std::string j = canonical(compaction_job(c, 0, 1, c.eps_p[0]));
+  CHECK(j.find("for_strain=1.0000000000000001e-05") != std::string::npos);
+  // The same schedule with an until_strain in its place is another job.
+  std::string u = t;
+  u.replace(u.find("for_strain: 1.0e-5"), 18, "until_strain: 0.2");
+  const CampaignSpec cu = load_campaign(scratch("until_strain.yaml", u).string());
+  CHECK(canonical(compaction_job(cu, 0, 1, cu.eps_p[0])) != j);
+  // Segments without it keep the text they had before for_strain existed,
+  // so the ids of existing jobs do not change (test_plan.cpp checks the
+  // quick start's ids).
+  const CampaignSpec m = load_campaign(scratch("minimal.yaml", minimal).string());
+  CHECK(canonical(compaction_job(m, 0, 1, m.eps_p[0])).find("for_strain") == std::string::npos);
+}
+
 TEST_CASE("Swept parameters become variants - checked like the fields they replace", "[spec]") {
   std::string t = minimal;
   t.replace(t.find("sweep:\n  eps_p: [1.0, 0.1]\n"), 27,

@@ -2,7 +2,9 @@
 // campaign keeps every old id, and ids do not depend on the process.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <set>
 
 #include "campaign/plan/plan.hpp"
@@ -103,4 +105,55 @@ TEST_CASE("Variants that differ only in what they measure share one compaction a
       while (p.jobs[c].kind == JobKind::measure) --c;
       CHECK(p.jobs[c].id == p.jobs[k].parent);
     }
+}
+
+TEST_CASE("The quick start's job ids are the ones its databases hold", "[plan]") {
+  // The ids `grainpress plan campaigns/quickstart.yaml` printed before the
+  // schedule had for_strain (commit c3b2a88). A job's results are stored
+  // under its id: a change of the canonical strings that moves these orphans
+  // every database made so far, so it must be deliberate (a new format tag in
+  // campaign/spec/canonical.cpp), not a side effect. Editing quickstart.yaml
+  // itself moves them too.
+  const std::set<std::string> expected = {
+      "246e7ead8b56a05f", "c1c137f4c06714e7", "04e9b9e198d1ec84", "b659c4ee534ab2b9", "c21818e8233003d5",
+      "376323d9c31fa82c", "cfeb432ff17e5f1b", "68f0d18458e999b4", "fd1cfcc302dba092", "580257dfd7dc4b26",
+      "67901fdc613100b2", "49bed0dd1731243f", "8e672de451c2e30b"};
+  const std::filesystem::path file = std::filesystem::path(GP_TEST_DIR).parent_path() / "campaigns" / "quickstart.yaml";
+  CHECK(ids(make_plan(load_campaign(file.string()))) == expected);
+}
+
+TEST_CASE("The cost of a compaction counts for_strain segments from where they start", "[plan]") {
+  const auto dir = gp_test::scratch_dir("plan_for_strain");
+  std::string text = gp_test::tiny_campaign_text("[1.0]");
+  const std::string seg = "    - {rate: 2.0e-4}\n";
+  SECTION("after an until_strain segment") {
+    text.replace(text.find(seg), seg.size(),
+                 "    - {rate: 2.0e-4, until_strain: 0.01}\n    - {rate: 1.0e-4, for_strain: 0.005}\n"
+                 "    - {rate: 2.0e-4}\n");
+    const Plan p = make_plan(load_campaign(gp_test::write_campaign(dir, text)));
+    for (const auto& j : p.jobs) {
+      if (j.kind != JobKind::compact) continue;
+      // dt 0.1, stop at per-edge 0.03: 0.01 / 2e-5 + 0.005 / 1e-5 + (0.03 - 0.015) / 2e-5 = 500 + 500 + 750
+      // steps; the sum carries ~1e-13 of round-off, which the ceiling may turn into one step more.
+      CHECK(j.strain == Approx(0.03).epsilon(1e-12));
+      CHECK(j.steps >= 1750);
+      CHECK(j.steps <= 1751);
+    }
+  }
+  SECTION("after an until_phi segment: from the strain the planner expects that phi at") {
+    text.replace(text.find(seg), seg.size(),
+                 "    - {rate: 2.0e-4, until_phi: 0.66}\n    - {rate: 1.0e-5, for_strain: 0.001}\n"
+                 "    - {rate: 2.0e-4}\n");
+    const Plan p = make_plan(load_campaign(gp_test::write_campaign(dir, text)));
+    for (const auto& j : p.jobs) {
+      if (j.kind != JobKind::compact) continue;
+      // The planner puts a bulk solid at phi 0.644 to start (plan.cpp), so phi 0.66 at per-edge
+      // ln(0.66 / 0.644) / 3; then 0.001 at 1e-6 per step (1000 steps), the rest at 2e-5.
+      const double e_phi = std::log(0.66 / 0.644) / 3.0;
+      const double steps = e_phi / 2e-5 + 1000 + (0.03 - e_phi - 0.001) / 2e-5;
+      CHECK(j.strain == Approx(0.03).epsilon(1e-12));
+      CHECK(j.steps >= std::floor(steps));  // ceil of a sum with ~1e-13 round-off
+      CHECK(j.steps <= std::ceil(steps) + 1);
+    }
+  }
 }

@@ -2,6 +2,7 @@
 // run resumes to the same bits and the same database rows as one never
 // interrupted; a damaged newest checkpoint is skipped with a warning.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "campaign_fixture.hpp"
 
@@ -174,4 +175,75 @@ TEST_CASE("A sweep of what is measured measures the one compaction every way it 
                   "WHERE j.kind = 'measure' AND m.phi_points = 100000") == 2);
   CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
                   "WHERE j.kind = 'measure' AND m.target_phi = 0.67 AND m.phi_points = 20000") == 1);
+}
+
+TEST_CASE("A for_strain segment after an until_phi one lasts its strain from the crossing row - and resumes to the same bits", "[run]") {
+  // The tiny cube: 2e-4 until the tracked phi reaches 0.665 (a row near step
+  // 400), then 1e-4 for a per-edge strain of 0.006 (600 steps), then 2e-4 to
+  // the volumetric stop. The segment is longer than every_strain (0.005), so
+  // one strain checkpoint falls inside it.
+  const fs::path dir = scratch_dir("for_strain");
+  std::string text = tiny_campaign_text("[1.0]", "[0.68]");
+  const std::string seg = "    - {rate: 2.0e-4}\n";
+  text.replace(text.find(seg), seg.size(),
+               "    - {rate: 2.0e-4, until_phi: 0.665}\n    - {rate: 1.0e-4, for_strain: 0.006}\n"
+               "    - {rate: 2.0e-4}\n");
+  const fs::path file = write_campaign(dir, text);
+  const fs::path ref = dir / "ref";
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + ref.string() + " --threads 1") == 0);
+  gp::store::Store db = gp::store::Store::open((ref / "results.sqlite").string(), gp::store::OpenMode::read_only);
+  const std::string id = db.query("SELECT id FROM jobs WHERE kind = 'compact'").rows.at(0).at(0).value;
+  const auto crossing = db.query("SELECT step, strain FROM timeseries WHERE phi >= 0.665 ORDER BY step LIMIT 1").rows;
+  REQUIRE(crossing.size() == 1);
+  const std::int64_t step_c = std::stoll(crossing[0][0].value);
+  const double strain_c = std::stod(crossing[0][1].value);  // shortest round-trip text: the row's strain to the bit
+
+  // The resolved schedule, as checkpointed: the crossing row's strain, then that plus 0.006.
+  const auto final_ckpt = gp::checkpoint::CheckpointSet(ref / "checkpoints", id).latest_good();
+  REQUIRE(final_ckpt.found());
+  const auto& segs = final_ckpt.checkpoint->extra.deformation.compaction.segments();
+  REQUIRE(segs.size() == 3);
+  CHECK(segs[0].rate == 2e-4);
+  CHECK(segs[0].until_strain == strain_c);
+  CHECK(segs[1].rate == 1e-4);
+  CHECK(segs[1].until_strain == strain_c + 0.006);
+  CHECK(std::isinf(segs[2].until_strain));
+  // The rows see the rate change: strain per row (50 steps of dt 0.1) is
+  // 1e-3 before the crossing, 5e-4 after it. Tolerance: strains of ~0.01
+  // computed from the elapsed time carry a few 1e-18 of round-off, ~1e-14 of
+  // the difference.
+  const auto per_row = [&](std::int64_t step) {
+    const auto r = db.query("SELECT strain FROM timeseries WHERE step IN (" + std::to_string(step) + ", " +
+                            std::to_string(step + 50) + ") ORDER BY step").rows;
+    REQUIRE(r.size() == 2);
+    return std::stod(r[1][0].value) - std::stod(r[0][0].value);
+  };
+  CHECK(per_row(step_c - 50) == Approx(1e-3).epsilon(1e-12));
+  CHECK(per_row(step_c) == Approx(5e-4).epsilon(1e-12));
+  CHECK(per_row(step_c + 500) == Approx(5e-4).epsilon(1e-12));
+
+  // Killed 560 steps into the segment (strain 0.0056 of its 0.006): the
+  // strain checkpoint at the first multiple of 0.005 past the crossing lies
+  // inside the segment, with the schedule resolved; the resume starts there.
+  const fs::path work = dir / "killed";
+  const std::int64_t kill = step_c + 560;
+  CHECK(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1",
+                   "GRAINPRESS_TEST_KILL_AT=step:" + std::to_string(kill)) == -1);
+  {
+    const auto latest = gp::checkpoint::CheckpointSet(work / "checkpoints", id).latest_good();
+    REQUIRE(latest.found());
+    const auto& c = *latest.checkpoint;
+    INFO("checkpoint at step " << c.system.step << ", crossing at " << step_c);
+    REQUIRE(c.system.step > step_c);
+    REQUIRE(c.system.step < kill);
+    CHECK(c.extra.values.at("phi_segment") == -1);  // nothing left to resolve
+    const auto& s = c.extra.deformation.compaction.segments();
+    REQUIRE(s.size() == 3);
+    CHECK(s[1].until_strain == strain_c + 0.006);
+  }
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1") == 0);
+  std::string why;
+  CHECK(same_final_states(ref, work, &why));
+  INFO(why);
+  CHECK(results_of(ref / "results.sqlite") == results_of(work / "results.sqlite"));
 }

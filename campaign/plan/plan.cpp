@@ -120,6 +120,7 @@ std::pair<double, double> estimate_compaction(const SceneSpec& scene, const Prot
     double end = stop;
     if (r.has_until_strain()) end = std::min(end, r.until_strain);
     if (r.has_until_phi()) end = std::min(end, strain_to_phi(phi0, r.until_phi));
+    if (r.has_for_strain()) end = std::min(end, r.end_strain(eps));  // from where the previous segments end
     if (end > eps && r.rate > 0) {
       steps += (end - eps) / (r.rate * p.dt);
       eps = end;

@@ -17,8 +17,11 @@
 //    from (job, step). The stop conditions, until_phi segment ends and the
 //    targets are judged on those rows (never between them), so they fall on
 //    the same steps in any run. A segment ending at until_phi is turned into
-//    an until_strain segment at the strain of the row that crossed it, and the
-//    schedule so resolved is part of the checkpointed Deformation.
+//    an until_strain segment at the strain of the row that crossed it, the
+//    for_strain segments after it (up to the next until_phi) into until_strain
+//    segments ending at that strain plus their lengths, and the schedule so
+//    resolved is part of the checkpointed Deformation (a resume never
+//    resolves a segment again).
 //  - checkpoints: on policy (every_seconds of wall time since the last one in
 //    this attempt, and each time the strain passes a multiple of every_strain),
 //    on a signal, and at the end; a checkpoint is a snapshot and never
@@ -192,14 +195,18 @@ JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
 }
 
 // ---------------------------------------------------------------- compaction
-// The schedule as the Deformation runs it: until_strain segments as they
-// are; the first until_phi segment open-ended until its row crosses it.
-// Returns the index of that pending segment, or -1.
+// The schedule as the Deformation runs it, from spec segment `from` on,
+// which starts at per-edge strain `strain`: until_strain segments as they are
+// (skipped if `strain` is past them), for_strain segments ending at their
+// start + for_strain, up to the first until_phi segment, open-ended until its
+// row crosses it. Returns the index of that pending segment, or -1.
 int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& segs, std::size_t from, double strain) {
   for (std::size_t i = from; i < p.schedule.size(); ++i) {
     const campaign::RateStep& r = p.schedule[i];
-    if (r.has_until_strain()) {
-      if (r.until_strain > strain) segs.push_back({r.rate, r.until_strain});
+    if (r.has_until_strain() || r.has_for_strain()) {
+      const double end = r.end_strain(strain);
+      if (end > strain) segs.push_back({r.rate, end});
+      strain = end;
     } else if (r.has_until_phi()) {
       segs.push_back({r.rate});
       return int(i);

@@ -52,14 +52,29 @@ struct SceneSpec {
 };
 
 // One segment of the strain-rate schedule. Exactly one of until_strain,
-// until_phi is set, except in the last segment, where neither may be (it then
-// runs until the stop condition).
+// until_phi, for_strain is set, except in the last segment, where none need be
+// (it then runs until the stop condition). A segment starts where the one
+// before it ended (the first at strain 0). until_strain is the accumulated
+// strain it ends at (a segment that starts beyond it is skipped), for_strain
+// the strain it lasts from its start: known when the file is read unless an
+// until_phi segment comes before it, then known when compaction crosses that
+// phi (campaign/run/jobs.cpp resolves it).
 struct RateStep {
   double rate = 0.0;  // true per-edge strain rate, 1/tau, rate_scale already applied
   double until_strain = std::numeric_limits<double>::infinity();  // accumulated per-edge true strain
   double until_phi = std::numeric_limits<double>::quiet_NaN();    // packing fraction (NaN: not used)
+  double for_strain = std::numeric_limits<double>::quiet_NaN();   // per-edge true strain from its start (NaN: not used)
   bool has_until_strain() const { return until_strain != std::numeric_limits<double>::infinity(); }
   bool has_until_phi() const { return until_phi == until_phi; }
+  bool has_for_strain() const { return for_strain == for_strain; }
+  // The per-edge strain at which a segment starting at `start` ends:
+  // max(until_strain, start) or start + for_strain; infinity for an
+  // until_phi or open segment (its end is not a strain).
+  double end_strain(double start) const {
+    if (has_until_strain()) return until_strain > start ? until_strain : start;
+    if (has_for_strain()) return start + for_strain;
+    return std::numeric_limits<double>::infinity();
+  }
 };
 
 // Compaction stops at the first condition met; an unset one is NaN.

@@ -105,8 +105,12 @@ std::string canonical(const CompactionJob& job) {
   std::string schedule = "[";
   for (std::size_t i = 0; i < job.protocol.schedule.size(); ++i) {
     const RateStep& r = job.protocol.schedule[i];
-    schedule += (i ? "," : "") +
-                Canon("seg").num("rate", r.rate).num("until_strain", r.until_strain).num("until_phi", r.until_phi).str();
+    Canon seg("seg");
+    seg.num("rate", r.rate).num("until_strain", r.until_strain).num("until_phi", r.until_phi);
+    // Only when used: the strings (and ids) of schedules without it are those from before it existed.
+    if (r.has_for_strain()) seg.num("for_strain", r.for_strain);
+    if (i) schedule += ",";
+    schedule += seg.str();
   }
   schedule += "]";
   const StopSpec& st = job.protocol.stop;

@@ -305,7 +305,11 @@ ProtocolSpec Reader::protocol() {
 
   const Path sched = P({"protocol", "schedule"});
   const std::size_t n = size(sched);
+  // Where the segments so far end: exactly, or at least (after an until_phi
+  // segment, whose strain is known only when compaction gets there).
   double last_strain = 0.0, last_phi = 0.0;
+  bool last_exact = true;
+  std::string last_end = "the previous segment's until_strain";  // what last_strain is, for messages
   for (std::size_t i = 0; i < n; ++i) {
     const Path seg = child(sched, static_cast<long>(i));
     RateStep r;
@@ -313,17 +317,22 @@ ProtocolSpec Reader::protocol() {
     if (r.rate > 0.1)
       error(child(seg, "rate"), "rate x protocol.rate_scale = " + fmt_num(r.rate) +
                                     " per tau: expected at most 0.1 (that is no longer a compaction, it is an impact)");
-    const bool us = has(child(seg, "until_strain")), up = has(child(seg, "until_phi"));
-    if (us && up) {
-      error(child(seg, "until_phi"), "give until_strain or until_phi, not both");
-    } else if (!us && !up && i + 1 < n) {
-      error(seg, "only the last segment may run until the stop condition: give until_strain or until_phi");
+    const bool us = has(child(seg, "until_strain")), up = has(child(seg, "until_phi")),
+               fo = has(child(seg, "for_strain"));
+    if (int(us) + int(up) + int(fo) > 1) {
+      error(child(seg, fo ? "for_strain" : "until_phi"),
+            std::string("give one of until_strain, until_phi, for_strain, not ") +
+                (us && up && fo ? "all three" : us && up ? "both until_strain and until_phi"
+                                              : us       ? "both until_strain and for_strain"
+                                                         : "both until_phi and for_strain"));
+    } else if (!us && !up && !fo && i + 1 < n) {
+      error(seg, "only the last segment may run until the stop condition: give until_strain, until_phi or for_strain");
     }
     if (us) {
       r.until_strain = number(child(seg, "until_strain"));
       if (!(r.until_strain > last_strain))
         error(child(seg, "until_strain"),
-              "expected a strain above the previous segment's until_strain = " + fmt_num(last_strain) + ", got " +
+              "expected a strain above " + last_end + " = " + fmt_num(last_strain) + ", got " +
                   fmt_num(r.until_strain) + " (until_strain is the accumulated strain, it must increase)");
       if (pr.stop.has_volumetric_strain() && !(3.0 * r.until_strain < pr.stop.volumetric_strain))
         error(child(seg, "until_strain"),
@@ -331,6 +340,18 @@ ProtocolSpec Reader::protocol() {
                   fmt_num(pr.stop.volumetric_strain / 3.0) + ", got " + fmt_num(r.until_strain) +
                   " (compaction stops before this segment ends)");
       last_strain = std::max(last_strain, r.until_strain);
+      last_end = "the previous segment's until_strain";
+    }
+    if (fo) {
+      r.for_strain = number(child(seg, "for_strain"));
+      last_strain = r.end_strain(last_strain);
+      last_end = last_exact ? "the previous segment's end" : "the least strain at which the previous segment ends";
+      if (pr.stop.has_volumetric_strain() && !(3.0 * last_strain < pr.stop.volumetric_strain))
+        error(child(seg, "for_strain"),
+              "expected the segment to end below protocol.stop.volumetric_strain / 3 = " +
+                  fmt_num(pr.stop.volumetric_strain / 3.0) + ", but it ends at a per-edge strain of " +
+                  (last_exact ? "" : "at least ") + fmt_num(last_strain) +
+                  " (compaction stops before this segment ends)");
     }
     if (up) {
       r.until_phi = number(child(seg, "until_phi"));
@@ -341,6 +362,8 @@ ProtocolSpec Reader::protocol() {
         error(child(seg, "until_phi"), "expected a phi below protocol.stop.phi = " + fmt_num(pr.stop.phi) + ", got " +
                                            fmt_num(r.until_phi) + " (compaction stops before this segment ends)");
       last_phi = std::max(last_phi, r.until_phi);
+      last_exact = false;
+      last_end = "the least strain at which the previous segment ends";
     }
     pr.schedule.push_back(r);
   }
