@@ -5,7 +5,8 @@
 #
 # Sized for about 25 minutes of one core; measured 2026-12-16 on the 2-core
 # VM with the other core busy: 1,745 s of job wall time (150-275 ns per
-# particle-step for this scene of 1,112 particles, as the load changed):
+# particle-step for this scene of 1,112 particles, as the load changed), and
+# 453 s more for the paper's ramp, added later (171 ns per particle-step):
 #  - 8 grains of R = 3 d, one plastic yield strain (eps_p = 0.05: elastic
 #    near jamming, about 6% of the bonds plastic at phi = 0.8), stop at
 #    phi = 0.85. A larger scene or a second eps_p doubles the cost.
@@ -23,6 +24,15 @@
 #    through the onset of jamming: 1e-6 to phi 0.545, 1e-7 to phi 0.56, 1e-6
 #    to phi 0.60, then the base 1e-5 (the until_phi ends are judged on the
 #    2e4-point phi of the time-series rows, +-0.0035).
+#  - The paper's own ramp, shortened to 1e5 steps a stage: the base's 1e-5 to
+#    phi 0.545 (just below jamming), then 1e-9, 1e-8 and 1e-7 for 1e5 steps
+#    each (for_strain 1e-5, 1e-4, 1e-3 from the row that crossed phi 0.545:
+#    1.11e-3 of per-edge strain in all, phi up by 0.3%), then the paper's
+#    final 1e-6 to the stop: 2.34e6 steps in all. Measured: the first row to
+#    read 0.545 did so on the noise of the tracked phi, at step 65,800,
+#    where phi is 0.5395 +- 0.0001 (mean of the 1,000 rows of the 1e-9
+#    stage): the slow stages ran at phi 0.540-0.542, before grains press on
+#    each other.
 #  - dt 0.0999 is the base within 0.1% in dt (its dt^2 error differs by
 #    0.2%) on a trajectory that is not the same bits: its difference from the
 #    base is the scatter between equivalent runs, the noise floor every other
@@ -61,6 +71,11 @@ sweep:
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
          {rate: 1.0e-6, until_phi: 0.545}, {rate: 1.0e-7, until_phi: 0.56},
          {rate: 1.0e-6, until_phi: 0.60}, {rate: 1.0e-5}]
+      # the paper's ramp, started at jamming: 1e-9, 1e-8, 1e-7 for 1e5 steps
+      # each (for_strain = rate x dt x 1e5), then its final 1e-6 to the stop
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_phi: 0.545},
+         {rate: 1.0e-9, for_strain: 1.0e-5}, {rate: 1.0e-8, for_strain: 1.0e-4},
+         {rate: 1.0e-7, for_strain: 1.0e-3}, {rate: 1.0e-6}]
     measure.phi.points: [1.0e4, 1.0e5, 1.0e7]  # base 1e6
     measure.phi.sampler: [sobol]                # base random
     protocol.skin: [0.1, 0.5, 1.0]              # d (base 0.3)
