@@ -71,8 +71,8 @@ sweep:
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
          {rate: 1.0e-6, until_phi: 0.545}, {rate: 1.0e-7, until_phi: 0.56},
          {rate: 1.0e-6, until_phi: 0.60}, {rate: 1.0e-5}]
-      # the paper's ramp, started at jamming: 1e-9, 1e-8, 1e-7 for 1e5 steps
-      # each (for_strain = rate x dt x 1e5), then its final 1e-6 to the stop
+      # the paper's ramp after the approach to phi 0.545 (above): 1e-9, 1e-8,
+      # 1e-7 for 1e5 steps each (for_strain = rate x dt x 1e5), then 1e-6
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_phi: 0.545},
          {rate: 1.0e-9, for_strain: 1.0e-5}, {rate: 1.0e-8, for_strain: 1.0e-4},
          {rate: 1.0e-7, for_strain: 1.0e-3}, {rate: 1.0e-6}]
