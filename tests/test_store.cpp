@@ -50,7 +50,8 @@ JobRow compact_job(std::int64_t campaign, const std::string& id, double eps_p, s
   j.id = id;
   j.campaign_id = campaign;
   j.kind = JobKind::compact;
-  j.params = "{\"eps_p\":" + std::to_string(eps_p) + "}";
+  // the planner's form: the canonical string the id hashes, and where the job's variant stood
+  j.params = "{\"canonical\": \"eps_p=" + std::to_string(eps_p) + "\", \"variant\": 0}";
   j.eps_p = eps_p;
   j.seed = seed;
   return j;
@@ -149,6 +150,12 @@ TEST_CASE("Submitting a job whose id exists reuses it: one row - status kept", "
   CHECK(count(st, "SELECT count(*) FROM jobs") == 1);
   JobRow other = compact_job(c1, "abc123", 0.2, 7);  // same id, other parameters: a planner bug
   CHECK_THROWS_AS(st.insert_job_if_absent(other), std::logic_error);
+  // The same canonical parameters with the variant elsewhere in the list (a
+  // sweep value added before it): the same job, its first params kept.
+  JobRow moved = compact_job(c1, "abc123", 0.1, 7);
+  moved.params = "{\"canonical\": \"eps_p=" + std::to_string(0.1) + "\", \"variant\": 4}";
+  CHECK_FALSE(st.insert_job_if_absent(moved));
+  CHECK(count(st, "SELECT count(*) FROM jobs WHERE id = 'abc123' AND json_extract(params, '$.variant') = 0") == 1);
   CHECK(count(st, "SELECT count(*) FROM campaign_jobs") == 2);
   const auto j = st.job("abc123");
   REQUIRE(j);

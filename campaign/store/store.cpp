@@ -72,10 +72,15 @@ bool Store::insert_job_if_absent(const JobRow& r) {
   ins.run();
   const bool inserted = db_.changes() == 1;
   if (!inserted) {
-    // the id is a hash of the parameters: the same id with other parameters is a planner bug
-    Statement q = db_.prepare("SELECT params, kind FROM jobs WHERE id = ?1");
-    q.bind(1, r.id);
-    if (q.step() && (q.column_text(0) != r.params || q.column_text(1) != to_string(r.kind)))
+    // The id is a hash of the canonical parameters: the same id with another
+    // canonical string is a planner bug. The rest of params (the variant's
+    // position in its campaign's list) stays as first planned: a campaign
+    // that gains a sweep value in the middle of a list keeps its jobs.
+    Statement q = db_.prepare(
+        "SELECT params, kind, json_extract(params, '$.canonical') IS json_extract(?2, '$.canonical') "
+        "FROM jobs WHERE id = ?1");
+    q.bind(1, r.id).bind(2, r.params);
+    if (q.step() && (q.column_int64(2) != 1 || q.column_text(1) != to_string(r.kind)))
       throw std::logic_error("insert_job_if_absent: job '" + r.id + "' exists with other parameters (" + q.column_text(0) +
                              ") than now (" + r.params + ")");
   }

@@ -144,8 +144,9 @@ class Store {
   // Inserts the job unless a job with its id exists (then it is reused as it
   // is: status, attempts and results are kept), and links it to
   // row.campaign_id either way. Returns true if it was inserted. Throws
-  // std::logic_error if the existing job has other params or kind (the id
-  // must be the hash of the parameters).
+  // std::logic_error if the existing job has another kind or another
+  // params.canonical (the id must be the hash of it); the rest of params
+  // (the variant's position) is kept as first stored.
   bool insert_job_if_absent(const JobRow& row);
   std::optional<JobInfo> job(std::string_view id);
   std::vector<JobInfo> jobs_with_status(std::span<const JobStatus> statuses);
