@@ -208,7 +208,8 @@ def flatten(d: dict, prefix: str = "", into: Optional[dict] = None) -> dict:
 
 
 def schedule_label(sched) -> str:
-    """A schedule (tuple of frozen seg dicts) as '1e-4>e0.03 1e-5>e0.08 1e-3'."""
+    """A schedule (tuple of frozen seg dicts) as '1e-4>e0.03 1e-5>phi0.545 1e-9+e1e-05 1e-3'
+    (>: until a strain or phi; +: for a strain from where the segment starts)."""
     parts = []
     for seg in sched:
         s = dict(seg)
@@ -217,6 +218,8 @@ def schedule_label(sched) -> str:
             txt += f">e{s['until_strain']:g}"
         if s.get("until_phi") is not None and math.isfinite(s["until_phi"]):
             txt += f">phi{s['until_phi']:g}"
+        if s.get("for_strain") is not None and math.isfinite(s["for_strain"]):
+            txt += f"+e{s['for_strain']:g}"
         parts.append(txt)
     return " ".join(parts)
 
