@@ -37,6 +37,7 @@ class Context:
     snapshots: List[str] = field(default_factory=list)   # --snapshot files, override the database's
     phi_c: float = 0.0
     beta: float = PAPER_BETA
+    excess_max: float = 0.25                              # Fig. 2's white end (the paper's)
     colours: Dict[float, tuple] = field(default_factory=dict)
 
     def colour(self, eps_p: float):
@@ -98,7 +99,7 @@ def fig02_packing(ctx: Context):
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 0.8, 4.6), squeeze=False)
     sm = None
     for ax, (e, t, p, fr), letter in zip(axes[0], frames, "abcd"):
-        sm = draw_packing(ax, fr)
+        sm = draw_packing(ax, fr, vmax=ctx.excess_max)
         what = [f"({letter})"]
         if e is not None:
             what.append(eps_label(e))
