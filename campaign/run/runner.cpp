@@ -233,8 +233,11 @@ int run_campaign(const RunOptions& o) {
       register_jobs(db, c, plan);
       logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(), workdir.string(), size);
       rc = size > 1 ? run_scheduler(plan, db, size) : run_serial(c, plan, db, workdir);
+      // this campaign's jobs only: the database may hold other campaigns' too
+      std::set<std::string> mine;
+      for (const campaign::PlannedJob& j : plan.jobs) mine.insert(j.id);
       std::size_t done = 0;
-      for (const store::JobInfo& j : db.all_jobs()) done += j.status == JobStatus::done;
+      for (const store::JobInfo& j : db.all_jobs()) done += j.status == JobStatus::done && mine.count(j.row.id);
       logger()->info("campaign {}: {} of {} jobs done{}", c.name, done, plan.jobs.size(),
                      rc == exit_interrupted ? " (interrupted: run again to continue)" : "");
     } else {

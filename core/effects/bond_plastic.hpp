@@ -2,10 +2,12 @@
 // Bond plasticity: before its force is taken, every step, a bond moves its
 // plastic strain e_p just enough that its elastic strain never exceeds eps_p.
 //   cap r0 (LAMMPS bpm/spring/plastic): e = (r - r0)/r0;
-//     e > e_p + eps_p  ->  e_p = e - eps_p;   e < e_p - eps_p  ->  e_p = e + eps_p
+//     e_p = min(max(e_p, e - eps_p), e + eps_p)
 //   cap r_eq (the paper's wording): |(r - r_eq)/r_eq| <= eps_p with r_eq = (1 + e_p) r0.
 // r_eq = (1 + e_p) r0 either way; with e_p = 0 that is r0 exactly, so an
 // unyielded bond computes the same bits as an elastic one.
+#include <algorithm>
+
 #include "core/state/model.hpp"
 
 namespace gp {
@@ -17,16 +19,25 @@ struct BondPlastic {
   // Updates e_p for a bond of current length r; returns true if it moved.
   bool update(double r, double r0, double& e_p) const {
     if (cap == PlasticCap::r0) {
-      const double e = (r - r0) / r0;
-      if (e > e_p + eps_p) { e_p = e - eps_p; return true; }
-      if (e < e_p - eps_p) { e_p = e + eps_p; return true; }
-      return false;
+      const double moved = clamp_r0(r, r0, e_p);
+      const bool changed = moved != e_p;
+      e_p = moved;
+      return changed;
     }
     const double r_eq = (1.0 + e_p) * r0;
     const double s = (r - r_eq) / r_eq;
     if (s > eps_p) { e_p = r / ((1.0 + eps_p) * r0) - 1.0; return true; }
     if (s < -eps_p) { e_p = r / ((1.0 - eps_p) * r0) - 1.0; return true; }
     return false;
+  }
+  // The cap r0 rule as a clamp, e_p' = min(max(e_p, e - eps_p), e + eps_p):
+  // branch-free, so the bond loop applies it to every bond in its vector
+  // pass. It returns e_p's own bits when the bond does not yield, and an
+  // unyielded bond (e_p = 0) yields exactly when |e| > eps_p, since
+  // fl(e - eps_p) > 0 iff e > eps_p.
+  double clamp_r0(double r, double r0, double e_p) const {
+    const double e = (r - r0) / r0;
+    return std::min(std::max(e_p, e - eps_p), e + eps_p);
   }
   static double r_eq(double r0, double e_p) { return (1.0 + e_p) * r0; }
 

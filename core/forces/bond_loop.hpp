@@ -10,10 +10,13 @@
 //   2. compute every bond's force in a loop over those arrays that the
 //      compiler vectorises (sqrt, one division, rounding of the minimum
 //      image, all IEEE-exact, so a lane computes the same bits as a scalar);
-//      plasticity is only screened here, conservatively;
-//   3. for the (rare) bonds the screen flagged, apply the exact yield rule
-//      and recompute that bond's force with the same formula; then add the
-//      forces in row order.
+//      with the cap r0 (the default) the yield rule itself runs here, as a
+//      branch-free clamp (BondPlastic::clamp_r0) with masked stores, since
+//      under compaction yielded bonds sit on the yield surface step after
+//      step; with the cap r_eq it is only screened here, conservatively;
+//   3. for the bonds the screen flagged (cap r_eq), apply the exact yield
+//      rule and recompute that bond's force with the same formula; then add
+//      the forces in row order.
 // With Watch, pass 2 also takes the largest |r - r0|/r0 of the rows, with the
 // very r and the very expression the yield rule uses for an unyielded bond,
 // so "watched maximum <= eps_p" means exactly "no bond would have yielded at
@@ -31,6 +34,11 @@
 #include "core/state/box.hpp"
 
 namespace gp {
+
+// How the bond loop applies plasticity: not at all, as the vectorised clamp
+// of the cap r0, or screened in the vector pass and exact in a scalar one
+// (the cap r_eq).
+enum class PlasticRule { none, clamp, screened };
 
 struct BondLoopArgs {
   const Vec3* x;
@@ -60,9 +68,10 @@ inline double bond_force_over_r(const BondLoopArgs& a, double r, double r_eq, do
 
 }  // namespace detail
 
-template <bool Plastic, bool Damped, bool Tally, bool Triclinic, bool Watch>
+template <PlasticRule Rule, bool Damped, bool Tally, bool Triclinic, bool Watch>
 void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
   constexpr std::uint32_t chunk = 32;
+  constexpr bool Screened = Rule == PlasticRule::screened;
   const PeriodicImage<Triclinic> image(box);
   // The screen (BondPlastic::upper/lower) may flag a bond the exact yield
   // rule then leaves alone, never the reverse.
@@ -89,7 +98,8 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         }
       }
       // 2. forces, vectorised
-      const double* e_p = a.e_p + k0;
+      double* e_p = a.e_p + k0;
+      std::uint8_t* activated = a.activated + k0;
       std::int64_t any_flag = 0;
       double watched = 0.0;
 #pragma omp simd reduction(+ : any_flag) reduction(max : watched)
@@ -99,7 +109,19 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
         double r_eq = r0[q];
         if constexpr (Watch) watched = std::max(watched, std::fabs(r - r0[q]) / r0[q]);
-        if constexpr (Plastic) {
+        if constexpr (Rule == PlasticRule::clamp) {
+          const double ep = e_p[q];
+          const double moved = a.plastic.clamp_r0(r, r0[q], ep);
+          const bool yielded = moved != ep;
+          // stores only where the bond yields: an elastic step writes nothing
+          if (yielded) {
+            e_p[q] = moved;
+            activated[q] = 1;
+          }
+          if constexpr (Tally) any_flag += yielded;
+          r_eq = BondPlastic::r_eq(r0[q], moved);
+        }
+        if constexpr (Screened) {
           const double ep = e_p[q];
           const std::int64_t fl = (r > a.plastic.upper(r0[q], ep)) | (r < a.plastic.lower(r0[q], ep));
           flag[q] = fl;
@@ -115,7 +137,8 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
       if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
       // 3. exact yield rule for the flagged bonds (plasticity first, then the
       //    force with the updated r_eq), then the sum in row order
-      if constexpr (Plastic) {
+      if constexpr (Rule == PlasticRule::clamp && Tally) t.yield_entries += std::uint64_t(any_flag);
+      if constexpr (Screened) {
         if (any_flag) {
           for (std::uint32_t q = 0; q < m; ++q) {
             if (!flag[q]) continue;

@@ -34,17 +34,21 @@ namespace {
 using BondKernel = void (*)(const BondLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
 using ContactKernel = void (*)(const ContactLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
 
-// Index bits: plastic, damped, tally, triclinic, watch.
+// Index bits: plastic rule (two: none, clamp, screened; 3 is unused and
+// maps to screened), damped, tally, triclinic, watch.
+constexpr PlasticRule rule_of(std::size_t i) {
+  return (i & 3) == 0 ? PlasticRule::none : (i & 3) == 1 ? PlasticRule::clamp : PlasticRule::screened;
+}
 template <std::size_t... I>
 constexpr std::array<BondKernel, sizeof...(I)> make_bond_table(std::index_sequence<I...>) {
-  return {&bond_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8), bool(I & 16)>...};
+  return {&bond_rows<rule_of(I), bool(I & 4), bool(I & 8), bool(I & 16), bool(I & 32)>...};
 }
 // Index bits: cubic, damped, weighted, tally.
 template <std::size_t... I>
 constexpr std::array<ContactKernel, sizeof...(I)> make_contact_table(std::index_sequence<I...>) {
   return {&contact_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
 }
-constexpr auto bond_table = make_bond_table(std::make_index_sequence<32>{});
+constexpr auto bond_table = make_bond_table(std::make_index_sequence<64>{});
 constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
 
 void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
@@ -64,8 +68,9 @@ ForceTally compute_forces(System& s, bool tally) {
   BondLoopArgs ba{};
   const bool watch = s.watch_bond_strain && fx.bonds && !s.bonds.empty();
   if (fx.bonds && !s.bonds.empty()) {
-    bond_kernel = bond_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (tally ? 4 : 0) |
-                             (s.box.orthogonal() ? 0 : 8) | (watch ? 16 : 0)];
+    const std::size_t rule = !fx.plasticity ? 0 : m.cap == PlasticCap::r0 ? 1 : 2;
+    bond_kernel = bond_table[rule | (fx.damping ? 4 : 0) | (tally ? 8 : 0) | (s.box.orthogonal() ? 0 : 16) |
+                             (watch ? 32 : 0)];
     ba = {p.x.data(), p.v.data(), p.f.data(), s.bonds.offset.data(), s.bonds.partner.data(),
           s.bonds.r0.data(), s.bonds.e_p.data(), s.bonds.activated.data(),
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
