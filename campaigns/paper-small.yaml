@@ -1,23 +1,29 @@
-# The paper's study reduced: 64 grains of
-# R = 4 d (about 330 particles each, 21,000 in all) and a schedule 10 times
-# faster than the paper's at each stage. Chosen so the paper's trends still
-# show: the elastic limit's P ~ (phi - phi_c)^{3/2} near jamming, the
-# softening of P and K_P with decreasing eps_p, and G_P nearly independent of
-# it. Finite-size effects are larger (phi_c shifts, more scatter near jamming).
-# Cost, measured 2026-12-16: the elastic run needs 564k steps to phi 0.99
-# (phi saturates above 0.95), ~1.2e10 particle-steps, about an hour of one
-# core unloaded; with shared trajectories the campaign is several
-# core-hours. The builder starts at phi 0.435, so the slow 1e-7 and 1e-6
-# stages below run before jamming, not at it (see README).
+# The paper's study reduced so that it runs in a session, both with and
+# without shared trajectories: 64 grains of R = 3 d (about 140 particles
+# each, ~9,000 in all; the paper: 10 d, 5,137 each) and rates 10 to 3,000
+# times faster than the paper's. Chosen so the paper's trends still show:
+# the elastic limit's P ~ (phi - phi_c)^{3/2} near jamming, the softening of
+# P and K_P with decreasing eps_p, G_P nearly independent of it, and the
+# collapse of the plastic fraction. Finite-size effects are larger (phi_c
+# shifts, more scatter near jamming): see the README.
+#
+# The builder's packing starts at phi ~ 0.41 (the grains' bumpy hulls
+# nest before they press), so the schedule is keyed to phi, not strain: a
+# fast approach, the slowest rate just below jamming (phi_c ~ 0.56 for
+# these grains), then 1e-5. Stopped at phi 0.95: above it phi saturates
+# and each 0.01 costs ~5e4 steps more (the R = 4 d run of 2026-12-16).
+# Steps to phi 0.95, measured 2026-12-16: 361k (elastic), 435k (eps_p
+# 0.1), 525k (0.05), ~600k (0.02) and more at 0.01; wall times with and
+# without shared trajectories in the README.
 name: paper-small
 description: >
-  Reduced paper study: 64 grains of R = 4 d, eps_p from 0.01 to 1.0, rates
-  1e-7 to 1e-5.
+  Reduced paper study: 64 grains of R = 3 d, eps_p from 0.01 to 1.0,
+  3e-6 near jamming, 1e-5 above, to phi 0.95.
 
 scene:
   grains:
     count: 64
-    radius: 4.0            # d
+    radius: 3.0            # d
     jamming:
       expansion: 1.0002
 
@@ -27,23 +33,28 @@ sweep:
 
 protocol:
   dt: 0.1
-  # Per job: 5e4 + 2.5e4 steps, then ~4.9e5 or more at 1e-5 (measured).
+  # Per-edge true strain rates, 1/tau. Measured steps per stage (elastic):
+  # 9e3, 1.8e4, 5.4e4, then 2.8e5.
   schedule:
-    - {rate: 1.0e-7, until_strain: 5.0e-4}
-    - {rate: 1.0e-6, until_strain: 3.0e-3}
+    - {rate: 1.0e-4, until_phi: 0.50}   # the hulls nest; the largest bond
+                                        # strain peaks at 0.011 here, so at
+                                        # eps_p 0.01 a few bonds (0.016%) yield
+    - {rate: 1.0e-5, until_phi: 0.545}
+    - {rate: 3.0e-6, until_phi: 0.57}   # through jamming
     - {rate: 1.0e-5}
   stop:
-    phi: 0.99
+    phi: 0.95
   thermo_every: 1000
 
 measure:
-  targets: [0.605, 0.61, 0.62, 0.65, 0.70, 0.80, 0.90, 0.95, 0.98]
+  targets: [0.57, 0.58, 0.59, 0.60, 0.62, 0.65, 0.70, 0.80, 0.90, 0.94]
   phi:
     points: 1.0e6          # +-0.0005 in phi: enough at these sizes, 10x cheaper than 1e7
   moduli: {}               # the paper's probe strains
   strains:
     bins: 200
     range: [-0.3, 0.3]
+  snapshot: true           # a LAMMPS dump per target: Fig. 2
 
 checkpoint:
   every_seconds: 300
