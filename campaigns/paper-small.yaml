@@ -12,9 +12,9 @@
 # fast approach, the slowest rate just below jamming (phi_c ~ 0.56 for
 # these grains), then 1e-5. Stopped at phi 0.95: above it phi saturates
 # and each 0.01 costs ~5e4 steps more (the R = 4 d run of 2026-12-16).
-# Steps to phi 0.95, measured 2026-12-16: 361k (elastic), 435k (eps_p
-# 0.1), 525k (0.05), ~600k (0.02) and more at 0.01; wall times with and
-# without shared trajectories in the README.
+# Steps to phi 0.95, measured 2026-12-16: 366k (elastic), 441k (eps_p
+# 0.1), 533k (0.05), 646k (0.02); 0.01 stops at the strain cap below
+# (~700k). Wall times with and without shared trajectories in the README.
 name: paper-small
 description: >
   Reduced paper study: 64 grains of R = 3 d, eps_p from 0.01 to 1.0,
@@ -42,8 +42,12 @@ protocol:
     - {rate: 1.0e-5, until_phi: 0.545}
     - {rate: 3.0e-6, until_phi: 0.57}   # through jamming
     - {rate: 1.0e-5}
-  stop:
+  stop:                    # the first reached
     phi: 0.95
+    # eps_p = 0.01 saturates at phi 0.945 (P/E_eff > 1 there): it stops at
+    # a per-edge strain of 0.75 instead, every other eps_p reaches phi 0.95
+    # first (at <= 0.68)
+    volumetric_strain: 2.25
   thermo_every: 1000
 
 measure:
