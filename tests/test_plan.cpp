@@ -122,17 +122,26 @@ TEST_CASE("The quick start's job ids are the ones its databases hold", "[plan]")
   CHECK(ids(make_plan(load_campaign(file.string()))) == expected);
 }
 
-TEST_CASE("The cost of a compaction counts for_strain segments from where they start", "[plan]") {
-  const auto dir = gp_test::scratch_dir("plan_for_strain");
+// The compaction jobs planned for the tiny campaign with its one schedule
+// segment replaced by `schedule` (YAML lines).
+std::vector<PlannedJob> compactions_with_schedule(const std::string& name, const std::string& schedule) {
   std::string text = gp_test::tiny_campaign_text("[1.0]");
   const std::string seg = "    - {rate: 2.0e-4}\n";
+  text.replace(text.find(seg), seg.size(), schedule);
+  const Plan p = make_plan(load_campaign(gp_test::write_campaign(gp_test::scratch_dir(name), text)));
+  std::vector<PlannedJob> out;
+  for (const auto& j : p.jobs)
+    if (j.kind == JobKind::compact) out.push_back(j);
+  REQUIRE_FALSE(out.empty());
+  return out;
+}
+
+TEST_CASE("The cost of a compaction counts for_strain segments from where they start", "[plan]") {
   SECTION("after an until_strain segment") {
-    text.replace(text.find(seg), seg.size(),
-                 "    - {rate: 2.0e-4, until_strain: 0.01}\n    - {rate: 1.0e-4, for_strain: 0.005}\n"
-                 "    - {rate: 2.0e-4}\n");
-    const Plan p = make_plan(load_campaign(gp_test::write_campaign(dir, text)));
-    for (const auto& j : p.jobs) {
-      if (j.kind != JobKind::compact) continue;
+    for (const auto& j : compactions_with_schedule("plan_for_strain_a",
+                                                   "    - {rate: 2.0e-4, until_strain: 0.01}\n"
+                                                   "    - {rate: 1.0e-4, for_strain: 0.005}\n"
+                                                   "    - {rate: 2.0e-4}\n")) {
       // dt 0.1, stop at per-edge 0.03: 0.01 / 2e-5 + 0.005 / 1e-5 + (0.03 - 0.015) / 2e-5 = 500 + 500 + 750
       // steps; the sum carries ~1e-13 of round-off, which the ceiling may turn into one step more.
       CHECK(j.strain == Approx(0.03).epsilon(1e-12));
@@ -141,12 +150,10 @@ TEST_CASE("The cost of a compaction counts for_strain segments from where they s
     }
   }
   SECTION("after an until_phi segment: from the strain the planner expects that phi at") {
-    text.replace(text.find(seg), seg.size(),
-                 "    - {rate: 2.0e-4, until_phi: 0.66}\n    - {rate: 1.0e-5, for_strain: 0.001}\n"
-                 "    - {rate: 2.0e-4}\n");
-    const Plan p = make_plan(load_campaign(gp_test::write_campaign(dir, text)));
-    for (const auto& j : p.jobs) {
-      if (j.kind != JobKind::compact) continue;
+    for (const auto& j : compactions_with_schedule("plan_for_strain_b",
+                                                   "    - {rate: 2.0e-4, until_phi: 0.66}\n"
+                                                   "    - {rate: 1.0e-5, for_strain: 0.001}\n"
+                                                   "    - {rate: 2.0e-4}\n")) {
       // The planner puts a bulk solid at phi 0.644 to start (plan.cpp), so phi 0.66 at per-edge
       // ln(0.66 / 0.644) / 3; then 0.001 at 1e-6 per step (1000 steps), the rest at 2e-5.
       const double e_phi = std::log(0.66 / 0.644) / 3.0;
