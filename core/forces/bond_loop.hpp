@@ -76,7 +76,7 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
   // The screen (BondPlastic::upper/lower) may flag a bond the exact yield
   // rule then leaves alone, never the reverse.
   alignas(64) double dx[chunk], dy[chunk], dz[chunk], dvx[chunk], dvy[chunk], dvz[chunk];
-  alignas(64) double r_[chunk], req_[chunk], s_[chunk];
+  alignas(64) double r_[chunk], req_[chunk], s_[chunk], epn_[chunk];
   alignas(64) std::int64_t flag[chunk];
   for (std::size_t i = i0; i < i1; ++i) {
     const Vec3 xi = a.x[i];
@@ -112,13 +112,15 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         if constexpr (Rule == PlasticRule::clamp) {
           const double ep = e_p[q];
           const double moved = a.plastic.clamp_r0(r, r0[q], ep);
-          const bool yielded = moved != ep;
-          // stores only where the bond yields: an elastic step writes nothing
-          if (yielded) {
-            e_p[q] = moved;
-            activated[q] = 1;
-          }
-          if constexpr (Tally) any_flag += yielded;
+          const std::int64_t yielded = moved != ep;
+          // the vector pass writes only local arrays; the yielded bonds'
+          // e_p and activated are stored after it, so an elastic step
+          // writes nothing (a byte store here would make the compiler pick
+          // 32-lane vectors, too wide for rows of 15, and a masked store of
+          // e_p keeps it from vectorising at all)
+          epn_[q] = moved;
+          flag[q] = yielded;
+          any_flag += yielded;
           r_eq = BondPlastic::r_eq(r0[q], moved);
         }
         if constexpr (Screened) {
@@ -137,7 +139,16 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
       if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
       // 3. exact yield rule for the flagged bonds (plasticity first, then the
       //    force with the updated r_eq), then the sum in row order
-      if constexpr (Rule == PlasticRule::clamp && Tally) t.yield_entries += std::uint64_t(any_flag);
+      if constexpr (Rule == PlasticRule::clamp) {
+        if (any_flag) {
+          for (std::uint32_t q = 0; q < m; ++q)
+            if (flag[q]) {
+              e_p[q] = epn_[q];
+              activated[q] = 1;
+            }
+          if constexpr (Tally) t.yield_entries += std::uint64_t(any_flag);
+        }
+      }
       if constexpr (Screened) {
         if (any_flag) {
           for (std::uint32_t q = 0; q < m; ++q) {

@@ -5,7 +5,9 @@
 // particle-step for elastic bonds only, bonds + plasticity and the full
 // model, on 1 and 2 threads, and the share of contact-list rebuilds; then
 // the cost of the thread-count-independent bond rows against a half list.
-//   bench_core [side=32] [steps=2000]
+//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full] [threads=1,2]
+// With a model named, only that model runs (at the given thread count, or 1
+// and 2), without the half-list and watch comparisons: the form to profile.
 #include <omp.h>
 
 #include <chrono>
@@ -92,6 +94,12 @@ double rows_ns(System& s, const Effects& fx, int reps) {
 int main(int argc, char** argv) {
   const double side = argc > 1 ? std::atof(argv[1]) : 32.0;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
+  const std::string only = argc > 3 ? argv[3] : "all";
+  const int only_threads = argc > 4 ? std::atoi(argv[4]) : 0;
+  if (only != "all" && only != "elastic" && only != "plastic" && only != "full") {
+    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic or full, not '%s'\n", only.c_str());
+    return 2;
+  }
   utsname u{};
   uname(&u);
   std::printf("# bench_core: bulk solid side %g d, %d steps, rate 1e-4, eps_p 0.05, dt 0.1\n", side, steps);
@@ -111,15 +119,19 @@ int main(int argc, char** argv) {
   double one[3] = {0, 0, 0};
   const Effects models[3] = {elastic, plastic, full};
   const char* names[3] = {"elastic bonds+damping", "bonds+plasticity", "full model"};
+  const char* keys[3] = {"elastic", "plastic", "full"};
   for (int m = 0; m < 3; ++m)
     for (int t : {1, 2}) {
+      if (only != "all" && only != keys[m]) continue;
+      if (only_threads > 0 && t != only_threads) continue;
       const Result r = run(s, models[m], t, steps);
       if (t == 1) one[m] = r.ns_per_particle_step;
       std::printf("%-22s %8d %16.2f %13.1f%% %8llu", names[m], t, r.ns_per_particle_step, 100 * r.rebuild_share,
                   static_cast<unsigned long long>(r.builds));
-      if (t == 2) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
+      if (t == 2 && one[m] > 0) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
       std::printf("\n");
     }
+  if (only != "all") return 0;
   omp_set_num_threads(1);
   const int reps = 50;
   const double rows = rows_ns(s, elastic, reps);
