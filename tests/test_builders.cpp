@@ -113,6 +113,7 @@ TEST_CASE("FIRE whose forces go non-finite says so instead of reporting converge
           s.particles.add(id++, std::sqrt(2.0) * Vec3{x + b.x + 0.25, y + b.y + 0.25, z + b.z + 0.25});
   bond_within(s, 1.5);
   s.bonds.r0[0] = std::numeric_limits<double>::quiet_NaN();
+  s.bonds.derive_half();  // the half list's copy of r0 too (entry 0 is its bond's upper entry)
   s.effects.bonds = true;
   s.effects.damping = true;
   REQUIRE_THROWS_WITH(fire_minimise(s, FireOptions{}), Catch::Contains("FIRE went non-finite"));

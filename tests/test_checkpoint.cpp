@@ -401,7 +401,8 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   CHECK(sizeof(Box) == 72);
   CHECK(sizeof(Deformation) == 192);
   CHECK(sizeof(Particles) == 184);
-  CHECK(sizeof(Bonds) == 120);
+  // Exception: Bonds::half (216 bytes), derived from the rows by from_pairs.
+  CHECK(sizeof(Bonds) == 120 + 216);
   // Exception: ContactList::build_seconds (8 bytes), a wall-time statistic for
   // the benchmarks that a restart does not need, may or may not be there.
   const std::size_t build_seconds = sizeof(ContactList) == 176 ? 8 : 0;
@@ -410,5 +411,6 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // with the padding after forces_current),
   // which the compaction job that switches them on keeps in its checkpoint's
   // job values (campaign/run/jobs.cpp), not in the state.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds);
+  // Exception: System::bond_force (24 bytes), the force call's scratch.
+  CHECK(sizeof(System) == 744 + 8 + build_seconds + 216 + 24);
 }

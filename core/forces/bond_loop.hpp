@@ -49,6 +49,8 @@ struct BondLoopArgs {
   const double* r0;
   double* e_p;
   std::uint8_t* activated;
+  double* half_e_p;            // BondHalfList::e_p, kept equal (null: no half list)
+  const std::uint32_t* slot;   // BondHalfList::slot
   BondHarmonic spring;
   BondPlastic plastic;
   PairDamping damping;
@@ -57,12 +59,14 @@ struct BondLoopArgs {
 namespace detail {
 
 // One bond's force over r (s = F / r), attractive when positive; the single
-// formula both the vector pass and the scalar fix-up use.
+// formula the vector passes (here and in bond_half.hpp) and the scalar
+// fix-up use.
 template <bool Damped>
-inline double bond_force_over_r(const BondLoopArgs& a, double r, double r_eq, double d_dot_dv) {
+inline double bond_force_over_r(const BondHarmonic& spring, const PairDamping& damping, double r, double r_eq,
+                                double d_dot_dv) {
   const double inv_r = 1.0 / r;
-  double F = a.spring.force(r, r_eq);
-  if constexpr (Damped) F += a.damping.force(d_dot_dv * inv_r);
+  double F = spring.force(r, r_eq);
+  if constexpr (Damped) F += damping.force(d_dot_dv * inv_r);
   return F * inv_r;
 }
 
@@ -134,7 +138,7 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         if constexpr (Damped) ddv = d.x * dvx[q] + d.y * dvy[q] + d.z * dvz[q];
         r_[q] = r;
         req_[q] = r_eq;
-        s_[q] = detail::bond_force_over_r<Damped>(a, r, r_eq, ddv);
+        s_[q] = detail::bond_force_over_r<Damped>(a.spring, a.damping, r, r_eq, ddv);
       }
       if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
       // 3. exact yield rule for the flagged bonds (plasticity first, then the
@@ -145,6 +149,7 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
             if (flag[q]) {
               e_p[q] = epn_[q];
               activated[q] = 1;
+              if (a.half_e_p && partner[q] > i) a.half_e_p[a.slot[k0 + q]] = epn_[q];
             }
           if constexpr (Tally) t.yield_entries += std::uint64_t(any_flag);
         }
@@ -157,11 +162,12 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
             if (!a.plastic.update(r_[q], r0[q], ep)) continue;
             a.e_p[k0 + q] = ep;
             a.activated[k0 + q] = 1;
+            if (a.half_e_p && partner[q] > i) a.half_e_p[a.slot[k0 + q]] = ep;
             if constexpr (Tally) ++t.yield_entries;
             req_[q] = BondPlastic::r_eq(r0[q], ep);
             double ddv = 0.0;
             if constexpr (Damped) ddv = dx[q] * dvx[q] + dy[q] * dvy[q] + dz[q] * dvz[q];
-            s_[q] = detail::bond_force_over_r<Damped>(a, r_[q], req_[q], ddv);
+            s_[q] = detail::bond_force_over_r<Damped>(a.spring, a.damping, r_[q], req_[q], ddv);
           }
         }
       }

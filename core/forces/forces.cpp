@@ -1,5 +1,7 @@
 #include "core/forces/forces.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <stdexcept>
@@ -7,6 +9,7 @@
 
 #include "core/effects/viscous_drag.hpp"
 #include "core/effects/wall_spherical.hpp"
+#include "core/forces/bond_half.hpp"
 #include "core/forces/bond_loop.hpp"
 #include "core/forces/contact_loop.hpp"
 #include "core/state/parallel.hpp"
@@ -49,6 +52,14 @@ constexpr std::array<ContactKernel, sizeof...(I)> make_contact_table(std::index_
   return {&contact_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
 }
 constexpr auto bond_table = make_bond_table(std::make_index_sequence<64>{});
+using HalfKernel = void (*)(const BondHalfArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
+// Index bits: clamp (else elastic), damped, triclinic, watch.
+template <std::size_t... I>
+constexpr std::array<HalfKernel, sizeof...(I)> make_half_table(std::index_sequence<I...>) {
+  return {&bond_half_forces<(I & 1) ? PlasticRule::clamp : PlasticRule::none, bool(I & 2), bool(I & 4),
+                            bool(I & 8)>...};
+}
+constexpr auto half_table = make_half_table(std::make_index_sequence<16>{});
 constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
 
 void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
@@ -57,7 +68,7 @@ void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
 
 }  // namespace
 
-ForceTally compute_forces(System& s, bool tally) {
+ForceTally compute_forces(System& s, bool tally, BondPath path) {
   Particles& p = s.particles;
   const Model& m = s.model;
   const Effects& fx = s.effects;
@@ -73,6 +84,20 @@ ForceTally compute_forces(System& s, bool tally) {
                              (watch ? 32 : 0)];
     ba = {p.x.data(), p.v.data(), p.f.data(), s.bonds.offset.data(), s.bonds.partner.data(),
           s.bonds.r0.data(), s.bonds.e_p.data(), s.bonds.activated.data(),
+          s.bonds.half_valid() ? s.bonds.half.e_p.data() : nullptr, s.bonds.half.slot.data(),
+          BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
+  }
+  // Force calls that tally nothing compute each bond once (bond_half.hpp,
+  // the same bits); the tallied ones, and the cap r_eq, walk full rows.
+  HalfKernel half_kernel = nullptr;
+  BondHalfArgs ha{};
+  const BondHalfList& hl = s.bonds.half;
+  if (bond_kernel && !tally && path == BondPath::fastest && (!fx.plasticity || m.cap == PlasticCap::r0) && s.bonds.half_valid()) {
+    half_kernel = half_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4) |
+                             (watch ? 8 : 0)];
+    s.bond_force.resize(s.bonds.count());
+    ha = {p.x.data(), p.v.data(), hl.first.data(), hl.j.data(), hl.upper.data(), hl.lower.data(), hl.r0.data(),
+          s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), s.bond_force.data(),
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
   }
   ContactKernel contact_kernel = nullptr;
@@ -89,21 +114,60 @@ ForceTally compute_forces(System& s, bool tally) {
 
   const bool per_block = tally || watch;
   std::vector<ForceTally> blocks(per_block ? nblocks : 0);
-  ForceTally scratch;
-  const bool has_bond_rows = bond_kernel != nullptr;
-#pragma omp parallel for schedule(static) firstprivate(scratch) if (n >= parallel_min_particles)
-  for (std::size_t b = 0; b < nblocks; ++b) {
+  // Everything a block adds once its bond forces are in f: contacts, wall, drag.
+  auto finish_block = [&](std::size_t b, ForceTally& t) {
     const std::size_t i0 = b * force_block_size;
     const std::size_t i1 = std::min(n, i0 + force_block_size);
-    ForceTally& t = per_block ? blocks[b] : scratch;
-    // bonds assign the force, everything after adds to it
-    if (has_bond_rows) bond_kernel(ba, s.box, i0, i1, t);
-    else zero_rows(p.f.data(), i0, i1);
     if (contact_kernel) contact_kernel(ca, s.box, i0, i1, t);
     if (fx.wall)
       for (std::size_t i = i0; i < i1; ++i) t.e_wall += wall.apply(p.x[i], p.f[i]);
     if (fx.drag)
       for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
+  };
+#pragma omp parallel if (n >= parallel_min_particles)
+  {
+    ForceTally scratch;
+    if (half_kernel) {
+      // Each thread takes a contiguous range of blocks and, block by block,
+      // computes the bonds whose lower end is in the block, then the block's
+      // row sums, so that the bond forces are summed while still in cache.
+      // A block whose rows reach below the range (a partner in another
+      // thread's blocks) waits for the barrier. Which thread sums a block
+      // never changes what it sums.
+      const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+      const std::size_t lo = nblocks * t / nt, hi = nblocks * (t + 1) / nt;
+      std::vector<std::size_t> deferred;
+      auto sum_block = [&](std::size_t b) {
+        const std::size_t i0 = b * force_block_size;
+        const std::size_t i1 = std::min(n, i0 + force_block_size);
+        bond_half_sums(s.bond_force.data(), s.bonds.offset.data(), hl.split.data(), hl.slot.data(), p.f.data(), i0,
+                       i1);
+        finish_block(b, per_block ? blocks[b] : scratch);
+      };
+      for (std::size_t b = lo; b < hi; ++b) {
+        const std::size_t i0 = b * force_block_size;
+        const std::size_t i1 = std::min(n, i0 + force_block_size);
+        half_kernel(ha, s.box, i0, i1, per_block ? blocks[b] : scratch);
+        std::uint32_t lowest = std::uint32_t(i0);  // lowest partner of the block's rows
+        for (std::size_t i = i0; i < i1; ++i)
+          if (s.bonds.offset[i] < s.bonds.offset[i + 1]) lowest = std::min(lowest, s.bonds.partner[s.bonds.offset[i]]);
+        if (lowest >= lo * force_block_size) sum_block(b);
+        else deferred.push_back(b);
+      }
+#pragma omp barrier
+      for (std::size_t b : deferred) sum_block(b);
+    } else {
+#pragma omp for schedule(static)
+      for (std::size_t b = 0; b < nblocks; ++b) {
+        const std::size_t i0 = b * force_block_size;
+        const std::size_t i1 = std::min(n, i0 + force_block_size);
+        ForceTally& t = per_block ? blocks[b] : scratch;
+        // bonds assign the force, everything after adds to it
+        if (bond_kernel) bond_kernel(ba, s.box, i0, i1, t);
+        else zero_rows(p.f.data(), i0, i1);
+        finish_block(b, t);
+      }
+    }
   }
   if (!per_block) return ForceTally{};
   const ForceTally sum = sum_tallies(blocks.data(), nblocks);

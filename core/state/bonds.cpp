@@ -39,7 +39,41 @@ Bonds Bonds::from_pairs(std::size_t n, const std::vector<BondPair>& pairs) {
     };
     reorder(b.partner); reorder(b.r0); reorder(b.e_p); reorder(b.activated);
   }
+  b.derive_half();
   return b;
+}
+
+void Bonds::derive_half() {
+  const std::size_t n = offset.empty() ? 0 : offset.size() - 1;
+  BondHalfList& h = half;
+  h = BondHalfList{};
+  h.first.assign(n + 1, 0);
+  h.split.resize(n);
+  h.slot.assign(partner.size(), 0);
+  const std::size_t nb = count();
+  h.i.reserve(nb); h.j.reserve(nb); h.upper.reserve(nb); h.lower.resize(nb); h.r0.reserve(nb); h.e_p.reserve(nb);
+  for (std::size_t i = 0; i < n; ++i) {
+    h.first[i] = std::uint32_t(h.i.size());
+    std::uint32_t k = offset[i];
+    while (k < offset[i + 1] && partner[k] < i) ++k;
+    h.split[i] = k;
+    for (; k < offset[i + 1]; ++k) {
+      h.slot[k] = std::uint32_t(h.i.size());
+      h.i.push_back(std::uint32_t(i)); h.j.push_back(partner[k]); h.upper.push_back(k); h.r0.push_back(r0[k]); h.e_p.push_back(e_p[k]);
+    }
+  }
+  h.first[n] = std::uint32_t(h.i.size());
+  // the lower copies: entry k of row i with partner j < i is the bond whose
+  // upper entry in row j has partner i (rows are sorted)
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = offset[i]; k < h.split[i]; ++k) {
+      const std::uint32_t j = partner[k];
+      const auto lo = partner.begin() + h.split[j], hi = partner.begin() + offset[j + 1];
+      const auto it = std::lower_bound(lo, hi, std::uint32_t(i));
+      const std::uint32_t b = h.first[j] + std::uint32_t(it - lo);
+      h.slot[k] = b;
+      h.lower[b] = k;
+    }
 }
 
 std::vector<BondPair> Bonds::pairs() const {

@@ -21,12 +21,30 @@ struct BondPair {
   bool activated = false;
 };
 
+// Each bond once, derived from the rows (never checkpointed): the copy in the
+// row of its lower-index end i ("upper" entry, partner j > i), in row order.
+// The force loop computes each bond's force once from it and each particle
+// then sums its row from the results in row order, the same bits as
+// computing every entry (see core/forces/bond_half.hpp).
+struct BondHalfList {
+  std::vector<std::uint32_t> i, j;   // ends of bond b, i < j
+  std::vector<std::uint32_t> upper;  // entry of b in the row of i
+  std::vector<std::uint32_t> lower;  // entry of b in the row of j
+  std::vector<double> r0;            // built length of b (a copy: r0 never changes after from_pairs)
+  std::vector<double> e_p;           // plastic strain of b: a copy of its two entries', which every
+                                     // kernel that moves them keeps equal (System::check verifies)
+  std::vector<std::uint32_t> first;  // bonds of particle i's upper entries: [first[i], first[i+1])
+  std::vector<std::uint32_t> split;  // first upper entry of each row (entries before it have partner < i)
+  std::vector<std::uint32_t> slot;   // bond of each entry
+};
+
 struct Bonds {
   std::vector<std::uint32_t> offset;     // row k is [offset[k], offset[k+1])
   std::vector<std::uint32_t> partner;    // other particle of each entry
   std::vector<double> r0;                // built length of each entry
   std::vector<double> e_p;               // plastic strain of each entry
   std::vector<std::uint8_t> activated;   // 1 once e_p has ever moved
+  BondHalfList half;                     // derived by from_pairs
 
   std::size_t count() const { return partner.size() / 2; }
   bool empty() const { return partner.empty(); }
@@ -36,6 +54,8 @@ struct Bonds {
   // Builds rows for n particles from a list of distinct pairs (i != j);
   // rows are sorted by partner index.
   static Bonds from_pairs(std::size_t n, const std::vector<BondPair>& pairs);
+  // (Re)derives `half` from the rows.
+  void derive_half();
   // Each bond once, with i < j, in row order.
   std::vector<BondPair> pairs() const;
   // Bonds are renumbered after particles are permuted (new k = old order[k]).
@@ -43,6 +63,10 @@ struct Bonds {
   // Number of bonds whose plastic strain has ever moved.
   std::size_t count_activated() const;
   bool bonded(std::size_t i, std::size_t j) const;
+  // True when `half` was derived from these rows (from_pairs keeps it so).
+  bool half_valid() const {
+    return half.slot.size() == partner.size() && half.first.size() == offset.size() && half.e_p.size() == count();
+  }
 };
 
 }  // namespace gp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -68,6 +69,15 @@ void System::check() const {
     if (bonds.offset.size() != n + 1) throw std::invalid_argument("bond rows do not match the particle count");
     for (double r0 : bonds.r0)
       if (!(r0 > 0)) throw std::invalid_argument("bond with non-positive built length r0");
+    // the half list's copies of r0 and e_p are the entries' own, to the bit
+    if (bonds.half_valid()) {
+      const BondHalfList& h = bonds.half;
+      for (std::size_t b = 0; b < h.e_p.size(); ++b)
+        if (std::memcmp(&h.e_p[b], &bonds.e_p[h.upper[b]], 8) != 0 || std::memcmp(&h.e_p[b], &bonds.e_p[h.lower[b]], 8) != 0 ||
+            std::memcmp(&h.r0[b], &bonds.r0[h.upper[b]], 8) != 0)
+          throw std::invalid_argument("bond between particles " + std::to_string(p.id[h.i[b]]) + " and " +
+                                      std::to_string(p.id[h.j[b]]) + ": the half list's copy of r0 or e_p differs");
+    }
   }
   if (!(model.eps_p > 0)) throw std::invalid_argument("eps_p must be positive");
   check_effects(effects);

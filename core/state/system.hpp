@@ -45,6 +45,10 @@ struct System {
   bool watch_bond_strain = false;
   double watched_bond_strain = 0.0;
 
+  // Scratch of the force call: the force of each bond on its lower end
+  // (core/forces/bond_half.hpp). Not state.
+  std::vector<Vec3> bond_force;
+
   std::size_t size() const { return particles.size(); }
   // Reorders particles along a space-filling order of cells of about one
   // diameter, for memory locality of the bond and contact loops (ids kept).

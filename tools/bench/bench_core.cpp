@@ -5,19 +5,22 @@
 // particle-step for elastic bonds only, bonds + plasticity and the full
 // model, on 1 and 2 threads, and the share of contact-list rebuilds; then
 // the cost of the thread-count-independent bond rows against a half list.
-//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full] [threads=1,2]
+//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths] [threads=1,2]
 // With a model named, only that model runs (at the given thread count, or 1
-// and 2), without the half-list and watch comparisons: the form to profile.
+// and 2), without the force-call comparisons: the form to profile. "paths"
+// runs only the force-call comparisons.
 #include <omp.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <sys/utsname.h>
 
 #include "core/build/bulk_solid.hpp"
 #include "core/forces/forces.hpp"
+#include "core/io/lammps_data.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/state/system.hpp"
@@ -82,11 +85,22 @@ double half_list_ns(System& s, int reps) {
   return 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (double(reps) * double(s.size()));
 }
 
-double rows_ns(System& s, const Effects& fx, int reps) {
+// Force calls alone, BondPath::rows against the fastest path (each bond
+// once), alternating, best of 15 rounds of 10 calls (the VM's noise is
+// one-sided, so the best round is the least disturbed).
+std::pair<double, double> paths_ns(System s, const Effects& fx) {
   s.effects = fx;
-  const auto t0 = clk::now();
-  for (int r = 0; r < reps; ++r) compute_forces(s, false);
-  return 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (double(reps) * double(s.size()));
+  s.model.eps_p = 0.05;
+  if (fx.contacts) s.contacts.build(s.particles, &s.bonds, s.box);
+  double best[2] = {1e30, 1e30};
+  for (int round = 0; round < 15; ++round)
+    for (int path = 0; path < 2; ++path) {
+      const auto t0 = clk::now();
+      for (int r = 0; r < 10; ++r) compute_forces(s, false, path == 0 ? BondPath::rows : BondPath::fastest);
+      best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                                            (10.0 * double(s.size())));
+    }
+  return {best[0], best[1]};
 }
 
 }  // namespace
@@ -96,8 +110,9 @@ int main(int argc, char** argv) {
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const std::string only = argc > 3 ? argv[3] : "all";
   const int only_threads = argc > 4 ? std::atoi(argv[4]) : 0;
-  if (only != "all" && only != "elastic" && only != "plastic" && only != "full") {
-    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic or full, not '%s'\n", only.c_str());
+  if (only != "all" && only != "elastic" && only != "plastic" && only != "full" && only != "paths") {
+    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full or paths, not '%s'\n",
+                 only.c_str());
     return 2;
   }
   utsname u{};
@@ -105,10 +120,22 @@ int main(int argc, char** argv) {
   std::printf("# bench_core: bulk solid side %g d, %d steps, rate 1e-4, eps_p 0.05, dt 0.1\n", side, steps);
   std::printf("# host %s, %s %s, %d hardware threads\n", u.nodename, u.sysname, u.machine, omp_get_num_procs());
   const auto tb = clk::now();
-  BuildReport rep;
-  System s = bulk_solid(side, 1, &rep);
-  std::printf("# built %zu particles, %zu bonds (%.2f per particle) in %.1f s\n", rep.particles, rep.bonds,
-              rep.bonds_per_particle, std::chrono::duration<double>(clk::now() - tb).count());
+  // GP_BENCH_SOLID=FILE.data keeps the built solid between runs (building
+  // the 40k solid takes a minute); r0 is re-read as the distance at load,
+  // which is how the solid was bonded.
+  const char* cache = std::getenv("GP_BENCH_SOLID");
+  System s;
+  if (cache && std::filesystem::exists(cache)) {
+    s = read_lammps_data(cache);
+    std::printf("# read %zu particles, %zu bonds from %s\n", s.size(), s.bonds.count(), cache);
+  } else {
+    BuildReport rep;
+    s = bulk_solid(side, 1, &rep);
+    std::printf("# built %zu particles, %zu bonds (%.2f per particle) in %.1f s\n", rep.particles, rep.bonds,
+                rep.bonds_per_particle, std::chrono::duration<double>(clk::now() - tb).count());
+    if (cache) write_lammps_data(s, cache);
+  }
+  s.sort_spatially();  // as every job does before it runs (campaign/run/jobs.cpp)
   Effects elastic{};
   elastic.bonds = true;
   elastic.damping = true;
@@ -122,7 +149,7 @@ int main(int argc, char** argv) {
   const char* keys[3] = {"elastic", "plastic", "full"};
   for (int m = 0; m < 3; ++m)
     for (int t : {1, 2}) {
-      if (only != "all" && only != keys[m]) continue;
+      if (only != "all" && only != keys[m]) continue;  // "paths": none
       if (only_threads > 0 && t != only_threads) continue;
       const Result r = run(s, models[m], t, steps);
       if (t == 1) one[m] = r.ns_per_particle_step;
@@ -131,14 +158,19 @@ int main(int argc, char** argv) {
       if (t == 2 && one[m] > 0) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
       std::printf("\n");
     }
-  if (only != "all") return 0;
+  if (only != "all" && only != "paths") return 0;
   omp_set_num_threads(1);
   const int reps = 50;
-  const double rows = rows_ns(s, elastic, reps);
   const double half = half_list_ns(s, reps);
-  std::printf("# bond force loop alone, 1 thread: rows (each bond twice, fixed order) %.2f ns/particle, "
-              "half list (scatter, serial) %.2f ns/particle: rows cost %.2fx\n",
-              rows, half, rows / half);
+  std::printf("# force call alone, 1 thread, best of 15 alternating rounds: every row (each bond twice) "
+              "against each bond once + row sums\n");
+  for (int m = 0; m < 3; ++m) {
+    const auto [rows, once] = paths_ns(s, models[m]);
+    std::printf("#   %-22s rows %7.2f ns/particle, once %7.2f ns/particle (%.2fx)\n", names[m], rows, once,
+                rows / once);
+  }
+  std::printf("# bond force loop of a serial half list that scatters to both ends (elastic, damped): "
+              "%.2f ns/particle\n", half);
   // Shared trajectories (issue 7): the trunk job watches its bond strain on
   // every force call. Force calls of the full model without and with the
   // watch, alternating, best of 5 (the VM's noise is one-sided).

@@ -1,0 +1,122 @@
+// Computing each bond once (core/forces/bond_half.hpp, every force call
+// that tallies nothing) gives the bits of walking every row with each bond
+// twice (core/forces/bond_loop.hpp, BondPath::rows and the tallied calls): forces, plastic
+// strains, activation flags and the watched strain, on a compressed solid
+// whose bonds yield, in orthogonal and tilted boxes, on 1 and 2 threads.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include "core/forces/forces.hpp"
+#include "core/integrate/deformation.hpp"
+#include "scenes.hpp"
+
+using namespace gp;
+using namespace gp::test;
+
+namespace {
+
+// 6000 particles (above parallel_min_particles, so 2 threads split the
+// blocks), bonded within 1.2 d, then squeezed by 8% per edge (and tilted if
+// asked) so that many bonds pass eps_p = 0.05 in the force call.
+System squeezed_solid(bool tilted) {
+  System s = random_gas(6000, Box::cube(17.5), 7);
+  bond_all_within(s, 1.2);
+  s.sort_spatially();
+  random_velocities(s, 0.1, 8);
+  s.model.eps_p = 0.05;
+  Box to = s.box;
+  to.lx *= 0.92; to.ly *= 0.92; to.lz *= 0.92;
+  if (tilted) { to.xy = 0.2 * to.lx; to.xz = -0.1 * to.lx; to.yz = 0.15 * to.ly; }
+  remap_affine(s, s.box, to);
+  s.box = to;
+  s.contacts.cutoff = s.model.d;
+  s.contacts.build(s.particles, &s.bonds, s.box);
+  return s;
+}
+
+std::size_t count_moved(const System& before, const System& after) {
+  std::size_t c = 0;
+  for (std::size_t k = 0; k < before.bonds.e_p.size(); ++k) c += before.bonds.e_p[k] != after.bonds.e_p[k];
+  return c;
+}
+
+void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
+  System base = squeezed_solid(tilted);
+  base.effects = fx;
+  base.watch_bond_strain = true;
+  REQUIRE(base.bonds.half_valid());
+  const int saved = omp_get_max_threads();
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    System once = base, rows = base;
+    // two calls each, the second from the first's plastic strains
+    for (int call = 0; call < 2; ++call) {
+      compute_forces(once, false);                  // each bond once
+      compute_forces(rows, false, BondPath::rows);  // every row
+    }
+    REQUIRE(once.particles.f == rows.particles.f);
+    REQUIRE(once.bonds.e_p == rows.bonds.e_p);
+    REQUIRE(once.bonds.activated == rows.bonds.activated);
+    REQUIRE(once.watched_bond_strain == rows.watched_bond_strain);
+    // both paths keep the half list's copy of e_p equal to the entries'
+    REQUIRE(once.bonds.half.e_p == rows.bonds.half.e_p);
+    REQUIRE_NOTHROW(once.check());
+    REQUIRE_NOTHROW(rows.check());
+    // not vacuous: the squeeze made bonds yield (or none, without plasticity)
+    if (expect_yield) REQUIRE(count_moved(base, once) > 1000);
+    else REQUIRE(count_moved(base, once) == 0);
+    // and the tallied calls, which always walk rows, see the same state
+    System tallied = base;
+    for (int call = 0; call < 2; ++call) compute_forces(tallied, true);
+    REQUIRE(tallied.particles.f == once.particles.f);
+    REQUIRE(tallied.bonds.e_p == once.bonds.e_p);
+  }
+  omp_set_num_threads(saved);
+}
+
+}  // namespace
+
+TEST_CASE("Each bond computed once gives the bits of every row - the full model with yielding bonds", "[forces][threads]") {
+  check_same_bits(Effects::paper(), false, true);
+}
+
+TEST_CASE("Each bond computed once gives the bits of every row - in a tilted box", "[forces][threads]") {
+  check_same_bits(Effects::paper(), true, true);
+}
+
+TEST_CASE("Each bond computed once gives the bits of every row - elastic undamped bonds", "[forces][threads]") {
+  Effects fx{};
+  fx.bonds = true;
+  check_same_bits(fx, false, false);
+}
+
+TEST_CASE("The half list holds every bond once with both of its entries", "[forces]") {
+  const System s = squeezed_solid(false);
+  const Bonds& b = s.bonds;
+  const BondHalfList& h = b.half;
+  REQUIRE(h.i.size() == b.count());
+  for (std::size_t q = 0; q < h.i.size(); ++q) {
+    REQUIRE(h.i[q] < h.j[q]);
+    REQUIRE(b.partner[h.upper[q]] == h.j[q]);
+    REQUIRE(b.partner[h.lower[q]] == h.i[q]);
+    REQUIRE(h.slot[h.upper[q]] == q);
+    REQUIRE(h.slot[h.lower[q]] == q);
+    REQUIRE(h.r0[q] == b.r0[h.upper[q]]);
+    REQUIRE(h.e_p[q] == b.e_p[h.upper[q]]);
+  }
+  for (std::size_t i = 0; i + 1 < b.offset.size(); ++i) {
+    REQUIRE(h.first[i + 1] - h.first[i] == b.offset[i + 1] - h.split[i]);
+    for (std::size_t k = b.offset[i]; k < b.offset[i + 1]; ++k) REQUIRE((b.partner[k] < i) == (k < h.split[i]));
+  }
+}
+
+TEST_CASE("The cap r_eq walks rows and keeps the half list's copy of e_p", "[forces]") {
+  System s = squeezed_solid(false);
+  s.effects = Effects::paper();
+  s.model.cap = PlasticCap::r_eq;
+  const System before = s;
+  for (int call = 0; call < 2; ++call) compute_forces(s, false);
+  REQUIRE(count_moved(before, s) > 1000);
+  REQUIRE_NOTHROW(s.check());
+}
