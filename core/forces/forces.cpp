@@ -92,7 +92,8 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
   HalfKernel half_kernel = nullptr;
   BondHalfArgs ha{};
   const BondHalfList& hl = s.bonds.half;
-  if (bond_kernel && !tally && path == BondPath::fastest && (!fx.plasticity || m.cap == PlasticCap::r0) && s.bonds.half_valid()) {
+  if (bond_kernel && !tally && path == BondPath::once && (!fx.plasticity || m.cap == PlasticCap::r0) &&
+      s.bonds.half_valid()) {
     half_kernel = half_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4) |
                              (watch ? 8 : 0)];
     s.bond_force.resize(s.bonds.count());

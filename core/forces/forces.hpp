@@ -18,10 +18,10 @@ inline constexpr std::size_t force_block_size = 512;
 // (bond_half.hpp; not for tallied calls or the cap r_eq), or every row with
 // each bond twice (bond_loop.hpp). The same bits either way; `rows` is there
 // for the tests and benchmarks that compare them.
-enum class BondPath { fastest, rows };
+enum class BondPath { once, rows };
 
 // Computes forces into system.particles.f (and applies plasticity). With
 // `tally`, also energies, virial and counts; otherwise the tally is left zero.
-ForceTally compute_forces(System& system, bool tally, BondPath path = BondPath::fastest);
+ForceTally compute_forces(System& system, bool tally, BondPath path = BondPath::once);
 
 }  // namespace gp

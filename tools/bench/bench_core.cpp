@@ -85,7 +85,7 @@ double half_list_ns(System& s, int reps) {
   return 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (double(reps) * double(s.size()));
 }
 
-// Force calls alone, BondPath::rows against the fastest path (each bond
+// Force calls alone, BondPath::rows against BondPath::once (each bond
 // once), alternating, best of 15 rounds of 10 calls (the VM's noise is
 // one-sided, so the best round is the least disturbed).
 std::pair<double, double> paths_ns(System s, const Effects& fx) {
@@ -96,7 +96,7 @@ std::pair<double, double> paths_ns(System s, const Effects& fx) {
   for (int round = 0; round < 15; ++round)
     for (int path = 0; path < 2; ++path) {
       const auto t0 = clk::now();
-      for (int r = 0; r < 10; ++r) compute_forces(s, false, path == 0 ? BondPath::rows : BondPath::fastest);
+      for (int r = 0; r < 10; ++r) compute_forces(s, false, path == 0 ? BondPath::rows : BondPath::once);
       best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                             (10.0 * double(s.size())));
     }
