@@ -115,10 +115,9 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
 
   const bool per_block = tally || watch;
   std::vector<ForceTally> blocks(per_block ? nblocks : 0);
-  // Everything a block adds once its bond forces are in f: contacts, wall, drag.
-  auto finish_block = [&](std::size_t b, ForceTally& t) {
-    const std::size_t i0 = b * force_block_size;
-    const std::size_t i1 = std::min(n, i0 + force_block_size);
+  // Everything particles [i0, i1) add once their bond forces are in f:
+  // contacts, wall, drag.
+  auto finish_range = [&](std::size_t i0, std::size_t i1, ForceTally& t) {
     if (contact_kernel) contact_kernel(ca, s.box, i0, i1, t);
     if (fx.wall)
       for (std::size_t i = i0; i < i1; ++i) t.e_wall += wall.apply(p.x[i], p.f[i]);
@@ -132,31 +131,36 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
       // Each thread takes a contiguous range of blocks and, block by block,
       // computes the bonds whose lower end is in the block, then the block's
       // row sums, so that the bond forces are summed while still in cache.
-      // A block whose rows reach below the range (a partner in another
-      // thread's blocks) waits for the barrier. Which thread sums a block
+      // A particle with a partner below the range (in another thread's
+      // blocks) waits for the barrier. Which thread sums a row, and when,
       // never changes what it sums.
       const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
       const std::size_t lo = nblocks * t / nt, hi = nblocks * (t + 1) / nt;
+      const std::uint32_t first_own = std::uint32_t(lo * force_block_size);
       std::vector<std::size_t> deferred;
-      auto sum_block = [&](std::size_t b) {
-        const std::size_t i0 = b * force_block_size;
-        const std::size_t i1 = std::min(n, i0 + force_block_size);
+      auto sum_rows = [&](std::size_t i0, std::size_t i1) {
+        if (i0 == i1) return;
         bond_half_sums(s.bond_force.data(), s.bonds.offset.data(), hl.split.data(), hl.slot.data(), p.f.data(), i0,
                        i1);
-        finish_block(b, per_block ? blocks[b] : scratch);
+        finish_range(i0, i1, per_block ? blocks[i0 / force_block_size] : scratch);
       };
       for (std::size_t b = lo; b < hi; ++b) {
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
         half_kernel(ha, s.box, i0, i1, per_block ? blocks[b] : scratch);
-        std::uint32_t lowest = std::uint32_t(i0);  // lowest partner of the block's rows
-        for (std::size_t i = i0; i < i1; ++i)
-          if (s.bonds.offset[i] < s.bonds.offset[i + 1]) lowest = std::min(lowest, s.bonds.partner[s.bonds.offset[i]]);
-        if (lowest >= lo * force_block_size) sum_block(b);
-        else deferred.push_back(b);
+        // rows are sorted, so a row's first partner is its lowest
+        std::size_t run = i0;
+        for (std::size_t i = i0; i < i1; ++i) {
+          const std::uint32_t k = s.bonds.offset[i];
+          if (k == s.bonds.offset[i + 1] || s.bonds.partner[k] >= first_own) continue;
+          sum_rows(run, i);
+          deferred.push_back(i);
+          run = i + 1;
+        }
+        sum_rows(run, i1);
       }
 #pragma omp barrier
-      for (std::size_t b : deferred) sum_block(b);
+      for (std::size_t i : deferred) sum_rows(i, i + 1);
     } else {
 #pragma omp for schedule(static)
       for (std::size_t b = 0; b < nblocks; ++b) {
@@ -166,7 +170,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
         // bonds assign the force, everything after adds to it
         if (bond_kernel) bond_kernel(ba, s.box, i0, i1, t);
         else zero_rows(p.f.data(), i0, i1);
-        finish_block(b, t);
+        finish_range(i0, i1, t);
       }
     }
   }
