@@ -22,8 +22,18 @@ namespace gp_test {
 
 namespace fs = std::filesystem;
 
+// This process's scratch root, removed when the test process exits.
+struct ScratchRoot {
+  fs::path path = fs::temp_directory_path() / ("gp_run_test_" + std::to_string(getpid()));
+  ~ScratchRoot() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
 inline fs::path scratch_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gp_run_test_" + std::to_string(getpid())) / name;
+  static const ScratchRoot root;
+  const fs::path p = root.path / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;

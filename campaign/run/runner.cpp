@@ -116,7 +116,7 @@ JobOutcome timed_run(const JobContext& ctx, const PlannedJob& j, double* wall) {
 
 // One process (or a one-rank MPI run): rank 0 runs every job itself.
 int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, store::Store& db, const fs::path& workdir) {
-  Scheduler sch{plan, db};
+  Scheduler sch{plan, db, {}, {}};
   LocalSink sink(db);
   JobContext ctx{&c, &plan, workdir, &sink, stop_flag(), 0};
   while (*stop_flag() == 0) {
@@ -133,7 +133,7 @@ int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, stor
 
 // Rank 0 of an N > 1 run: hands out jobs, commits what workers send.
 int run_scheduler(const campaign::Plan& plan, store::Store& db, int size) {
-  Scheduler sch{plan, db};
+  Scheduler sch{plan, db, {}, {}};
   LocalSink sink(db);
   std::deque<int> idle;
   int active = size - 1;  // workers not yet told to stop

@@ -352,6 +352,13 @@ class Canonical(unittest.TestCase):
         self.assertEqual(accuracy.schedule_label(s1), "1e-4>e0.03 1e-5")
         self.assertEqual(accuracy.value_label("protocol.schedule", s2, [s1, s2]), "...1e-6>phi0.56")
 
+    def test_ramps_are_told_apart_in_the_figure_by_their_first_rate(self):
+        def run(label):
+            return accuracy.Run("c", None, None, {}, None, 0.0, knob="protocol.schedule", label=label)
+        self.assertEqual(accuracy.short_label(run("...1e-9+e1e-05 1e-8+e0.0001 1e-7+e0.001 1e-6")), "ramp 1e-9")
+        self.assertEqual(accuracy.short_label(run("...1e-8+e0.0001 1e-6")), "ramp 1e-8")
+        self.assertEqual(accuracy.short_label(run("...1e-6>phi0.56")), "...1e-6>phi~")
+
     def test_a_malformed_string_is_an_error(self):
         with self.assertRaises(ValueError):
             accuracy.parse_canonical("p{dt=0.1}}")

@@ -873,11 +873,13 @@ MARKERS = "osD^vP*Xh<>"
 
 
 def short_label(run: Run) -> str:
-    """A run's label for the figure: a schedule of several segments past what all
-    share is 'ramp', other long labels are cut."""
+    """A run's label for the figure: a schedule past what all share whose
+    segments last a strain each ('+e') is 'ramp <its first rate>', other long
+    labels are cut."""
     lab = run.label or "base"
-    if run.knob == "protocol.schedule" and lab.startswith("...") and " " in lab:
-        return "ramp"
+    if run.knob == "protocol.schedule" and lab.startswith("...") and "+e" in lab:
+        first = lab[3:].split(" ")[0]
+        return "ramp " + first.split("+")[0].split(">")[0]
     return lab if len(lab) <= 12 else lab[:11] + "~"
 
 
