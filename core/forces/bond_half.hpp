@@ -1,27 +1,30 @@
 #pragma once
 // The bond loop that computes each bond once (the half list of
-// BondHalfList) and then lets every particle sum its own row, for the force
-// calls that tally nothing (all steps but the thermo rows).
+// BondHalfList), for the force calls that tally nothing (all steps but the
+// thermo rows).
 //
-//   1. bond_half_forces: for each bond b = (i, j), i < j, of a block of
-//      particles i: the force on i, s d with d = image(x_j - x_i), and the
-//      cap r0 yield rule applied to all copies of its e_p. The bonds are
-//      gathered particle by particle into chunks of `chunk` bonds that run
-//      across rows (pad lanes of the last hold a unit bond at rest, which
-//      neither yields nor pulls), so the vector pass runs full width with no
-//      remainder loop.
-//   2. bond_half_sums: each particle i walks its row in row order and adds
-//      +f_b for the entries whose partner is above i, -f_b for those below.
+// bond_half_forces: for each bond b = (i, j), i < j, of a block of
+// particles i: the force on i, s d with d = image(x_j - x_i), and the cap r0
+// yield rule applied to all copies of its e_p. The bonds are gathered
+// particle by particle into chunks of `chunk` bonds that run across rows
+// (pad lanes of the last hold a unit bond at rest, which neither yields nor
+// pulls), so the vector pass runs full width with no remainder loop. Then,
+// in bond order, +s d is added to f_i and -s d to f_j.
 //
-// The same bits as bond_rows: the row of j computes image(x_i - x_j) =
+// The same bits as bond_rows. The row of j computes image(x_i - x_j) =
 // -image(x_j - x_i) to the bit, so the same r and s, and its term
-// s (-d) = -(s d) exactly; adding -(s d) is subtracting s d. Both copies of
-// e_p are equal (bond_rows moves them alike), and so is the bond's own copy
-// in BondHalfList::e_p, which the yield rule reads (contiguous; gathering
-// the entries' copies cost more than the arithmetic the half list saves).
-// The sum runs in row order from zero, as in bond_rows. Pass 1 writes only
-// bonds of its own block (and their two e_p copies, which no other bond
-// reads), pass 2 only its own particles: no dependence on the thread count.
+// s (-d) = -(s d) exactly. A thread sweeps its particles in increasing
+// order, so every particle receives its entries in row order, starting
+// from zero: first the bonds to lower partners (computed earlier in the
+// sweep, in the order of those partners, which is the row's), then its own
+// bonds to higher ones. Only a particle with a partner in another thread's
+// range would receive out of order; it is "held": its bonds' forces are
+// kept in fb and bond_half_sums adds its row, in row order, after the
+// barrier. Which particles are held depends on the thread count, what they
+// sum does not. Both copies of e_p are equal (bond_rows moves them alike),
+// and so is the bond's own copy in BondHalfList::e_p, which the yield rule
+// reads (contiguous; gathering the entries' copies cost more than the
+// arithmetic the half list saves).
 #include <algorithm>
 #include <cmath>
 
@@ -40,7 +43,10 @@ struct BondHalfArgs {
   double* e_p;       // per entry
   double* half_e_p;  // per bond (BondHalfList::e_p)
   std::uint8_t* activated;
-  Vec3* fb;  // force of bond b on its lower end i
+  Vec3* f;                   // particle forces: bond forces are added here as they are computed
+  Vec3* fb;                  // force of bond b on its lower end i, kept for the held particles
+  const std::uint8_t* held;  // particles of this thread's range whose rows are summed after the barrier
+  std::size_t own_lo, own_hi;  // this thread's particles
   BondHarmonic spring;
   BondPlastic plastic;
   PairDamping damping;
@@ -54,6 +60,7 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
   alignas(64) double dx[chunk], dy[chunk], dz[chunk], dvx[chunk], dvy[chunk], dvz[chunk];
   alignas(64) double r0_[chunk], ep_[chunk], epn_[chunk], fx[chunk], fy[chunk], fz[chunk];
   alignas(64) std::int64_t flag[chunk];
+  std::uint32_t lower_end[chunk];
   double watched = 0.0;
   // 2. and 3. for the m gathered bonds c, c + 1, ...: pad lanes hold a unit
   //    bond at rest; forces vectorised over the whole chunk (the formulas of
@@ -84,7 +91,17 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
       const double s = detail::bond_force_over_r<Damped>(a.spring, a.damping, r, r_eq, ddv);
       fx[q] = s * d.x; fy[q] = s * d.y; fz[q] = s * d.z;
     }
-    for (std::size_t q = 0; q < m; ++q) a.fb[c + q] = {fx[q], fy[q], fz[q]};
+    // In bond order, which is row order for every particle: bond (p, j) adds
+    // to p after all bonds (p', p) with p' < p, and to j after (p', j) with
+    // p' < p. A held particle's share is kept in fb instead.
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::uint32_t p = lower_end[q], j = a.bj[c + q];
+      const bool add_p = !a.held[p];
+      const bool add_j = j < a.own_hi && !a.held[j];
+      if (add_p) { a.f[p].x += fx[q]; a.f[p].y += fy[q]; a.f[p].z += fz[q]; }
+      if (add_j) { a.f[j].x -= fx[q]; a.f[j].y -= fy[q]; a.f[j].z -= fz[q]; }
+      if (!add_p || !add_j) a.fb[c + q] = {fx[q], fy[q], fz[q]};
+    }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {
         for (std::size_t q = 0; q < m; ++q) {
@@ -111,6 +128,7 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
       }
       r0_[q] = a.r0[b];
       if constexpr (Rule == PlasticRule::clamp) ep_[q] = a.half_e_p[b];
+      lower_end[q] = std::uint32_t(i);
       if (++q == chunk) {
         flush(c, chunk);
         c += chunk;

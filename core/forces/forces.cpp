@@ -91,14 +91,17 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
   // the same bits); the tallied ones, and the cap r_eq, walk full rows.
   HalfKernel half_kernel = nullptr;
   BondHalfArgs ha{};
+  std::vector<std::uint8_t> held;  // per particle: summed after the barrier (bond_half.hpp)
   const BondHalfList& hl = s.bonds.half;
   if (bond_kernel && !tally && path == BondPath::once && (!fx.plasticity || m.cap == PlasticCap::r0) &&
       s.bonds.half_valid()) {
     half_kernel = half_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4) |
                              (watch ? 8 : 0)];
     s.bond_force.resize(s.bonds.count());
+    held.resize(n);
     ha = {p.x.data(), p.v.data(), hl.first.data(), hl.j.data(), hl.upper.data(), hl.lower.data(), hl.r0.data(),
-          s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), s.bond_force.data(),
+          s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), s.bond_force.data(),
+          held.data(), 0, 0,
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
   }
   ContactKernel contact_kernel = nullptr;
@@ -128,39 +131,43 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
   {
     ForceTally scratch;
     if (half_kernel) {
-      // Each thread takes a contiguous range of blocks and, block by block,
-      // computes the bonds whose lower end is in the block, then the block's
-      // row sums, so that the bond forces are summed while still in cache.
-      // A particle with a partner below the range (in another thread's
-      // blocks) waits for the barrier. Which thread sums a row, and when,
-      // never changes what it sums.
+      // Each thread sweeps a contiguous range of blocks, adding each bond's
+      // force to both ends as it goes (bond_half.hpp); a particle with a
+      // partner below the range is held and summed from fb after the
+      // barrier. A block's contacts, wall and drag follow its sweep.
       const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
       const std::size_t lo = nblocks * t / nt, hi = nblocks * (t + 1) / nt;
-      const std::uint32_t first_own = std::uint32_t(lo * force_block_size);
-      std::vector<std::size_t> deferred;
-      auto sum_rows = [&](std::size_t i0, std::size_t i1) {
-        if (i0 == i1) return;
-        bond_half_sums(s.bond_force.data(), s.bonds.offset.data(), hl.split.data(), hl.slot.data(), p.f.data(), i0,
-                       i1);
-        finish_range(i0, i1, per_block ? blocks[i0 / force_block_size] : scratch);
-      };
+      BondHalfArgs my = ha;
+      my.own_lo = lo * force_block_size;
+      my.own_hi = std::min(n, hi * force_block_size);
+      std::vector<std::size_t> held_list;
+      // rows are sorted, so a row's first partner is its lowest
+      for (std::size_t i = my.own_lo; i < my.own_hi; ++i) {
+        const std::uint32_t k = s.bonds.offset[i];
+        const bool h = k != s.bonds.offset[i + 1] && s.bonds.partner[k] < my.own_lo;
+        held[i] = h;
+        if (h) held_list.push_back(i);
+        p.f[i] = {0, 0, 0};
+      }
       for (std::size_t b = lo; b < hi; ++b) {
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
-        half_kernel(ha, s.box, i0, i1, per_block ? blocks[b] : scratch);
-        // rows are sorted, so a row's first partner is its lowest
+        ForceTally& tb = per_block ? blocks[b] : scratch;
+        half_kernel(my, s.box, i0, i1, tb);
         std::size_t run = i0;
         for (std::size_t i = i0; i < i1; ++i) {
-          const std::uint32_t k = s.bonds.offset[i];
-          if (k == s.bonds.offset[i + 1] || s.bonds.partner[k] >= first_own) continue;
-          sum_rows(run, i);
-          deferred.push_back(i);
+          if (!held[i]) continue;
+          if (run < i) finish_range(run, i, tb);
           run = i + 1;
         }
-        sum_rows(run, i1);
+        if (run < i1) finish_range(run, i1, tb);
       }
 #pragma omp barrier
-      for (std::size_t i : deferred) sum_rows(i, i + 1);
+      for (std::size_t i : held_list) {
+        bond_half_sums(s.bond_force.data(), s.bonds.offset.data(), hl.split.data(), hl.slot.data(), p.f.data(), i,
+                       i + 1);
+        finish_range(i, i + 1, per_block ? blocks[i / force_block_size] : scratch);
+      }
     } else {
 #pragma omp for schedule(static)
       for (std::size_t b = 0; b < nblocks; ++b) {
