@@ -14,7 +14,7 @@ struct System;
 // from the thread count).
 inline constexpr std::size_t force_block_size = 512;
 
-// How the bonds are walked: each bond once then row sums where possible
+// How the bonds are walked: each bond once, added to both ends, where possible
 // (bond_half.hpp; not for tallied calls or the cap r_eq), or every row with
 // each bond twice (bond_loop.hpp). The same bits either way; `rows` is there
 // for the tests and benchmarks that compare them.

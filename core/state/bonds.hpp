@@ -23,9 +23,9 @@ struct BondPair {
 
 // Each bond once, derived from the rows (never checkpointed): the copy in the
 // row of its lower-index end i ("upper" entry, partner j > i), in row order.
-// The force loop computes each bond's force once from it and each particle
-// then sums its row from the results in row order, the same bits as
-// computing every entry (see core/forces/bond_half.hpp).
+// The force loop computes each bond's force once from it and adds it to
+// both ends in an order that is every particle's row order, the same bits
+// as computing every entry (see core/forces/bond_half.hpp).
 struct BondHalfList {
   std::vector<std::uint32_t> i, j;   // ends of bond b, i < j
   std::vector<std::uint32_t> upper;  // entry of b in the row of i

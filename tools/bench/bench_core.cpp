@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
   const int reps = 50;
   const double half = half_list_ns(s, reps);
   std::printf("# force call alone, 1 thread, best of 15 alternating rounds: every row (each bond twice) "
-              "against each bond once + row sums\n");
+              "against each bond once\n");
   for (int m = 0; m < 3; ++m) {
     const auto [rows, once] = paths_ns(s, models[m]);
     std::printf("#   %-22s rows %7.2f ns/particle, once %7.2f ns/particle (%.2fx)\n", names[m], rows, once,
