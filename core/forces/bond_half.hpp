@@ -47,6 +47,7 @@ struct BondHalfArgs {
   Vec3* fb;                  // force of bond b on its lower end i, kept for the held particles
   const std::uint8_t* held;  // particles of this thread's range whose rows are summed after the barrier
   std::size_t own_lo, own_hi;  // this thread's particles
+  bool all_own;                // the range is every particle and none is held
   BondHarmonic spring;
   BondPlastic plastic;
   PairDamping damping;
@@ -94,13 +95,21 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
     // In bond order, which is row order for every particle: bond (p, j) adds
     // to p after all bonds (p', p) with p' < p, and to j after (p', j) with
     // p' < p. A held particle's share is kept in fb instead.
-    for (std::size_t q = 0; q < m; ++q) {
-      const std::uint32_t p = lower_end[q], j = a.bj[c + q];
-      const bool add_p = !a.held[p];
-      const bool add_j = j < a.own_hi && !a.held[j];
-      if (add_p) { a.f[p].x += fx[q]; a.f[p].y += fy[q]; a.f[p].z += fz[q]; }
-      if (add_j) { a.f[j].x -= fx[q]; a.f[j].y -= fy[q]; a.f[j].z -= fz[q]; }
-      if (!add_p || !add_j) a.fb[c + q] = {fx[q], fy[q], fz[q]};
+    if (a.all_own) {  // one range, nothing held: no checks
+      for (std::size_t q = 0; q < m; ++q) {
+        const std::uint32_t p = lower_end[q], j = a.bj[c + q];
+        a.f[p].x += fx[q]; a.f[p].y += fy[q]; a.f[p].z += fz[q];
+        a.f[j].x -= fx[q]; a.f[j].y -= fy[q]; a.f[j].z -= fz[q];
+      }
+    } else {
+      for (std::size_t q = 0; q < m; ++q) {
+        const std::uint32_t p = lower_end[q], j = a.bj[c + q];
+        const bool add_p = !a.held[p];
+        const bool add_j = j < a.own_hi && !a.held[j];
+        if (add_p) { a.f[p].x += fx[q]; a.f[p].y += fy[q]; a.f[p].z += fz[q]; }
+        if (add_j) { a.f[j].x -= fx[q]; a.f[j].y -= fy[q]; a.f[j].z -= fz[q]; }
+        if (!add_p || !add_j) a.fb[c + q] = {fx[q], fy[q], fz[q]};
+      }
     }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {

@@ -92,6 +92,8 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
   HalfKernel half_kernel = nullptr;
   BondHalfArgs ha{};
   std::vector<std::uint8_t> held;  // per particle: summed after the barrier (bond_half.hpp)
+  std::vector<std::vector<std::size_t>> held_lists(static_cast<std::size_t>(omp_get_max_threads()));
+  std::vector<std::size_t> all_held;
   const BondHalfList& hl = s.bonds.half;
   if (bond_kernel && !tally && path == BondPath::once && (!fx.plasticity || m.cap == PlasticCap::r0) &&
       s.bonds.half_valid()) {
@@ -101,7 +103,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
     held.resize(n);
     ha = {p.x.data(), p.v.data(), hl.first.data(), hl.j.data(), hl.upper.data(), hl.lower.data(), hl.r0.data(),
           s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), s.bond_force.data(),
-          held.data(), 0, 0,
+          held.data(), 0, 0, false,
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
   }
   ContactKernel contact_kernel = nullptr;
@@ -149,6 +151,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
         if (h) held_list.push_back(i);
         p.f[i] = {0, 0, 0};
       }
+      my.all_own = my.own_lo == 0 && my.own_hi == n && held_list.empty();
       for (std::size_t b = lo; b < hi; ++b) {
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
@@ -162,11 +165,18 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
         }
         if (run < i1) finish_range(run, i1, tb);
       }
+      held_lists[t] = std::move(held_list);
 #pragma omp barrier
-      for (std::size_t i : held_list) {
+      // the held particles of all threads, shared out evenly (they need only
+      // fb and write only their own f; their tallies are not wanted here)
+#pragma omp single
+      for (std::vector<std::size_t>& l : held_lists) all_held.insert(all_held.end(), l.begin(), l.end());
+#pragma omp for schedule(static)
+      for (std::size_t q = 0; q < all_held.size(); ++q) {
+        const std::size_t i = all_held[q];
         bond_half_sums(s.bond_force.data(), s.bonds.offset.data(), hl.split.data(), hl.slot.data(), p.f.data(), i,
                        i + 1);
-        finish_range(i, i + 1, per_block ? blocks[i / force_block_size] : scratch);
+        finish_range(i, i + 1, scratch);
       }
     } else {
 #pragma omp for schedule(static)
