@@ -2,7 +2,8 @@
 // that tallies nothing) gives the bits of walking every row with each bond
 // twice (core/forces/bond_loop.hpp, BondPath::rows and the tallied calls): forces, plastic
 // strains, activation flags and the watched strain, on a compressed solid
-// whose bonds yield, in orthogonal and tilted boxes, on 1 and 2 threads.
+// whose bonds yield, in orthogonal and tilted boxes, on 1 and 2 threads
+// with the bonds split between them in any proportion.
 #include <catch2/catch.hpp>
 
 #include <omp.h>
@@ -66,6 +67,25 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
     // not vacuous: the squeeze made bonds yield (or none, without plasticity)
     if (expect_yield) REQUIRE(count_moved(base, once) > 1000);
     else REQUIRE(count_moved(base, once) == 0);
+    // whatever the split of the bonds between the threads (the force call
+    // moves it towards equal times; here it is forced, lopsided or even)
+    if (threads == 2) {
+      const std::size_t nb = (base.size() + force_block_size - 1) / force_block_size;
+      for (std::size_t cut : {std::size_t(1), nb / 3, nb / 2, nb - 1}) {
+        System split = base;
+        for (int call = 0; call < 2; ++call) {
+          split.force_ranges.bounds = {0, cut, nb};
+          split.force_ranges.rate = {1.0, 1.0};
+          split.force_ranges.nblocks = nb;
+          compute_forces(split, false);
+        }
+        REQUIRE(split.particles.f == rows.particles.f);
+        REQUIRE(split.bonds.e_p == rows.bonds.e_p);
+        REQUIRE(split.bonds.activated == rows.bonds.activated);
+        REQUIRE(split.bonds.half.e_p == rows.bonds.half.e_p);
+        REQUIRE(split.watched_bond_strain == rows.watched_bond_strain);
+      }
+    }
     // and the tallied calls, which always walk rows, see the same state
     System tallied = base;
     for (int call = 0; call < 2; ++call) compute_forces(tallied, true);

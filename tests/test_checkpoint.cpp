@@ -411,6 +411,7 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // with the padding after forces_current),
   // which the compaction job that switches them on keeps in its checkpoint's
   // job values (campaign/run/jobs.cpp), not in the state.
-  // Exception: System::bond_force (24 bytes), the force call's scratch.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds + 216 + 24);
+  // Exception: System::force_ranges (56 bytes), how the force call's threads
+  // split the bonds, which the result does not depend on.
+  CHECK(sizeof(System) == 744 + 8 + build_seconds + 216 + 56);
 }

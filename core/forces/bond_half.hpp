@@ -14,17 +14,19 @@
 // The same bits as bond_rows. The row of j computes image(x_i - x_j) =
 // -image(x_j - x_i) to the bit, so the same r and s, and its term
 // s (-d) = -(s d) exactly. A thread sweeps its particles in increasing
-// order, so every particle receives its entries in row order, starting
-// from zero: first the bonds to lower partners (computed earlier in the
-// sweep, in the order of those partners, which is the row's), then its own
-// bonds to higher ones. Only a particle with a partner in another thread's
-// range would receive out of order; it is "held": its bonds' forces are
-// kept in fb and bond_half_sums adds its row, in row order, after the
-// barrier. Which particles are held depends on the thread count, what they
-// sum does not. Both copies of e_p are equal (bond_rows moves them alike),
-// and so is the bond's own copy in BondHalfList::e_p, which the yield rule
-// reads (contiguous; gathering the entries' copies cost more than the
-// arithmetic the half list saves).
+// order, so every particle receives its entries in row order: first the
+// bonds to lower partners (computed earlier in the sweep, in the order of
+// those partners, which is the row's), then its own bonds to higher ones.
+// Only the bonds to partners below the thread's range would come out of
+// order; they are the head of the row, and bond_cross_rows sums them first,
+// computing each as the row of bond_rows does, so the particle's force
+// starts from exactly the row's partial sum. Those bonds are computed by
+// both threads (the lower end's adds only to the lower end, whose range
+// it is), so no thread waits for another. Both copies of e_p are equal
+// (bond_rows moves them alike), and so is the bond's own copy in
+// BondHalfList::e_p: the lower end's thread reads and moves that copy and
+// the upper entry, the upper end's the lower entry (each the same update
+// of the same value), so the two never touch the same e_p.
 #include <algorithm>
 #include <cmath>
 
@@ -36,108 +38,145 @@ struct BondHalfArgs {
   const Vec3* x;
   const Vec3* v;
   const std::uint32_t* first;  // bonds of particle i: [first[i], first[i+1])
-  const std::uint32_t* bj;
+  const std::uint32_t* bi;     // lower end of each bond
+  const std::uint32_t* bj;     // upper end
   const std::uint32_t* upper;
   const std::uint32_t* lower;
   const double* r0;  // per bond (BondHalfList::r0)
   double* e_p;       // per entry
   double* half_e_p;  // per bond (BondHalfList::e_p)
   std::uint8_t* activated;
-  Vec3* f;                   // particle forces: bond forces are added here as they are computed
-  Vec3* fb;                  // force of bond b on its lower end i, kept for the held particles
-  const std::uint8_t* held;  // particles of this thread's range whose rows are summed after the barrier
+  Vec3* f;                     // particle forces: bond forces are added here as they are computed
+  const std::uint32_t* offset;  // the rows (Bonds), for bond_cross_rows
+  const std::uint32_t* partner;
+  const std::uint32_t* split;   // BondHalfList::split
+  const double* entry_r0;       // Bonds::r0
   std::size_t own_lo, own_hi;  // this thread's particles
-  bool all_own;                // the range is every particle and none is held
+  bool all_own;                // the range ends at the last particle: every upper end is this thread's
   BondHarmonic spring;
   BondPlastic plastic;
   PairDamping damping;
 };
 
+// A chunk of bonds for the vector pass. It holds e = x_i - x_j = -d for a
+// bond (i, j) seen from i (so that the gather subtracts the partner straight
+// from memory): image(e) = -image(d), the same r and s, and s e = -(s d)
+// to the bit.
+struct BondChunk {
+  static constexpr std::size_t size = 32;
+  alignas(64) double dx[size], dy[size], dz[size], dvx[size], dvy[size], dvz[size];
+  alignas(64) double r0[size], e_p[size], e_p_new[size], fx[size], fy[size], fz[size];
+  alignas(64) std::int64_t flag[size];
+};
+
+// The vector pass over the m gathered bonds of ch (pad lanes from m on hold
+// a unit bond at rest, which neither yields nor pulls), with r0 and e_p read
+// from r0s and eps (ch's own arrays, or the bonds' contiguous ones for a full
+// chunk): the formulas of bond_rows, fx, fy, fz = s e (minus the force on i);
+// the yield rule's new e_p and flags in ch; returns the number yielded.
+template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
+std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, const double* eps,
+                               const PeriodicImage<Triclinic>& image, const BondHalfArgs& a, double& watched) {
+  constexpr std::size_t chunk = BondChunk::size;
+  if (m < chunk) {
+    for (std::size_t q = 0; q < m; ++q) { ch.r0[q] = r0s[q]; ch.e_p[q] = eps[q]; }
+    for (std::size_t q = m; q < chunk; ++q) {
+      ch.dx[q] = 1.0; ch.dy[q] = 0.0; ch.dz[q] = 0.0;
+      ch.dvx[q] = 0.0; ch.dvy[q] = 0.0; ch.dvz[q] = 0.0;
+      ch.r0[q] = 1.0; ch.e_p[q] = 0.0;
+    }
+    r0s = ch.r0;
+    eps = ch.e_p;
+  }
+  std::int64_t any_flag = 0;
+#pragma omp simd reduction(+ : any_flag) reduction(max : watched)
+  for (std::size_t q = 0; q < chunk; ++q) {
+    const Vec3 d = image(Vec3{ch.dx[q], ch.dy[q], ch.dz[q]});
+    const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    const double r0 = r0s[q];
+    double r_eq = r0;
+    if constexpr (Watch) watched = std::max(watched, std::fabs(r - r0) / r0);
+    if constexpr (Rule == PlasticRule::clamp) {
+      const double e_p = eps[q];
+      const double moved = a.plastic.clamp_r0(r, r0, e_p);
+      const std::int64_t yielded = moved != e_p;
+      ch.e_p_new[q] = moved;
+      ch.flag[q] = yielded;
+      any_flag += yielded;
+      r_eq = BondPlastic::r_eq(r0, moved);
+    }
+    double ddv = 0.0;
+    if constexpr (Damped) ddv = d.x * ch.dvx[q] + d.y * ch.dvy[q] + d.z * ch.dvz[q];
+    const double s = detail::bond_force_over_r<Damped>(a.spring, a.damping, r, r_eq, ddv);
+    ch.fx[q] = s * d.x; ch.fy[q] = s * d.y; ch.fz[q] = s * d.z;
+  }
+  return any_flag;
+}
+
 template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
 void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
   static_assert(Rule != PlasticRule::screened, "the cap r_eq runs in bond_rows");
-  constexpr std::size_t chunk = 32;
+  constexpr std::size_t chunk = BondChunk::size;
   const PeriodicImage<Triclinic> image(box);
-  alignas(64) double dx[chunk], dy[chunk], dz[chunk], dvx[chunk], dvy[chunk], dvz[chunk];
-  alignas(64) double r0_[chunk], ep_[chunk], epn_[chunk], fx[chunk], fy[chunk], fz[chunk];
-  alignas(64) std::int64_t flag[chunk];
-  std::uint32_t lower_end[chunk];
+  BondChunk ch;
+  double *const dx = ch.dx, *const dy = ch.dy, *const dz = ch.dz;
+  double *const dvx = ch.dvx, *const dvy = ch.dvy, *const dvz = ch.dvz;
+  const double *const fx = ch.fx, *const fy = ch.fy, *const fz = ch.fz;
+  const Vec3* const x = a.x;
+  const Vec3* const v = a.v;
+  const std::uint32_t* const bi = a.bi;
+  const std::uint32_t* const bj = a.bj;
+  const std::uint32_t* const first = a.first;
+  Vec3* const f = a.f;
   double watched = 0.0;
-  // 2. and 3. for the m gathered bonds c, c + 1, ...: pad lanes hold a unit
-  //    bond at rest; forces vectorised over the whole chunk (the formulas of
-  //    bond_rows); then the results and the yielded bonds' copies of e_p
+  // 2. and 3. for the m gathered bonds c, c + 1, ...: the vector pass, then
+  //    the results and the yielded bonds' copies of e_p
   auto flush = [&](std::size_t c, std::size_t m) {
-    for (std::size_t q = m; q < chunk; ++q) {
-      dx[q] = 1.0; dy[q] = 0.0; dz[q] = 0.0;
-      dvx[q] = 0.0; dvy[q] = 0.0; dvz[q] = 0.0;
-      r0_[q] = 1.0; ep_[q] = 0.0;
-    }
-    std::int64_t any_flag = 0;
-#pragma omp simd reduction(+ : any_flag) reduction(max : watched)
-    for (std::size_t q = 0; q < chunk; ++q) {
-      const Vec3 d = image(Vec3{dx[q], dy[q], dz[q]});
-      const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-      double r_eq = r0_[q];
-      if constexpr (Watch) watched = std::max(watched, std::fabs(r - r0_[q]) / r0_[q]);
-      if constexpr (Rule == PlasticRule::clamp) {
-        const double moved = a.plastic.clamp_r0(r, r0_[q], ep_[q]);
-        const std::int64_t yielded = moved != ep_[q];
-        epn_[q] = moved;
-        flag[q] = yielded;
-        any_flag += yielded;
-        r_eq = BondPlastic::r_eq(r0_[q], moved);
-      }
-      double ddv = 0.0;
-      if constexpr (Damped) ddv = d.x * dvx[q] + d.y * dvy[q] + d.z * dvz[q];
-      const double s = detail::bond_force_over_r<Damped>(a.spring, a.damping, r, r_eq, ddv);
-      fx[q] = s * d.x; fy[q] = s * d.y; fz[q] = s * d.z;
-    }
+    const std::int64_t any_flag =
+        bond_chunk_forces<Rule, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, a, watched);
     // In bond order, which is row order for every particle: bond (p, j) adds
     // to p after all bonds (p', p) with p' < p, and to j after (p', j) with
-    // p' < p. A held particle's share is kept in fb instead.
-    if (a.all_own) {  // one range, nothing held: no checks
+    // p' < p. An upper end beyond the range is another thread's
+    // (its bond_cross_rows).
+    if (a.all_own) {  // every upper end is this thread's: no checks
       for (std::size_t q = 0; q < m; ++q) {
-        const std::uint32_t p = lower_end[q], j = a.bj[c + q];
-        a.f[p].x += fx[q]; a.f[p].y += fy[q]; a.f[p].z += fz[q];
-        a.f[j].x -= fx[q]; a.f[j].y -= fy[q]; a.f[j].z -= fz[q];
+        const std::uint32_t p = bi[c + q], j = bj[c + q];
+        f[p].x -= fx[q]; f[p].y -= fy[q]; f[p].z -= fz[q];
+        f[j].x += fx[q]; f[j].y += fy[q]; f[j].z += fz[q];
       }
     } else {
       for (std::size_t q = 0; q < m; ++q) {
-        const std::uint32_t p = lower_end[q], j = a.bj[c + q];
-        const bool add_p = !a.held[p];
-        const bool add_j = j < a.own_hi && !a.held[j];
-        if (add_p) { a.f[p].x += fx[q]; a.f[p].y += fy[q]; a.f[p].z += fz[q]; }
-        if (add_j) { a.f[j].x -= fx[q]; a.f[j].y -= fy[q]; a.f[j].z -= fz[q]; }
-        if (!add_p || !add_j) a.fb[c + q] = {fx[q], fy[q], fz[q]};
+        const std::uint32_t p = bi[c + q], j = bj[c + q];
+        f[p].x -= fx[q]; f[p].y -= fy[q]; f[p].z -= fz[q];
+        if (j < a.own_hi) { f[j].x += fx[q]; f[j].y += fy[q]; f[j].z += fz[q]; }
       }
     }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {
         for (std::size_t q = 0; q < m; ++q) {
-          if (!flag[q]) continue;
-          a.e_p[a.upper[c + q]] = epn_[q]; a.e_p[a.lower[c + q]] = epn_[q]; a.half_e_p[c + q] = epn_[q];
-          a.activated[a.upper[c + q]] = 1; a.activated[a.lower[c + q]] = 1;
+          if (!ch.flag[q]) continue;
+          const double e_p = ch.e_p_new[q];
+          a.e_p[a.upper[c + q]] = e_p; a.half_e_p[c + q] = e_p;
+          a.activated[a.upper[c + q]] = 1;
+          if (bj[c + q] < a.own_hi) {  // else the upper end's thread moves its entry
+            a.e_p[a.lower[c + q]] = e_p;
+            a.activated[a.lower[c + q]] = 1;
+          }
         }
       }
     }
   };
   // 1. gather, particle by particle (each lower end loaded once), the bonds'
-  //    other ends and state into the chunk
-  std::size_t c = a.first[i0], q = 0;
+  //    differences into the chunk
+  std::size_t c = first[i0], q = 0;
   for (std::size_t i = i0; i < i1; ++i) {
-    const Vec3 xi = a.x[i];
+    const Vec3 xi = x[i];
     Vec3 vi;
-    if constexpr (Damped) vi = a.v[i];
-    for (std::size_t b = a.first[i]; b < a.first[i + 1]; ++b) {
-      const Vec3& xj = a.x[a.bj[b]];
-      dx[q] = xj.x - xi.x; dy[q] = xj.y - xi.y; dz[q] = xj.z - xi.z;
-      if constexpr (Damped) {
-        const Vec3& vj = a.v[a.bj[b]];
-        dvx[q] = vj.x - vi.x; dvy[q] = vj.y - vi.y; dvz[q] = vj.z - vi.z;
-      }
-      r0_[q] = a.r0[b];
-      if constexpr (Rule == PlasticRule::clamp) ep_[q] = a.half_e_p[b];
-      lower_end[q] = std::uint32_t(i);
+    if constexpr (Damped) vi = v[i];
+    for (std::size_t b = first[i], e = first[i + 1]; b < e; ++b) {
+      const std::uint32_t j = bj[b];
+      dx[q] = xi.x - x[j].x; dy[q] = xi.y - x[j].y; dz[q] = xi.z - x[j].z;
+      if constexpr (Damped) { dvx[q] = vi.x - v[j].x; dvy[q] = vi.y - v[j].y; dvz[q] = vi.z - v[j].z; }
       if (++q == chunk) {
         flush(c, chunk);
         c += chunk;
@@ -149,21 +188,68 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
   if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
 }
 
-// Each particle's bond force: its row summed in row order, assigned to f.
-inline void bond_half_sums(const Vec3* fb, const std::uint32_t* offset, const std::uint32_t* split,
-                           const std::uint32_t* slot, Vec3* f, std::size_t i0, std::size_t i1) {
-  for (std::size_t i = i0; i < i1; ++i) {
-    Vec3 fi{0, 0, 0};
-    for (std::uint32_t k = offset[i]; k < split[i]; ++k) {
-      const Vec3& g = fb[slot[k]];
-      fi.x -= g.x; fi.y -= g.y; fi.z -= g.z;
+// For every particle i of [a.own_lo, a.own_hi): f_i = the sum, in row
+// order, of its bonds to partners below a.own_lo (the head of its row), each
+// computed by the vector pass (the operations of bond_rows, lane by lane),
+// with the yield rule applied to the entry of this row; f_i = 0 when there
+// are none. Run by each thread before its sweep.
+template <PlasticRule Rule, bool Damped, bool Triclinic>
+void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
+  constexpr std::size_t chunk = BondChunk::size;
+  const PeriodicImage<Triclinic> image(box);
+  BondChunk ch;
+  std::uint32_t row[chunk], entry[chunk];
+  double watched = 0.0;
+  auto flush = [&](std::size_t m) {
+    const std::int64_t any_flag =
+        bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, ch.r0, ch.e_p, image, a, watched);
+    // the row term is s d = -(s e), and 0 - (s e) = 0 + (s d) to the bit
+    for (std::size_t q = 0; q < m; ++q) {
+      Vec3& fi = a.f[row[q]];
+      fi.x -= ch.fx[q]; fi.y -= ch.fy[q]; fi.z -= ch.fz[q];
     }
-    for (std::uint32_t k = split[i]; k < offset[i + 1]; ++k) {
-      const Vec3& g = fb[slot[k]];
-      fi.x += g.x; fi.y += g.y; fi.z += g.z;
+    if constexpr (Rule == PlasticRule::clamp) {
+      if (any_flag) {
+        for (std::size_t q = 0; q < m; ++q) {
+          if (!ch.flag[q]) continue;
+          a.e_p[entry[q]] = ch.e_p_new[q];
+          a.activated[entry[q]] = 1;
+        }
+      }
     }
-    f[i] = fi;
+  };
+  // The partners below the range were last written by another thread (its
+  // drift): their lines come from another core's cache. Ask for them all
+  // first, so their transfers overlap.
+  for (std::size_t i = a.own_lo; i < a.own_hi; ++i)
+    for (std::uint32_t k = a.offset[i]; k < a.split[i] && a.partner[k] < a.own_lo; ++k) {
+      __builtin_prefetch(&a.x[a.partner[k]]);
+      if constexpr (Damped) __builtin_prefetch(&a.v[a.partner[k]]);
+    }
+  std::size_t q = 0;
+  for (std::size_t i = a.own_lo; i < a.own_hi; ++i) {
+    a.f[i] = {0, 0, 0};
+    const std::uint32_t k0 = a.offset[i];
+    if (k0 == a.split[i] || a.partner[k0] >= a.own_lo) continue;
+    const Vec3 xi = a.x[i];
+    for (std::uint32_t k = k0; k < a.split[i] && a.partner[k] < a.own_lo; ++k) {
+      const Vec3& xj = a.x[a.partner[k]];
+      ch.dx[q] = xi.x - xj.x; ch.dy[q] = xi.y - xj.y; ch.dz[q] = xi.z - xj.z;
+      if constexpr (Damped) {
+        const Vec3 &vi = a.v[i], &vj = a.v[a.partner[k]];
+        ch.dvx[q] = vi.x - vj.x; ch.dvy[q] = vi.y - vj.y; ch.dvz[q] = vi.z - vj.z;
+      }
+      ch.r0[q] = a.entry_r0[k];
+      ch.e_p[q] = a.e_p[k];
+      row[q] = std::uint32_t(i);
+      entry[q] = k;
+      if (++q == chunk) {
+        flush(chunk);
+        q = 0;
+      }
+    }
   }
+  if (q > 0) flush(q);
 }
 
 }  // namespace gp

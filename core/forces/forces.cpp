@@ -60,7 +60,74 @@ constexpr std::array<HalfKernel, sizeof...(I)> make_half_table(std::index_sequen
                             bool(I & 8)>...};
 }
 constexpr auto half_table = make_half_table(std::make_index_sequence<16>{});
+using CrossKernel = void (*)(const BondHalfArgs&, const Box&);
+// Index bits: clamp (else elastic), damped, triclinic.
+template <std::size_t... I>
+constexpr std::array<CrossKernel, sizeof...(I)> make_cross_table(std::index_sequence<I...>) {
+  return {&bond_cross_rows<(I & 1) ? PlasticRule::clamp : PlasticRule::none, bool(I & 2), bool(I & 4)>...};
+}
+constexpr auto cross_table = make_cross_table(std::make_index_sequence<8>{});
 constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
+
+// The first block at or past the fraction w of all bonds (BondHalfList::first).
+std::size_t bond_split(const BondHalfList& hl, std::size_t n, std::size_t nblocks, double w) {
+  if (w <= 0.0) return 0;
+  if (w >= 1.0) return nblocks;
+  const double target = w * double(hl.first[n]);
+  std::size_t b = 0, e = nblocks;
+  while (b < e) {
+    const std::size_t mid = (b + e) / 2;
+    if (double(hl.first[mid * force_block_size]) < target) b = mid + 1;
+    else e = mid;
+  }
+  return b;
+}
+
+// Bounds from the threads' rates: thread t gets a share of the bonds in
+// proportion to its rate (equal shares before any rate is measured), and at
+// least one block while there are enough.
+void bounds_from_rates(System::ThreadRanges& r, const BondHalfList& hl, std::size_t n, std::size_t nblocks) {
+  const std::size_t nt = r.rate.size();
+  double total = 0.0;
+  for (double x : r.rate) total += x;
+  r.bounds.assign(nt + 1, 0);
+  double cum = 0.0;
+  for (std::size_t t = 0; t < nt; ++t) {
+    cum += total > 0.0 ? r.rate[t] : 1.0;
+    std::size_t b = t + 1 == nt ? nblocks : bond_split(hl, n, nblocks, cum / (total > 0.0 ? total : double(nt)));
+    if (nblocks >= nt) b = std::clamp(b, r.bounds[t] + 1, nblocks - (nt - t - 1));
+    r.bounds[t + 1] = b;
+  }
+}
+
+void plan_ranges(System::ThreadRanges& r, const BondHalfList& hl, std::size_t n, std::size_t nblocks,
+                 std::size_t nt) {
+  if (r.bounds.size() == nt + 1 && r.nblocks == nblocks && r.rate.size() == nt) return;
+  r.rate.assign(nt, 0.0);
+  r.nblocks = nblocks;
+  bounds_from_rates(r, hl, n, nblocks);
+}
+
+// The threads seldom run equally fast: the bonds to partners below a range
+// cost more than the rest (their lines come from another core), and on a
+// shared machine one core is often slower than the other for seconds at a
+// time. Each call measures each thread's bonds per second, smooths it over
+// about five calls and splits the next call's bonds in proportion. Which
+// thread computes what never changes a bit of the result.
+void rebalance_ranges(System::ThreadRanges& r, const BondHalfList& hl, std::size_t n, std::size_t nblocks,
+                      const std::vector<double>& seconds) {
+  const std::size_t nt = r.rate.size();
+  if (seconds.size() != nt || r.bounds.size() != nt + 1) return;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const std::size_t b0 = r.bounds[t], b1 = r.bounds[t + 1];
+    if (b1 <= b0 || seconds[t] <= 0.0) return;  // a thread without work tells nothing
+    const double bonds = double(hl.first[std::min(n, b1 * force_block_size)] - hl.first[b0 * force_block_size]);
+    if (bonds <= 0.0) return;
+    const double rate = bonds / seconds[t];
+    r.rate[t] = r.rate[t] > 0.0 ? 0.8 * r.rate[t] + 0.2 * rate : rate;
+  }
+  bounds_from_rates(r, hl, n, nblocks);
+}
 
 void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
   for (std::size_t i = i0; i < i1; ++i) f[i] = {0, 0, 0};
@@ -90,20 +157,17 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
   // Force calls that tally nothing compute each bond once (bond_half.hpp,
   // the same bits); the tallied ones, and the cap r_eq, walk full rows.
   HalfKernel half_kernel = nullptr;
+  CrossKernel cross_kernel = nullptr;
   BondHalfArgs ha{};
-  std::vector<std::uint8_t> held;  // per particle: summed after the barrier (bond_half.hpp)
-  std::vector<std::vector<std::size_t>> held_lists(static_cast<std::size_t>(omp_get_max_threads()));
-  std::vector<std::size_t> all_held;
   const BondHalfList& hl = s.bonds.half;
   if (bond_kernel && !tally && path == BondPath::once && (!fx.plasticity || m.cap == PlasticCap::r0) &&
       s.bonds.half_valid()) {
     half_kernel = half_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4) |
                              (watch ? 8 : 0)];
-    s.bond_force.resize(s.bonds.count());
-    held.resize(n);
-    ha = {p.x.data(), p.v.data(), hl.first.data(), hl.j.data(), hl.upper.data(), hl.lower.data(), hl.r0.data(),
-          s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), s.bond_force.data(),
-          held.data(), 0, 0, false,
+    cross_kernel = cross_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4)];
+    ha = {p.x.data(), p.v.data(), hl.first.data(), hl.i.data(), hl.j.data(), hl.upper.data(), hl.lower.data(),
+          hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(),
+          s.bonds.offset.data(), s.bonds.partner.data(), hl.split.data(), s.bonds.r0.data(), 0, 0, false,
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
   }
   ContactKernel contact_kernel = nullptr;
@@ -129,55 +193,46 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
     if (fx.drag)
       for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
   };
+  // The threads' ranges of the bond pass, planned before the region and
+  // rebalanced after it from the times the threads took.
+  System::ThreadRanges& ranges = s.force_ranges;
+  const std::size_t planned = n >= parallel_min_particles ? std::size_t(omp_get_max_threads()) : 1;
+  std::vector<double> thread_seconds;
+  if (half_kernel) {
+    plan_ranges(ranges, hl, n, nblocks, planned);
+    thread_seconds.assign(planned, 0.0);
+  }
 #pragma omp parallel if (n >= parallel_min_particles)
   {
     ForceTally scratch;
     if (half_kernel) {
       // Each thread sweeps a contiguous range of blocks, adding each bond's
-      // force to both ends as it goes (bond_half.hpp); a particle with a
-      // partner below the range is held and summed from fb after the
-      // barrier. A block's contacts, wall and drag follow its sweep.
+      // force to both ends as it goes (bond_half.hpp), after the bonds to
+      // partners below its range (bond_cross_rows). A block's contacts,
+      // wall and drag follow its sweep: its particles are complete then.
       const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
-      const std::size_t lo = nblocks * t / nt, hi = nblocks * (t + 1) / nt;
-      BondHalfArgs my = ha;
-      my.own_lo = lo * force_block_size;
-      my.own_hi = std::min(n, hi * force_block_size);
-      std::vector<std::size_t> held_list;
-      // rows are sorted, so a row's first partner is its lowest
-      for (std::size_t i = my.own_lo; i < my.own_hi; ++i) {
-        const std::uint32_t k = s.bonds.offset[i];
-        const bool h = k != s.bonds.offset[i + 1] && s.bonds.partner[k] < my.own_lo;
-        held[i] = h;
-        if (h) held_list.push_back(i);
-        p.f[i] = {0, 0, 0};
+      const double t0 = omp_get_wtime();
+      std::size_t lo, hi;
+      if (ranges.bounds.size() == nt + 1) {
+        lo = ranges.bounds[t];
+        hi = ranges.bounds[t + 1];
+      } else {  // the thread count is not the one planned for: equal bonds
+        lo = bond_split(hl, n, nblocks, double(t) / double(nt));
+        hi = bond_split(hl, n, nblocks, double(t + 1) / double(nt));
       }
-      my.all_own = my.own_lo == 0 && my.own_hi == n && held_list.empty();
+      BondHalfArgs my = ha;
+      my.own_lo = std::min(n, lo * force_block_size);
+      my.own_hi = std::min(n, hi * force_block_size);
+      my.all_own = my.own_hi == n;
+      cross_kernel(my, s.box);
       for (std::size_t b = lo; b < hi; ++b) {
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
         ForceTally& tb = per_block ? blocks[b] : scratch;
         half_kernel(my, s.box, i0, i1, tb);
-        std::size_t run = i0;
-        for (std::size_t i = i0; i < i1; ++i) {
-          if (!held[i]) continue;
-          if (run < i) finish_range(run, i, tb);
-          run = i + 1;
-        }
-        if (run < i1) finish_range(run, i1, tb);
+        finish_range(i0, i1, tb);
       }
-      held_lists[t] = std::move(held_list);
-#pragma omp barrier
-      // the held particles of all threads, shared out evenly (they need only
-      // fb and write only their own f; their tallies are not wanted here)
-#pragma omp single
-      for (std::vector<std::size_t>& l : held_lists) all_held.insert(all_held.end(), l.begin(), l.end());
-#pragma omp for schedule(static)
-      for (std::size_t q = 0; q < all_held.size(); ++q) {
-        const std::size_t i = all_held[q];
-        bond_half_sums(s.bond_force.data(), s.bonds.offset.data(), hl.split.data(), hl.slot.data(), p.f.data(), i,
-                       i + 1);
-        finish_range(i, i + 1, scratch);
-      }
+      if (ranges.bounds.size() == nt + 1) thread_seconds[t] = omp_get_wtime() - t0;
     } else {
 #pragma omp for schedule(static)
       for (std::size_t b = 0; b < nblocks; ++b) {
@@ -191,6 +246,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
       }
     }
   }
+  if (half_kernel && planned > 1) rebalance_ranges(ranges, hl, n, nblocks, thread_seconds);
   if (!per_block) return ForceTally{};
   const ForceTally sum = sum_tallies(blocks.data(), nblocks);
   if (watch) s.watched_bond_strain = std::max(s.watched_bond_strain, sum.max_bond_strain);

@@ -45,9 +45,14 @@ struct System {
   bool watch_bond_strain = false;
   double watched_bond_strain = 0.0;
 
-  // Scratch of the force call: the force of each bond on its lower end
-  // (core/forces/bond_half.hpp). Not state.
-  std::vector<Vec3> bond_force;
+  // Scratch of the force call: how the threads split the bond pass, moved
+  // towards equal times call by call (core/forces/forces.cpp). Not state:
+  // the result does not depend on it.
+  struct ThreadRanges {
+    std::vector<std::size_t> bounds;  // thread t sweeps blocks [bounds[t], bounds[t + 1])
+    std::vector<double> rate;         // bonds per second of each thread, smoothed
+    std::size_t nblocks = 0;
+  } force_ranges;
 
   std::size_t size() const { return particles.size(); }
   // Reorders particles along a space-filling order of cells of about one

@@ -5,10 +5,11 @@
 // particle-step for elastic bonds only, bonds + plasticity and the full
 // model, on 1 and 2 threads, and the share of contact-list rebuilds; then
 // the cost of the thread-count-independent bond rows against a half list.
-//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths] [threads=1,2]
+//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths|scaling] [threads=1,2]
 // With a model named, only that model runs (at the given thread count, or 1
 // and 2), without the force-call comparisons: the form to profile. "paths"
-// runs only the force-call comparisons.
+// runs only the force-call comparisons, "scaling" only the in-process
+// comparison of 1 and 2 threads.
 #include <omp.h>
 
 #include <chrono>
@@ -36,8 +37,9 @@ struct Result {
   std::uint64_t builds;
 };
 
-Result run(System s, const Effects& fx, int threads, int steps) {
-  omp_set_num_threads(threads);
+// The workload's integrator: eps_p 0.05, dt 0.1, compaction at 1e-4 per
+// tau, set up and stepped 20 times to warm the caches.
+Integrator compaction(System& s, const Effects& fx) {
   s.effects = fx;
   s.model.eps_p = 0.05;
   Integrator integ;
@@ -46,7 +48,13 @@ Result run(System s, const Effects& fx, int threads, int steps) {
   integ.deformation.t_reference = s.time;
   integ.deformation.compaction = StrainSchedule::constant(1e-4);
   integ.setup(s);
-  for (int k = 0; k < 20; ++k) integ.step(s, false);  // warm caches
+  for (int k = 0; k < 20; ++k) integ.step(s, false);
+  return integ;
+}
+
+Result run(System s, const Effects& fx, int threads, int steps) {
+  omp_set_num_threads(threads);
+  Integrator integ = compaction(s, fx);
   const std::uint64_t b0 = s.contacts.builds;
   const double bs0 = s.contacts.build_seconds;
   const auto t0 = clk::now();
@@ -103,6 +111,26 @@ std::pair<double, double> paths_ns(System s, const Effects& fx) {
   return {best[0], best[1]};
 }
 
+// Whole steps of the full model, 1 and 2 threads in alternating rounds of
+// 50 steps, best of 15 rounds each: the thread speed-up measured in one
+// process, on one state (the VM's noise moves between processes by as much
+// as the speed-up itself). Returns the ns per particle-step of each.
+std::pair<double, double> scaling_ns(System s, int rounds) {
+  Integrator integ = compaction(s, Effects::paper());
+  double best[2] = {1e30, 1e30};
+  const int steps = 50;
+  for (int round = 0; round < rounds; ++round)
+    for (int t = 0; t < 2; ++t) {
+      omp_set_num_threads(t + 1);
+      integ.step(s, false);  // wake the threads
+      const auto t0 = clk::now();
+      for (int k = 0; k < steps; ++k) integ.step(s, false);
+      best[t] = std::min(best[t], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                                      (double(steps) * double(s.size())));
+    }
+  return {best[0], best[1]};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -110,8 +138,9 @@ int main(int argc, char** argv) {
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const std::string only = argc > 3 ? argv[3] : "all";
   const int only_threads = argc > 4 ? std::atoi(argv[4]) : 0;
-  if (only != "all" && only != "elastic" && only != "plastic" && only != "full" && only != "paths") {
-    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full or paths, not '%s'\n",
+  if (only != "all" && only != "elastic" && only != "plastic" && only != "full" && only != "paths" &&
+      only != "scaling") {
+    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full, paths or scaling, not '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -158,6 +187,11 @@ int main(int argc, char** argv) {
       if (t == 2 && one[m] > 0) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
       std::printf("\n");
     }
+  if (only == "scaling" || only == "all") {
+    const auto [one_t, two_t] = scaling_ns(s, 15);
+    std::printf("# full model, whole steps, 1 and 2 threads alternating in one process, best of 15 rounds of 50: "
+                "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", one_t, two_t, one_t / two_t);
+  }
   if (only != "all" && only != "paths") return 0;
   omp_set_num_threads(1);
   const int reps = 50;
