@@ -218,14 +218,6 @@ void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
       }
     }
   };
-  // The partners below the range were last written by another thread (its
-  // drift): their lines come from another core's cache. Ask for them all
-  // first, so their transfers overlap.
-  for (std::size_t i = a.own_lo; i < a.own_hi; ++i)
-    for (std::uint32_t k = a.offset[i]; k < a.split[i] && a.partner[k] < a.own_lo; ++k) {
-      __builtin_prefetch(&a.x[a.partner[k]]);
-      if constexpr (Damped) __builtin_prefetch(&a.v[a.partner[k]]);
-    }
   std::size_t q = 0;
   for (std::size_t i = a.own_lo; i < a.own_hi; ++i) {
     a.f[i] = {0, 0, 0};
