@@ -126,7 +126,7 @@ bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
   // Largest displacement since the build, in the current box.
   double max2 = 0.0;
   const std::size_t n = p.size();
-#pragma omp parallel for reduction(max : max2) schedule(static) if (n >= parallel_min_particles)
+#pragma omp parallel for simd reduction(max : max2) schedule(static) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 ds = box.to_fractional(p.x[i]) - s_ref[i];
     max2 = std::max(max2, norm2(box.h_times(ds)));
