@@ -405,13 +405,16 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   CHECK(sizeof(Bonds) == 120 + 216);
   // Exception: ContactList::build_seconds (8 bytes), a wall-time statistic for
   // the benchmarks that a restart does not need, may or may not be there.
-  const std::size_t build_seconds = sizeof(ContactList) == 176 ? 8 : 0;
-  CHECK(sizeof(ContactList) == 168 + build_seconds);
+  // Exception: ContactList::generation (8 bytes), which tells an in-memory
+  // bound on the motion since the build which list it was made for (a
+  // restored list has no such bound: its first check is exact).
+  const std::size_t build_seconds = sizeof(ContactList) == 184 ? 8 : 0;
+  CHECK(sizeof(ContactList) == 168 + 8 + build_seconds);
   // Exception: System::watch_bond_strain and watched_bond_strain (9 bytes, 8
   // with the padding after forces_current),
   // which the compaction job that switches them on keeps in its checkpoint's
   // job values (campaign/run/jobs.cpp), not in the state.
   // Exception: System::force_ranges (56 bytes), how the force call's threads
   // split the bonds, which the result does not depend on.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds + 216 + 56);
+  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 216 + 56);
 }

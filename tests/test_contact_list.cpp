@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cstring>
 #include <set>
 #include <tuple>
 
@@ -110,6 +111,45 @@ TEST_CASE("The contact list stays exact through a large compaction - and is rebu
     }
     REQUIRE(s.contacts.builds > 3);
     check_against_brute_force(s);
+  }
+}
+
+TEST_CASE("The drift bound spares the rebuild check and rebuilds at the steps checking every step would",
+          "[neighbor]") {
+  // Integrator::drift_bound grows by dt max|v| per step; the pass over all
+  // positions runs only when the bound could meet the criterion. Against an
+  // integrator whose bound is forgotten before every step (so it checks
+  // every step): the same rebuild steps and the same bits, with fewer checks.
+  for (bool tilt : {false, true}) {
+    System s = random_gas(300, tilt ? tilted(9.5) : Box::cube(9.5), 79);
+    random_velocities(s, 0.05, 80);
+    s.effects.contacts = true;
+    s.effects.damping = true;
+    Integrator bounded;
+    bounded.deformation.reference = s.box;
+    bounded.deformation.compaction = StrainSchedule::constant(5e-3);
+    if (tilt) bounded.deformation.shear_rate_xy = 5e-3;  // the triclinic stretch bound
+    Integrator every = bounded;
+    System t = s;
+    bounded.setup(s);
+    every.setup(t);
+    std::vector<std::uint64_t> builds_s, builds_t;
+    for (int k = 0; k < 1500; ++k) {
+      bounded.step(s, false);
+      every.drift_bound = {};
+      every.step(t, false);
+      builds_s.push_back(s.contacts.builds);
+      builds_t.push_back(t.contacts.builds);
+    }
+    REQUIRE(s.contacts.builds >= 3);  // the criterion fired, and the bound let it
+    CHECK(builds_s == builds_t);
+    CHECK(every.exact_checks == 1500);
+    CHECK(bounded.exact_checks < 1500 / 2);
+    CHECK(std::memcmp(s.particles.x.data(), t.particles.x.data(), s.size() * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(s.particles.v.data(), t.particles.v.data(), s.size() * sizeof(Vec3)) == 0);
+    const std::set<Key> close = brute_force(s, s.model.d);
+    const std::set<Key> got = listed(s.contacts);
+    for (const Key& key : close) REQUIRE(got.count(key) == 1);
   }
 }
 

@@ -1,18 +1,99 @@
 #include "core/state/parallel.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+
 #include "core/forces/forces.hpp"
 #include "core/state/system.hpp"
 
 namespace gp {
 
 namespace {
+void build_contacts(System& s) {
+  s.contacts.cutoff = s.model.d;
+  s.contacts.build(s.particles, &s.bonds, s.box);
+}
+
 void ensure_contacts(System& s) {
   if (!s.effects.contacts) return;
-  if (s.contacts.needs_rebuild(s.particles, s.box)) {
-    s.contacts.cutoff = s.model.d;
-    s.contacts.build(s.particles, &s.bonds, s.box);
+  if (s.contacts.needs_rebuild(s.particles, s.box)) build_contacts(s);
+}
+
+// An upper bound on the spectral norm of h_a h_b^-1 (the map of a
+// displacement in fractional coordinates measured in box b to box a): the
+// largest ratio of edges for orthogonal boxes, else 1 + ||h_a h_b^-1 - I||_F.
+// The factor 1 + 1e-12 covers the round-off of computing it (entries of
+// order 1, a few operations each).
+double stretch_bound(const Box& a, const Box& b) {
+  double norm;
+  if (a.orthogonal() && b.orthogonal()) {
+    norm = std::max({a.lx / b.lx, a.ly / b.ly, a.lz / b.lz});
+  } else {
+    double frob2 = 0.0;
+    const Vec3 e[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (const Vec3& u : e) {
+      const double sz = u.z / b.lz, sy = (u.y - b.yz * sz) / b.ly, sx = (u.x - b.xy * sy - b.xz * sz) / b.lx;
+      frob2 += norm2(a.h_times({sx, sy, sz}) - u);
+    }
+    norm = 1.0 + std::sqrt(frob2);
   }
+  return norm * (1.0 + 1e-12);
+}
+
+// The round-off a step adds to a displacement (the drift's addition, the
+// remap's few operations, each within a few ulps of the largest coordinate
+// a particle can have), and that of the exact check itself (the fractional
+// coordinates and back): generous multiples of DBL_EPSILON times that
+// coordinate.
+double largest_coordinate(const Box& b, double reach) {
+  return std::max({std::fabs(b.lo.x), std::fabs(b.lo.y), std::fabs(b.lo.z)}) + b.lx + b.ly + b.lz +
+         std::fabs(b.xy) + std::fabs(b.xz) + std::fabs(b.yz) + reach;
+}
+constexpr double step_round_off = 64 * DBL_EPSILON;
+constexpr double check_round_off = 256 * DBL_EPSILON;
+
+bool same_box(const Box& a, const Box& b) { return std::memcmp(&a, &b, sizeof(Box)) == 0; }
+
+// The rebuild decision of ensure_contacts after a drift in which no
+// particle moved more than `drift`, sparing the exact check when the bound
+// shows it would not fire. A bound that holds (b.moved >= the exact check's
+// largest displacement, within its round-off) and the criterion's
+// monotonicity in the displacement make the decisions those of checking
+// every step.
+void ensure_contacts_bounded(System& s, Integrator& integ, double drift) {
+  if (!s.effects.contacts) return;
+  Integrator::DriftBound& b = integ.drift_bound;
+  ContactList& c = s.contacts;
+  const double x_max = largest_coordinate(s.box, c.cutoff + c.skin);
+  const bool holds = b.system == &s && b.positions == s.particles.x.data() && b.step == s.step &&
+                     b.generation == c.generation && same_box(b.box, s.box) && c.valid() &&
+                     c.s_ref.size() == s.size();
+  if (holds) {
+    // the drift, in box s.box, measured in b.ref: |h_ref h^-1 dx| <= ||h_ref h^-1|| |dx|
+    b.moved += stretch_bound(b.ref, s.box) * (drift * (1.0 + 1e-12) + step_round_off * x_max);
+    const double bound = stretch_bound(s.box, b.ref) * b.moved + check_round_off * x_max;
+    if (!c.rebuild_due(bound, s.box)) return;
+  }
+  ++integ.exact_checks;
+  if (!c.valid() || c.s_ref.size() != s.size()) {
+    build_contacts(s);
+    b.moved = 0.0;
+  } else {
+    const double moved = c.max_displacement(s.particles, s.box);
+    if (c.rebuild_due(moved, s.box)) {
+      build_contacts(s);
+      b.moved = 0.0;
+    } else {
+      b.moved = moved + check_round_off * x_max;
+    }
+  }
+  b.system = &s;
+  b.positions = s.particles.x.data();
+  b.generation = c.generation;
+  b.ref = s.box;
 }
 }  // namespace
 
@@ -33,23 +114,26 @@ ForceTally Integrator::step(System& s, bool tally) {
   Particles& p = s.particles;
   const std::size_t n = p.size();
   const double half = 0.5 * dt / s.model.mass;
-  // half kick and drift
+  // half kick and drift, and the largest speed of the drift
+  double v2_max = 0.0;
   if (s.nonaffine.empty()) {
-#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
+#pragma omp parallel for simd schedule(static) reduction(max : v2_max) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += half * p.f[i];
       p.x[i] += dt * p.v[i];
+      v2_max = std::max(v2_max, norm2(p.v[i]));
     }
   } else {
-#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
+#pragma omp parallel for simd schedule(static) reduction(max : v2_max) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += half * p.f[i];
       const Vec3 dx = dt * p.v[i];
       p.x[i] += dx;
       s.nonaffine[i] += dx;
+      v2_max = std::max(v2_max, norm2(p.v[i]));
     }
   }
-  ensure_contacts(s);
+  ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
   const ForceTally t = compute_forces(s, tally);
   // second half kick
 #pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
@@ -63,6 +147,8 @@ ForceTally Integrator::step(System& s, bool tally) {
     if (deformation.flip(next)) s.contacts.invalidate();
     s.box = next;
   }
+  drift_bound.step = s.step;
+  drift_bound.box = s.box;
   return t;
 }
 

@@ -9,6 +9,7 @@
 
 #include "core/forces/tally.hpp"
 #include "core/integrate/deformation.hpp"
+#include "core/state/box.hpp"
 
 namespace gp {
 
@@ -24,6 +25,26 @@ struct Integrator {
   ForceTally step(System& s, bool tally);
   // `steps` steps; the tally is that of the last step.
   ForceTally run(System& s, std::int64_t steps);
+
+  // A bound on every particle's displacement since the contact list's last
+  // exact check, grown by each drift (velocity_verlet.cpp), so that the
+  // check (a pass over all positions) runs only when the bound could meet
+  // the rebuild criterion: the decisions, and so the bits, are those of
+  // checking every step. It holds only for the system, contact list, step
+  // and box it was left at; anything else runs the exact check. Code that
+  // moves particles outside the integrator invalidates the contact list,
+  // as it must anyway. Scratch, not state.
+  struct DriftBound {
+    const System* system = nullptr;
+    const void* positions = nullptr;  // the particles' x.data()
+    std::int64_t step = -1;           // valid at the start of this step...
+    std::uint64_t generation = 0;     // ...of this contact list...
+    Box box;                          // ...in this box
+    Box ref;                          // the box of the last exact check
+    double moved = 0.0;               // bound on |h_ref (s_i - s_ref_i)| for every particle i
+  };
+  DriftBound drift_bound;
+  std::uint64_t exact_checks = 0;  // counts the passes the bound did not spare, for the benchmarks
 };
 
 }  // namespace gp

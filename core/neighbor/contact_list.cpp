@@ -118,11 +118,16 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
     std::copy(rows[b].begin(), rows[b].end(), entries.begin() + offset[std::min(n, b * block)]);
   box_ref = box;
   ++builds;
+  ++generation;
   build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
   if (!valid() || s_ref.size() != p.size()) return true;
+  return rebuild_due(max_displacement(p, box), box);
+}
+
+double ContactList::max_displacement(const Particles& p, const Box& box) const {
   // Largest displacement since the build, in the current box.
   double max2 = 0.0;
   const std::size_t n = p.size();
@@ -131,6 +136,10 @@ bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
     const Vec3 ds = box.to_fractional(p.x[i]) - s_ref[i];
     max2 = std::max(max2, norm2(box.h_times(ds)));
   }
+  return std::sqrt(max2);
+}
+
+bool ContactList::rebuild_due(double moved, const Box& box) const {
   // Affine change of a separation of length d + skin: |(H H_ref^-1 - I) u|
   // <= ||H H_ref^-1 - I||_F |u|.
   double frob2 = 0.0;
@@ -140,7 +149,7 @@ bool ContactList::needs_rebuild(const Particles& p, const Box& box) const {
     frob2 += norm2(mapped);
   }
   const double affine = std::sqrt(frob2) * (cutoff + skin);
-  return 2.0 * std::sqrt(max2) + affine > skin;
+  return 2.0 * moved + affine > skin;
 }
 
 }  // namespace gp

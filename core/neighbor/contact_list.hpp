@@ -44,9 +44,22 @@ class ContactList {
   bool valid() const { return !offset.empty(); }
   // Wraps positions into the box and builds the rows from scratch.
   void build(Particles& p, const Bonds* bonds, const Box& box, bool wrap = true);
-  // True if some pair may have come within `cutoff` without being listed.
+  // True if some pair may have come within `cutoff` without being listed:
+  // rebuild_due(max_displacement(p, box), box).
   bool needs_rebuild(const Particles& p, const Box& box) const;
-  void invalidate() { offset.clear(); }
+  // The two parts of that criterion: the largest displacement of a particle
+  // since the build, measured in `box`; and whether twice a displacement
+  // `moved` plus the affine change of a (cutoff + skin)-long separation
+  // from the build's box to `box` exceeds the skin.
+  double max_displacement(const Particles& p, const Box& box) const;
+  bool rebuild_due(double moved, const Box& box) const;
+  void invalidate() {
+    offset.clear();
+    ++generation;
+  }
+  // Changes with every build and invalidation (in memory only), so that a
+  // bound on the motion since the build can tell the list it was made for.
+  std::uint64_t generation = 0;
 
   // Reference state of the last build; checkpointed so a resumed run
   // rebuilds at the same steps as one never interrupted.

@@ -35,6 +35,7 @@ struct Result {
   double ns_per_particle_step;
   double rebuild_share;
   std::uint64_t builds;
+  std::uint64_t exact_checks;  // passes of the rebuild check the drift bound did not spare
 };
 
 // The workload's integrator: eps_p 0.05, dt 0.1, compaction at 1e-4 per
@@ -55,13 +56,13 @@ Integrator compaction(System& s, const Effects& fx) {
 Result run(System s, const Effects& fx, int threads, int steps) {
   omp_set_num_threads(threads);
   Integrator integ = compaction(s, fx);
-  const std::uint64_t b0 = s.contacts.builds;
+  const std::uint64_t b0 = s.contacts.builds, c0 = integ.exact_checks;
   const double bs0 = s.contacts.build_seconds;
   const auto t0 = clk::now();
   for (int k = 0; k < steps; ++k) integ.step(s, false);
   const double secs = std::chrono::duration<double>(clk::now() - t0).count();
   return {1e9 * secs / (double(steps) * double(s.size())), (s.contacts.build_seconds - bs0) / secs,
-          s.contacts.builds - b0};
+          s.contacts.builds - b0, integ.exact_checks - c0};
 }
 
 // The alternative the rows replace: each bond once (i < j), forces scattered
@@ -171,7 +172,8 @@ int main(int argc, char** argv) {
   Effects plastic = elastic;
   plastic.plasticity = true;
   const Effects full = Effects::paper();
-  std::printf("%-22s %8s %16s %14s %8s\n", "model", "threads", "ns/particle-step", "rebuild share", "builds");
+  std::printf("%-22s %8s %16s %14s %8s %8s\n", "model", "threads", "ns/particle-step", "rebuild share", "builds",
+              "checks");
   double one[3] = {0, 0, 0};
   const Effects models[3] = {elastic, plastic, full};
   const char* names[3] = {"elastic bonds+damping", "bonds+plasticity", "full model"};
@@ -182,8 +184,9 @@ int main(int argc, char** argv) {
       if (only_threads > 0 && t != only_threads) continue;
       const Result r = run(s, models[m], t, steps);
       if (t == 1) one[m] = r.ns_per_particle_step;
-      std::printf("%-22s %8d %16.2f %13.1f%% %8llu", names[m], t, r.ns_per_particle_step, 100 * r.rebuild_share,
-                  static_cast<unsigned long long>(r.builds));
+      std::printf("%-22s %8d %16.2f %13.1f%% %8llu %8llu", names[m], t, r.ns_per_particle_step,
+                  100 * r.rebuild_share, static_cast<unsigned long long>(r.builds),
+                  static_cast<unsigned long long>(r.exact_checks));
       if (t == 2 && one[m] > 0) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
       std::printf("\n");
     }
