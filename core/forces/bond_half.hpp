@@ -218,6 +218,10 @@ void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
       }
     }
   };
+  if (a.own_lo == 0) {  // no partner lies below the range
+    for (std::size_t i = 0; i < a.own_hi; ++i) a.f[i] = {0, 0, 0};
+    return;
+  }
   std::size_t q = 0;
   for (std::size_t i = a.own_lo; i < a.own_hi; ++i) {
     a.f[i] = {0, 0, 0};
