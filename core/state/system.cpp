@@ -9,25 +9,13 @@
 
 namespace gp {
 
-namespace {
-// Interleaves the low 21 bits of three integers (Morton order).
-std::uint64_t spread(std::uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
-}  // namespace
-
 void System::sort_spatially() {
   const std::size_t n = size();
   if (n < 2) return;
   const auto w = box.perpendicular_widths();
+  constexpr double cell_width = 2.0;  // units of d
   std::uint64_t cells[3];
-  for (int k = 0; k < 3; ++k) cells[k] = std::max<std::uint64_t>(1, std::uint64_t(w[k] / model.d));
+  for (int k = 0; k < 3; ++k) cells[k] = std::max<std::uint64_t>(1, std::uint64_t(w[k] / (cell_width * model.d)));
   std::vector<std::uint64_t> key(n);
   for (std::size_t i = 0; i < n; ++i) {
     Vec3 s = box.to_fractional(particles.x[i]);
@@ -36,7 +24,7 @@ void System::sort_spatially() {
       const double u = s[k] - std::floor(s[k]);
       c[k] = std::min<std::uint64_t>(cells[k] - 1, std::uint64_t(u * double(cells[k])));
     }
-    key[i] = spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2;
+    key[i] = (c[2] * cells[1] + c[1]) * cells[0] + c[0];
   }
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);

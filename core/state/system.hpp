@@ -55,8 +55,14 @@ struct System {
   } force_ranges;
 
   std::size_t size() const { return particles.size(); }
-  // Reorders particles along a space-filling order of cells of about one
-  // diameter, for memory locality of the bond and contact loops (ids kept).
+  // Reorders particles cell by cell, cells of 2 d in rows along x, rows in
+  // layers along y, layers along z, for memory locality of the bond and
+  // contact loops (ids kept; within a cell by id). A cell is wider than a
+  // bond (1.5 d), so a particle's partners lie in the 27 cells around its
+  // own, and the sweep reads each array in a few sequential streams (its
+  // own row, the rows beside it and those of the next layer) that the
+  // hardware prefetches. Measured against a Morton order of cells of d
+  // (README, Performance).
   void sort_spatially();
   // Checks sizes, indices and finiteness; throws std::invalid_argument.
   void check() const;
