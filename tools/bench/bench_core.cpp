@@ -112,13 +112,41 @@ std::pair<double, double> paths_ns(System s, const Effects& fx) {
   return {best[0], best[1]};
 }
 
+// The machine's own ceiling for two threads: each thread runs the same
+// arithmetic (16 independent multiply-add chains over registers, no memory
+// traffic), so 2 threads do twice the work of 1 in the same time exactly
+// when the two vCPUs are two whole cores for the moment. Returns the
+// seconds of one block on `threads` threads.
+double alu_block_seconds(int threads) {
+  double sink = 0.0;
+  const auto t0 = clk::now();
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+  {
+    double a[16];
+    for (int k = 0; k < 16; ++k) a[k] = 1.0 + 1e-9 * (k + omp_get_thread_num());
+    for (long i = 0; i < 2000000; ++i)
+#pragma GCC unroll 16
+      for (int k = 0; k < 16; ++k) a[k] = a[k] * 0.9999999 + 1e-7;
+    for (double x : a) sink += x;
+  }
+  const double secs = std::chrono::duration<double>(clk::now() - t0).count();
+  if (sink == 0.0) std::printf("#\n");  // keeps the loop
+  return secs;
+}
+
+struct Scaling {
+  double one, two;            // ns per particle-step, best round of each
+  double alu_one, alu_two;    // seconds of one ALU block per thread, best round of each
+};
+
 // Whole steps of the full model, 1 and 2 threads in alternating rounds of
-// 50 steps, best of 15 rounds each: the thread speed-up measured in one
-// process, on one state (the VM's noise moves between processes by as much
-// as the speed-up itself). Returns the ns per particle-step of each.
-std::pair<double, double> scaling_ns(System s, int rounds) {
+// 50 steps, best of `rounds` rounds each: the thread speed-up measured in
+// one process, on one state (the VM's noise moves between processes by as
+// much as the speed-up itself). Each round also times the ALU block, so
+// the speed-up can be read against what the VM gave two threads then.
+Scaling scaling_ns(System s, int rounds) {
   Integrator integ = compaction(s, Effects::paper());
-  double best[2] = {1e30, 1e30};
+  double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30};
   const int steps = 50;
   for (int round = 0; round < rounds; ++round)
     for (int t = 0; t < 2; ++t) {
@@ -128,8 +156,9 @@ std::pair<double, double> scaling_ns(System s, int rounds) {
       for (int k = 0; k < steps; ++k) integ.step(s, false);
       best[t] = std::min(best[t], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                       (double(steps) * double(s.size())));
+      alu[t] = std::min(alu[t], alu_block_seconds(t + 1));
     }
-  return {best[0], best[1]};
+  return {best[0], best[1], alu[0], alu[1]};
 }
 
 }  // namespace
@@ -191,9 +220,11 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
   if (only == "scaling" || only == "all") {
-    const auto [one_t, two_t] = scaling_ns(s, 15);
+    const Scaling sc = scaling_ns(s, 15);
     std::printf("# full model, whole steps, 1 and 2 threads alternating in one process, best of 15 rounds of 50: "
-                "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", one_t, two_t, one_t / two_t);
+                "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", sc.one, sc.two, sc.one / sc.two);
+    std::printf("# the VM's ceiling in the same rounds: a compute-only loop on 2 threads does %.2fx the work of 1\n",
+                2.0 * sc.alu_one / sc.alu_two);
   }
   if (only != "all" && only != "paths") return 0;
   omp_set_num_threads(1);
