@@ -494,6 +494,11 @@ std::int64_t steps_to_instability(System s, double dt, std::int64_t steps, Insta
   integ.dt = dt;
   for (std::int64_t k = 1; k <= steps; ++k) {
     integ.step(s, false);
+    // the speeds the step's last kick measured, and the guard's own pass
+    // over the velocities (an integrator without that record), judge alike
+    Integrator unrecorded = integ;
+    unrecorded.end_speed = {};
+    REQUIRE(guard.check(s, integ) == guard.check(s, unrecorded));
     if (!guard.check(s, integ, found)) {
       REQUIRE(all_finite(s));  // caught before anything became NaN
       return k;
@@ -541,6 +546,24 @@ TEST_CASE("The guard knows velocity Verlet's stability limit of a bonded lattice
     CHECK(found.message().find("timestep too large") != std::string::npos);
     CHECK(found.step == k);
   }
+}
+
+TEST_CASE("A velocity made NaN by a NaN force is caught from the step's own kick as by a pass over the velocities",
+          "[hard][guard]") {
+  System s = bonded_cubic(4);
+  const ExplosionGuard guard(s);
+  Integrator integ;
+  integ.step(s, false);
+  REQUIRE(guard.check(s, integ));
+  s.particles.f[5].y = std::numeric_limits<double>::quiet_NaN();  // as a broken force call would leave it
+  integ.step(s, false);  // the first half kick, then the second, carry it into v
+  Integrator unrecorded = integ;
+  unrecorded.end_speed = {};
+  CHECK(integ.end_speed.non_finite);
+  Instability found;
+  CHECK_FALSE(guard.check(s, integ, &found));
+  CHECK_FALSE(guard.check(s, unrecorded));
+  CHECK(found.non_finite);
 }
 
 TEST_CASE("The guard blames the compaction when it rams unbonded particles into stiff overlaps at a sound timestep", "[hard][guard]") {

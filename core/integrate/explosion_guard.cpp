@@ -99,8 +99,15 @@ bool ExplosionGuard::check(const System& s, const Integrator& integ, Instability
   const double vlim = opt_.max_step * d_ / integ.dt;
   const double vlim2 = vlim * vlim;
   int bad = 0;
+  const Integrator::EndSpeed& e = integ.end_speed;
+  if (e.system == &s && e.velocities == v.data() && e.step == s.step) {
+    // measured by the step's last kick: some |v|^2 > vlim2 or non-finite,
+    // the same judgement as the pass below
+    bad = e.non_finite || !(e.v2_max <= vlim2);
+  } else {
 #pragma omp parallel for reduction(| : bad) schedule(static) if (n >= parallel_min_particles)
-  for (std::size_t i = 0; i < n; ++i) bad |= !(norm2(v[i]) <= vlim2);
+    for (std::size_t i = 0; i < n; ++i) bad |= !(norm2(v[i]) <= vlim2);
+  }
   if (!bad) return true;
   if (found) {
     // the slow path: the worst particle, non-finite first

@@ -7,7 +7,9 @@
 //
 // The test is one pass over the velocities: the run is judged unstable when
 // some particle moved more than `max_step` (default d/10) in one step,
-// |v| dt > max_step, or when a velocity is NaN or infinite. A sound run stays
+// |v| dt > max_step, or when a velocity is NaN or infinite. After a step of
+// Integrator::step the pass is that step's second half kick, which keeps
+// the largest |v|^2 and whether one was not finite (Integrator::end_speed). A sound run stays
 // far below: compaction moves particles by ~1e-3 d per step, and contact
 // forces are only resolved while a step is a small fraction of d. An unstable
 // Verlet mode grows by a factor of about (omega dt)^2 + c dt - 2 per step far
@@ -37,9 +39,10 @@
 // stiffness.
 //
 // Cost, measured on the 32 d bench solid (40,305 particles, one thread):
-// check() 0.8-1.0 ns per particle, 0.4% of a step of the full model
-// (210-230 ns per particle-step on the loaded machine); the constructor
-// 0.10-0.16 s (60 passes over the bond rows), once per run.
+// check()'s own pass 0.8-1.0 ns per particle, which was 0.4% of a step of
+// the full model at 210-230 ns per particle-step and would be 2% at today's
+// 45-60 (after Integrator::step it reads the kick's record instead); the
+// constructor 0.10-0.16 s (60 passes over the bond rows), once per run.
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>

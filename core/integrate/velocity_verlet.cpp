@@ -135,10 +135,19 @@ ForceTally Integrator::step(System& s, bool tally) {
   }
   ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
   const ForceTally t = compute_forces(s, tally);
-  // second half kick
-#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
-  for (std::size_t i = 0; i < n; ++i) p.v[i] += half * p.f[i];
+  // second half kick, and the speeds the explosion guard tests
+  double v2_end = 0.0;
+  int non_finite = 0;
+#pragma omp parallel for simd schedule(static) reduction(max : v2_end) reduction(| : non_finite) \
+    if (n >= parallel_min_particles)
+  for (std::size_t i = 0; i < n; ++i) {
+    p.v[i] += half * p.f[i];
+    const double v2 = norm2(p.v[i]);
+    v2_end = std::max(v2_end, v2);
+    non_finite |= !(v2 <= DBL_MAX);
+  }
   ++s.step;
+  end_speed = {&s, p.v.data(), s.step, v2_end, non_finite != 0};
   s.time = s.time_origin + double(s.step - s.step_origin) * dt;
   // box deformation at the end of the step
   if (deformation.active()) {

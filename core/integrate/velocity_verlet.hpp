@@ -44,6 +44,18 @@ struct Integrator {
     double moved = 0.0;               // bound on |h_ref (s_i - s_ref_i)| for every particle i
   };
   DriftBound drift_bound;
+  // The largest |v|^2 after the last step's second half kick, measured in
+  // that loop, and whether some velocity was NaN or infinite: what the
+  // explosion guard tests, so that it need not pass over the velocities
+  // again. Valid for that system at that step only.
+  struct EndSpeed {
+    const System* system = nullptr;
+    const void* velocities = nullptr;  // the particles' v.data()
+    std::int64_t step = -1;
+    double v2_max = 0.0;     // over the finite |v|^2
+    bool non_finite = false;
+  };
+  EndSpeed end_speed;
   std::uint64_t exact_checks = 0;  // counts the passes the bound did not spare, for the benchmarks
 };
 
