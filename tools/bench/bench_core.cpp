@@ -9,7 +9,8 @@
 // With a model named, only that model runs (at the given thread count, or 1
 // and 2), without the force-call comparisons: the form to profile. "paths"
 // runs only the force-call comparisons, "scaling" only the in-process
-// comparison of 1 and 2 threads.
+// comparison of 1 and 2 threads. GP_BENCH_REPLICATE=r repeats the solid
+// r x r x r times (r = 2: 322,440 particles).
 #include <omp.h>
 
 #include <chrono>
@@ -17,6 +18,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 #include <sys/utsname.h>
 
 #include "core/build/bulk_solid.hpp"
@@ -161,6 +164,47 @@ Scaling scaling_ns(System s, int rounds) {
   return {best[0], best[1], alu[0], alu[1]};
 }
 
+// The solid repeated r x r x r times (the same bonds in every copy, those
+// across a face joined to the neighbouring copy): a larger workload of the
+// same structure, for the per-particle cost at sizes nearer the paper's.
+System replicated(const System& one, int r) {
+  System out;
+  out.model = one.model;
+  out.box = one.box;
+  out.box.lx *= r; out.box.ly *= r; out.box.lz *= r;
+  const std::size_t n = one.size();
+  const Vec3 edge{one.box.lx, one.box.ly, one.box.lz};
+  auto index = [&](std::size_t i, const int c[3]) {
+    return ((std::size_t(c[2]) * std::size_t(r) + std::size_t(c[1])) * std::size_t(r) + std::size_t(c[0])) * n + i;
+  };
+  int c[3];
+  for (c[2] = 0; c[2] < r; ++c[2])
+    for (c[1] = 0; c[1] < r; ++c[1])
+      for (c[0] = 0; c[0] < r; ++c[0])
+        for (std::size_t i = 0; i < n; ++i)
+          out.particles.add(std::int64_t(index(i, c) + 1),
+                            one.particles.x[i] + Vec3{c[0] * edge.x, c[1] * edge.y, c[2] * edge.z});
+  std::vector<BondPair> pairs;
+  for (const BondPair& b : one.bonds.pairs()) {
+    const Vec3 d = one.box.minimum_image(one.particles.x[b.j] - one.particles.x[b.i]);
+    for (c[2] = 0; c[2] < r; ++c[2])
+      for (c[1] = 0; c[1] < r; ++c[1])
+        for (c[0] = 0; c[0] < r; ++c[0]) {
+          // the copy of j that lies at x_i + d
+          int cj[3];
+          for (int k = 0; k < 3; ++k) {
+            const double t = one.particles.x[b.i][k] + c[k] * edge[k] + d[k] - one.particles.x[b.j][k];
+            cj[k] = ((int(std::lround(t / edge[k])) % r) + r) % r;
+          }
+          std::uint32_t i = std::uint32_t(index(b.i, c)), j = std::uint32_t(index(b.j, cj));
+          if (i > j) std::swap(i, j);
+          pairs.push_back({i, j, b.r0});
+        }
+  }
+  out.bonds = Bonds::from_pairs(out.size(), pairs);
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -193,6 +237,12 @@ int main(int argc, char** argv) {
     std::printf("# built %zu particles, %zu bonds (%.2f per particle) in %.1f s\n", rep.particles, rep.bonds,
                 rep.bonds_per_particle, std::chrono::duration<double>(clk::now() - tb).count());
     if (cache) write_lammps_data(s, cache);
+  }
+  // GP_BENCH_REPLICATE=r runs the solid repeated r x r x r times
+  if (const char* rep = std::getenv("GP_BENCH_REPLICATE"); rep && std::atoi(rep) > 1) {
+    s = replicated(s, std::atoi(rep));
+    std::printf("# replicated %d x %d x %d: %zu particles, %zu bonds\n", std::atoi(rep), std::atoi(rep),
+                std::atoi(rep), s.size(), s.bonds.count());
   }
   s.sort_spatially();  // as every job does before it runs (campaign/run/jobs.cpp)
   Effects elastic{};
