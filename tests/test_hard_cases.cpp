@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <optional>
 #include <cstdint>
 #include <limits>
 #include <random>
@@ -546,6 +547,36 @@ TEST_CASE("The guard knows velocity Verlet's stability limit of a bonded lattice
     CHECK(found.message().find("timestep too large") != std::string::npos);
     CHECK(found.step == k);
   }
+}
+
+TEST_CASE("A run with the guard inside stops at the step and with the diagnosis of the guard checked after every step",
+          "[hard][guard]") {
+  // Integrator::run fuses the end of a step with the start of the next only
+  // when the guard will find the step sound (from the force call's preview
+  // of the kick); the step it objects to ends unfused and is judged on its
+  // own state.
+  const System s = bonded_cubic(6);
+  const double dt = 1.2 * (-1.0 + std::sqrt(4.0 / 3.0));  // 20% above the lattice's limit (test above)
+  Instability found;
+  const std::int64_t k = steps_to_instability(s, dt, 20000, &found);
+  REQUIRE(k > 0);
+  System r = s;
+  const ExplosionGuard guard(r);
+  random_velocities(r, 1e-4, 5);  // as steps_to_instability does
+  Integrator integ;
+  integ.dt = dt;
+  std::optional<Instability> caught;
+  try {
+    integ.run(r, 20000, &guard);
+  } catch (const InstabilityError& e) {
+    caught = e.info();
+  }
+  REQUIRE(caught.has_value());
+  CHECK(caught->step == k);
+  CHECK(r.step == k);
+  CHECK(caught->particle_id == found.particle_id);
+  CHECK(caught->displacement == found.displacement);
+  CHECK(caught->message() == found.message());
 }
 
 TEST_CASE("A velocity made NaN by a NaN force is caught from the step's own kick as by a pass over the velocities",

@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 #include "core/forces/forces.hpp"
@@ -180,4 +181,66 @@ TEST_CASE("1 thread and 2 threads give identical bits after 1000 steps of a bond
   for (int c = 0; c < 6; ++c) REQUIRE(ta.stress.v[c] == tb.stress.v[c]);
   REQUIRE(ta.contacts > 0);
   REQUIRE(ta.frac_plastic > 0.0);
+}
+
+namespace {
+
+// Everything a run leaves that a later step or a measurement reads.
+void require_same_state(const System& a, const System& b) {
+  REQUIRE(a.particles.x == b.particles.x);
+  REQUIRE(a.particles.v == b.particles.v);
+  REQUIRE(a.particles.f == b.particles.f);
+  REQUIRE(a.bonds.e_p == b.bonds.e_p);
+  REQUIRE(a.nonaffine == b.nonaffine);
+  REQUIRE(std::memcmp(&a.box, &b.box, sizeof(Box)) == 0);
+  REQUIRE(a.step == b.step);
+  REQUIRE(a.time == b.time);
+  REQUIRE(a.contacts.builds == b.contacts.builds);
+}
+
+}  // namespace
+
+TEST_CASE("A run fusing the end of each step with the start of the next gives the bits of stepping one at a time",
+          "[integrate][threads]") {
+  // A bonded gas compacted by 0.06 in 300 steps: contacts form and the
+  // list is rebuilt, bonds yield. Orthogonal boxes fuse; a tilted one
+  // (shear) never does, and must agree all the same.
+  const int threads = GENERATE(1, 2);
+  const bool nonaffine = GENERATE(false, true);
+  const int mode = GENERATE(0, 1, 2);  // compaction, none (NVE with damping), compaction and shear
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  System s = random_gas(6000, Box::cube(17.5), 61);  // above parallel_min_particles
+  bond_all_within(s, 1.2);
+  s.effects = Effects::paper();
+  s.model.eps_p = 0.05;
+  s.sort_spatially();
+  random_velocities(s, 0.05, 62);
+  if (nonaffine) s.nonaffine.assign(s.size(), Vec3{0, 0, 0});
+  Integrator integ;
+  integ.deformation.reference = s.box;
+  if (mode != 1) integ.deformation.compaction = StrainSchedule::constant(2e-3);
+  if (mode == 2) integ.deformation.shear_rate_xy = 2e-3;
+  INFO("threads " << threads << ", non-affine " << nonaffine << ", mode " << mode);
+
+  System stepped = s, fused = s;
+  Integrator by_step = integ, by_run = integ;
+  ForceTally ts, tr;
+  for (int k = 0; k < 300; ++k) ts = by_step.step(stepped, k == 299);
+  // in stretches, as jobs run them between rows
+  by_run.run(fused, 120);
+  by_run.run(fused, 1);
+  tr = by_run.run(fused, 179);
+  omp_set_num_threads(saved);
+  require_same_state(stepped, fused);
+  for (int c = 0; c < 6; ++c) REQUIRE(ts.virial.v[c] == tr.virial.v[c]);
+  REQUIRE(ts.e_bond == tr.e_bond);
+  REQUIRE(ts.e_contact == tr.e_contact);
+  REQUIRE(by_step.end_speed.v2_max == by_run.end_speed.v2_max);
+  REQUIRE(by_step.end_speed.step == by_run.end_speed.step);
+  REQUIRE(by_step.exact_checks == by_run.exact_checks);
+  // all but the last step of each stretch fused, except in the tilted box
+  REQUIRE(by_run.fused_steps == (mode == 2 ? 0u : 300u - 3u));
+  if (mode != 1) REQUIRE(stepped.contacts.builds > 1);  // the list was rebuilt during the run
+  REQUIRE(stepped.bonds.count_activated() > 0);
 }

@@ -84,12 +84,17 @@ int run_md(const MdOptions& o) {
   print_header();
   const std::int64_t every = o.thermo > 0 ? o.thermo : std::max<std::int64_t>(1, o.steps);
   print_row(measure_thermo(s, compute_forces(s, true)));
-  for (std::int64_t k = 1; k <= o.steps; ++k) {
+  // stretches of steps up to each thermo row (Integrator::run: the guard
+  // judges every step)
+  for (std::int64_t k = 0; k < o.steps;) {
+    const std::int64_t stretch = std::min(every - k % every, o.steps - k);
+    k += stretch;
     const bool want = (k % every == 0) || k == o.steps;
-    const ForceTally t = integ.step(s, want);
-    Instability unstable;
-    if (!guard.check(s, integ, &unstable)) {
-      std::fprintf(stderr, "grainpress md: %s; no dump written\n", unstable.message().c_str());
+    ForceTally t;
+    try {
+      t = integ.run(s, stretch, &guard);
+    } catch (const InstabilityError& e) {
+      std::fprintf(stderr, "grainpress md: %s; no dump written\n", e.info().message().c_str());
       return 3;
     }
     if (want) {

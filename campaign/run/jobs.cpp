@@ -68,6 +68,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -497,11 +498,26 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   hold();
   const std::int64_t every = std::max<std::int64_t>(1, prot.thermo_every);
   const ExplosionGuard guard(s);
+  // Steps run in stretches that end where something looks at the state: a
+  // row, the kill hook's step, the step whose strain reaches the next strain
+  // checkpoint, and at most max_stretch steps (so a stop signal or a
+  // checkpoint due by the clock waits no longer than that). Within a stretch
+  // Integrator::run joins each step's end to the next one's start, with the
+  // bits of stepping one at a time and the guard judging every step.
+  const std::int64_t max_stretch = std::clamp<std::int64_t>(std::int64_t(5e7 / double(std::max<std::size_t>(n, 1))), 4, 64);
+  integ.setup(s);  // the clock's origin, which the strain of the steps ahead is computed from
+  auto strain_after = [&](std::int64_t step) {
+    return integ.deformation.strain_at(s.time_origin + double(step - s.step_origin) * integ.dt);
+  };
   while (!finished) {
-    const bool want = (s.step + 1) % every == 0;
-    const ForceTally tally = integ.step(s, want);
-    out.particle_steps += std::int64_t(n);
-    guard.require_stable(s, integ);  // throws before this step reaches a row or a checkpoint
+    std::int64_t k = std::min(every - s.step % every, max_stretch);
+    if (kill.step > s.step && (kill.job.empty() || kill.job == job.id)) k = std::min(k, kill.step - s.step);
+    for (std::int64_t j = 1; j < k; ++j)
+      if (strain_after(s.step + j) >= next_strain_ckpt) { k = j; break; }
+    const bool want = (s.step + k) % every == 0;
+    // throws InstabilityError at the step the guard objects to, before it reaches a row or a checkpoint
+    const ForceTally tally = integ.run(s, k, &guard);
+    out.particle_steps += std::int64_t(n) * k;
     if (want) {
       take_row(tally);
       release(false);

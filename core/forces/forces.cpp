@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cfloat>
 #include <stdexcept>
 #include <vector>
 
@@ -135,7 +136,7 @@ void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
 
 }  // namespace
 
-ForceTally compute_forces(System& s, bool tally, BondPath path) {
+ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* preview) {
   Particles& p = s.particles;
   const Model& m = s.model;
   const Effects& fx = s.effects;
@@ -193,6 +194,23 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
     if (fx.drag)
       for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
   };
+  // The preview of the second half kick over particles [i0, i1), whose
+  // forces are complete.
+  const double half = preview ? preview->half : 0.0;
+  auto preview_range = [&](std::size_t i0, std::size_t i1, double& v2_max, int& non_finite) {
+    double m = v2_max;
+    int bad = non_finite;
+#pragma omp simd reduction(max : m) reduction(| : bad)
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double v2 = norm2(p.v[i] + half * p.f[i]);
+      m = std::max(m, v2);
+      bad |= !(v2 <= DBL_MAX);
+    }
+    v2_max = m;
+    non_finite = bad;
+  };
+  double preview_v2 = 0.0;
+  int preview_bad = 0;
   // The threads' ranges of the bond pass, planned before the region and
   // rebalanced after it from the times the threads took.
   System::ThreadRanges& ranges = s.force_ranges;
@@ -202,7 +220,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
     plan_ranges(ranges, hl, n, nblocks, planned);
     thread_seconds.assign(planned, 0.0);
   }
-#pragma omp parallel if (n >= parallel_min_particles)
+#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_v2) reduction(| : preview_bad)
   {
     ForceTally scratch;
     if (half_kernel) {
@@ -231,6 +249,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
         ForceTally& tb = per_block ? blocks[b] : scratch;
         half_kernel(my, s.box, i0, i1, tb);
         finish_range(i0, i1, tb);
+        if (preview) preview_range(i0, i1, preview_v2, preview_bad);
       }
       if (ranges.bounds.size() == nt + 1) thread_seconds[t] = omp_get_wtime() - t0;
     } else {
@@ -243,10 +262,15 @@ ForceTally compute_forces(System& s, bool tally, BondPath path) {
         if (bond_kernel) bond_kernel(ba, s.box, i0, i1, t);
         else zero_rows(p.f.data(), i0, i1);
         finish_range(i0, i1, t);
+        if (preview) preview_range(i0, i1, preview_v2, preview_bad);
       }
     }
   }
   if (half_kernel && planned > 1) rebalance_ranges(ranges, hl, n, nblocks, thread_seconds);
+  if (preview) {
+    preview->v2_max = preview_v2;
+    preview->non_finite = preview_bad != 0;
+  }
   if (!per_block) return ForceTally{};
   const ForceTally sum = sum_tallies(blocks.data(), nblocks);
   if (watch) s.watched_bond_strain = std::max(s.watched_bond_strain, sum.max_bond_strain);

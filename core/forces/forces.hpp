@@ -20,8 +20,21 @@ inline constexpr std::size_t force_block_size = 512;
 // for the tests and benchmarks that compare them.
 enum class BondPath { once, rows };
 
+// What the second half kick v + half f will find, measured by the force
+// call while each block's forces are at hand: the largest |v + half f|^2
+// (the same expression as the kick, so the same bits) and whether one was
+// not finite. So the integrator knows what the explosion guard will judge
+// before it kicks (Integrator::run).
+struct KickPreview {
+  double half = 0.0;  // dt / (2 m)
+  double v2_max = 0.0;
+  bool non_finite = false;
+};
+
 // Computes forces into system.particles.f (and applies plasticity). With
 // `tally`, also energies, virial and counts; otherwise the tally is left zero.
-ForceTally compute_forces(System& system, bool tally, BondPath path = BondPath::once);
+// With `preview`, fills it in.
+ForceTally compute_forces(System& system, bool tally, BondPath path = BondPath::once,
+                          KickPreview* preview = nullptr);
 
 }  // namespace gp

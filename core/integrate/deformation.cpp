@@ -90,11 +90,9 @@ void remap_affine(System& s, const Box& from, const Box& to) {
   const std::size_t n = x.size();
   if (from.orthogonal() && to.orthogonal()) {
     // x -> c' + (L'/L)(x - c): the same map, fewer operations
-    const Vec3 c0 = from.centre(), c1 = to.centre();
-    const double fx = to.lx / from.lx, fy = to.ly / from.ly, fz = to.lz / from.lz;
+    const OrthogonalRemap map(from, to);
 #pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
-    for (std::size_t i = 0; i < n; ++i)
-      x[i] = {c1.x + fx * (x[i].x - c0.x), c1.y + fy * (x[i].y - c0.y), c1.z + fz * (x[i].z - c0.z)};
+    for (std::size_t i = 0; i < n; ++i) x[i] = map(x[i]);
     return;
   }
 #pragma omp parallel for schedule(static) if (n >= parallel_min_particles)

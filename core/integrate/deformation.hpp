@@ -68,6 +68,18 @@ struct Deformation {
 // Maps positions affinely from box `from` to box `to` (same fractional coordinates).
 void remap_affine(System& s, const Box& from, const Box& to);
 
+// The map of remap_affine between two orthogonal boxes, x -> c' + (L'/L)(x - c),
+// for the loop that runs it together with other passes (Integrator::run).
+struct OrthogonalRemap {
+  Vec3 c0, c1;
+  double fx, fy, fz;
+  OrthogonalRemap(const Box& from, const Box& to)
+      : c0(from.centre()), c1(to.centre()), fx(to.lx / from.lx), fy(to.ly / from.ly), fz(to.lz / from.lz) {}
+  Vec3 operator()(const Vec3& x) const {
+    return {c1.x + fx * (x.x - c0.x), c1.y + fy * (x.y - c0.y), c1.z + fz * (x.z - c0.z)};
+  }
+};
+
 // Applies a small prescribed strain at once (step-wise mode): the box and
 // positions are mapped by x -> c + (I + strain)(x - c), strain upper triangular
 // in LAMMPS's box convention (xx, yy, zz, xy, xz, yz). The contact list is

@@ -92,6 +92,12 @@ ExplosionGuard::ExplosionGuard(const System& s, ExplosionGuardOptions o) : opt_(
   dt_limit_ = (-g + std::sqrt(g * g + 4.0 * k * m / mu)) / k;
 }
 
+bool ExplosionGuard::sound(double v2_max, bool non_finite, double dt) const {
+  // |v| dt > max_step  <=>  |v|^2 > (max_step / dt)^2; written so that NaN fails
+  const double vlim = opt_.max_step * d_ / dt;
+  return !non_finite && v2_max <= vlim * vlim;
+}
+
 bool ExplosionGuard::check(const System& s, const Integrator& integ, Instability* found) const {
   const std::vector<Vec3>& v = s.particles.v;
   const std::size_t n = s.size();
@@ -103,7 +109,7 @@ bool ExplosionGuard::check(const System& s, const Integrator& integ, Instability
   if (e.system == &s && e.velocities == v.data() && e.step == s.step) {
     // measured by the step's last kick: some |v|^2 > vlim2 or non-finite,
     // the same judgement as the pass below
-    bad = e.non_finite || !(e.v2_max <= vlim2);
+    bad = !sound(e.v2_max, e.non_finite, integ.dt);
   } else {
 #pragma omp parallel for reduction(| : bad) schedule(static) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i) bad |= !(norm2(v[i]) <= vlim2);

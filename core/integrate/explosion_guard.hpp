@@ -94,6 +94,9 @@ class ExplosionGuard {
   bool check(const System& s, const Integrator& integ, Instability* found = nullptr) const;
   // The same, throwing InstabilityError when the run is unstable.
   void require_stable(const System& s, const Integrator& integ) const;
+  // The judgement of check() from the largest |v|^2 after a step and
+  // whether a velocity was not finite (Integrator::EndSpeed), at timestep dt.
+  bool sound(double v2_max, bool non_finite, double dt) const;
 
   double mu_max() const { return mu_max_; }        // largest eigenvalue of N (0 without bonds)
   double dt_limit() const { return dt_limit_; }    // tau

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "core/forces/forces.hpp"
+#include "core/integrate/explosion_guard.hpp"
 #include "core/state/system.hpp"
 
 namespace gp {
@@ -109,12 +110,11 @@ void Integrator::setup(System& s) {
   s.forces_current = true;
 }
 
-ForceTally Integrator::step(System& s, bool tally) {
-  setup(s);
+namespace {
+// The first half kick and the drift; returns the largest |v|^2 after the kick.
+double kick_drift(System& s, double half, double dt) {
   Particles& p = s.particles;
   const std::size_t n = p.size();
-  const double half = 0.5 * dt / s.model.mass;
-  // half kick and drift, and the largest speed of the drift
   double v2_max = 0.0;
   if (s.nonaffine.empty()) {
 #pragma omp parallel for simd schedule(static) reduction(max : v2_max) if (n >= parallel_min_particles)
@@ -133,8 +133,53 @@ ForceTally Integrator::step(System& s, bool tally) {
       v2_max = std::max(v2_max, norm2(p.v[i]));
     }
   }
-  ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
-  const ForceTally t = compute_forces(s, tally);
+  return v2_max;
+}
+
+// The second half kick, the end of one step (its box change and remap about
+// `map`, or none), and the next step's first half kick and drift, in one pass
+// over the particles: the operations of kick, remap_affine and kick_drift in
+// their order for each particle, so the same bits. Returns the largest |v|^2
+// after the first kick.
+template <bool Remap, bool Nonaffine>
+double kick_remap_kick_drift(System& s, double half, double dt, const OrthogonalRemap& map) {
+  Particles& p = s.particles;
+  const std::size_t n = p.size();
+  // the map's constants in locals, so that the loop need not reload them
+  // after each store to x and v
+  const double c0x = map.c0.x, c0y = map.c0.y, c0z = map.c0.z, c1x = map.c1.x, c1y = map.c1.y, c1z = map.c1.z;
+  const double mx = map.fx, my = map.fy, mz = map.fz;
+  Vec3* const x = p.x.data();
+  Vec3* const v = p.v.data();
+  const Vec3* const f = p.f.data();
+  Vec3* const na = Nonaffine ? s.nonaffine.data() : nullptr;
+  double v2_max = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : v2_max) if (n >= parallel_min_particles)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double fx = f[i].x, fy = f[i].y, fz = f[i].z;
+    // the second half kick, v += half f
+    double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
+    double xx = x[i].x, xy = x[i].y, xz = x[i].z;
+    if constexpr (Remap) {  // OrthogonalRemap
+      xx = c1x + mx * (xx - c0x); xy = c1y + my * (xy - c0y); xz = c1z + mz * (xz - c0z);
+    }
+    // the next step's first half kick and drift
+    vx = vx + half * fx; vy = vy + half * fy; vz = vz + half * fz;
+    const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
+    x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
+    v[i].x = vx; v[i].y = vy; v[i].z = vz;
+    if constexpr (Nonaffine) {
+      na[i].x += dx; na[i].y += dy; na[i].z += dz;
+    }
+    v2_max = std::max(v2_max, vx * vx + vy * vy + vz * vz);  // norm2
+  }
+  return v2_max;
+}
+}  // namespace
+
+void Integrator::finish_step(System& s, double half) {
+  Particles& p = s.particles;
+  const std::size_t n = p.size();
   // second half kick, and the speeds the explosion guard tests
   double v2_end = 0.0;
   int non_finite = 0;
@@ -158,12 +203,67 @@ ForceTally Integrator::step(System& s, bool tally) {
   }
   drift_bound.step = s.step;
   drift_bound.box = s.box;
+}
+
+ForceTally Integrator::step(System& s, bool tally) {
+  setup(s);
+  const double half = 0.5 * dt / s.model.mass;
+  const double v2_max = kick_drift(s, half, dt);
+  ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
+  const ForceTally t = compute_forces(s, tally);
+  finish_step(s, half);
   return t;
 }
 
-ForceTally Integrator::run(System& s, std::int64_t steps) {
+ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* guard) {
   ForceTally t;
-  for (std::int64_t k = 0; k < steps; ++k) t = step(s, k + 1 == steps);
+  if (steps <= 0) return t;
+  setup(s);
+  const double half = 0.5 * dt / s.model.mass;
+  double v2_max = kick_drift(s, half, dt);
+  for (std::int64_t k = 0; k < steps; ++k) {
+    const bool last = k + 1 == steps;
+    ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
+    KickPreview preview{half};
+    t = compute_forces(s, last, BondPath::once, guard ? &preview : nullptr);
+    // The end of this step and the start of the next run as one pass when
+    // nothing has to look at the state in between: not the last step, a
+    // guard that will find the step sound (it judges what the kick will
+    // find, known from the preview), and a box change without tilt (so no
+    // flip, after which step() would rebuild and recompute at the next
+    // step's start).
+    const std::int64_t next_step = s.step + 1;
+    const double next_time = s.time_origin + double(next_step - s.step_origin) * dt;
+    Box next = s.box;
+    bool fuse = !last && (guard == nullptr || guard->sound(preview.v2_max, preview.non_finite, dt)) &&
+                s.forces_current && (!s.effects.contacts || s.contacts.valid());
+    if (fuse && deformation.active()) {
+      next = deformation.current_box(next_time);
+      fuse = s.box.orthogonal() && next.orthogonal();
+    }
+    if (!fuse) {
+      finish_step(s, half);
+      if (guard) guard->require_stable(s, *this);
+      if (!last) {
+        setup(s);
+        v2_max = kick_drift(s, half, dt);
+      }
+      continue;
+    }
+    const bool remap = deformation.active();
+    const OrthogonalRemap map(s.box, next);
+    if (s.nonaffine.empty())
+      v2_max = remap ? kick_remap_kick_drift<true, false>(s, half, dt, map) : kick_remap_kick_drift<false, false>(s, half, dt, map);
+    else
+      v2_max = remap ? kick_remap_kick_drift<true, true>(s, half, dt, map) : kick_remap_kick_drift<false, true>(s, half, dt, map);
+    ++fused_steps;
+    s.step = next_step;
+    end_speed = {&s, s.particles.v.data(), s.step, preview.v2_max, preview.non_finite};
+    s.time = next_time;
+    s.box = next;
+    drift_bound.step = s.step;
+    drift_bound.box = s.box;
+  }
   return t;
 }
 

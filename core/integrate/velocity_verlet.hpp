@@ -14,6 +14,7 @@
 namespace gp {
 
 struct System;
+class ExplosionGuard;
 
 struct Integrator {
   double dt = 0.1;           // timestep, units of tau (paper: 0.1)
@@ -23,8 +24,15 @@ struct Integrator {
   void setup(System& s);
   // One step; with `tally` the returned tally holds this step's energies and virial.
   ForceTally step(System& s, bool tally);
-  // `steps` steps; the tally is that of the last step.
-  ForceTally run(System& s, std::int64_t steps);
+  // `steps` steps; the tally is that of the last step. The same bits as
+  // calling step() `steps` times (with `guard`, and its require_stable
+  // after each), but where nothing looks at the state between two steps
+  // (not after the last; not when the guard would object; not across a
+  // tilted box, which may flip) the second half kick and remap of one step
+  // and the first half kick and drift of the next are one pass over the
+  // particles instead of three. Throws InstabilityError as require_stable
+  // does, at the step it would.
+  ForceTally run(System& s, std::int64_t steps, const ExplosionGuard* guard = nullptr);
 
   // A bound on every particle's displacement since the contact list's last
   // exact check, grown by each drift (velocity_verlet.cpp), so that the
@@ -57,6 +65,12 @@ struct Integrator {
   };
   EndSpeed end_speed;
   std::uint64_t exact_checks = 0;  // counts the passes the bound did not spare, for the benchmarks
+  std::uint64_t fused_steps = 0;   // steps whose end run() fused with the next one's start, for tests and benchmarks
+
+ private:
+  // The second half kick, the step count and clock, the box change and
+  // remap: the end of step().
+  void finish_step(System& s, double half);
 };
 
 }  // namespace gp

@@ -5,11 +5,12 @@
 // particle-step for elastic bonds only, bonds + plasticity and the full
 // model, on 1 and 2 threads, and the share of contact-list rebuilds; then
 // the cost of the thread-count-independent bond rows against a half list.
-//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths|scaling] [threads=1,2]
+//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths|scaling|fusion] [threads=1,2]
 // With a model named, only that model runs (at the given thread count, or 1
 // and 2), without the force-call comparisons: the form to profile. "paths"
 // runs only the force-call comparisons, "scaling" only the in-process
-// comparison of 1 and 2 threads. GP_BENCH_REPLICATE=r repeats the solid
+// comparison of 1 and 2 threads, "fusion" only that of
+// stepping one step at a time against Integrator::run. GP_BENCH_REPLICATE=r repeats the solid
 // r x r x r times (r = 2: 322,440 particles).
 #include <omp.h>
 
@@ -62,7 +63,7 @@ Result run(System s, const Effects& fx, int threads, int steps) {
   const std::uint64_t b0 = s.contacts.builds, c0 = integ.exact_checks;
   const double bs0 = s.contacts.build_seconds;
   const auto t0 = clk::now();
-  for (int k = 0; k < steps; ++k) integ.step(s, false);
+  integ.run(s, steps);  // as jobs run their stretches
   const double secs = std::chrono::duration<double>(clk::now() - t0).count();
   return {1e9 * secs / (double(steps) * double(s.size())), (s.contacts.build_seconds - bs0) / secs,
           s.contacts.builds - b0, integ.exact_checks - c0};
@@ -164,6 +165,26 @@ Scaling scaling_ns(System s, int rounds) {
   return {best[0], best[1], alu[0], alu[1]};
 }
 
+// Whole steps of the full model, stepped one at a time against
+// Integrator::run (the end of each step fused with the start of the next,
+// as jobs run stretches between rows), alternating rounds of 50 steps, best
+// of `rounds` each.
+std::pair<double, double> fusion_ns(System s, int threads, int rounds) {
+  omp_set_num_threads(threads);
+  Integrator integ = compaction(s, Effects::paper());
+  double best[2] = {1e30, 1e30};
+  const int steps = 50;
+  for (int round = 0; round < rounds; ++round)
+    for (int path = 0; path < 2; ++path) {
+      const auto t0 = clk::now();
+      if (path == 0) for (int k = 0; k < steps; ++k) integ.step(s, k + 1 == steps);  // run() tallies its last
+      else integ.run(s, steps);
+      best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                                            (double(steps) * double(s.size())));
+    }
+  return {best[0], best[1]};
+}
+
 // The solid repeated r x r x r times (the same bonds in every copy, those
 // across a face joined to the neighbouring copy): a larger workload of the
 // same structure, for the per-particle cost at sizes nearer the paper's.
@@ -213,8 +234,8 @@ int main(int argc, char** argv) {
   const std::string only = argc > 3 ? argv[3] : "all";
   const int only_threads = argc > 4 ? std::atoi(argv[4]) : 0;
   if (only != "all" && only != "elastic" && only != "plastic" && only != "full" && only != "paths" &&
-      only != "scaling") {
-    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full, paths or scaling, not '%s'\n",
+      only != "scaling" && only != "fusion") {
+    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full, paths, scaling or fusion, not '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -276,6 +297,14 @@ int main(int argc, char** argv) {
     std::printf("# the VM's ceiling in the same rounds: a compute-only loop on 2 threads does %.2fx the work of 1\n",
                 2.0 * sc.alu_one / sc.alu_two);
   }
+  if (only == "fusion" || only == "all")
+    for (int t : {1, 2}) {
+      if (only_threads > 0 && t != only_threads) continue;
+      const auto [stepped, fused] = fusion_ns(s, t, 15);
+      std::printf("# full model, %d thread%s, whole steps one at a time against runs of 50 (each step's end fused with "
+                  "the next one's start), alternating, best of 15: %.2f and %.2f ns/particle-step, %.3fx\n",
+                  t, t == 1 ? "" : "s", stepped, fused, stepped / fused);
+    }
   if (only != "all" && only != "paths") return 0;
   omp_set_num_threads(1);
   const int reps = 50;
