@@ -26,6 +26,7 @@
 #include "core/build/bulk_solid.hpp"
 #include "core/forces/forces.hpp"
 #include "core/io/lammps_data.hpp"
+#include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/state/system.hpp"
@@ -169,20 +170,24 @@ Scaling scaling_ns(System s, int rounds) {
 // Integrator::run (the end of each step fused with the start of the next,
 // as jobs run stretches between rows), alternating rounds of 50 steps, best
 // of `rounds` each.
-std::pair<double, double> fusion_ns(System s, int threads, int rounds) {
+struct Fusion {
+  double stepped, fused, guarded;  // ns per particle-step, best round of each
+};
+Fusion fusion_ns(System s, int threads, int rounds) {
   omp_set_num_threads(threads);
   Integrator integ = compaction(s, Effects::paper());
-  double best[2] = {1e30, 1e30};
+  const ExplosionGuard guard(s);
+  double best[3] = {1e30, 1e30, 1e30};
   const int steps = 50;
   for (int round = 0; round < rounds; ++round)
-    for (int path = 0; path < 2; ++path) {
+    for (int path = 0; path < 3; ++path) {
       const auto t0 = clk::now();
       if (path == 0) for (int k = 0; k < steps; ++k) integ.step(s, k + 1 == steps);  // run() tallies its last
-      else integ.run(s, steps);
+      else integ.run(s, steps, path == 2 ? &guard : nullptr);
       best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                             (double(steps) * double(s.size())));
     }
-  return {best[0], best[1]};
+  return {best[0], best[1], best[2]};
 }
 
 // The solid repeated r x r x r times (the same bonds in every copy, those
@@ -300,10 +305,11 @@ int main(int argc, char** argv) {
   if (only == "fusion" || only == "all")
     for (int t : {1, 2}) {
       if (only_threads > 0 && t != only_threads) continue;
-      const auto [stepped, fused] = fusion_ns(s, t, 15);
+      const Fusion r = fusion_ns(s, t, 15);
       std::printf("# full model, %d thread%s, whole steps one at a time against runs of 50 (each step's end fused with "
-                  "the next one's start), alternating, best of 15: %.2f and %.2f ns/particle-step, %.3fx\n",
-                  t, t == 1 ? "" : "s", stepped, fused, stepped / fused);
+                  "the next one's start), alternating, best of 15: %.2f and %.2f ns/particle-step, %.3fx; "
+                  "runs with the explosion guard, as jobs run them: %.2f, %.3fx\n",
+                  t, t == 1 ? "" : "s", r.stepped, r.fused, r.stepped / r.fused, r.guarded, r.stepped / r.guarded);
     }
   if (only != "all" && only != "paths") return 0;
   omp_set_num_threads(1);
