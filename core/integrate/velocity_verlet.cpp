@@ -258,7 +258,8 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
       v2_max = remap ? kick_remap_kick_drift<true, true>(s, half, dt, map) : kick_remap_kick_drift<false, true>(s, half, dt, map);
     ++fused_steps;
     s.step = next_step;
-    end_speed = {&s, s.particles.v.data(), s.step, preview.v2_max, preview.non_finite};
+    // what the kick found, if previewed (else no record: a guard passes over v)
+    end_speed = guard ? EndSpeed{&s, s.particles.v.data(), s.step, preview.v2_max, preview.non_finite} : EndSpeed{};
     s.time = next_time;
     s.box = next;
     drift_bound.step = s.step;
