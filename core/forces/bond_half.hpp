@@ -5,11 +5,15 @@
 //
 // bond_half_forces: for each bond b = (i, j), i < j, of a block of
 // particles i: the force on i, s d with d = image(x_j - x_i), and the cap r0
-// yield rule applied to all copies of its e_p. The bonds are gathered
-// particle by particle into chunks of `chunk` bonds that run across rows
-// (pad lanes of the last hold a unit bond at rest, which neither yields nor
-// pulls), so the vector pass runs full width with no remainder loop. Then,
-// in bond order, +s d is added to f_i and -s d to f_j.
+// yield rule applied to all copies of its e_p. The bonds are gathered, in
+// bond order, into chunks of `chunk` bonds that run across rows (pad lanes
+// of the last hold a unit bond at rest, which neither yields nor pulls), so
+// the vector pass runs full width with no remainder loop. Then, in bond
+// order, +s d is added to f_i and -s d to f_j, interleaved with the gather
+// of the next chunk into a second chunk: the two touch different arrays,
+// and the core overlaps the scatter's loads and stores of f with the
+// gather's loads of x and v (measured: each bond once against every row,
+// force call alone, 1.70-1.78x against 1.50-1.53x elastic).
 //
 // The same bits as bond_rows. The row of j computes image(x_i - x_j) =
 // -image(x_j - x_i) to the bit, so the same r and s, and its term
@@ -118,38 +122,54 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
   static_assert(Rule != PlasticRule::screened, "the cap r_eq runs in bond_rows");
   constexpr std::size_t chunk = BondChunk::size;
   const PeriodicImage<Triclinic> image(box);
-  BondChunk ch;
-  double *const dx = ch.dx, *const dy = ch.dy, *const dz = ch.dz;
-  double *const dvx = ch.dvx, *const dvy = ch.dvy, *const dvz = ch.dvz;
-  const double *const fx = ch.fx, *const fy = ch.fy, *const fz = ch.fz;
+  BondChunk chs[2];
   const Vec3* const x = a.x;
   const Vec3* const v = a.v;
   const std::uint32_t* const bi = a.bi;
   const std::uint32_t* const bj = a.bj;
-  const std::uint32_t* const first = a.first;
   Vec3* const f = a.f;
   double watched = 0.0;
-  // 2. and 3. for the m gathered bonds c, c + 1, ...: the vector pass, then
-  //    the results and the yielded bonds' copies of e_p
-  auto flush = [&](std::size_t c, std::size_t m) {
+  const std::size_t b0 = a.first[i0], b1 = a.first[i1];
+  if (b1 <= b0) return;
+  auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
+    const std::uint32_t i = bi[b], j = bj[b];
+    g.dx[q] = x[i].x - x[j].x; g.dy[q] = x[i].y - x[j].y; g.dz[q] = x[i].z - x[j].z;
+    if constexpr (Damped) { g.dvx[q] = v[i].x - v[j].x; g.dvy[q] = v[i].y - v[j].y; g.dvz[q] = v[i].z - v[j].z; }
+  };
+  auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
+    const std::uint32_t p = bi[c + q], j = bj[c + q];
+    f[p].x -= ch.fx[q]; f[p].y -= ch.fy[q]; f[p].z -= ch.fz[q];
+    if (a.all_own || j < a.own_hi) { f[j].x += ch.fx[q]; f[j].y += ch.fy[q]; f[j].z += ch.fz[q]; }
+  };
+  // 1. the first chunk's differences; then for each chunk 2. the vector
+  //    pass, 3. its scatter with the next chunk's gather, 4. the yielded
+  //    bonds' copies of e_p
+  {
+    const std::size_t m0 = std::min(chunk, b1 - b0);
+    for (std::size_t q = 0; q < m0; ++q) gather_one(chs[0], q, b0 + q);
+  }
+  int cur = 0;
+  for (std::size_t c = b0; c < b1; c += chunk) {
+    BondChunk& ch = chs[cur];
+    BondChunk& nx = chs[cur ^ 1];
+    const std::size_t m = std::min(chunk, b1 - c);
     const std::int64_t any_flag =
         bond_chunk_forces<Rule, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, a, watched);
-    // In bond order, which is row order for every particle: bond (p, j) adds
-    // to p after all bonds (p', p) with p' < p, and to j after (p', j) with
-    // p' < p. An upper end beyond the range is another thread's
-    // (its bond_cross_rows).
-    if (a.all_own) {  // every upper end is this thread's: no checks
-      for (std::size_t q = 0; q < m; ++q) {
-        const std::uint32_t p = bi[c + q], j = bj[c + q];
-        f[p].x -= fx[q]; f[p].y -= fy[q]; f[p].z -= fz[q];
-        f[j].x += fx[q]; f[j].y += fy[q]; f[j].z += fz[q];
+    const std::size_t cn = c + chunk;
+    const std::size_t mn = cn < b1 ? std::min(chunk, b1 - cn) : 0;
+    // the scatter of this chunk in bond order, which is row order for every
+    // particle: bond (p, j) adds to p after all bonds (p', p) with p' < p,
+    // and to j after (p', j) with p' < p (an upper end beyond the range is
+    // another thread's: its bond_cross_rows); the gather of the next chunk
+    // interleaved with it
+    if (m == chunk && mn == chunk) {
+      for (std::size_t q = 0; q < chunk; ++q) {
+        scatter_one(ch, q, c);
+        gather_one(nx, q, cn + q);
       }
     } else {
-      for (std::size_t q = 0; q < m; ++q) {
-        const std::uint32_t p = bi[c + q], j = bj[c + q];
-        f[p].x -= fx[q]; f[p].y -= fy[q]; f[p].z -= fz[q];
-        if (j < a.own_hi) { f[j].x += fx[q]; f[j].y += fy[q]; f[j].z += fz[q]; }
-      }
+      for (std::size_t q = 0; q < m; ++q) scatter_one(ch, q, c);
+      for (std::size_t q = 0; q < mn; ++q) gather_one(nx, q, cn + q);
     }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {
@@ -165,26 +185,8 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
         }
       }
     }
-  };
-  // 1. gather, particle by particle (each lower end loaded once), the bonds'
-  //    differences into the chunk
-  std::size_t c = first[i0], q = 0;
-  for (std::size_t i = i0; i < i1; ++i) {
-    const Vec3 xi = x[i];
-    Vec3 vi;
-    if constexpr (Damped) vi = v[i];
-    for (std::size_t b = first[i], e = first[i + 1]; b < e; ++b) {
-      const std::uint32_t j = bj[b];
-      dx[q] = xi.x - x[j].x; dy[q] = xi.y - x[j].y; dz[q] = xi.z - x[j].z;
-      if constexpr (Damped) { dvx[q] = vi.x - v[j].x; dvy[q] = vi.y - v[j].y; dvz[q] = vi.z - v[j].z; }
-      if (++q == chunk) {
-        flush(c, chunk);
-        c += chunk;
-        q = 0;
-      }
-    }
+    cur ^= 1;
   }
-  if (q > 0) flush(c, q);
   if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
 }
 
