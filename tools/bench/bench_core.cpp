@@ -145,7 +145,9 @@ struct Scaling {
 };
 
 // Whole steps of the full model, 1 and 2 threads in alternating rounds of
-// 50 steps, best of `rounds` rounds each: the thread speed-up measured in
+// 50 steps (one Integrator::run each, as jobs run the steps between rows:
+// the last step of a round is tallied), best of `rounds` rounds each: the
+// thread speed-up measured in
 // one process, on one state (the VM's noise moves between processes by as
 // much as the speed-up itself). Each round also times the ALU block, so
 // the speed-up can be read against what the VM gave two threads then.
@@ -158,7 +160,7 @@ Scaling scaling_ns(System s, int rounds) {
       omp_set_num_threads(t + 1);
       integ.step(s, false);  // wake the threads
       const auto t0 = clk::now();
-      for (int k = 0; k < steps; ++k) integ.step(s, false);
+      integ.run(s, steps);  // as jobs run their stretches
       best[t] = std::min(best[t], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                       (double(steps) * double(s.size())));
       alu[t] = std::min(alu[t], alu_block_seconds(t + 1));
