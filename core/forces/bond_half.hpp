@@ -65,11 +65,15 @@ struct BondHalfArgs {
 // A chunk of bonds for the vector pass. It holds e = x_i - x_j = -d for a
 // bond (i, j) seen from i (so that the gather subtracts the partner straight
 // from memory): image(e) = -image(d), the same r and s, and s e = -(s d)
-// to the bit.
+// to the bit. The x and y components lie side by side (dxy, dvxy, fxy), as
+// in a Vec3, so that the gather and the scatter move them as one 16-byte
+// pair: the interleaved loop is bound by the core's three memory operations
+// per cycle, and the pairs take it from 33 to 26 per bond (the vector pass
+// separates and joins them with permutes).
 struct BondChunk {
   static constexpr std::size_t size = 32;
-  alignas(64) double dx[size], dy[size], dz[size], dvx[size], dvy[size], dvz[size];
-  alignas(64) double r0[size], e_p[size], e_p_new[size], fx[size], fy[size], fz[size];
+  alignas(64) double dxy[2 * size], dz[size], dvxy[2 * size], dvz[size];
+  alignas(64) double r0[size], e_p[size], e_p_new[size], fxy[2 * size], fz[size];
   alignas(64) std::int64_t flag[size];
 };
 
@@ -85,8 +89,8 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
   if (m < chunk) {
     for (std::size_t q = 0; q < m; ++q) { ch.r0[q] = r0s[q]; ch.e_p[q] = eps[q]; }
     for (std::size_t q = m; q < chunk; ++q) {
-      ch.dx[q] = 1.0; ch.dy[q] = 0.0; ch.dz[q] = 0.0;
-      ch.dvx[q] = 0.0; ch.dvy[q] = 0.0; ch.dvz[q] = 0.0;
+      ch.dxy[2 * q] = 1.0; ch.dxy[2 * q + 1] = 0.0; ch.dz[q] = 0.0;
+      ch.dvxy[2 * q] = 0.0; ch.dvxy[2 * q + 1] = 0.0; ch.dvz[q] = 0.0;
       ch.r0[q] = 1.0; ch.e_p[q] = 0.0;
     }
     r0s = ch.r0;
@@ -95,7 +99,7 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
   std::int64_t any_flag = 0;
 #pragma omp simd reduction(+ : any_flag) reduction(max : watched)
   for (std::size_t q = 0; q < chunk; ++q) {
-    const Vec3 d = image(Vec3{ch.dx[q], ch.dy[q], ch.dz[q]});
+    const Vec3 d = image(Vec3{ch.dxy[2 * q], ch.dxy[2 * q + 1], ch.dz[q]});
     const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
     const double r0 = r0s[q];
     double r_eq = r0;
@@ -110,9 +114,9 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
       r_eq = BondPlastic::r_eq(r0, moved);
     }
     double ddv = 0.0;
-    if constexpr (Damped) ddv = d.x * ch.dvx[q] + d.y * ch.dvy[q] + d.z * ch.dvz[q];
+    if constexpr (Damped) ddv = d.x * ch.dvxy[2 * q] + d.y * ch.dvxy[2 * q + 1] + d.z * ch.dvz[q];
     const double s = detail::bond_force_over_r<Damped>(a.spring, a.damping, r, r_eq, ddv);
-    ch.fx[q] = s * d.x; ch.fy[q] = s * d.y; ch.fz[q] = s * d.z;
+    ch.fxy[2 * q] = s * d.x; ch.fxy[2 * q + 1] = s * d.y; ch.fz[q] = s * d.z;
   }
   return any_flag;
 }
@@ -133,13 +137,15 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
   if (b1 <= b0) return;
   auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
     const std::uint32_t i = bi[b], j = bj[b];
-    g.dx[q] = x[i].x - x[j].x; g.dy[q] = x[i].y - x[j].y; g.dz[q] = x[i].z - x[j].z;
-    if constexpr (Damped) { g.dvx[q] = v[i].x - v[j].x; g.dvy[q] = v[i].y - v[j].y; g.dvz[q] = v[i].z - v[j].z; }
+    g.dxy[2 * q] = x[i].x - x[j].x; g.dxy[2 * q + 1] = x[i].y - x[j].y; g.dz[q] = x[i].z - x[j].z;
+    if constexpr (Damped) {
+      g.dvxy[2 * q] = v[i].x - v[j].x; g.dvxy[2 * q + 1] = v[i].y - v[j].y; g.dvz[q] = v[i].z - v[j].z;
+    }
   };
   auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
     const std::uint32_t p = bi[c + q], j = bj[c + q];
-    f[p].x -= ch.fx[q]; f[p].y -= ch.fy[q]; f[p].z -= ch.fz[q];
-    if (a.all_own || j < a.own_hi) { f[j].x += ch.fx[q]; f[j].y += ch.fy[q]; f[j].z += ch.fz[q]; }
+    f[p].x -= ch.fxy[2 * q]; f[p].y -= ch.fxy[2 * q + 1]; f[p].z -= ch.fz[q];
+    if (a.all_own || j < a.own_hi) { f[j].x += ch.fxy[2 * q]; f[j].y += ch.fxy[2 * q + 1]; f[j].z += ch.fz[q]; }
   };
   // 1. the first chunk's differences; then for each chunk 2. the vector
   //    pass, 3. its scatter with the next chunk's gather, 4. the yielded
@@ -208,7 +214,7 @@ void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
     // the row term is s d = -(s e), and 0 - (s e) = 0 + (s d) to the bit
     for (std::size_t q = 0; q < m; ++q) {
       Vec3& fi = a.f[row[q]];
-      fi.x -= ch.fx[q]; fi.y -= ch.fy[q]; fi.z -= ch.fz[q];
+      fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
     }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {
@@ -232,10 +238,10 @@ void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
     const Vec3 xi = a.x[i];
     for (std::uint32_t k = k0; k < a.split[i] && a.partner[k] < a.own_lo; ++k) {
       const Vec3& xj = a.x[a.partner[k]];
-      ch.dx[q] = xi.x - xj.x; ch.dy[q] = xi.y - xj.y; ch.dz[q] = xi.z - xj.z;
+      ch.dxy[2 * q] = xi.x - xj.x; ch.dxy[2 * q + 1] = xi.y - xj.y; ch.dz[q] = xi.z - xj.z;
       if constexpr (Damped) {
         const Vec3 &vi = a.v[i], &vj = a.v[a.partner[k]];
-        ch.dvx[q] = vi.x - vj.x; ch.dvy[q] = vi.y - vj.y; ch.dvz[q] = vi.z - vj.z;
+        ch.dvxy[2 * q] = vi.x - vj.x; ch.dvxy[2 * q + 1] = vi.y - vj.y; ch.dvz[q] = vi.z - vj.z;
       }
       ch.r0[q] = a.entry_r0[k];
       ch.e_p[q] = a.e_p[k];
