@@ -124,6 +124,9 @@ TEST_CASE("The half list holds every bond once with both of its entries", "[forc
     REQUIRE(h.slot[h.lower[q]] == q);
     REQUIRE(h.r0[q] == b.r0[h.upper[q]]);
     REQUIRE(h.e_p[q] == b.e_p[h.upper[q]]);
+    // both ends as byte offsets of their Vec3 records
+    REQUIRE(h.ends[q] % (std::uint64_t(1) << 32) == h.i[q] * sizeof(Vec3));
+    REQUIRE(h.ends[q] >> 32 == h.j[q] * sizeof(Vec3));
   }
   for (std::size_t i = 0; i + 1 < b.offset.size(); ++i) {
     REQUIRE(h.first[i + 1] - h.first[i] == b.offset[i + 1] - h.split[i]);

@@ -33,6 +33,7 @@
 // of the same value), so the two never touch the same e_p.
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "core/forces/bond_loop.hpp"
 
@@ -42,8 +43,7 @@ struct BondHalfArgs {
   const Vec3* x;
   const Vec3* v;
   const std::uint32_t* first;  // bonds of particle i: [first[i], first[i+1])
-  const std::uint32_t* bi;     // lower end of each bond
-  const std::uint32_t* bj;     // upper end
+  const std::uint64_t* ends;   // both ends of each bond as byte offsets (BondHalfList::ends)
   const std::uint32_t* upper;
   const std::uint32_t* lower;
   const double* r0;  // per bond (BondHalfList::r0)
@@ -69,7 +69,8 @@ struct BondHalfArgs {
 // in a Vec3, so that the gather and the scatter move them as one 16-byte
 // pair: the interleaved loop is bound by the core's three memory operations
 // per cycle, and the pairs take it from 33 to 26 per bond (the vector pass
-// separates and joins them with permutes).
+// separates and joins them with permutes); loading both ends of a bond at
+// once (BondHalfList::ends) takes it to 24.
 struct BondChunk {
   static constexpr std::size_t size = 32;
   alignas(64) double dxy[2 * size], dz[size], dvxy[2 * size], dvz[size];
@@ -129,23 +130,36 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
   BondChunk chs[2];
   const Vec3* const x = a.x;
   const Vec3* const v = a.v;
-  const std::uint32_t* const bi = a.bi;
-  const std::uint32_t* const bj = a.bj;
+  const std::uint64_t* const ends = a.ends;
   Vec3* const f = a.f;
+  // the ends' byte offsets address x, v and f with no index arithmetic
+  auto in = [](auto* base, std::uint32_t off) __attribute__((always_inline)) -> auto& {
+    using Byte = std::conditional_t<std::is_const_v<std::remove_pointer_t<decltype(base)>>, const char, char>;
+    return *reinterpret_cast<decltype(base)>(reinterpret_cast<Byte*>(base) + off);
+  };
+  const std::uint64_t own_hi_off = std::uint64_t(a.own_hi) * sizeof(Vec3);
   double watched = 0.0;
   const std::size_t b0 = a.first[i0], b1 = a.first[i1];
   if (b1 <= b0) return;
   auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
-    const std::uint32_t i = bi[b], j = bj[b];
-    g.dxy[2 * q] = x[i].x - x[j].x; g.dxy[2 * q + 1] = x[i].y - x[j].y; g.dz[q] = x[i].z - x[j].z;
+    const std::uint64_t e = ends[b];
+    const std::uint32_t oi = std::uint32_t(e), oj = std::uint32_t(e >> 32);
+    const Vec3 &xi = in(x, oi), &xj = in(x, oj);
+    g.dxy[2 * q] = xi.x - xj.x; g.dxy[2 * q + 1] = xi.y - xj.y; g.dz[q] = xi.z - xj.z;
     if constexpr (Damped) {
-      g.dvxy[2 * q] = v[i].x - v[j].x; g.dvxy[2 * q + 1] = v[i].y - v[j].y; g.dvz[q] = v[i].z - v[j].z;
+      const Vec3 &vi = in(v, oi), &vj = in(v, oj);
+      g.dvxy[2 * q] = vi.x - vj.x; g.dvxy[2 * q + 1] = vi.y - vj.y; g.dvz[q] = vi.z - vj.z;
     }
   };
   auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
-    const std::uint32_t p = bi[c + q], j = bj[c + q];
-    f[p].x -= ch.fxy[2 * q]; f[p].y -= ch.fxy[2 * q + 1]; f[p].z -= ch.fz[q];
-    if (a.all_own || j < a.own_hi) { f[j].x += ch.fxy[2 * q]; f[j].y += ch.fxy[2 * q + 1]; f[j].z += ch.fz[q]; }
+    const std::uint64_t e = ends[c + q];
+    const std::uint32_t oj = std::uint32_t(e >> 32);
+    Vec3& fp = in(f, std::uint32_t(e));
+    fp.x -= ch.fxy[2 * q]; fp.y -= ch.fxy[2 * q + 1]; fp.z -= ch.fz[q];
+    if (a.all_own || oj < own_hi_off) {
+      Vec3& fj = in(f, oj);
+      fj.x += ch.fxy[2 * q]; fj.y += ch.fxy[2 * q + 1]; fj.z += ch.fz[q];
+    }
   };
   // 1. the first chunk's differences; then for each chunk 2. the vector
   //    pass, 3. its scatter with the next chunk's gather, 4. the yielded
@@ -184,7 +198,7 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
           const double e_p = ch.e_p_new[q];
           a.e_p[a.upper[c + q]] = e_p; a.half_e_p[c + q] = e_p;
           a.activated[a.upper[c + q]] = 1;
-          if (bj[c + q] < a.own_hi) {  // else the upper end's thread moves its entry
+          if ((ends[c + q] >> 32) < own_hi_off) {  // else the upper end's thread moves its entry
             a.e_p[a.lower[c + q]] = e_p;
             a.activated[a.lower[c + q]] = 1;
           }

@@ -166,7 +166,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
     half_kernel = half_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4) |
                              (watch ? 8 : 0)];
     cross_kernel = cross_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4)];
-    ha = {p.x.data(), p.v.data(), hl.first.data(), hl.i.data(), hl.j.data(), hl.upper.data(), hl.lower.data(),
+    ha = {p.x.data(), p.v.data(), hl.first.data(), hl.ends.data(), hl.upper.data(), hl.lower.data(),
           hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(),
           s.bonds.offset.data(), s.bonds.partner.data(), hl.split.data(), s.bonds.r0.data(), 0, 0, false,
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};

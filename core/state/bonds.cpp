@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <numeric>
 #include <stdexcept>
+#include <string>
+
+#include "core/state/vec3.hpp"
 
 namespace gp {
 
@@ -63,6 +66,13 @@ void Bonds::derive_half() {
     }
   }
   h.first[n] = std::uint32_t(h.i.size());
+  static_assert(sizeof(Vec3) == 24, "BondHalfList::ends: a Vec3 is three doubles");
+  if (n > BondHalfList::max_particles)
+    throw std::length_error("bonds: " + std::to_string(n) + " particles, more than the " +
+                            std::to_string(BondHalfList::max_particles) + " the bond pass can address");
+  h.ends.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b)
+    h.ends[b] = std::uint64_t(h.i[b]) * sizeof(Vec3) | (std::uint64_t(h.j[b]) * sizeof(Vec3)) << 32;
   // the lower copies: entry k of row i with partner j < i is the bond whose
   // upper entry in row j has partner i (rows are sorted)
   for (std::size_t i = 0; i < n; ++i)

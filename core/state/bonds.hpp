@@ -28,6 +28,12 @@ struct BondPair {
 // as computing every entry (see core/forces/bond_half.hpp).
 struct BondHalfList {
   std::vector<std::uint32_t> i, j;   // ends of bond b, i < j
+  // Both ends of bond b as byte offsets into an array of Vec3, i * 24 in
+  // the low 32 bits and j * 24 in the high: the bond pass loads both with
+  // one load and addresses x, v and f with no index arithmetic. Limits a
+  // system to max_particles.
+  std::vector<std::uint64_t> ends;
+  static constexpr std::size_t max_particles = (std::size_t(1) << 32) / 24;
   std::vector<std::uint32_t> upper;  // entry of b in the row of i
   std::vector<std::uint32_t> lower;  // entry of b in the row of j
   std::vector<double> r0;            // built length of b (a copy: r0 never changes after from_pairs)
@@ -65,7 +71,8 @@ struct Bonds {
   bool bonded(std::size_t i, std::size_t j) const;
   // True when `half` was derived from these rows (from_pairs keeps it so).
   bool half_valid() const {
-    return half.slot.size() == partner.size() && half.first.size() == offset.size() && half.e_p.size() == count();
+    return half.slot.size() == partner.size() && half.first.size() == offset.size() && half.e_p.size() == count() &&
+           half.ends.size() == count();
   }
 };
 
