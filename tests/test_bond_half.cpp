@@ -143,3 +143,31 @@ TEST_CASE("The cap r_eq walks rows and keeps the half list's copy of e_p", "[for
   REQUIRE(count_moved(before, s) > 1000);
   REQUIRE_NOTHROW(s.check());
 }
+
+TEST_CASE("The threads' particle ranges cover every particle once - planned or stale", "[forces][threads]") {
+  System::ThreadRanges r;
+  const std::size_t n = 5 * force_block_size + 17, nb = 6;
+  auto covered = [&](std::size_t nt) {
+    std::size_t next = 0;
+    for (std::size_t t = 0; t < nt; ++t) {
+      const auto [i0, i1] = r.particles(n, t, nt);
+      if (i0 != next || i1 < i0) return false;
+      next = i1;
+    }
+    return next == n;
+  };
+  // planned for these particles: thread t takes its blocks
+  r.bounds = {0, 1, nb};
+  r.nblocks = nb;
+  REQUIRE(covered(2));
+  REQUIRE(r.particles(n, 0, 2) == std::pair<std::size_t, std::size_t>{0, force_block_size});
+  REQUIRE(r.particles(n, 1, 2) == std::pair<std::size_t, std::size_t>{force_block_size, n});
+  // planned for another thread count, or for fewer particles: equal shares
+  REQUIRE(covered(1));
+  REQUIRE(covered(3));
+  REQUIRE(r.particles(n, 0, 3).second == n / 3);
+  r.nblocks = nb - 1;
+  r.bounds = {0, 1, nb - 1};
+  REQUIRE(covered(2));
+  REQUIRE(r.particles(n, 0, 2).second == n / 2);
+}

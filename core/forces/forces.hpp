@@ -5,14 +5,11 @@
 // loops). Threads split fixed blocks of particles; the result is the same
 // to the bit for any thread count.
 #include "core/forces/tally.hpp"
+#include "core/state/parallel.hpp"
 
 namespace gp {
 
 struct System;
-
-// Particles per block of the deterministic reduction (fixed, never derived
-// from the thread count).
-inline constexpr std::size_t force_block_size = 512;
 
 // How the bonds are walked: each bond once, added to both ends, where possible
 // (bond_half.hpp; not for tallied calls or the cap r_eq), or every row with

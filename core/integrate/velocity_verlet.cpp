@@ -1,6 +1,8 @@
 #include "core/state/parallel.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -154,24 +156,33 @@ double kick_remap_kick_drift(System& s, double half, double dt, const Orthogonal
   const Vec3* const f = p.f.data();
   Vec3* const na = Nonaffine ? s.nonaffine.data() : nullptr;
   double v2_max = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : v2_max) if (n >= parallel_min_particles)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double fx = f[i].x, fy = f[i].y, fz = f[i].z;
-    // the second half kick, v += half f
-    double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
-    double xx = x[i].x, xy = x[i].y, xz = x[i].z;
-    if constexpr (Remap) {  // OrthogonalRemap
-      xx = c1x + mx * (xx - c0x); xy = c1y + my * (xy - c0y); xz = c1z + mz * (xz - c0z);
+  // Each thread takes the particles of its range in the force call
+  // (System::force_ranges, which follows the threads' measured speeds): it
+  // integrates the forces it summed and drifts the positions its sweep
+  // reads first, and a slower core gets fewer particles here too. Each
+  // particle's operations are its own, so the split changes no bit.
+#pragma omp parallel reduction(max : v2_max) if (n >= parallel_min_particles)
+  {
+    const auto [i0, i1] = s.force_ranges.particles(n, std::size_t(omp_get_thread_num()),
+                                                   std::size_t(omp_get_num_threads()));
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double fx = f[i].x, fy = f[i].y, fz = f[i].z;
+      // the second half kick, v += half f
+      double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
+      double xx = x[i].x, xy = x[i].y, xz = x[i].z;
+      if constexpr (Remap) {  // OrthogonalRemap
+        xx = c1x + mx * (xx - c0x); xy = c1y + my * (xy - c0y); xz = c1z + mz * (xz - c0z);
+      }
+      // the next step's first half kick and drift
+      vx = vx + half * fx; vy = vy + half * fy; vz = vz + half * fz;
+      const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
+      x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
+      v[i].x = vx; v[i].y = vy; v[i].z = vz;
+      if constexpr (Nonaffine) {
+        na[i].x += dx; na[i].y += dy; na[i].z += dz;
+      }
+      v2_max = std::max(v2_max, vx * vx + vy * vy + vz * vz);  // norm2
     }
-    // the next step's first half kick and drift
-    vx = vx + half * fx; vy = vy + half * fy; vz = vz + half * fz;
-    const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
-    x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
-    v[i].x = vx; v[i].y = vy; v[i].z = vz;
-    if constexpr (Nonaffine) {
-      na[i].x += dx; na[i].y += dy; na[i].z += dz;
-    }
-    v2_max = std::max(v2_max, vx * vx + vy * vy + vz * vz);  // norm2
   }
   return v2_max;
 }

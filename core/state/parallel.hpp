@@ -6,4 +6,7 @@
 
 namespace gp {
 inline constexpr std::size_t parallel_min_particles = 4096;
+// Particles per block of the deterministic reduction and of the threads'
+// ranges (fixed, never derived from the thread count).
+inline constexpr std::size_t force_block_size = 512;
 }

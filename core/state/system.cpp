@@ -6,8 +6,19 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <utility>
+
+#include "core/state/parallel.hpp"
 
 namespace gp {
+
+std::pair<std::size_t, std::size_t> System::ThreadRanges::particles(std::size_t n, std::size_t t,
+                                                                   std::size_t nt) const {
+  const std::size_t blocks = (n + force_block_size - 1) / force_block_size;
+  if (bounds.size() == nt + 1 && nblocks == blocks && bounds.front() == 0 && bounds.back() == blocks)
+    return {std::min(n, bounds[t] * force_block_size), std::min(n, bounds[t + 1] * force_block_size)};
+  return {n * t / nt, n * (t + 1) / nt};
+}
 
 void System::sort_spatially() {
   const std::size_t n = size();

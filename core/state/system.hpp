@@ -2,6 +2,7 @@
 // Everything one simulation is: box, particles, bonds, the model and the
 // effects it names, the contact list and the clock.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/effects/effect_table.hpp"
@@ -52,6 +53,10 @@ struct System {
     std::vector<std::size_t> bounds;  // thread t sweeps blocks [bounds[t], bounds[t + 1])
     std::vector<double> rate;         // bonds per second of each thread, smoothed
     std::size_t nblocks = 0;
+    // The particles [first, second) of thread t of nt: its blocks when the
+    // bounds were planned for nt threads and these n particles, else an
+    // equal share.
+    std::pair<std::size_t, std::size_t> particles(std::size_t n, std::size_t t, std::size_t nt) const;
   } force_ranges;
 
   std::size_t size() const { return particles.size(); }
