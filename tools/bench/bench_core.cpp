@@ -233,6 +233,37 @@ System replicated(const System& one, int r) {
   return out;
 }
 
+// The clock each of `threads` threads runs at, all at once: a chain of
+// dependent integer adds retires one add per cycle, so adds per second is
+// the cycle rate. On this VM the rate of a vCPU changes by up to 40% from
+// minute to minute (README, Performance), so the benchmark prints it
+// before and after its runs. x86-64 only (elsewhere: empty).
+std::vector<double> clocks_ghz(int threads) {
+  std::vector<double> ghz;
+#if defined(__x86_64__)
+  ghz.assign(std::size_t(threads), 0.0);
+#pragma omp parallel num_threads(threads)
+  {
+    const long n = 200'000'000;
+    long x = 0;
+    const auto t0 = clk::now();
+    for (long i = 0; i < n; ++i) asm volatile("add $1, %0" : "+r"(x));
+    const double seconds = std::chrono::duration<double>(clk::now() - t0).count();
+    ghz[std::size_t(omp_get_thread_num())] = double(n) / seconds / 1e9;
+  }
+#endif
+  return ghz;
+}
+
+void print_clocks(const char* when) {
+  const std::vector<double> ghz = clocks_ghz(std::min(2, omp_get_num_procs()));
+  if (ghz.empty()) return;
+  std::printf("# clock %s (dependent adds, one per cycle, on %zu thread%s at once):", when, ghz.size(),
+              ghz.size() == 1 ? "" : "s");
+  for (std::size_t t = 0; t < ghz.size(); ++t) std::printf("%s %.2f", t ? "," : "", ghz[t]);
+  std::printf(" GHz\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -273,6 +304,7 @@ int main(int argc, char** argv) {
                 std::atoi(rep), s.size(), s.bonds.count());
   }
   s.sort_spatially();  // as every job does before it runs (campaign/run/jobs.cpp)
+  print_clocks("before");
   Effects elastic{};
   elastic.bonds = true;
   elastic.damping = true;
@@ -313,7 +345,10 @@ int main(int argc, char** argv) {
                   "runs with the explosion guard, as jobs run them: %.2f, %.3fx\n",
                   t, t == 1 ? "" : "s", r.stepped, r.fused, r.stepped / r.fused, r.guarded, r.stepped / r.guarded);
     }
-  if (only != "all" && only != "paths") return 0;
+  if (only != "all" && only != "paths") {
+    print_clocks("after");
+    return 0;
+  }
   omp_set_num_threads(1);
   const int reps = 50;
   const double half = half_list_ns(s, reps);
@@ -346,5 +381,6 @@ int main(int argc, char** argv) {
     std::printf("# strain watch, 1 thread, full-model force call: %.2f ns/particle without, %.2f with (+%.1f%%)\n",
                 best[0], best[1], 100 * (best[1] / best[0] - 1));
   }
+  print_clocks("after");
   return 0;
 }
