@@ -225,10 +225,16 @@ void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
   auto flush = [&](std::size_t m) {
     const std::int64_t any_flag =
         bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, ch.r0, ch.e_p, image, a, watched);
-    // the row term is s d = -(s e), and 0 - (s e) = 0 + (s d) to the bit
-    for (std::size_t q = 0; q < m; ++q) {
-      Vec3& fi = a.f[row[q]];
-      fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
+    // the row term is s d = -(s e), and 0 - (s e) = 0 + (s d) to the bit;
+    // each row's run summed in registers (the same operations in the same
+    // order), not through a store and a load per bond
+    for (std::size_t q = 0; q < m;) {
+      const std::uint32_t i = row[q];
+      Vec3 fi = a.f[i];
+      do {
+        fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
+      } while (++q < m && row[q] == i);
+      a.f[i] = fi;
     }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {
@@ -244,21 +250,35 @@ void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
     for (std::size_t i = 0; i < a.own_hi; ++i) a.f[i] = {0, 0, 0};
     return;
   }
+  // the arrays in locals: the chunk's stores leave them in registers
+  const Vec3* const x = a.x;
+  const Vec3* const v = a.v;
+  const std::uint32_t* const offset = a.offset;
+  const std::uint32_t* const partner = a.partner;
+  const std::uint32_t* const split = a.split;
+  const double* const entry_r0 = a.entry_r0;
+  const double* const e_p = a.e_p;
+  const std::size_t own_lo = a.own_lo;
   std::size_t q = 0;
-  for (std::size_t i = a.own_lo; i < a.own_hi; ++i) {
+  for (std::size_t i = own_lo; i < a.own_hi; ++i) {
     a.f[i] = {0, 0, 0};
-    const std::uint32_t k0 = a.offset[i];
-    if (k0 == a.split[i] || a.partner[k0] >= a.own_lo) continue;
-    const Vec3 xi = a.x[i];
-    for (std::uint32_t k = k0; k < a.split[i] && a.partner[k] < a.own_lo; ++k) {
-      const Vec3& xj = a.x[a.partner[k]];
+    const std::uint32_t k0 = offset[i];
+    if (k0 == split[i] || partner[k0] >= own_lo) continue;
+    const Vec3 xi = x[i];
+    Vec3 vi{};
+    if constexpr (Damped) vi = v[i];
+    const std::uint32_t k1 = split[i];
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      const std::uint32_t j = partner[k];
+      if (j >= own_lo) break;
+      const Vec3& xj = x[j];
       ch.dxy[2 * q] = xi.x - xj.x; ch.dxy[2 * q + 1] = xi.y - xj.y; ch.dz[q] = xi.z - xj.z;
       if constexpr (Damped) {
-        const Vec3 &vi = a.v[i], &vj = a.v[a.partner[k]];
+        const Vec3& vj = v[j];
         ch.dvxy[2 * q] = vi.x - vj.x; ch.dvxy[2 * q + 1] = vi.y - vj.y; ch.dvz[q] = vi.z - vj.z;
       }
-      ch.r0[q] = a.entry_r0[k];
-      ch.e_p[q] = a.e_p[k];
+      ch.r0[q] = entry_r0[k];
+      ch.e_p[q] = e_p[k];
       row[q] = std::uint32_t(i);
       entry[q] = k;
       if (++q == chunk) {
