@@ -115,18 +115,24 @@ TEST_CASE("The half list holds every bond once with both of its entries", "[forc
   const System s = squeezed_solid(false);
   const Bonds& b = s.bonds;
   const BondHalfList& h = b.half;
-  REQUIRE(h.i.size() == b.count());
-  for (std::size_t q = 0; q < h.i.size(); ++q) {
-    REQUIRE(h.i[q] < h.j[q]);
-    REQUIRE(b.partner[h.upper[q]] == h.j[q]);
-    REQUIRE(b.partner[h.lower[q]] == h.i[q]);
+  REQUIRE(h.size() == b.count());
+  for (std::size_t q = 0; q < h.size(); ++q) {
+    const std::uint32_t i = h.lower_end(q), j = h.upper_end(q);
+    REQUIRE(i < j);
+    // the upper entry lies in the row of i and names j, the lower in the row of j and names i
+    REQUIRE(b.offset[i] <= h.upper[q]);
+    REQUIRE(h.upper[q] < b.offset[i + 1]);
+    REQUIRE(b.offset[j] <= h.lower[q]);
+    REQUIRE(h.lower[q] < b.offset[j + 1]);
+    REQUIRE(b.partner[h.upper[q]] == j);
+    REQUIRE(b.partner[h.lower[q]] == i);
     REQUIRE(h.slot[h.upper[q]] == q);
     REQUIRE(h.slot[h.lower[q]] == q);
     REQUIRE(h.r0[q] == b.r0[h.upper[q]]);
     REQUIRE(h.e_p[q] == b.e_p[h.upper[q]]);
     // both ends as byte offsets of their Vec3 records
-    REQUIRE(h.ends[q] % (std::uint64_t(1) << 32) == h.i[q] * sizeof(Vec3));
-    REQUIRE(h.ends[q] >> 32 == h.j[q] * sizeof(Vec3));
+    REQUIRE(h.ends[q] % (std::uint64_t(1) << 32) == i * sizeof(Vec3));
+    REQUIRE(h.ends[q] >> 32 == j * sizeof(Vec3));
   }
   for (std::size_t i = 0; i + 1 < b.offset.size(); ++i) {
     REQUIRE(h.first[i + 1] - h.first[i] == b.offset[i + 1] - h.split[i]);

@@ -53,26 +53,24 @@ void Bonds::derive_half() {
   h.first.assign(n + 1, 0);
   h.split.resize(n);
   h.slot.assign(partner.size(), 0);
+  static_assert(sizeof(Vec3) == BondHalfList::record, "BondHalfList::ends: a Vec3 is three doubles");
+  if (n > BondHalfList::max_particles)
+    throw std::length_error("bonds: " + std::to_string(n) + " particles, more than the " +
+                            std::to_string(BondHalfList::max_particles) + " the bond pass can address");
   const std::size_t nb = count();
-  h.i.reserve(nb); h.j.reserve(nb); h.upper.reserve(nb); h.lower.resize(nb); h.r0.reserve(nb); h.e_p.reserve(nb);
+  h.ends.reserve(nb); h.upper.reserve(nb); h.lower.resize(nb); h.r0.reserve(nb); h.e_p.reserve(nb);
   for (std::size_t i = 0; i < n; ++i) {
-    h.first[i] = std::uint32_t(h.i.size());
+    h.first[i] = std::uint32_t(h.size());
     std::uint32_t k = offset[i];
     while (k < offset[i + 1] && partner[k] < i) ++k;
     h.split[i] = k;
     for (; k < offset[i + 1]; ++k) {
-      h.slot[k] = std::uint32_t(h.i.size());
-      h.i.push_back(std::uint32_t(i)); h.j.push_back(partner[k]); h.upper.push_back(k); h.r0.push_back(r0[k]); h.e_p.push_back(e_p[k]);
+      h.slot[k] = std::uint32_t(h.size());
+      h.ends.push_back(BondHalfList::encode(std::uint32_t(i), partner[k]));
+      h.upper.push_back(k); h.r0.push_back(r0[k]); h.e_p.push_back(e_p[k]);
     }
   }
-  h.first[n] = std::uint32_t(h.i.size());
-  static_assert(sizeof(Vec3) == 24, "BondHalfList::ends: a Vec3 is three doubles");
-  if (n > BondHalfList::max_particles)
-    throw std::length_error("bonds: " + std::to_string(n) + " particles, more than the " +
-                            std::to_string(BondHalfList::max_particles) + " the bond pass can address");
-  h.ends.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b)
-    h.ends[b] = std::uint64_t(h.i[b]) * sizeof(Vec3) | (std::uint64_t(h.j[b]) * sizeof(Vec3)) << 32;
+  h.first[n] = std::uint32_t(h.size());
   // the lower copies: entry k of row i with partner j < i is the bond whose
   // upper entry in row j has partner i (rows are sorted)
   for (std::size_t i = 0; i < n; ++i)

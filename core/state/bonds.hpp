@@ -27,13 +27,19 @@ struct BondPair {
 // both ends in an order that is every particle's row order, the same bits
 // as computing every entry (see core/forces/bond_half.hpp).
 struct BondHalfList {
-  std::vector<std::uint32_t> i, j;   // ends of bond b, i < j
-  // Both ends of bond b as byte offsets into an array of Vec3, i * 24 in
-  // the low 32 bits and j * 24 in the high: the bond pass loads both with
-  // one load and addresses x, v and f with no index arithmetic. Limits a
-  // system to max_particles.
+  // Both ends i < j of bond b as byte offsets into an array of Vec3, i * 24
+  // in the low 32 bits and j * 24 in the high: the bond pass loads both
+  // with one load and addresses x, v and f with no index arithmetic. Limits
+  // a system to max_particles.
   std::vector<std::uint64_t> ends;
-  static constexpr std::size_t max_particles = (std::size_t(1) << 32) / 24;
+  static constexpr std::size_t record = 24;  // sizeof(Vec3)
+  static constexpr std::size_t max_particles = (std::size_t(1) << 32) / record;
+  static std::uint64_t encode(std::uint32_t i, std::uint32_t j) {
+    return std::uint64_t(i) * record | (std::uint64_t(j) * record) << 32;
+  }
+  std::size_t size() const { return ends.size(); }
+  std::uint32_t lower_end(std::size_t b) const { return std::uint32_t(ends[b] & 0xffffffffu) / record; }
+  std::uint32_t upper_end(std::size_t b) const { return std::uint32_t(ends[b] >> 32) / record; }
   std::vector<std::uint32_t> upper;  // entry of b in the row of i
   std::vector<std::uint32_t> lower;  // entry of b in the row of j
   std::vector<double> r0;            // built length of b (a copy: r0 never changes after from_pairs)

@@ -74,8 +74,8 @@ void System::check() const {
       for (std::size_t b = 0; b < h.e_p.size(); ++b)
         if (std::memcmp(&h.e_p[b], &bonds.e_p[h.upper[b]], 8) != 0 || std::memcmp(&h.e_p[b], &bonds.e_p[h.lower[b]], 8) != 0 ||
             std::memcmp(&h.r0[b], &bonds.r0[h.upper[b]], 8) != 0)
-          throw std::invalid_argument("bond between particles " + std::to_string(p.id[h.i[b]]) + " and " +
-                                      std::to_string(p.id[h.j[b]]) + ": the half list's copy of r0 or e_p differs");
+          throw std::invalid_argument("bond between particles " + std::to_string(p.id[h.lower_end(b)]) + " and " +
+                                      std::to_string(p.id[h.upper_end(b)]) + ": the half list's copy of r0 or e_p differs");
     }
   }
   if (!(model.eps_p > 0)) throw std::invalid_argument("eps_p must be positive");
