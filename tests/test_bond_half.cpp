@@ -177,3 +177,71 @@ TEST_CASE("The threads' particle ranges cover every particle once - planned or s
   REQUIRE(covered(2));
   REQUIRE(r.particles(n, 0, 2).second == n / 2);
 }
+
+TEST_CASE("A range's cross bonds are the heads of its rows below it - in row order", "[forces]") {
+  const System s = squeezed_solid(false);
+  const Bonds& b = s.bonds;
+  const std::size_t n = s.size();
+  for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, n}, {n / 3, n}, {n / 2, 3 * n / 4}, {n - 1, n}}) {
+    const CrossBonds c = b.cross(lo, hi);
+    REQUIRE(c.lo == lo);
+    REQUIRE(c.hi == hi);
+    REQUIRE(c.generation == b.half.generation);
+    REQUIRE(c.ends.size() == c.r0.size());
+    REQUIRE(c.entry.size() == c.r0.size());
+    std::size_t q = 0;
+    for (std::size_t i = lo; i < hi; ++i)
+      for (std::size_t k = b.offset[i]; k < b.offset[i + 1]; ++k) {
+        if (b.partner[k] >= lo) continue;
+        REQUIRE(q < c.size());
+        REQUIRE(c.entry[q] == k);
+        REQUIRE(c.ends[q] == BondHalfList::encode(std::uint32_t(i), b.partner[k]));
+        REQUIRE(c.r0[q] == b.r0[k]);
+        ++q;
+      }
+    REQUIRE(q == c.size());
+    if (lo > 0 && hi > lo + 1) REQUIRE(c.size() > 100);  // not vacuous: a cut through the solid
+  }
+}
+
+TEST_CASE("A thread's kept cross bonds serve only the range and the rows they were made for", "[forces][threads]") {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(2);
+  // elastic bonds: the state does not move between calls, so every call
+  // must give the forces of walking every row
+  System base = squeezed_solid(false);
+  base.effects = Effects{};
+  base.effects.bonds = true;
+  base.effects.damping = true;
+  System rows = base;
+  compute_forces(rows, false, BondPath::rows);
+  const std::size_t nb = (base.size() + force_block_size - 1) / force_block_size;
+  auto split_at = [&](System& s, std::size_t cut) {
+    s.force_ranges.bounds = {0, cut, nb};
+    s.force_ranges.rate = {1.0, 1.0};
+    s.force_ranges.nblocks = nb;
+    compute_forces(s, false);
+  };
+  // more cuts than a thread keeps lists for, twice over: made, kept,
+  // dropped and made again
+  System s = base;
+  for (int pass = 0; pass < 2; ++pass)
+    for (std::size_t cut : {nb / 2, std::size_t(1), nb / 3, nb - 1, 2 * nb / 3, nb / 2, nb / 4}) {
+      split_at(s, cut);
+      REQUIRE(s.particles.f == rows.particles.f);
+    }
+  REQUIRE(s.force_ranges.cross.size() == 2);
+  REQUIRE(s.force_ranges.cross[1].size() == System::ThreadRanges::cross_kept);
+  // other bonds on the same particles: the kept lists are not theirs
+  std::vector<BondPair> fewer;
+  for (const BondPair& p : base.bonds.pairs())
+    if ((p.i + p.j) % 3 != 0) fewer.push_back(p);
+  s.bonds = Bonds::from_pairs(s.size(), fewer);
+  s.contacts.build(s.particles, &s.bonds, s.box);
+  System fresh_rows = s;
+  compute_forces(fresh_rows, false, BondPath::rows);
+  split_at(s, nb / 2);
+  REQUIRE(s.particles.f == fresh_rows.particles.f);
+  REQUIRE(s.particles.f != rows.particles.f);
+  omp_set_num_threads(saved);
+}

@@ -401,8 +401,8 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   CHECK(sizeof(Box) == 72);
   CHECK(sizeof(Deformation) == 192);
   CHECK(sizeof(Particles) == 184);
-  // Exception: Bonds::half (192 bytes), derived from the rows by from_pairs.
-  CHECK(sizeof(Bonds) == 120 + 192);
+  // Exception: Bonds::half (200 bytes), derived from the rows by from_pairs.
+  CHECK(sizeof(Bonds) == 120 + 200);
   // Exception: ContactList::build_seconds (8 bytes), a wall-time statistic for
   // the benchmarks that a restart does not need, may or may not be there.
   // Exception: ContactList::generation (8 bytes), which tells an in-memory
@@ -414,7 +414,8 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // with the padding after forces_current),
   // which the compaction job that switches them on keeps in its checkpoint's
   // job values (campaign/run/jobs.cpp), not in the state.
-  // Exception: System::force_ranges (56 bytes), how the force call's threads
-  // split the bonds, which the result does not depend on.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 192 + 56);
+  // Exception: System::force_ranges (80 bytes), how the force call's threads
+  // split the bonds and the cross bonds of their ranges, which the result
+  // does not depend on.
+  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 200 + 80);
 }

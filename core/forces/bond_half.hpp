@@ -22,7 +22,7 @@
 // bonds to lower partners (computed earlier in the sweep, in the order of
 // those partners, which is the row's), then its own bonds to higher ones.
 // Only the bonds to partners below the thread's range would come out of
-// order; they are the head of the row, and bond_cross_rows sums them first,
+// order; they are the head of the row, and bond_cross_list sums them first,
 // computing each as the row of bond_rows does, so the particle's force
 // starts from exactly the row's partial sum. Those bonds are computed by
 // both threads (the lower end's adds only to the lower end, whose range
@@ -51,10 +51,6 @@ struct BondHalfArgs {
   double* half_e_p;  // per bond (BondHalfList::e_p)
   std::uint8_t* activated;
   Vec3* f;                     // particle forces: bond forces are added here as they are computed
-  const std::uint32_t* offset;  // the rows (Bonds), for bond_cross_rows
-  const std::uint32_t* partner;
-  const std::uint32_t* split;   // BondHalfList::split
-  const double* entry_r0;       // Bonds::r0
   std::size_t own_lo, own_hi;  // this thread's particles
   bool all_own;                // the range ends at the last particle: every upper end is this thread's
   BondHarmonic spring;
@@ -180,7 +176,7 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
     // the scatter of this chunk in bond order, which is row order for every
     // particle: bond (p, j) adds to p after all bonds (p', p) with p' < p,
     // and to j after (p', j) with p' < p (an upper end beyond the range is
-    // another thread's: its bond_cross_rows); the gather of the next chunk
+    // another thread's: its bond_cross_list); the gather of the next chunk
     // interleaved with it
     if (m == chunk && mn == chunk) {
       for (std::size_t q = 0; q < chunk; ++q) {
@@ -211,83 +207,79 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
 }
 
 // For every particle i of [a.own_lo, a.own_hi): f_i = the sum, in row
-// order, of its bonds to partners below a.own_lo (the head of its row), each
-// computed by the vector pass (the operations of bond_rows, lane by lane),
-// with the yield rule applied to the entry of this row; f_i = 0 when there
-// are none. Run by each thread before its sweep.
+// order, of its bonds to partners below a.own_lo (the head of its row: the
+// list cb, Bonds::cross), each computed by the vector pass (the operations
+// of bond_rows, lane by lane), with the yield rule applied to the entry of
+// this row; f_i = 0 when there are none. Run by each thread before its
+// sweep. The list is flat, in row order, so the pass gathers and scatters
+// like the sweep (measured against walking the rows of the range: README,
+// Performance).
 template <PlasticRule Rule, bool Damped, bool Triclinic>
-void bond_cross_rows(const BondHalfArgs& a, const Box& box) {
+void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box) {
   constexpr std::size_t chunk = BondChunk::size;
+  Vec3* const f = a.f;
+  for (std::size_t i = a.own_lo; i < a.own_hi; ++i) f[i] = {0, 0, 0};
+  const std::size_t nc = cb.size();
+  if (nc == 0) return;
   const PeriodicImage<Triclinic> image(box);
-  BondChunk ch;
-  std::uint32_t row[chunk], entry[chunk];
-  double watched = 0.0;
-  auto flush = [&](std::size_t m) {
+  BondChunk chs[2];
+  const Vec3* const x = a.x;
+  const Vec3* const v = a.v;
+  const std::uint64_t* const ends = cb.ends.data();
+  const std::uint32_t* const entry = cb.entry.data();
+  const double* const e_p = a.e_p;
+  auto in = [](auto* base, std::uint32_t off) __attribute__((always_inline)) -> auto& {
+    using Byte = std::conditional_t<std::is_const_v<std::remove_pointer_t<decltype(base)>>, const char, char>;
+    return *reinterpret_cast<decltype(base)>(reinterpret_cast<Byte*>(base) + off);
+  };
+  // e = x_i - x_j for the row's particle i and its partner j, as in the row
+  auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
+    const std::uint64_t e = ends[b];
+    const std::uint32_t oi = std::uint32_t(e), oj = std::uint32_t(e >> 32);
+    const Vec3 &xi = in(x, oi), &xj = in(x, oj);
+    g.dxy[2 * q] = xi.x - xj.x; g.dxy[2 * q + 1] = xi.y - xj.y; g.dz[q] = xi.z - xj.z;
+    if constexpr (Damped) {
+      const Vec3 &vi = in(v, oi), &vj = in(v, oj);
+      g.dvxy[2 * q] = vi.x - vj.x; g.dvxy[2 * q + 1] = vi.y - vj.y; g.dvz[q] = vi.z - vj.z;
+    }
+    g.e_p[q] = e_p[entry[b]];
+  };
+  // the row term is s d = -(s e), and f - (s e) = f + (s d) to the bit
+  auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
+    Vec3& fi = in(f, std::uint32_t(ends[c + q]));
+    fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
+  };
+  double watched = 0.0;  // not watched here: the lower end's thread watches the bond
+  for (std::size_t q = 0, m0 = std::min(chunk, nc); q < m0; ++q) gather_one(chs[0], q, q);
+  int cur = 0;
+  for (std::size_t c = 0; c < nc; c += chunk) {
+    BondChunk& ch = chs[cur];
+    BondChunk& nx = chs[cur ^ 1];
+    const std::size_t m = std::min(chunk, nc - c);
     const std::int64_t any_flag =
-        bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, ch.r0, ch.e_p, image, a, watched);
-    // the row term is s d = -(s e), and 0 - (s e) = 0 + (s d) to the bit;
-    // each row's run summed in registers (the same operations in the same
-    // order), not through a store and a load per bond
-    for (std::size_t q = 0; q < m;) {
-      const std::uint32_t i = row[q];
-      Vec3 fi = a.f[i];
-      do {
-        fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
-      } while (++q < m && row[q] == i);
-      a.f[i] = fi;
+        bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, cb.r0.data() + c, ch.e_p, image, a, watched);
+    const std::size_t cn = c + chunk;
+    const std::size_t mn = cn < nc ? std::min(chunk, nc - cn) : 0;
+    if (m == chunk && mn == chunk) {
+      for (std::size_t q = 0; q < chunk; ++q) {
+        scatter_one(ch, q, c);
+        gather_one(nx, q, cn + q);
+      }
+    } else {
+      for (std::size_t q = 0; q < m; ++q) scatter_one(ch, q, c);
+      for (std::size_t q = 0; q < mn; ++q) gather_one(nx, q, cn + q);
     }
     if constexpr (Rule == PlasticRule::clamp) {
       if (any_flag) {
         for (std::size_t q = 0; q < m; ++q) {
           if (!ch.flag[q]) continue;
-          a.e_p[entry[q]] = ch.e_p_new[q];
-          a.activated[entry[q]] = 1;
+          a.e_p[entry[c + q]] = ch.e_p_new[q];
+          a.activated[entry[c + q]] = 1;
         }
       }
     }
-  };
-  if (a.own_lo == 0) {  // no partner lies below the range
-    for (std::size_t i = 0; i < a.own_hi; ++i) a.f[i] = {0, 0, 0};
-    return;
+    cur ^= 1;
   }
-  // the arrays in locals: the chunk's stores leave them in registers
-  const Vec3* const x = a.x;
-  const Vec3* const v = a.v;
-  const std::uint32_t* const offset = a.offset;
-  const std::uint32_t* const partner = a.partner;
-  const std::uint32_t* const split = a.split;
-  const double* const entry_r0 = a.entry_r0;
-  const double* const e_p = a.e_p;
-  const std::size_t own_lo = a.own_lo;
-  std::size_t q = 0;
-  for (std::size_t i = own_lo; i < a.own_hi; ++i) {
-    a.f[i] = {0, 0, 0};
-    const std::uint32_t k0 = offset[i];
-    if (k0 == split[i] || partner[k0] >= own_lo) continue;
-    const Vec3 xi = x[i];
-    Vec3 vi{};
-    if constexpr (Damped) vi = v[i];
-    const std::uint32_t k1 = split[i];
-    for (std::uint32_t k = k0; k < k1; ++k) {
-      const std::uint32_t j = partner[k];
-      if (j >= own_lo) break;
-      const Vec3& xj = x[j];
-      ch.dxy[2 * q] = xi.x - xj.x; ch.dxy[2 * q + 1] = xi.y - xj.y; ch.dz[q] = xi.z - xj.z;
-      if constexpr (Damped) {
-        const Vec3& vj = v[j];
-        ch.dvxy[2 * q] = vi.x - vj.x; ch.dvxy[2 * q + 1] = vi.y - vj.y; ch.dvz[q] = vi.z - vj.z;
-      }
-      ch.r0[q] = entry_r0[k];
-      ch.e_p[q] = e_p[k];
-      row[q] = std::uint32_t(i);
-      entry[q] = k;
-      if (++q == chunk) {
-        flush(chunk);
-        q = 0;
-      }
-    }
-  }
-  if (q > 0) flush(q);
 }
 
 }  // namespace gp

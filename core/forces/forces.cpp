@@ -61,11 +61,11 @@ constexpr std::array<HalfKernel, sizeof...(I)> make_half_table(std::index_sequen
                             bool(I & 8)>...};
 }
 constexpr auto half_table = make_half_table(std::make_index_sequence<16>{});
-using CrossKernel = void (*)(const BondHalfArgs&, const Box&);
+using CrossKernel = void (*)(const BondHalfArgs&, const CrossBonds&, const Box&);
 // Index bits: clamp (else elastic), damped, triclinic.
 template <std::size_t... I>
 constexpr std::array<CrossKernel, sizeof...(I)> make_cross_table(std::index_sequence<I...>) {
-  return {&bond_cross_rows<(I & 1) ? PlasticRule::clamp : PlasticRule::none, bool(I & 2), bool(I & 4)>...};
+  return {&bond_cross_list<(I & 1) ? PlasticRule::clamp : PlasticRule::none, bool(I & 2), bool(I & 4)>...};
 }
 constexpr auto cross_table = make_cross_table(std::make_index_sequence<8>{});
 constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
@@ -103,6 +103,7 @@ void bounds_from_rates(System::ThreadRanges& r, const BondHalfList& hl, std::siz
 
 void plan_ranges(System::ThreadRanges& r, const BondHalfList& hl, std::size_t n, std::size_t nblocks,
                  std::size_t nt) {
+  if (r.cross.size() < nt) r.cross.resize(nt);
   if (r.bounds.size() == nt + 1 && r.nblocks == nblocks && r.rate.size() == nt) return;
   r.rate.assign(nt, 0.0);
   r.nblocks = nblocks;
@@ -167,8 +168,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
                              (watch ? 8 : 0)];
     cross_kernel = cross_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4)];
     ha = {p.x.data(), p.v.data(), hl.first.data(), hl.ends.data(), hl.upper.data(), hl.lower.data(),
-          hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(),
-          s.bonds.offset.data(), s.bonds.partner.data(), hl.split.data(), s.bonds.r0.data(), 0, 0, false,
+          hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), 0, 0, false,
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
   }
   ContactKernel contact_kernel = nullptr;
@@ -226,7 +226,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
     if (half_kernel) {
       // Each thread sweeps a contiguous range of blocks, adding each bond's
       // force to both ends as it goes (bond_half.hpp), after the bonds to
-      // partners below its range (bond_cross_rows). A block's contacts,
+      // partners below its range (bond_cross_list). A block's contacts,
       // wall and drag follow its sweep: its particles are complete then.
       const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
       const double t0 = omp_get_wtime();
@@ -242,7 +242,11 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
       my.own_lo = std::min(n, lo * force_block_size);
       my.own_hi = std::min(n, hi * force_block_size);
       my.all_own = my.own_hi == n;
-      cross_kernel(my, s.box);
+      if (t < ranges.cross.size()) {
+        cross_kernel(my, ranges.cross_bonds(t, s.bonds, my.own_lo, my.own_hi), s.box);
+      } else {  // more threads than planned for (omp_get_max_threads is the bound): not kept
+        cross_kernel(my, s.bonds.cross(my.own_lo, my.own_hi), s.box);
+      }
       for (std::size_t b = lo; b < hi; ++b) {
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);

@@ -1,6 +1,7 @@
 #include "core/state/bonds.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -71,6 +72,8 @@ void Bonds::derive_half() {
     }
   }
   h.first[n] = std::uint32_t(h.size());
+  static std::atomic<std::uint64_t> derivations{0};
+  h.generation = ++derivations;
   // the lower copies: entry k of row i with partner j < i is the bond whose
   // upper entry in row j has partner i (rows are sorted)
   for (std::size_t i = 0; i < n; ++i)
@@ -101,6 +104,20 @@ void Bonds::permute(const std::vector<std::size_t>& order) {
   std::vector<BondPair> ps = pairs();
   for (BondPair& p : ps) { p.i = new_index[p.i]; p.j = new_index[p.j]; }
   *this = from_pairs(n, ps);
+}
+
+CrossBonds Bonds::cross(std::size_t lo, std::size_t hi) const {
+  CrossBonds c;
+  c.lo = lo;
+  c.hi = hi;
+  c.generation = half.generation;
+  for (std::size_t i = lo; i < hi; ++i)
+    for (std::uint32_t k = offset[i]; k < offset[i + 1] && partner[k] < lo; ++k) {
+      c.ends.push_back(BondHalfList::encode(std::uint32_t(i), partner[k]));
+      c.r0.push_back(r0[k]);
+      c.entry.push_back(k);
+    }
+  return c;
 }
 
 std::size_t Bonds::count_activated() const {

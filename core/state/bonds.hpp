@@ -48,6 +48,24 @@ struct BondHalfList {
   std::vector<std::uint32_t> first;  // bonds of particle i's upper entries: [first[i], first[i+1])
   std::vector<std::uint32_t> split;  // first upper entry of each row (entries before it have partner < i)
   std::vector<std::uint32_t> slot;   // bond of each entry
+  // Which derivation this is: every derive_half takes a new number (copies
+  // of the same rows share it), so what was derived from the rows can be
+  // kept and reused while it matches (CrossBonds).
+  std::uint64_t generation = 0;
+};
+
+// The entries of the rows of particles [lo, hi) whose partner lies below lo
+// (the head of each such row: rows are sorted by partner), in row order: the
+// bonds that a thread owning [lo, hi) sums into its particles before its
+// sweep (bond_cross_list, core/forces/bond_half.hpp). A flat list, so that
+// the pass over them gathers like the sweep instead of walking rows.
+struct CrossBonds {
+  std::size_t lo = 0, hi = 0;
+  std::uint64_t generation = 0;      // BondHalfList::generation of the rows it was made from
+  std::vector<std::uint64_t> ends;   // row particle i (low 32 bits) and partner j (high), as in BondHalfList::ends
+  std::vector<double> r0;            // built length of each entry (a copy)
+  std::vector<std::uint32_t> entry;  // the entry in the rows (Bonds::e_p, activated)
+  std::size_t size() const { return ends.size(); }
 };
 
 struct Bonds {
@@ -72,6 +90,8 @@ struct Bonds {
   std::vector<BondPair> pairs() const;
   // Bonds are renumbered after particles are permuted (new k = old order[k]).
   void permute(const std::vector<std::size_t>& order);
+  // The cross bonds of particles [lo, hi) (CrossBonds); needs `half`.
+  CrossBonds cross(std::size_t lo, std::size_t hi) const;
   // Number of bonds whose plastic strain has ever moved.
   std::size_t count_activated() const;
   bool bonded(std::size_t i, std::size_t j) const;

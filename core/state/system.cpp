@@ -20,6 +20,20 @@ std::pair<std::size_t, std::size_t> System::ThreadRanges::particles(std::size_t 
   return {n * t / nt, n * (t + 1) / nt};
 }
 
+const CrossBonds& System::ThreadRanges::cross_bonds(std::size_t t, const Bonds& b, std::size_t lo,
+                                                   std::size_t hi) {
+  std::vector<CrossBonds>& kept = cross.at(t);
+  for (std::size_t k = 0; k < kept.size(); ++k)
+    if (kept[k].lo == lo && kept[k].hi == hi && kept[k].generation == b.half.generation) {
+      // most recently used first
+      std::rotate(kept.begin(), kept.begin() + std::ptrdiff_t(k), kept.begin() + std::ptrdiff_t(k) + 1);
+      return kept.front();
+    }
+  if (kept.size() == cross_kept) kept.pop_back();
+  kept.insert(kept.begin(), b.cross(lo, hi));
+  return kept.front();
+}
+
 void System::sort_spatially() {
   const std::size_t n = size();
   if (n < 2) return;

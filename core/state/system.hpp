@@ -53,6 +53,15 @@ struct System {
     std::vector<std::size_t> bounds;  // thread t sweeps blocks [bounds[t], bounds[t + 1])
     std::vector<double> rate;         // bonds per second of each thread, smoothed
     std::size_t nblocks = 0;
+    // The cross bonds of each thread's range (Bonds::cross), the last few
+    // each thread used: the ranges move between a few bounds as the
+    // threads' speeds change.
+    std::vector<std::vector<CrossBonds>> cross;
+    static constexpr std::size_t cross_kept = 4;
+    // The cross bonds of [lo, hi) for thread t: a kept list made from these
+    // rows, else made now (replacing the one used longest ago). Threads
+    // call it for their own t at once (cross holds a slot for each).
+    const CrossBonds& cross_bonds(std::size_t t, const Bonds& b, std::size_t lo, std::size_t hi);
     // The particles [first, second) of thread t of nt: its blocks when the
     // bounds were planned for nt threads and these n particles, else an
     // equal share.
