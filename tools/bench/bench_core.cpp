@@ -142,7 +142,11 @@ double alu_block_seconds(int threads) {
 struct Scaling {
   double one, two;            // ns per particle-step, best round of each
   double alu_one, alu_two;    // seconds of one ALU block per thread, best round of each
+  double cycles_one, cycles_two;  // cycles per particle-step (ns times the clock around the round), best of each
+  double ghz_one, ghz_two;        // the clock of those rounds
 };
+
+std::vector<double> clocks_ghz(int threads, long adds);
 
 // Whole steps of the full model, 1 and 2 threads in alternating rounds of
 // 50 steps (one Integrator::run each, as jobs run the steps between rows:
@@ -153,19 +157,35 @@ struct Scaling {
 // the speed-up can be read against what the VM gave two threads then.
 Scaling scaling_ns(System s, int rounds) {
   Integrator integ = compaction(s, Effects::paper());
-  double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30};
+  double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30}, cycles[2] = {1e30, 1e30}, at[2] = {0, 0};
   const int steps = 50;
+  // the clock of the threads that run the round (one thread: the first;
+  // two: their mean, since the split follows each one's speed), before
+  // and after it (about 2 ms each)
+  auto clock_of = [](int threads) {
+    const std::vector<double> g = clocks_ghz(threads, 5'000'000);
+    double sum = 0.0;
+    for (double x : g) sum += x;
+    return g.empty() ? 0.0 : sum / double(g.size());
+  };
   for (int round = 0; round < rounds; ++round)
     for (int t = 0; t < 2; ++t) {
       omp_set_num_threads(t + 1);
       integ.step(s, false);  // wake the threads
+      const double ghz_before = clock_of(t + 1);
       const auto t0 = clk::now();
       integ.run(s, steps);  // as jobs run their stretches
-      best[t] = std::min(best[t], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
-                                      (double(steps) * double(s.size())));
+      const double ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                        (double(steps) * double(s.size()));
+      const double ghz = 0.5 * (ghz_before + clock_of(t + 1));
+      best[t] = std::min(best[t], ns);
+      if (ghz > 0.0 && ns * ghz < cycles[t]) {
+        cycles[t] = ns * ghz;
+        at[t] = ghz;
+      }
       alu[t] = std::min(alu[t], alu_block_seconds(t + 1));
     }
-  return {best[0], best[1], alu[0], alu[1]};
+  return {best[0], best[1], alu[0], alu[1], cycles[0], cycles[1], at[0], at[1]};
 }
 
 // Whole steps of the full model, stepped one at a time against
@@ -238,13 +258,13 @@ System replicated(const System& one, int r) {
 // the cycle rate. On this VM the rate of a vCPU changes by up to 40% from
 // minute to minute (README, Performance), so the benchmark prints it
 // before and after its runs. x86-64 only (elsewhere: empty).
-std::vector<double> clocks_ghz(int threads) {
+std::vector<double> clocks_ghz(int threads, long adds) {
   std::vector<double> ghz;
 #if defined(__x86_64__)
   ghz.assign(std::size_t(threads), 0.0);
 #pragma omp parallel num_threads(threads)
   {
-    const long n = 200'000'000;
+    const long n = adds;
     long x = 0;
     const auto t0 = clk::now();
     for (long i = 0; i < n; ++i) asm volatile("add $1, %0" : "+r"(x));
@@ -256,7 +276,7 @@ std::vector<double> clocks_ghz(int threads) {
 }
 
 void print_clocks(const char* when) {
-  const std::vector<double> ghz = clocks_ghz(std::min(2, omp_get_num_procs()));
+  const std::vector<double> ghz = clocks_ghz(std::min(2, omp_get_num_procs()), 200'000'000);
   if (ghz.empty()) return;
   std::printf("# clock %s (dependent adds, one per cycle, on %zu thread%s at once):", when, ghz.size(),
               ghz.size() == 1 ? "" : "s");
@@ -335,6 +355,12 @@ int main(int argc, char** argv) {
                 "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", sc.one, sc.two, sc.one / sc.two);
     std::printf("# the VM's ceiling in the same rounds: a compute-only loop on 2 threads does %.2fx the work of 1\n",
                 2.0 * sc.alu_one / sc.alu_two);
+    if (sc.cycles_one < 1e30 && sc.cycles_two < 1e30)
+      std::printf("# the same rounds in cycles (ns times the clock measured around each round, for 2 threads the "
+                  "mean of both), best of each: %.1f cycles/particle-step at %.2f GHz and %.1f at %.2f GHz, "
+                  "%.2fx (memory stalls take fewer cycles at a lower clock: an upper bound on the speed-up at "
+                  "the higher of the two clocks)\n",
+                  sc.cycles_one, sc.ghz_one, sc.cycles_two, sc.ghz_two, sc.cycles_one / sc.cycles_two);
   }
   if (only == "fusion" || only == "all")
     for (int t : {1, 2}) {
