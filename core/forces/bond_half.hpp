@@ -118,66 +118,50 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
   return any_flag;
 }
 
-template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
-void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
-  static_assert(Rule != PlasticRule::screened, "the cap r_eq runs in bond_rows");
-  constexpr std::size_t chunk = BondChunk::size;
-  const PeriodicImage<Triclinic> image(box);
-  BondChunk chs[2];
-  const Vec3* const x = a.x;
-  const Vec3* const v = a.v;
-  const std::uint64_t* const ends = a.ends;
-  Vec3* const f = a.f;
-  // the ends' byte offsets address x, v and f with no index arithmetic
-  auto in = [](auto* base, std::uint32_t off) __attribute__((always_inline)) -> auto& {
-    using Byte = std::conditional_t<std::is_const_v<std::remove_pointer_t<decltype(base)>>, const char, char>;
-    return *reinterpret_cast<decltype(base)>(reinterpret_cast<Byte*>(base) + off);
-  };
-  const std::uint64_t own_hi_off = std::uint64_t(a.own_hi) * sizeof(Vec3);
-  double watched = 0.0;
-  const std::size_t b0 = a.first[i0], b1 = a.first[i1];
-  if (b1 <= b0) return;
-  auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
-    const std::uint64_t e = ends[b];
-    const std::uint32_t oi = std::uint32_t(e), oj = std::uint32_t(e >> 32);
-    const Vec3 &xi = in(x, oi), &xj = in(x, oj);
-    g.dxy[2 * q] = xi.x - xj.x; g.dxy[2 * q + 1] = xi.y - xj.y; g.dz[q] = xi.z - xj.z;
-    if constexpr (Damped) {
-      const Vec3 &vi = in(v, oi), &vj = in(v, oj);
-      g.dvxy[2 * q] = vi.x - vj.x; g.dvxy[2 * q + 1] = vi.y - vj.y; g.dvz[q] = vi.z - vj.z;
-    }
-  };
-  auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
-    const std::uint64_t e = ends[c + q];
-    const std::uint32_t oj = std::uint32_t(e >> 32);
-    Vec3& fp = in(f, std::uint32_t(e));
-    fp.x -= ch.fxy[2 * q]; fp.y -= ch.fxy[2 * q + 1]; fp.z -= ch.fz[q];
-    if (a.all_own || oj < own_hi_off) {
-      Vec3& fj = in(f, oj);
-      fj.x += ch.fxy[2 * q]; fj.y += ch.fxy[2 * q + 1]; fj.z += ch.fz[q];
-    }
-  };
-  // 1. the first chunk's differences; then for each chunk 2. the vector
-  //    pass, 3. its scatter with the next chunk's gather, 4. the yielded
-  //    bonds' copies of e_p
-  {
-    const std::size_t m0 = std::min(chunk, b1 - b0);
-    for (std::size_t q = 0; q < m0; ++q) gather_one(chs[0], q, b0 + q);
+namespace detail {
+// The record at byte offset `off` of an array of Vec3 (the ends of
+// BondHalfList and CrossBonds address x, v and f with no index arithmetic).
+template <class T>
+[[gnu::always_inline]] inline T& at_offset(T* base, std::uint32_t off) {
+  using Byte = std::conditional_t<std::is_const_v<T>, const char, char>;
+  return *reinterpret_cast<T*>(reinterpret_cast<Byte*>(base) + off);
+}
+
+// Lane q of g from the ends e (byte offsets, the first in the low 32 bits):
+// e = x_first - x_second, and the same of v when damped.
+template <bool Damped>
+[[gnu::always_inline]] inline void gather_ends(BondChunk& g, std::size_t q, std::uint64_t e, const Vec3* x,
+                                               const Vec3* v) {
+  const std::uint32_t oi = std::uint32_t(e), oj = std::uint32_t(e >> 32);
+  const Vec3 &xi = at_offset(x, oi), &xj = at_offset(x, oj);
+  g.dxy[2 * q] = xi.x - xj.x; g.dxy[2 * q + 1] = xi.y - xj.y; g.dz[q] = xi.z - xj.z;
+  if constexpr (Damped) {
+    const Vec3 &vi = at_offset(v, oi), &vj = at_offset(v, oj);
+    g.dvxy[2 * q] = vi.x - vj.x; g.dvxy[2 * q + 1] = vi.y - vj.y; g.dvz[q] = vi.z - vj.z;
   }
+}
+
+// The pipeline of both bond passes over bonds [b0, b1), b0 < b1: 1. the
+// first chunk's gather; then for each chunk 2. the vector pass,
+// forces(ch, c, m), which returns the number yielded, 3. its scatter in
+// bond order interleaved with the next chunk's gather (the two touch
+// different arrays, and the core overlaps the scatter's loads and stores
+// of f with the gather's loads of x and v), 4. yielded(ch, c, m) when any
+// bond of the chunk yielded.
+template <class Gather, class Forces, class Scatter, class Yielded>
+[[gnu::always_inline]] inline void run_chunks(std::size_t b0, std::size_t b1, Gather&& gather_one, Forces&& forces,
+                                              Scatter&& scatter_one, Yielded&& yielded) {
+  constexpr std::size_t chunk = BondChunk::size;
+  BondChunk chs[2];
+  for (std::size_t q = 0, m0 = std::min(chunk, b1 - b0); q < m0; ++q) gather_one(chs[0], q, b0 + q);
   int cur = 0;
   for (std::size_t c = b0; c < b1; c += chunk) {
     BondChunk& ch = chs[cur];
     BondChunk& nx = chs[cur ^ 1];
     const std::size_t m = std::min(chunk, b1 - c);
-    const std::int64_t any_flag =
-        bond_chunk_forces<Rule, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, a, watched);
+    const std::int64_t any_flag = forces(ch, c, m);
     const std::size_t cn = c + chunk;
     const std::size_t mn = cn < b1 ? std::min(chunk, b1 - cn) : 0;
-    // the scatter of this chunk in bond order, which is row order for every
-    // particle: bond (p, j) adds to p after all bonds (p', p) with p' < p,
-    // and to j after (p', j) with p' < p (an upper end beyond the range is
-    // another thread's: its bond_cross_list); the gather of the next chunk
-    // interleaved with it
     if (m == chunk && mn == chunk) {
       for (std::size_t q = 0; q < chunk; ++q) {
         scatter_one(ch, q, c);
@@ -187,22 +171,61 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
       for (std::size_t q = 0; q < m; ++q) scatter_one(ch, q, c);
       for (std::size_t q = 0; q < mn; ++q) gather_one(nx, q, cn + q);
     }
+    if (any_flag) yielded(ch, c, m);
+    cur ^= 1;
+  }
+}
+}  // namespace detail
+
+template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
+void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
+  static_assert(Rule != PlasticRule::screened, "the cap r_eq runs in bond_rows");
+  using detail::at_offset;
+  const PeriodicImage<Triclinic> image(box);
+  const Vec3* const x = a.x;
+  const Vec3* const v = a.v;
+  const std::uint64_t* const ends = a.ends;
+  Vec3* const f = a.f;
+  const std::uint64_t own_hi_off = std::uint64_t(a.own_hi) * sizeof(Vec3);
+  double watched = 0.0;
+  const std::size_t b0 = a.first[i0], b1 = a.first[i1];
+  if (b1 <= b0) return;
+  auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
+    detail::gather_ends<Damped>(g, q, ends[b], x, v);
+  };
+  auto forces = [&](BondChunk& ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
+    return bond_chunk_forces<Rule, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, a, watched);
+  };
+  // the scatter in bond order, which is row order for every particle: bond
+  // (p, j) adds to p after all bonds (p', p) with p' < p, and to j after
+  // (p', j) with p' < p (an upper end beyond the range is another thread's:
+  // its bond_cross_list)
+  auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
+    const std::uint64_t e = ends[c + q];
+    const std::uint32_t oj = std::uint32_t(e >> 32);
+    Vec3& fp = at_offset(f, std::uint32_t(e));
+    fp.x -= ch.fxy[2 * q]; fp.y -= ch.fxy[2 * q + 1]; fp.z -= ch.fz[q];
+    if (a.all_own || oj < own_hi_off) {
+      Vec3& fj = at_offset(f, oj);
+      fj.x += ch.fxy[2 * q]; fj.y += ch.fxy[2 * q + 1]; fj.z += ch.fz[q];
+    }
+  };
+  // the yielded bonds' copies of e_p
+  auto yielded = [&](const BondChunk& ch, std::size_t c, std::size_t m) {
     if constexpr (Rule == PlasticRule::clamp) {
-      if (any_flag) {
-        for (std::size_t q = 0; q < m; ++q) {
-          if (!ch.flag[q]) continue;
-          const double e_p = ch.e_p_new[q];
-          a.e_p[a.upper[c + q]] = e_p; a.half_e_p[c + q] = e_p;
-          a.activated[a.upper[c + q]] = 1;
-          if ((ends[c + q] >> 32) < own_hi_off) {  // else the upper end's thread moves its entry
-            a.e_p[a.lower[c + q]] = e_p;
-            a.activated[a.lower[c + q]] = 1;
-          }
+      for (std::size_t q = 0; q < m; ++q) {
+        if (!ch.flag[q]) continue;
+        const double e_p = ch.e_p_new[q];
+        a.e_p[a.upper[c + q]] = e_p; a.half_e_p[c + q] = e_p;
+        a.activated[a.upper[c + q]] = 1;
+        if ((ends[c + q] >> 32) < own_hi_off) {  // else the upper end's thread moves its entry
+          a.e_p[a.lower[c + q]] = e_p;
+          a.activated[a.lower[c + q]] = 1;
         }
       }
     }
-    cur ^= 1;
-  }
+  };
+  detail::run_chunks(b0, b1, gather_one, forces, scatter_one, yielded);
   if constexpr (Watch) t.max_bond_strain = std::max(t.max_bond_strain, watched);
 }
 
@@ -216,70 +239,40 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
 // Performance).
 template <PlasticRule Rule, bool Damped, bool Triclinic>
 void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box) {
-  constexpr std::size_t chunk = BondChunk::size;
   Vec3* const f = a.f;
   for (std::size_t i = a.own_lo; i < a.own_hi; ++i) f[i] = {0, 0, 0};
   const std::size_t nc = cb.size();
   if (nc == 0) return;
   const PeriodicImage<Triclinic> image(box);
-  BondChunk chs[2];
   const Vec3* const x = a.x;
   const Vec3* const v = a.v;
   const std::uint64_t* const ends = cb.ends.data();
   const std::uint32_t* const entry = cb.entry.data();
   const double* const e_p = a.e_p;
-  auto in = [](auto* base, std::uint32_t off) __attribute__((always_inline)) -> auto& {
-    using Byte = std::conditional_t<std::is_const_v<std::remove_pointer_t<decltype(base)>>, const char, char>;
-    return *reinterpret_cast<decltype(base)>(reinterpret_cast<Byte*>(base) + off);
-  };
   // e = x_i - x_j for the row's particle i and its partner j, as in the row
   auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
-    const std::uint64_t e = ends[b];
-    const std::uint32_t oi = std::uint32_t(e), oj = std::uint32_t(e >> 32);
-    const Vec3 &xi = in(x, oi), &xj = in(x, oj);
-    g.dxy[2 * q] = xi.x - xj.x; g.dxy[2 * q + 1] = xi.y - xj.y; g.dz[q] = xi.z - xj.z;
-    if constexpr (Damped) {
-      const Vec3 &vi = in(v, oi), &vj = in(v, oj);
-      g.dvxy[2 * q] = vi.x - vj.x; g.dvxy[2 * q + 1] = vi.y - vj.y; g.dvz[q] = vi.z - vj.z;
-    }
+    detail::gather_ends<Damped>(g, q, ends[b], x, v);
     g.e_p[q] = e_p[entry[b]];
+  };
+  double watched = 0.0;  // not watched here: the lower end's thread watches the bond
+  auto forces = [&](BondChunk& ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
+    return bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, cb.r0.data() + c, ch.e_p, image, a, watched);
   };
   // the row term is s d = -(s e), and f - (s e) = f + (s d) to the bit
   auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
-    Vec3& fi = in(f, std::uint32_t(ends[c + q]));
+    Vec3& fi = detail::at_offset(f, std::uint32_t(ends[c + q]));
     fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
   };
-  double watched = 0.0;  // not watched here: the lower end's thread watches the bond
-  for (std::size_t q = 0, m0 = std::min(chunk, nc); q < m0; ++q) gather_one(chs[0], q, q);
-  int cur = 0;
-  for (std::size_t c = 0; c < nc; c += chunk) {
-    BondChunk& ch = chs[cur];
-    BondChunk& nx = chs[cur ^ 1];
-    const std::size_t m = std::min(chunk, nc - c);
-    const std::int64_t any_flag =
-        bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, cb.r0.data() + c, ch.e_p, image, a, watched);
-    const std::size_t cn = c + chunk;
-    const std::size_t mn = cn < nc ? std::min(chunk, nc - cn) : 0;
-    if (m == chunk && mn == chunk) {
-      for (std::size_t q = 0; q < chunk; ++q) {
-        scatter_one(ch, q, c);
-        gather_one(nx, q, cn + q);
-      }
-    } else {
-      for (std::size_t q = 0; q < m; ++q) scatter_one(ch, q, c);
-      for (std::size_t q = 0; q < mn; ++q) gather_one(nx, q, cn + q);
-    }
+  auto yielded = [&](const BondChunk& ch, std::size_t c, std::size_t m) {
     if constexpr (Rule == PlasticRule::clamp) {
-      if (any_flag) {
-        for (std::size_t q = 0; q < m; ++q) {
-          if (!ch.flag[q]) continue;
-          a.e_p[entry[c + q]] = ch.e_p_new[q];
-          a.activated[entry[c + q]] = 1;
-        }
+      for (std::size_t q = 0; q < m; ++q) {
+        if (!ch.flag[q]) continue;
+        a.e_p[entry[c + q]] = ch.e_p_new[q];
+        a.activated[entry[c + q]] = 1;
       }
     }
-    cur ^= 1;
-  }
+  };
+  detail::run_chunks(0, nc, gather_one, forces, scatter_one, yielded);
 }
 
 }  // namespace gp
