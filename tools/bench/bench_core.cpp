@@ -144,13 +144,6 @@ struct Scaling {
   double alu_one, alu_two;    // seconds of one ALU block per thread, best round of each
   double cycles_one, cycles_two;  // cycles per particle-step (ns times the clock around the round), best of each
   double ghz_one, ghz_two;        // the clock of those rounds
-  // The rounds in which every thread of the round ran at full clock: the
-  // slowest of its threads' clocks, before and after, within 5% of the
-  // highest such clock of any round (one or two threads). Best ns of each
-  // and how many rounds qualified.
-  double full_clock_ghz = 0.0;
-  double full_one = 1e30, full_two = 1e30;
-  int full_rounds_one = 0, full_rounds_two = 0;
 };
 
 std::vector<double> clocks_ghz(int threads, long adds);
@@ -166,60 +159,33 @@ Scaling scaling_ns(System s, int rounds) {
   Integrator integ = compaction(s, Effects::paper());
   double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30}, cycles[2] = {1e30, 1e30}, at[2] = {0, 0};
   const int steps = 50;
-  // the clocks of the threads that run the round (one thread: the first;
-  // two: both), before and after it (about 2 ms each): their mean, since
-  // the split follows each one's speed, and the slowest
-  struct Clock {
-    double mean = 0.0, slowest = 0.0;
-  };
+  // the clock of the threads that run the round (one thread: the first;
+  // two: their mean, since the split follows each one's speed), before
+  // and after it (about 2 ms each)
   auto clock_of = [](int threads) {
     const std::vector<double> g = clocks_ghz(threads, 5'000'000);
-    Clock c;
-    if (g.empty()) return c;
-    c.slowest = g[0];
-    for (double x : g) {
-      c.mean += x / double(g.size());
-      c.slowest = std::min(c.slowest, x);
-    }
-    return c;
+    double sum = 0.0;
+    for (double x : g) sum += x;
+    return g.empty() ? 0.0 : sum / double(g.size());
   };
-  struct Round {
-    int threads;
-    double ns, slowest_ghz;
-  };
-  std::vector<Round> done;
   for (int round = 0; round < rounds; ++round)
     for (int t = 0; t < 2; ++t) {
       omp_set_num_threads(t + 1);
       integ.step(s, false);  // wake the threads
-      const Clock before = clock_of(t + 1);
+      const double ghz_before = clock_of(t + 1);
       const auto t0 = clk::now();
       integ.run(s, steps);  // as jobs run their stretches
       const double ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                         (double(steps) * double(s.size()));
-      const Clock after = clock_of(t + 1);
-      const double ghz = 0.5 * (before.mean + after.mean);
+      const double ghz = 0.5 * (ghz_before + clock_of(t + 1));
       best[t] = std::min(best[t], ns);
       if (ghz > 0.0 && ns * ghz < cycles[t]) {
         cycles[t] = ns * ghz;
         at[t] = ghz;
       }
-      done.push_back({t + 1, ns, std::min(before.slowest, after.slowest)});
       alu[t] = std::min(alu[t], alu_block_seconds(t + 1));
     }
-  Scaling out{best[0], best[1], alu[0], alu[1], cycles[0], cycles[1], at[0], at[1]};
-  for (const Round& r : done) out.full_clock_ghz = std::max(out.full_clock_ghz, r.slowest_ghz);
-  for (const Round& r : done) {
-    if (out.full_clock_ghz <= 0.0 || r.slowest_ghz < 0.95 * out.full_clock_ghz) continue;
-    if (r.threads == 1) {
-      out.full_one = std::min(out.full_one, r.ns);
-      ++out.full_rounds_one;
-    } else {
-      out.full_two = std::min(out.full_two, r.ns);
-      ++out.full_rounds_two;
-    }
-  }
-  return out;
+  return {best[0], best[1], alu[0], alu[1], cycles[0], cycles[1], at[0], at[1]};
 }
 
 // Whole steps of the full model, stepped one at a time against
@@ -384,7 +350,7 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
   if (only == "scaling" || only == "all") {
-    const int rounds = only == "scaling" ? 40 : 15;
+    const int rounds = only == "scaling" ? 40 : 15;  // alone, more rounds: more chances of undisturbed ones
     const Scaling sc = scaling_ns(s, rounds);
     std::printf("# full model, whole steps, 1 and 2 threads alternating in one process, best of %d rounds of 50: "
                 "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", rounds, sc.one, sc.two, sc.one / sc.two);
@@ -396,15 +362,6 @@ int main(int argc, char** argv) {
                   "%.2fx (memory stalls take fewer cycles at a lower clock: an upper bound on the speed-up at "
                   "the higher of the two clocks)\n",
                   sc.cycles_one, sc.ghz_one, sc.cycles_two, sc.ghz_two, sc.cycles_one / sc.cycles_two);
-    if (sc.full_rounds_one > 0 && sc.full_rounds_two > 0)
-      std::printf("# the rounds in which every thread ran at full clock (the slowest of its threads, before and "
-                  "after, within 5%% of the top %.2f GHz): %d of one thread and %d of two, best %.2f and %.2f "
-                  "ns/particle-step, speed-up %.2fx\n",
-                  sc.full_clock_ghz, sc.full_rounds_one, sc.full_rounds_two, sc.full_one, sc.full_two,
-                  sc.full_one / sc.full_two);
-    else
-      std::printf("# no pair of rounds at full clock (within 5%% of the top %.2f GHz): %d of one thread, %d of two\n",
-                  sc.full_clock_ghz, sc.full_rounds_one, sc.full_rounds_two);
   }
   if (only == "fusion" || only == "all")
     for (int t : {1, 2}) {
