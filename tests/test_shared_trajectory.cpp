@@ -129,11 +129,11 @@ using namespace gp_test;
 // 8 grains of radius 2 d (~320 particles), eps_p in {1.0, 0.1, 0.02},
 // compacted at 2e-4 per tau to phi 0.85 (~17,000 steps, a few seconds): 0.1
 // and 0.02 first yield mid-way, so both branch off the elastic trunk.
-std::string grain_campaign(bool share) {
+std::string grain_campaign(bool share, const std::string& eps_p = "[1.0, 0.1, 0.02]") {
   return std::string("name: branchy\n") + (share ? "" : "share_trajectories: false\n") +
          "scene:\n  grains:\n    count: 8\n    radius: 2.0\n"
          "effects: [bonds, plasticity, contacts, contact_cubic, damping]\n"
-         "sweep:\n  eps_p: [1.0, 0.1, 0.02]\n  seeds: [1]\n"
+         "sweep:\n  eps_p: " + eps_p + "\n  seeds: [1]\n"
          "protocol:\n  dt: 0.1\n  schedule:\n    - {rate: 2.0e-4}\n  stop:\n    phi: 0.85\n  thermo_every: 100\n"
          "measure:\n  targets: [0.6, 0.75]\n  phi:\n    points: 20000\n  moduli: {}\n  strains:\n    bins: 20\n"
          "checkpoint:\n  every_seconds: 900\n  every_strain: 0.01\n  keep: 3\n";
@@ -143,8 +143,9 @@ struct Ran {
   fs::path work, db;
 };
 
-Ran run_campaign(const fs::path& dir, const std::string& name, bool share, const std::string& env = "") {
-  const fs::path file = write_campaign(dir, grain_campaign(share), name + ".yaml");
+Ran run_campaign(const fs::path& dir, const std::string& name, bool share, const std::string& env = "",
+                 const std::string& eps_p = "[1.0, 0.1, 0.02]", const std::string& file_name = "") {
+  const fs::path file = write_campaign(dir, grain_campaign(share, eps_p), (file_name.empty() ? name : file_name) + ".yaml");
   Ran r{dir / name, dir / name / "results.sqlite"};
   const int rc = grainpress("run " + file.string() + " --workdir " + r.work.string() + " --threads 1", env);
   if (env.empty()) REQUIRE(rc == 0);
@@ -203,6 +204,39 @@ TEST_CASE("Branched compactions end with the bits and rows of compactions run fr
                      "(SELECT COUNT(*) FROM timeseries WHERE job_id = j.id AND step <= j.branch_step)") == 2);
   CHECK(count(br.db, "SELECT COUNT(*) FROM timeseries t JOIN jobs j ON j.id = t.job_id "
                      "WHERE t.shared_from IS NOT NULL AND t.step > j.branch_step") == 0);
+}
+
+TEST_CASE("A branch added to the sweep after its trunk finished starts from the trunk's state below its eps_p - with the bits of a run from step 0", "[shared][run]") {
+  const fs::path dir = scratch_dir("shared_added");
+  const Ran ref = run_campaign(dir, "unbranched", false, "", "[1.0, 0.1, 0.05]");
+  // the sweep run first without 0.05, then with it, in the same work directory
+  run_campaign(dir, "added", true, "", "[1.0, 0.1]", "before");
+  const Ran added = run_campaign(dir, "added", true, "", "[1.0, 0.1, 0.05]", "after");
+  require_same_as_unbranched(added, ref);
+
+  // The added job branched off the finished trunk, no later than where the
+  // trunk's largest bond strain passed 0.03 (the ladder's step below 0.05),
+  // and its shared rows are marked.
+  gp::store::Store s = gp::store::Store::open(added.db.string(), gp::store::OpenMode::read_only);
+  const std::string trunk = trunk_of(added.db);
+  const auto job = s.query("SELECT id, branched_from, branch_step FROM jobs WHERE kind = 'compact' AND eps_p = 0.05");
+  REQUIRE(job.rows.size() == 1);
+  const std::string id = job.rows[0][0].value;
+  CHECK(job.rows[0][1].value == trunk);
+  const long long step = std::stoll(job.rows[0][2].value);
+  CHECK(step > 0);
+  // every row of the trunk up to the branch step had its largest bond strain
+  // <= 0.03 (the watched maximum, over every force call, is at least that)
+  const long long last_below = count(added.db, "SELECT MAX(step) FROM timeseries t WHERE job_id = '" + trunk +
+                                                   "' AND NOT EXISTS (SELECT 1 FROM timeseries u WHERE u.job_id = t.job_id "
+                                                   "AND u.step <= t.step AND u.max_strain > 0.03)");
+  CHECK(step <= last_below);
+  CHECK(count(added.db, "SELECT COUNT(*) FROM timeseries WHERE job_id = '" + id + "' AND shared_from = '" + trunk +
+                        "'") == count(added.db, "SELECT COUNT(*) FROM timeseries WHERE job_id = '" + id +
+                                                    "' AND step <= " + std::to_string(step)));
+  // fewer particle-steps than the same job run from step 0
+  CHECK(count(added.db, "SELECT particle_steps FROM jobs WHERE id = '" + id + "'") <
+        count(ref.db, "SELECT particle_steps FROM jobs WHERE kind = 'compact' AND eps_p = 0.05"));
 }
 
 TEST_CASE("Killing the trunk at random steps and resuming still gives the bits of runs from step 0", "[shared][run]") {

@@ -49,9 +49,15 @@
 //    (marked shared_from), the target files the trunk wrote before that step
 //    are copied with the branch's model, and it runs on as if resumed. The
 //    bits are those of a run from step 0 because no bond of the branch can
-//    have yielded before (core/forces/bond_loop.hpp, the Watch switch). A
-//    branch whose trunk failed, or finished without releasing it (a branch
-//    added to the sweep later), runs from step 0.
+//    have yielded before (core/forces/bond_loop.hpp, the Watch switch).
+//    For branches not planned yet the trunk also keeps, for each strain of
+//    a ladder below its eps_p (strain_ladder: 1e-3, 3e-3, ..., 0.3), its
+//    last row's state whose watched maximum was at most that strain, in
+//    <workdir>/branches/<trunk id>.strain<s>.h5 (so it watches until it
+//    passes the ladder's top or ends). A branch with no branch file of its
+//    own (added to the sweep after its trunk finished, or whose trunk
+//    failed) starts from the state of the largest ladder strain <= its
+//    eps_p, in the same way; with none, it runs from step 0.
 //  - Explosions (core/integrate/explosion_guard.hpp): every step of a
 //    compaction is checked before anything of it is stored; an unstable run
 //    fails the job with the guard's message (what moved, the likely cause,
@@ -71,6 +77,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
@@ -104,6 +111,19 @@ fs::path target_path(const fs::path& w, const std::string& id, double t) {
   return w / "targets" / campaign::target_file_name(id, t);
 }
 fs::path branch_path(const fs::path& w, const std::string& id) { return w / "branches" / (id + ".h5"); }
+// Branch points for branches not planned yet: a trunk keeps, for each of
+// these bond strains below its eps_p, its last state whose watched maximum
+// was still at most that strain (at most six states per trunk, each the
+// size of a checkpoint). A branch added later with eps_p e starts from the
+// one for the largest of them <= e: it shares the trunk's steps up to where
+// the largest bond strain passed that value, at most a factor of about 3
+// below e.
+constexpr double strain_ladder[] = {1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3};
+fs::path ladder_path(const fs::path& w, const std::string& trunk, double strain) {
+  char label[32];
+  std::snprintf(label, sizeof label, "%g", strain);
+  return w / "branches" / (trunk + ".strain" + label + ".h5");
+}
 fs::path snapshot_path(const fs::path& w, const std::string& id, double t) {
   fs::path p = w / "snapshots" / campaign::target_file_name(id, t);
   p.replace_extension(".dump");
@@ -287,6 +307,28 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
                           job.id);
     }
   }
+  // A branch with neither checkpoints nor a branch file (added to the sweep
+  // after its trunk finished, or its trunk failed first) starts from the
+  // trunk's state kept for the largest ladder strain at most its eps_p:
+  // there no bond of this job has yielded yet, so that state, with this
+  // job's model, is this job's own.
+  const PlannedJob* trunk_job = !job.trunk.empty() && ctx.plan ? ctx.plan->find(job.trunk) : nullptr;
+  for (std::size_t k = std::size(strain_ladder); !latest.found() && !branch_start && trunk_job && k-- > 0;) {
+    const fs::path f = ladder_path(ctx.workdir, job.trunk, strain_ladder[k]);
+    if (strain_ladder[k] > job.eps_p || !fs::exists(f)) continue;
+    try {
+      Checkpoint c = checkpoint::read_checkpoint(f);
+      const double w = value(c.extra, "watched_bond_strain", INFINITY);
+      if (c.extra.job_params != trunk_job->canonical || !(w <= job.eps_p)) continue;
+      c.system.model = cj.model;
+      c.system.effects = cj.effects;
+      c.extra.job_params = job.canonical;
+      c.extra.values.erase("watched_bond_strain");
+      branch_start = std::move(c);
+    } catch (const checkpoint::CheckpointError& e) {
+      ctx.sink->log_event(store::Level::warn, "trunk state " + f.string() + " rejected: " + e.what(), job.id);
+    }
+  }
   double watched = 0.0;  // trunk: running max of |r - r0|/r0 over every force call
   auto restore = [&](Checkpoint& c) {
     s = std::move(c.system);
@@ -354,7 +396,12 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     }
     pending.push_back(b);
   }
-  s.watch_bond_strain = !pending.empty();
+  // The ladder strains still ahead (a trunk only: a job with branches).
+  std::vector<double> ladder;
+  if (!job.branches.empty())
+    for (double l : strain_ladder)
+      if (l < job.eps_p && watched <= l) ladder.push_back(l);
+  s.watch_bond_strain = !pending.empty() || !ladder.empty();
   s.watched_bond_strain = watched;
 
   const std::size_t n = s.size();
@@ -400,11 +447,39 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     checkpoint::write_checkpoint(bp, c, x);
     ctx.sink->release_branch(b.id, job.id, c.step);
   };
+  // A state for branches not planned yet: one that cannot be written (a
+  // full disk, say) costs those branches their shared start, not the trunk.
+  auto keep_for_ladder = [&](double l, const System& from, const CheckpointExtra& x) {
+    const fs::path lp = ladder_path(ctx.workdir, job.id, l);
+    try {
+      fs::create_directories(lp.parent_path());
+      checkpoint::write_checkpoint(lp, from, x);  // the trunk's own model, and its watched maximum
+    } catch (const std::exception& e) {
+      ctx.sink->log_event(store::Level::warn,
+                          "could not keep " + lp.string() + " for branches added later: " + e.what(),
+                          job.id);
+    }
+  };
   // Releases every pending branch whose eps_p the watched maximum has passed
-  // (from the held state) and, at the end, all others (from the final state).
+  // (from the held state) and, at the end, all others (from the final state);
+  // keeps the states of the ladder strains passed the same way.
   auto release = [&](bool at_end) {
-    if (pending.empty()) return;
-    flush();  // the trunk's rows up to here are in the database before a branch copies them
+    if (pending.empty() && ladder.empty()) return;
+    // the trunk's rows up to here are in the database before a branch copies them
+    if (!pending.empty()) flush();
+    while (!ladder.empty()) {
+      const double l = ladder.front();
+      if (s.watched_bond_strain > l) {
+        if (held && held_watched <= l) keep_for_ladder(l, *held, held_extra);
+      } else if (at_end) {
+        keep_for_ladder(l, s, extra_now());  // the final state serves every strain from l on
+        ladder.clear();
+        break;
+      } else {
+        break;
+      }
+      ladder.erase(ladder.begin());
+    }
     while (!pending.empty()) {
       const PlannedJob& b = *pending.front();
       if (s.watched_bond_strain > b.eps_p) {
@@ -417,13 +492,13 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
       }
       pending.erase(pending.begin());
     }
-    if (pending.empty()) {
+    if (pending.empty() && ladder.empty()) {
       s.watch_bond_strain = false;
       held.reset();
     }
   };
   auto hold = [&] {
-    if (pending.empty()) return;
+    if (pending.empty() && ladder.empty()) return;
     held = s;
     held_extra = extra_now();
     held_watched = s.watched_bond_strain;
