@@ -11,7 +11,8 @@
 // runs only the force-call comparisons, "scaling" only the in-process
 // comparison of 1 and 2 threads, "fusion" only that of
 // stepping one step at a time against Integrator::run. GP_BENCH_REPLICATE=r repeats the solid
-// r x r x r times (r = 2: 322,440 particles).
+// r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size).
+// GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15).
 #include <omp.h>
 
 #include <chrono>
@@ -350,7 +351,10 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
   if (only == "scaling" || only == "all") {
-    const int rounds = only == "scaling" ? 40 : 15;  // alone, more rounds: more chances of undisturbed ones
+    // alone, more rounds: more chances of undisturbed ones; GP_BENCH_ROUNDS=k
+    // sets them (fewer for the larger replicated solids)
+    int rounds = only == "scaling" ? 40 : 15;
+    if (const char* r = std::getenv("GP_BENCH_ROUNDS"); r && std::atoi(r) > 0) rounds = std::atoi(r);
     const Scaling sc = scaling_ns(s, rounds);
     std::printf("# full model, whole steps, 1 and 2 threads alternating in one process, best of %d rounds of 50: "
                 "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", rounds, sc.one, sc.two, sc.one / sc.two);
