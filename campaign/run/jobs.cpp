@@ -51,10 +51,10 @@
 //    bits are those of a run from step 0 because no bond of the branch can
 //    have yielded before (core/forces/bond_loop.hpp, the Watch switch).
 //    For branches not planned yet the trunk also keeps, for each strain of
-//    a ladder below its eps_p (strain_ladder: 1e-3, 3e-3, ..., 0.3), its
-//    last row's state whose watched maximum was at most that strain, in
-//    <workdir>/branches/<trunk id>.strain<s>.h5 (so it watches until it
-//    passes the ladder's top or ends). A branch with no branch file of its
+//    a ladder up to its largest branch's eps_p (strain_ladder: 1e-3, 3e-3,
+//    ..., 0.3), its last row's state whose watched maximum was at most that
+//    strain, in <workdir>/branches/<trunk id>.strain<s>.h5 (the trunk
+//    watches and holds states until then anyway). A branch with no branch file of its
 //    own (added to the sweep after its trunk finished, or whose trunk
 //    failed) starts from the state of the largest ladder strain <= its
 //    eps_p, in the same way; with none, it runs from step 0.
@@ -112,12 +112,12 @@ fs::path target_path(const fs::path& w, const std::string& id, double t) {
 }
 fs::path branch_path(const fs::path& w, const std::string& id) { return w / "branches" / (id + ".h5"); }
 // Branch points for branches not planned yet: a trunk keeps, for each of
-// these bond strains below its eps_p, its last state whose watched maximum
-// was still at most that strain (at most six states per trunk, each the
-// size of a checkpoint). A branch added later with eps_p e starts from the
-// one for the largest of them <= e: it shares the trunk's steps up to where
-// the largest bond strain passed that value, at most a factor of about 3
-// below e.
+// these bond strains up to its largest branch's eps_p, its last state whose
+// watched maximum was still at most that strain (at most six states per
+// trunk, each the size of a checkpoint). A branch added later with eps_p e
+// starts from the one for the largest of them <= e: it shares the trunk's
+// steps up to where the largest bond strain passed that value, at most a
+// factor of about 3 below e while e is within the ladder.
 constexpr double strain_ladder[] = {1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3};
 fs::path ladder_path(const fs::path& w, const std::string& trunk, double strain) {
   char label[32];
@@ -396,11 +396,15 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     }
     pending.push_back(b);
   }
-  // The ladder strains still ahead (a trunk only: a job with branches).
+  // The ladder strains still ahead (a trunk only: a job with branches), up
+  // to its largest branch's eps_p: the trunk watches and holds its state
+  // until then anyway, so the ladder costs no more than its files.
   std::vector<double> ladder;
-  if (!job.branches.empty())
-    for (double l : strain_ladder)
-      if (l < job.eps_p && watched <= l) ladder.push_back(l);
+  double ladder_top = 0.0;
+  for (const std::string& id : job.branches)
+    if (const PlannedJob* b = ctx.plan ? ctx.plan->find(id) : nullptr) ladder_top = std::max(ladder_top, b->eps_p);
+  for (double l : strain_ladder)
+    if (l < job.eps_p && l <= ladder_top && watched <= l) ladder.push_back(l);
   s.watch_bond_strain = !pending.empty() || !ladder.empty();
   s.watched_bond_strain = watched;
 
