@@ -414,8 +414,9 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // with the padding after forces_current),
   // which the compaction job that switches them on keeps in its checkpoint's
   // job values (campaign/run/jobs.cpp), not in the state.
-  // Exception: System::force_ranges (80 bytes), how the force call's threads
-  // split the bonds and the cross bonds of their ranges, which the result
-  // does not depend on.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 200 + 80);
+  // Exception: System::force_ranges (80 + 72 bytes), how the force call's
+  // threads split the bonds, the cross bonds of their ranges and the
+  // blocks' readers (derived from the bonds and the contact list), which
+  // the result does not depend on.
+  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 200 + 80 + 72);
 }

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/forces/forces.hpp"
+#include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
 #include "scenes.hpp"
@@ -208,6 +209,7 @@ TEST_CASE("A run fusing the end of each step with the start of the next gives th
   const int threads = GENERATE(1, 2);
   const bool nonaffine = GENERATE(false, true);
   const int mode = GENERATE(0, 1, 2);  // compaction, none (NVE with damping), compaction and shear
+  const auto fold = GENERATE(Integrator::FoldStarts::never, Integrator::FoldStarts::always);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(threads);
   System s = random_gas(6000, Box::cube(17.5), 61);  // above parallel_min_particles
@@ -221,7 +223,9 @@ TEST_CASE("A run fusing the end of each step with the start of the next gives th
   integ.deformation.reference = s.box;
   if (mode != 1) integ.deformation.compaction = StrainSchedule::constant(2e-3);
   if (mode == 2) integ.deformation.shear_rate_xy = 2e-3;
-  INFO("threads " << threads << ", non-affine " << nonaffine << ", mode " << mode);
+  integ.fold_starts = fold;
+  INFO("threads " << threads << ", non-affine " << nonaffine << ", mode " << mode << ", fold "
+                  << (fold == Integrator::FoldStarts::always));
 
   System stepped = s, fused = s;
   Integrator by_step = integ, by_run = integ;
@@ -241,6 +245,59 @@ TEST_CASE("A run fusing the end of each step with the start of the next gives th
   REQUIRE(by_step.exact_checks == by_run.exact_checks);
   // all but the last step of each stretch fused, except in the tilted box
   REQUIRE(by_run.fused_steps == (mode == 2 ? 0u : 300u - 3u));
+  // and most of those starts ran inside the next force call (the rest, for the contact list's check, before it)
+  if (fold == Integrator::FoldStarts::never || mode == 2) REQUIRE(by_run.folded_steps == 0u);
+  else REQUIRE(by_run.folded_steps > by_run.fused_steps / 2);
   if (mode != 1) REQUIRE(stepped.contacts.builds > 1);  // the list was rebuilt during the run
   REQUIRE(stepped.bonds.count_activated() > 0);
+}
+
+TEST_CASE("A step's start folded into the force call moves every block before a sweep reads it - the bits of stepping one at a time",
+          "[integrate][threads]") {
+  // Large enough that each of two threads has blocks that no other thread
+  // touches (these move inside the sweep, each just before its first
+  // reader), as well as those at the threads' boundaries and across the
+  // periodic faces (these move first): 24,000 particles in 47 blocks.
+  const int threads = GENERATE(1, 2);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  System s = random_gas(24000, Box::cube(27.8), 63);
+  bond_all_within(s, 1.2);
+  s.effects = Effects::paper();
+  s.model.eps_p = 0.05;
+  s.sort_spatially();
+  random_velocities(s, 0.05, 64);
+  Integrator integ;
+  integ.deformation.reference = s.box;
+  integ.deformation.compaction = StrainSchedule::constant(2e-3);
+  integ.fold_starts = Integrator::FoldStarts::always;  // this size would not by default
+  REQUIRE(Integrator::step_bytes(s) < fold_beyond_bytes);
+  INFO("threads " << threads);
+
+  System stepped = s, folded = s;
+  Integrator by_step = integ, by_run = integ;
+  const ExplosionGuard guard(s);  // as jobs run
+  for (int k = 0; k < 200; ++k) {
+    by_step.step(stepped, false);
+    guard.require_stable(stepped, by_step);
+  }
+  by_run.run(folded, 200, &guard);
+  omp_set_num_threads(saved);
+  require_same_state(stepped, folded);
+  REQUIRE(stepped.contacts.builds > 1);  // the list was rebuilt: some starts ran as passes, for the check
+  REQUIRE(by_run.fused_steps == 199u);
+  REQUIRE(by_run.folded_steps > 150u);
+  REQUIRE(by_run.folded_steps < by_run.fused_steps);
+  // which blocks moved inside the sweep, in the last force call's ranges
+  const System::ThreadRanges& r = folded.force_ranges;
+  REQUIRE(r.bounds.size() == std::size_t(threads) + 1);
+  REQUIRE(r.readers.first.size() == r.nblocks);
+  std::size_t inside = 0, first_moved = 0;
+  for (int t = 0; t < threads; ++t)
+    for (std::size_t c = r.bounds[t]; c < r.bounds[t + 1]; ++c) {
+      if (r.readers.first[c] >= r.bounds[t] && r.readers.last[c] < r.bounds[t + 1]) ++inside;
+      else ++first_moved;
+    }
+  REQUIRE(inside > 5);
+  if (threads == 2) REQUIRE(first_moved > 5);
 }

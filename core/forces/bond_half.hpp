@@ -56,6 +56,7 @@ struct BondHalfArgs {
   BondHarmonic spring;
   BondPlastic plastic;
   PairDamping damping;
+  bool zero_f = true;  // bond_cross_list starts the range's forces from zero (else they are zero already)
 };
 
 // A chunk of bonds for the vector pass. It holds e = x_i - x_j = -d for a
@@ -234,13 +235,16 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
 // list cb, Bonds::cross), each computed by the vector pass (the operations
 // of bond_rows, lane by lane), with the yield rule applied to the entry of
 // this row; f_i = 0 when there are none. Run by each thread before its
-// sweep. The list is flat, in row order, so the pass gathers and scatters
+// sweep. Without a.zero_f the range's forces are zero already where they
+// must be (a folded start zeroes each block as it moves it, these rows'
+// blocks first). The list is flat, in row order, so the pass gathers and scatters
 // like the sweep (measured against walking the rows of the range: README,
 // Performance).
 template <PlasticRule Rule, bool Damped, bool Triclinic>
 void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box) {
   Vec3* const f = a.f;
-  for (std::size_t i = a.own_lo; i < a.own_hi; ++i) f[i] = {0, 0, 0};
+  if (a.zero_f)
+    for (std::size_t i = a.own_lo; i < a.own_hi; ++i) f[i] = {0, 0, 0};
   const std::size_t nc = cb.size();
   if (nc == 0) return;
   const PeriodicImage<Triclinic> image(box);

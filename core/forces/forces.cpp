@@ -135,9 +135,46 @@ void zero_rows(Vec3* f, std::size_t i0, std::size_t i1) {
   for (std::size_t i = i0; i < i1; ++i) f[i] = {0, 0, 0};
 }
 
+// The readers of each block (System::ThreadRanges::Readers). Bond (i, j),
+// i < j, is computed in the sweep of i's block, which reads j and adds to
+// its force, and, when j's block is another thread's, also in that thread's
+// cross pass, which reads i: so i's block reads j's, and j's is taken to
+// read i's (which matters only when the two are different threads'). A
+// contact entry of particle i reads its partner. Remade when the bonds'
+// derivation or the contact list changes: a pass over the bonds and the
+// contact entries, a fraction of a force call.
+void plan_readers(System::ThreadRanges::Readers& r, const System& s, std::size_t n, std::size_t nblocks) {
+  const std::uint64_t bonds = s.bonds.half.generation;
+  const std::uint64_t contacts = s.effects.contacts ? s.contacts.generation : 0;
+  if (r.n == n && r.bonds == bonds && r.contacts == contacts && r.first.size() == nblocks) return;
+  r.first.resize(nblocks);
+  r.last.resize(nblocks);
+  for (std::size_t b = 0; b < nblocks; ++b) r.first[b] = r.last[b] = std::uint32_t(b);
+  constexpr std::uint64_t block_bytes = force_block_size * BondHalfList::record;
+  for (const std::uint64_t e : s.bonds.half.ends) {
+    const auto bi = std::uint32_t((e & 0xffffffffu) / block_bytes), bj = std::uint32_t((e >> 32) / block_bytes);
+    r.first[bj] = std::min(r.first[bj], bi);
+    r.last[bi] = std::max(r.last[bi], bj);
+  }
+  if (s.effects.contacts) {
+    const ContactList& c = s.contacts;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto bi = std::uint32_t(i / force_block_size);
+      for (std::uint32_t k = c.offset[i]; k < c.offset[i + 1]; ++k) {
+        const auto bj = std::uint32_t(c.entries[k].j / force_block_size);
+        r.first[bj] = std::min(r.first[bj], bi);
+        r.last[bj] = std::max(r.last[bj], bi);
+      }
+    }
+  }
+  r.n = n;
+  r.bonds = bonds;
+  r.contacts = contacts;
+}
+
 }  // namespace
 
-ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* preview) {
+ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* preview, const FoldedStart* start) {
   Particles& p = s.particles;
   const Model& m = s.model;
   const Effects& fx = s.effects;
@@ -197,20 +234,39 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
   // The preview of the second half kick over particles [i0, i1), whose
   // forces are complete.
   const double half = preview ? preview->half : 0.0;
-  auto preview_range = [&](std::size_t i0, std::size_t i1, double& v2_max, int& non_finite) {
-    double m = v2_max;
+  auto preview_range = [&](std::size_t i0, std::size_t i1, double& v2_max, int& non_finite, double& v2_next) {
+    double m = v2_max, m_next = v2_next;
     int bad = non_finite;
+    if (preview->next) {
+#pragma omp simd reduction(max : m, m_next) reduction(| : bad)
+      for (std::size_t i = i0; i < i1; ++i) {
+        const Vec3 w = p.v[i] + half * p.f[i];
+        const double v2 = norm2(w);
+        m = std::max(m, v2);
+        bad |= !(v2 <= DBL_MAX);
+        m_next = std::max(m_next, norm2(w + half * p.f[i]));
+      }
+    } else {
 #pragma omp simd reduction(max : m) reduction(| : bad)
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double v2 = norm2(p.v[i] + half * p.f[i]);
-      m = std::max(m, v2);
-      bad |= !(v2 <= DBL_MAX);
+      for (std::size_t i = i0; i < i1; ++i) {
+        const double v2 = norm2(p.v[i] + half * p.f[i]);
+        m = std::max(m, v2);
+        bad |= !(v2 <= DBL_MAX);
+      }
     }
     v2_max = m;
     non_finite = bad;
+    v2_next = m_next;
   };
-  double preview_v2 = 0.0;
+  double preview_v2 = 0.0, preview_next = 0.0;
   int preview_bad = 0;
+  // A folded start moves block c's particles and starts their forces from
+  // zero (the sweep adds to them from then on).
+  auto move_block = [&](std::size_t c) {
+    const std::size_t i0 = c * force_block_size, i1 = std::min(n, i0 + force_block_size);
+    start->apply(start->context, i0, i1);
+    zero_rows(p.f.data(), i0, i1);
+  };
   // The threads' ranges of the bond pass, planned before the region and
   // rebalanced after it from the times the threads took.
   System::ThreadRanges& ranges = s.force_ranges;
@@ -219,8 +275,10 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
   if (half_kernel) {
     plan_ranges(ranges, hl, n, nblocks, planned);
     thread_seconds.assign(planned, 0.0);
+    if (start) plan_readers(ranges.readers, s, n, nblocks);
   }
-#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_v2) reduction(| : preview_bad)
+#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_v2, preview_next) \
+    reduction(| : preview_bad)
   {
     ForceTally scratch;
     if (half_kernel) {
@@ -242,21 +300,49 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
       my.own_lo = std::min(n, lo * force_block_size);
       my.own_hi = std::min(n, hi * force_block_size);
       my.all_own = my.own_hi == n;
+      // A folded start: the blocks another thread touches move first, then
+      // each other block just before the first of this thread's blocks to
+      // touch it (its first reader, which is at or before it).
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> later;  // (first reader, block)
+      double seconds = 0.0;
+      if (start) {
+        const System::ThreadRanges::Readers& rd = ranges.readers;
+        later.reserve(hi - lo);
+        for (std::size_t c = lo; c < hi; ++c) {
+          if (rd.first[c] < lo || rd.last[c] >= hi) move_block(c);
+          else later.emplace_back(rd.first[c], std::uint32_t(c));
+        }
+        std::sort(later.begin(), later.end());
+        my.zero_f = false;
+        seconds = omp_get_wtime() - t0;
+#pragma omp barrier
+      }
+      const double t1 = omp_get_wtime();
       if (t < ranges.cross.size()) {
         cross_kernel(my, ranges.cross_bonds(t, s.bonds, my.own_lo, my.own_hi), s.box);
       } else {  // more threads than planned for (omp_get_max_threads is the bound): not kept
         cross_kernel(my, s.bonds.cross(my.own_lo, my.own_hi), s.box);
       }
+      std::size_t next = 0;
       for (std::size_t b = lo; b < hi; ++b) {
+        for (; next < later.size() && later[next].first == b; ++next) move_block(later[next].second);
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
         ForceTally& tb = per_block ? blocks[b] : scratch;
         half_kernel(my, s.box, i0, i1, tb);
         finish_range(i0, i1, tb);
-        if (preview) preview_range(i0, i1, preview_v2, preview_bad);
+        if (preview) preview_range(i0, i1, preview_v2, preview_bad, preview_next);
       }
-      if (ranges.bounds.size() == nt + 1) thread_seconds[t] = omp_get_wtime() - t0;
+      // the time of its own work, not of the wait at the barrier
+      if (ranges.bounds.size() == nt + 1) thread_seconds[t] = seconds + (omp_get_wtime() - t1);
     } else {
+      if (start) {  // the start as a pass of its own: the rows read partners anywhere
+#pragma omp for schedule(static)
+        for (std::size_t b = 0; b < nblocks; ++b) {
+          const std::size_t i0 = b * force_block_size;
+          start->apply(start->context, i0, std::min(n, i0 + force_block_size));
+        }
+      }
 #pragma omp for schedule(static)
       for (std::size_t b = 0; b < nblocks; ++b) {
         const std::size_t i0 = b * force_block_size;
@@ -266,7 +352,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
         if (bond_kernel) bond_kernel(ba, s.box, i0, i1, t);
         else zero_rows(p.f.data(), i0, i1);
         finish_range(i0, i1, t);
-        if (preview) preview_range(i0, i1, preview_v2, preview_bad);
+        if (preview) preview_range(i0, i1, preview_v2, preview_bad, preview_next);
       }
     }
   }
@@ -274,6 +360,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
   if (preview) {
     preview->v2_max = preview_v2;
     preview->non_finite = preview_bad != 0;
+    preview->v2_next = preview_next;
   }
   if (!per_block) return ForceTally{};
   const ForceTally sum = sum_tallies(blocks.data(), nblocks);

@@ -4,6 +4,8 @@
 // from tables of template instantiations (no branches on effects inside the
 // loops). Threads split fixed blocks of particles; the result is the same
 // to the bit for any thread count.
+#include <cstddef>
+
 #include "core/forces/tally.hpp"
 #include "core/state/parallel.hpp"
 
@@ -22,16 +24,38 @@ enum class BondPath { once, rows };
 // (the same expression as the kick, so the same bits) and whether one was
 // not finite. So the integrator knows what the explosion guard will judge
 // before it kicks (Integrator::run).
+// With `next`, also the largest |(v + half f) + half f|^2, the speed after
+// the next step's first half kick too when the two kicks are one pass
+// (Integrator::run): the drift that pass will make is known before it runs.
 struct KickPreview {
   double half = 0.0;  // dt / (2 m)
+  bool next = false;
   double v2_max = 0.0;
   bool non_finite = false;
+  double v2_next = 0.0;
+};
+
+// The start of this step, not yet made: the end of the last step and the
+// start of this one for particles [i0, i1), apply(context, i0, i1), which
+// reads their x, v and f and writes their x and v (Integrator::run). The
+// force call runs it block by block, each block just before the first
+// block whose sweep or contacts touch it, so that a block's x, v and f are
+// in cache when the sweep reads them instead of being streamed by a pass
+// of their own. Blocks another thread touches go first, before a barrier.
+// No block is read before it moved and none after (every read of this
+// call wants the moved state), so the bits are those of the pass followed
+// by the force call.
+struct FoldedStart {
+  void (*apply)(const void* context, std::size_t i0, std::size_t i1);
+  const void* context;
 };
 
 // Computes forces into system.particles.f (and applies plasticity). With
 // `tally`, also energies, virial and counts; otherwise the tally is left zero.
-// With `preview`, fills it in.
+// With `preview`, fills it in. With `start`, makes it first (where the bond
+// pass computes each bond once, folded into the sweep; else as a pass of
+// its own).
 ForceTally compute_forces(System& system, bool tally, BondPath path = BondPath::once,
-                          KickPreview* preview = nullptr);
+                          KickPreview* preview = nullptr, const FoldedStart* start = nullptr);
 
 }  // namespace gp

@@ -7,6 +7,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
@@ -66,20 +67,29 @@ bool same_box(const Box& a, const Box& b) { return std::memcmp(&a, &b, sizeof(Bo
 // largest displacement, within its round-off) and the criterion's
 // monotonicity in the displacement make the decisions those of checking
 // every step.
-void ensure_contacts_bounded(System& s, Integrator& integ, double drift) {
-  if (!s.effects.contacts) return;
+//
+// In two parts: whether the bound spares the check (true also without
+// contacts: nothing to check), which needs only the drift, not the moved
+// positions, and the exact check.
+bool check_spared(System& s, Integrator& integ, double drift) {
+  if (!s.effects.contacts) return true;
   Integrator::DriftBound& b = integ.drift_bound;
   ContactList& c = s.contacts;
   const double x_max = largest_coordinate(s.box, c.cutoff + c.skin);
   const bool holds = b.system == &s && b.positions == s.particles.x.data() && b.step == s.step &&
                      b.generation == c.generation && same_box(b.box, s.box) && c.valid() &&
                      c.s_ref.size() == s.size();
-  if (holds) {
-    // the drift, in box s.box, measured in b.ref: |h_ref h^-1 dx| <= ||h_ref h^-1|| |dx|
-    b.moved += stretch_bound(b.ref, s.box) * (drift * (1.0 + 1e-12) + step_round_off * x_max);
-    const double bound = stretch_bound(s.box, b.ref) * b.moved + check_round_off * x_max;
-    if (!c.rebuild_due(bound, s.box)) return;
-  }
+  if (!holds) return false;
+  // the drift, in box s.box, measured in b.ref: |h_ref h^-1 dx| <= ||h_ref h^-1|| |dx|
+  b.moved += stretch_bound(b.ref, s.box) * (drift * (1.0 + 1e-12) + step_round_off * x_max);
+  const double bound = stretch_bound(s.box, b.ref) * b.moved + check_round_off * x_max;
+  return !c.rebuild_due(bound, s.box);
+}
+
+void exact_check(System& s, Integrator& integ) {
+  Integrator::DriftBound& b = integ.drift_bound;
+  ContactList& c = s.contacts;
+  const double x_max = largest_coordinate(s.box, c.cutoff + c.skin);
   ++integ.exact_checks;
   if (!c.valid() || c.s_ref.size() != s.size()) {
     build_contacts(s);
@@ -97,6 +107,10 @@ void ensure_contacts_bounded(System& s, Integrator& integ, double drift) {
   b.positions = s.particles.x.data();
   b.generation = c.generation;
   b.ref = s.box;
+}
+
+void ensure_contacts_bounded(System& s, Integrator& integ, double drift) {
+  if (!check_spared(s, integ, drift)) exact_check(s, integ);
 }
 }  // namespace
 
@@ -139,52 +153,90 @@ double kick_drift(System& s, double half, double dt) {
 }
 
 // The second half kick, the end of one step (its box change and remap about
-// `map`, or none), and the next step's first half kick and drift, in one pass
-// over the particles: the operations of kick, remap_affine and kick_drift in
-// their order for each particle, so the same bits. Returns the largest |v|^2
-// after the first kick.
+// `map`, or none), and the next step's first half kick and drift, for
+// particles [i0, i1): the operations of kick, remap_affine and kick_drift
+// in their order for each particle, so the same bits. Returns the largest
+// |v|^2 after the first kick.
+struct StepStart {
+  Vec3* x;
+  Vec3* v;
+  const Vec3* f;
+  Vec3* nonaffine;  // or null
+  double half, dt;
+  // the map's constants, copied out of OrthogonalRemap so that the loop
+  // need not reload them after each store to x and v
+  double c0x, c0y, c0z, c1x, c1y, c1z, mx, my, mz;
+  StepStart(System& s, double half_, double dt_, const OrthogonalRemap& map)
+      : x(s.particles.x.data()), v(s.particles.v.data()), f(s.particles.f.data()),
+        nonaffine(s.nonaffine.empty() ? nullptr : s.nonaffine.data()), half(half_), dt(dt_),
+        c0x(map.c0.x), c0y(map.c0.y), c0z(map.c0.z), c1x(map.c1.x), c1y(map.c1.y), c1z(map.c1.z),
+        mx(map.fx), my(map.fy), mz(map.fz) {}
+};
+
 template <bool Remap, bool Nonaffine>
-double kick_remap_kick_drift(System& s, double half, double dt, const OrthogonalRemap& map) {
-  Particles& p = s.particles;
-  const std::size_t n = p.size();
-  // the map's constants in locals, so that the loop need not reload them
-  // after each store to x and v
-  const double c0x = map.c0.x, c0y = map.c0.y, c0z = map.c0.z, c1x = map.c1.x, c1y = map.c1.y, c1z = map.c1.z;
-  const double mx = map.fx, my = map.fy, mz = map.fz;
-  Vec3* const x = p.x.data();
-  Vec3* const v = p.v.data();
-  const Vec3* const f = p.f.data();
-  Vec3* const na = Nonaffine ? s.nonaffine.data() : nullptr;
+double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1) {
+  const double c0x = a.c0x, c0y = a.c0y, c0z = a.c0z, c1x = a.c1x, c1y = a.c1y, c1z = a.c1z;
+  const double mx = a.mx, my = a.my, mz = a.mz, half = a.half, dt = a.dt;
+  Vec3* const x = a.x;
+  Vec3* const v = a.v;
+  const Vec3* const f = a.f;
+  Vec3* const na = a.nonaffine;
   double v2_max = 0.0;
-  // Each thread takes the particles of its range in the force call
-  // (System::force_ranges, which follows the threads' measured speeds): it
-  // integrates the forces it summed and drifts the positions its sweep
-  // reads first, and a slower core gets fewer particles here too. Each
-  // particle's operations are its own, so the split changes no bit.
+  for (std::size_t i = i0; i < i1; ++i) {
+    const double fx = f[i].x, fy = f[i].y, fz = f[i].z;
+    // the second half kick, v += half f
+    double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
+    double xx = x[i].x, xy = x[i].y, xz = x[i].z;
+    if constexpr (Remap) {  // OrthogonalRemap
+      xx = c1x + mx * (xx - c0x); xy = c1y + my * (xy - c0y); xz = c1z + mz * (xz - c0z);
+    }
+    // the next step's first half kick and drift
+    vx = vx + half * fx; vy = vy + half * fy; vz = vz + half * fz;
+    const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
+    x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
+    v[i].x = vx; v[i].y = vy; v[i].z = vz;
+    if constexpr (Nonaffine) {
+      na[i].x += dx; na[i].y += dy; na[i].z += dz;
+    }
+    v2_max = std::max(v2_max, vx * vx + vy * vy + vz * vz);  // norm2
+  }
+  return v2_max;
+}
+
+using StartRange = double (*)(const StepStart&, std::size_t, std::size_t);
+StartRange start_range(bool remap, bool nonaffine) {
+  if (nonaffine) return remap ? &kick_remap_kick_drift<true, true> : &kick_remap_kick_drift<false, true>;
+  return remap ? &kick_remap_kick_drift<true, false> : &kick_remap_kick_drift<false, false>;
+}
+
+// The same as a pass of its own. Each thread takes the particles of its
+// range in the force call (System::force_ranges, which follows the threads'
+// measured speeds): it integrates the forces it summed and drifts the
+// positions its sweep reads first, and a slower core gets fewer particles
+// here too. Each particle's operations are its own, so the split changes
+// no bit.
+double start_pass(System& s, const StepStart& a, StartRange range) {
+  const std::size_t n = s.size();
+  double v2_max = 0.0;
 #pragma omp parallel reduction(max : v2_max) if (n >= parallel_min_particles)
   {
     const auto [i0, i1] = s.force_ranges.particles(n, std::size_t(omp_get_thread_num()),
                                                    std::size_t(omp_get_num_threads()));
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double fx = f[i].x, fy = f[i].y, fz = f[i].z;
-      // the second half kick, v += half f
-      double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
-      double xx = x[i].x, xy = x[i].y, xz = x[i].z;
-      if constexpr (Remap) {  // OrthogonalRemap
-        xx = c1x + mx * (xx - c0x); xy = c1y + my * (xy - c0y); xz = c1z + mz * (xz - c0z);
-      }
-      // the next step's first half kick and drift
-      vx = vx + half * fx; vy = vy + half * fy; vz = vz + half * fz;
-      const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
-      x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
-      v[i].x = vx; v[i].y = vy; v[i].z = vz;
-      if constexpr (Nonaffine) {
-        na[i].x += dx; na[i].y += dy; na[i].z += dz;
-      }
-      v2_max = std::max(v2_max, vx * vx + vy * vy + vz * vz);  // norm2
-    }
+    v2_max = range(a, i0, i1);
   }
   return v2_max;
+}
+
+// The same folded into the next force call (FoldedStart).
+template <bool Remap, bool Nonaffine>
+void start_block(const void* context, std::size_t i0, std::size_t i1) {
+  kick_remap_kick_drift<Remap, Nonaffine>(*static_cast<const StepStart*>(context), i0, i1);
+}
+FoldedStart folded(const StepStart& a, bool remap) {
+  using Apply = void (*)(const void*, std::size_t, std::size_t);
+  const Apply apply = a.nonaffine ? (remap ? &start_block<true, true> : &start_block<false, true>)
+                                  : (remap ? &start_block<true, false> : &start_block<false, false>);
+  return {apply, &a};
 }
 }  // namespace
 
@@ -226,17 +278,31 @@ ForceTally Integrator::step(System& s, bool tally) {
   return t;
 }
 
+std::size_t Integrator::step_bytes(const System& s) {
+  return s.size() * 3 * sizeof(Vec3) + s.bonds.half.size() * (sizeof(std::uint64_t) + 2 * sizeof(double)) +
+         (s.effects.contacts ? s.contacts.entries.size() * sizeof(ContactEntry) : 0);
+}
+
 ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* guard) {
   ForceTally t;
   if (steps <= 0) return t;
   setup(s);
+  const bool fold = fold_starts == FoldStarts::always ||
+                    (fold_starts == FoldStarts::beyond_cache && step_bytes(s) > fold_beyond_bytes);
   const double half = 0.5 * dt / s.model.mass;
   double v2_max = kick_drift(s, half, dt);
+  // the start of the next step when it is to be folded into its force call
+  std::optional<StepStart> start;
+  FoldedStart folded_start{};
+  bool bound_checked = false;  // the contact list's check for this step's drift is made
   for (std::int64_t k = 0; k < steps; ++k) {
     const bool last = k + 1 == steps;
-    ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
-    KickPreview preview{half};
-    t = compute_forces(s, last, BondPath::once, guard ? &preview : nullptr);
+    if (!bound_checked) ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
+    bound_checked = false;
+    KickPreview preview{half, fold};
+    t = compute_forces(s, last, BondPath::once, guard || fold ? &preview : nullptr, start ? &folded_start : nullptr);
+    if (start) ++folded_steps;
+    start.reset();
     // The end of this step and the start of the next run as one pass when
     // nothing has to look at the state in between: not the last step, a
     // guard that will find the step sound (it judges what the kick will
@@ -262,11 +328,12 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
       continue;
     }
     const bool remap = deformation.active();
-    const OrthogonalRemap map(s.box, next);
-    if (s.nonaffine.empty())
-      v2_max = remap ? kick_remap_kick_drift<true, false>(s, half, dt, map) : kick_remap_kick_drift<false, false>(s, half, dt, map);
-    else
-      v2_max = remap ? kick_remap_kick_drift<true, true>(s, half, dt, map) : kick_remap_kick_drift<false, true>(s, half, dt, map);
+    start.emplace(s, half, dt, OrthogonalRemap(s.box, next));
+    const StartRange range = start_range(remap, !s.nonaffine.empty());
+    if (!fold) {
+      v2_max = start_pass(s, *start, range);
+      start.reset();
+    }
     ++fused_steps;
     s.step = next_step;
     // what the kick found, if previewed (else no record: a guard passes over v)
@@ -275,6 +342,18 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
     s.box = next;
     drift_bound.step = s.step;
     drift_bound.box = s.box;
+    // The pass's drift is known from the preview (the same expression, so
+    // the same bits): when the bound spares the contact list's check, the
+    // pass folds into the next force call; else it runs now, for the check.
+    if (!fold) continue;
+    bound_checked = true;
+    if (check_spared(s, *this, dt * std::sqrt(preview.v2_next))) {
+      folded_start = folded(*start, remap);
+    } else {
+      start_pass(s, *start, range);
+      start.reset();
+      exact_check(s, *this);
+    }
   }
   return t;
 }

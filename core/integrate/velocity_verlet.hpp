@@ -5,6 +5,7 @@
 //   and affine remap of positions.
 // Measurements taken after a step see the virial of its force call, the
 // full-step velocities and the volume after its box change.
+#include <cstddef>
 #include <cstdint>
 
 #include "core/forces/tally.hpp"
@@ -20,6 +21,16 @@ struct Integrator {
   double dt = 0.1;           // timestep, units of tau (paper: 0.1)
   Deformation deformation;   // inactive by default
 
+  // Whether run() folds the start of a step into its force call: where a
+  // step's data streams from memory, the fold saves a pass over x, v and f
+  // (beyond_cache: above fold_beyond_bytes, core/state/parallel.hpp); where
+  // it stays in the caches the pass is cheap and the fold is not (never or
+  // always, for the tests and benchmarks). The bits are the same.
+  enum class FoldStarts { never, beyond_cache, always };
+  FoldStarts fold_starts = FoldStarts::beyond_cache;
+  // The bytes a step streams that decide beyond_cache.
+  static std::size_t step_bytes(const System& s);
+
   // Builds the contact list and computes forces if they are not current.
   void setup(System& s);
   // One step; with `tally` the returned tally holds this step's energies and virial.
@@ -30,8 +41,12 @@ struct Integrator {
   // (not after the last; not when the guard would object; not across a
   // tilted box, which may flip) the second half kick and remap of one step
   // and the first half kick and drift of the next are one pass over the
-  // particles instead of three. Throws InstabilityError as require_stable
-  // does, at the step it would.
+  // particles instead of three. With fold_starts, that pass itself runs
+  // inside the next step's force call, block by block as the sweep reaches
+  // the blocks (FoldedStart, core/forces/forces.hpp), when the contact
+  // list's drift bound spares its check for that step (its drift is known
+  // from the force call's preview); else on its own, before the check.
+  // Throws InstabilityError as require_stable does, at the step it would.
   ForceTally run(System& s, std::int64_t steps, const ExplosionGuard* guard = nullptr);
 
   // A bound on every particle's displacement since the contact list's last
@@ -66,6 +81,7 @@ struct Integrator {
   EndSpeed end_speed;
   std::uint64_t exact_checks = 0;  // counts the passes the bound did not spare, for the benchmarks
   std::uint64_t fused_steps = 0;   // steps whose end run() fused with the next one's start, for tests and benchmarks
+  std::uint64_t folded_steps = 0;  // steps whose fused start ran inside their force call, likewise
 
  private:
   // The second half kick, the step count and clock, the box change and

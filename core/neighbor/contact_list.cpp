@@ -2,6 +2,7 @@
 #include "core/neighbor/contact_list.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -11,6 +12,11 @@
 #include "core/state/particles.hpp"
 
 namespace gp {
+
+std::uint64_t ContactList::next_generation() {
+  static std::atomic<std::uint64_t> made{0};
+  return ++made;
+}
 
 namespace {
 
@@ -118,7 +124,7 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
     std::copy(rows[b].begin(), rows[b].end(), entries.begin() + offset[std::min(n, b * block)]);
   box_ref = box;
   ++builds;
-  ++generation;
+  generation = next_generation();
   build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

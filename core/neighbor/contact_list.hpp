@@ -55,11 +55,15 @@ class ContactList {
   bool rebuild_due(double moved, const Box& box) const;
   void invalidate() {
     offset.clear();
-    ++generation;
+    generation = next_generation();
   }
   // Changes with every build and invalidation (in memory only), so that a
-  // bound on the motion since the build can tell the list it was made for.
+  // bound on the motion since the build, or a plan made from the rows
+  // (System::ThreadRanges::readers), can tell the list it was made for. A
+  // new number every time in the whole process: two lists share one only as
+  // copies of each other.
   std::uint64_t generation = 0;
+  static std::uint64_t next_generation();
 
   // Reference state of the last build; checkpointed so a resumed run
   // rebuilds at the same steps as one never interrupted.

@@ -66,6 +66,16 @@ struct System {
     // bounds were planned for nt threads and these n particles, else an
     // equal share.
     std::pair<std::size_t, std::size_t> particles(std::size_t n, std::size_t t, std::size_t nt) const;
+    // For a step's start folded into the force call (compute_forces'
+    // FoldedStart): for each block c, the lowest and the highest block whose
+    // sweep or contacts read a particle of c or add to its force (c itself
+    // among them), over the bonds of the half list and the contact list
+    // these generations name.
+    struct Readers {
+      std::vector<std::uint32_t> first, last;
+      std::uint64_t bonds = 0, contacts = 0;  // BondHalfList::generation, ContactList::generation (0: none)
+      std::size_t n = 0;
+    } readers;
   } force_ranges;
 
   std::size_t size() const { return particles.size(); }

@@ -10,9 +10,11 @@
 // and 2), without the force-call comparisons: the form to profile. "paths"
 // runs only the force-call comparisons, "scaling" only the in-process
 // comparison of 1 and 2 threads, "fusion" only that of
-// stepping one step at a time against Integrator::run. GP_BENCH_REPLICATE=r repeats the solid
+// stepping one step at a time against Integrator::run (and, with the
+// explosion guard, its fused starts as passes against folded into the
+// force call). GP_BENCH_REPLICATE=r repeats the solid
 // r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size).
-// GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15).
+// GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15) and of "fusion" (15).
 #include <omp.h>
 
 #include <chrono>
@@ -193,24 +195,31 @@ Scaling scaling_ns(System s, int rounds) {
 // Integrator::run (the end of each step fused with the start of the next,
 // as jobs run stretches between rows), alternating rounds of 50 steps, best
 // of `rounds` each.
+// The guarded runs twice: each fused start as a pass of its own, and folded
+// into the next force call (Integrator::FoldStarts), whichever this size
+// would choose.
 struct Fusion {
-  double stepped, fused, guarded;  // ns per particle-step, best round of each
+  double stepped, fused, guarded, folded;  // ns per particle-step, best round of each
+  std::size_t step_bytes;
 };
 Fusion fusion_ns(System s, int threads, int rounds) {
   omp_set_num_threads(threads);
   Integrator integ = compaction(s, Effects::paper());
   const ExplosionGuard guard(s);
-  double best[3] = {1e30, 1e30, 1e30};
+  double best[4] = {1e30, 1e30, 1e30, 1e30};
   const int steps = 50;
   for (int round = 0; round < rounds; ++round)
-    for (int path = 0; path < 3; ++path) {
+    for (int path = 0; path < 4; ++path) {
+      integ.fold_starts = path == 2   ? Integrator::FoldStarts::never
+                          : path == 3 ? Integrator::FoldStarts::always
+                                      : Integrator::FoldStarts::beyond_cache;
       const auto t0 = clk::now();
       if (path == 0) for (int k = 0; k < steps; ++k) integ.step(s, k + 1 == steps);  // run() tallies its last
-      else integ.run(s, steps, path == 2 ? &guard : nullptr);
+      else integ.run(s, steps, path >= 2 ? &guard : nullptr);
       best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                             (double(steps) * double(s.size())));
     }
-  return {best[0], best[1], best[2]};
+  return {best[0], best[1], best[2], best[3], Integrator::step_bytes(s)};
 }
 
 // The solid repeated r x r x r times (the same bonds in every copy, those
@@ -370,11 +379,16 @@ int main(int argc, char** argv) {
   if (only == "fusion" || only == "all")
     for (int t : {1, 2}) {
       if (only_threads > 0 && t != only_threads) continue;
-      const Fusion r = fusion_ns(s, t, 15);
+      int rounds = 15;
+      if (const char* env = std::getenv("GP_BENCH_ROUNDS"); env && std::atoi(env) > 0) rounds = std::atoi(env);
+      const Fusion r = fusion_ns(s, t, rounds);
       std::printf("# full model, %d thread%s, whole steps one at a time against runs of 50 (each step's end fused with "
-                  "the next one's start), alternating, best of 15: %.2f and %.2f ns/particle-step, %.3fx; "
-                  "runs with the explosion guard, as jobs run them: %.2f, %.3fx\n",
-                  t, t == 1 ? "" : "s", r.stepped, r.fused, r.stepped / r.fused, r.guarded, r.stepped / r.guarded);
+                  "the next one's start), alternating, best of %d: %.2f and %.2f ns/particle-step, %.3fx; "
+                  "runs with the explosion guard, as jobs run them, with each fused start a pass of its own: "
+                  "%.2f, %.3fx; folded into the next force call: %.2f, %.3fx (a step's data %.1f MB: "
+                  "runs fold above %.1f)\n",
+                  t, t == 1 ? "" : "s", rounds, r.stepped, r.fused, r.stepped / r.fused, r.guarded,
+                  r.stepped / r.guarded, r.folded, r.stepped / r.folded, double(r.step_bytes) / 1e6, double(fold_beyond_bytes) / 1e6);
     }
   if (only != "all" && only != "paths") {
     print_clocks("after");
