@@ -681,6 +681,7 @@ Checkpoint read_file(Reader& r) {
   const auto sref = r.dataset<double>("/grainpress/contacts/s_ref", {ns, 3});
   c.s_ref.resize(ns);
   vec3s(sref, c.s_ref);
+  c.generation = ContactList::next_generation();  // rows of its own, for what is planned from them
 
   Deformation& d = x.deformation;
   d.reference = box_from(r.attr_array<double>("/grainpress/deformation", "reference", 9));
