@@ -232,34 +232,45 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
       for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
   };
   // The preview of the second half kick over particles [i0, i1), whose
-  // forces are complete.
+  // forces are complete: `over` set when some |w|^2, w = v + half f, is
+  // not within the limit (or not finite). First from the components alone,
+  // a pass the vectoriser runs over the block's doubles as one array: if
+  // every |w_k| <= c, with c = sqrt(limit / 3) (1 - 1e-12), then every
+  // |w|^2 as the kick rounds it is at most 3 c^2 (1 + 4 eps) < limit. A
+  // block that does not pass (none in a sound run: c is 0.58 d/tau at the
+  // paper's dt) is judged exactly, with the kick's own expression, so the
+  // verdict is always the exact one. With `next`, the exact pass over every
+  // particle, which also gives |w + half f|^2.
   const double half = preview ? preview->half : 0.0;
-  auto preview_range = [&](std::size_t i0, std::size_t i1, double& v2_max, int& non_finite, double& v2_next) {
-    double m = v2_max, m_next = v2_next;
-    int bad = non_finite;
+  const double limit = preview ? preview->v2_limit : 0.0;
+  const double component_limit = std::sqrt(limit / 3.0) * (1.0 - 1e-12);
+  auto preview_range = [&](std::size_t i0, std::size_t i1, int& over, double& v2_next) {
+    int bad = over;
     if (preview->next) {
-#pragma omp simd reduction(max : m, m_next) reduction(| : bad)
+      double m_next = v2_next;
+#pragma omp simd reduction(max : m_next) reduction(| : bad)
       for (std::size_t i = i0; i < i1; ++i) {
         const Vec3 w = p.v[i] + half * p.f[i];
-        const double v2 = norm2(w);
-        m = std::max(m, v2);
-        bad |= !(v2 <= DBL_MAX);
+        bad |= !(norm2(w) <= limit);
         m_next = std::max(m_next, norm2(w + half * p.f[i]));
       }
-    } else {
-#pragma omp simd reduction(max : m) reduction(| : bad)
-      for (std::size_t i = i0; i < i1; ++i) {
-        const double v2 = norm2(p.v[i] + half * p.f[i]);
-        m = std::max(m, v2);
-        bad |= !(v2 <= DBL_MAX);
-      }
+      v2_next = m_next;
+      over = bad;
+      return;
     }
-    v2_max = m;
-    non_finite = bad;
-    v2_next = m_next;
+    const double* const v = reinterpret_cast<const double*>(p.v.data() + i0);
+    const double* const f = reinterpret_cast<const double*>(p.f.data() + i0);
+    const std::size_t m = 3 * (i1 - i0);
+    const double h = half, c = component_limit;
+    int beyond = 0;
+#pragma omp simd reduction(| : beyond)
+    for (std::size_t k = 0; k < m; ++k) beyond |= !(std::fabs(v[k] + h * f[k]) <= c);
+    if (beyond)
+      for (std::size_t i = i0; i < i1; ++i) bad |= !(norm2(p.v[i] + half * p.f[i]) <= limit);
+    over = bad;
   };
-  double preview_v2 = 0.0, preview_next = 0.0;
-  int preview_bad = 0;
+  double preview_next = 0.0;
+  int preview_over = 0;
   // A folded start moves block c's particles and starts their forces from
   // zero (the sweep adds to them from then on).
   auto move_block = [&](std::size_t c) {
@@ -277,8 +288,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
     thread_seconds.assign(planned, 0.0);
     if (start) plan_readers(ranges.readers, s, n, nblocks);
   }
-#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_v2, preview_next) \
-    reduction(| : preview_bad)
+#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_next) reduction(| : preview_over)
   {
     ForceTally scratch;
     if (half_kernel) {
@@ -331,7 +341,7 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
         ForceTally& tb = per_block ? blocks[b] : scratch;
         half_kernel(my, s.box, i0, i1, tb);
         finish_range(i0, i1, tb);
-        if (preview) preview_range(i0, i1, preview_v2, preview_bad, preview_next);
+        if (preview) preview_range(i0, i1, preview_over, preview_next);
       }
       // the time of its own work, not of the wait at the barrier
       if (ranges.bounds.size() == nt + 1) thread_seconds[t] = seconds + (omp_get_wtime() - t1);
@@ -352,14 +362,13 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
         if (bond_kernel) bond_kernel(ba, s.box, i0, i1, t);
         else zero_rows(p.f.data(), i0, i1);
         finish_range(i0, i1, t);
-        if (preview) preview_range(i0, i1, preview_v2, preview_bad, preview_next);
+        if (preview) preview_range(i0, i1, preview_over, preview_next);
       }
     }
   }
   if (half_kernel && planned > 1) rebalance_ranges(ranges, hl, n, nblocks, thread_seconds);
   if (preview) {
-    preview->v2_max = preview_v2;
-    preview->non_finite = preview_bad != 0;
+    preview->sound = preview_over == 0;
     preview->v2_next = preview_next;
   }
   if (!per_block) return ForceTally{};

@@ -19,20 +19,21 @@ struct System;
 // for the tests and benchmarks that compare them.
 enum class BondPath { once, rows };
 
-// What the second half kick v + half f will find, measured by the force
-// call while each block's forces are at hand: the largest |v + half f|^2
-// (the same expression as the kick, so the same bits) and whether one was
-// not finite. So the integrator knows what the explosion guard will judge
-// before it kicks (Integrator::run).
-// With `next`, also the largest |(v + half f) + half f|^2, the speed after
-// the next step's first half kick too when the two kicks are one pass
-// (Integrator::run): the drift that pass will make is known before it runs.
+// What the second half kick v + half f will find, judged by the force call
+// while each block's forces are at hand: whether every |v + half f|^2 (the
+// kick's expression, so the same bits) is within `v2_limit`, which is
+// false when one is not finite. So the integrator knows what the explosion
+// guard will judge before it kicks (Integrator::run; the limit is
+// ExplosionGuard::v2_limit). With `next`, also the largest
+// |(v + half f) + half f|^2, the speed after the next step's first half
+// kick too when the two kicks are one pass: the drift that pass will make
+// is known before it runs.
 struct KickPreview {
-  double half = 0.0;  // dt / (2 m)
+  double half = 0.0;      // dt / (2 m)
+  double v2_limit = 0.0;  // largest |v|^2 allowed
   bool next = false;
-  double v2_max = 0.0;
-  bool non_finite = false;
-  double v2_next = 0.0;
+  bool sound = false;     // out
+  double v2_next = 0.0;   // out, with next
 };
 
 // The start of this step, not yet made: the end of the last step and the

@@ -92,10 +92,14 @@ ExplosionGuard::ExplosionGuard(const System& s, ExplosionGuardOptions o) : opt_(
   dt_limit_ = (-g + std::sqrt(g * g + 4.0 * k * m / mu)) / k;
 }
 
+double ExplosionGuard::v2_limit(double dt) const {
+  const double vlim = opt_.max_step * d_ / dt;
+  return vlim * vlim;
+}
+
 bool ExplosionGuard::sound(double v2_max, bool non_finite, double dt) const {
   // |v| dt > max_step  <=>  |v|^2 > (max_step / dt)^2; written so that NaN fails
-  const double vlim = opt_.max_step * d_ / dt;
-  return !non_finite && v2_max <= vlim * vlim;
+  return !non_finite && v2_max <= v2_limit(dt);
 }
 
 bool ExplosionGuard::check(const System& s, const Integrator& integ, Instability* found) const {

@@ -97,6 +97,8 @@ class ExplosionGuard {
   // The judgement of check() from the largest |v|^2 after a step and
   // whether a velocity was not finite (Integrator::EndSpeed), at timestep dt.
   bool sound(double v2_max, bool non_finite, double dt) const;
+  // The largest |v|^2 that judgement allows at timestep dt, (max_step d / dt)^2.
+  double v2_limit(double dt) const;
 
   double mu_max() const { return mu_max_; }        // largest eigenvalue of N (0 without bonds)
   double dt_limit() const { return dt_limit_; }    // tau

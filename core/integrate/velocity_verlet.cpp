@@ -299,7 +299,7 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
     const bool last = k + 1 == steps;
     if (!bound_checked) ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
     bound_checked = false;
-    KickPreview preview{half, fold};
+    KickPreview preview{half, guard ? guard->v2_limit(dt) : DBL_MAX, fold};
     t = compute_forces(s, last, BondPath::once, guard || fold ? &preview : nullptr, start ? &folded_start : nullptr);
     if (start) ++folded_steps;
     start.reset();
@@ -312,7 +312,7 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
     const std::int64_t next_step = s.step + 1;
     const double next_time = s.time_origin + double(next_step - s.step_origin) * dt;
     Box next = s.box;
-    bool fuse = !last && (guard == nullptr || guard->sound(preview.v2_max, preview.non_finite, dt)) &&
+    bool fuse = !last && (guard == nullptr || preview.sound) &&
                 s.forces_current && (!s.effects.contacts || s.contacts.valid());
     if (fuse && deformation.active()) {
       next = deformation.current_box(next_time);
@@ -336,8 +336,9 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
     }
     ++fused_steps;
     s.step = next_step;
-    // what the kick found, if previewed (else no record: a guard passes over v)
-    end_speed = guard ? EndSpeed{&s, s.particles.v.data(), s.step, preview.v2_max, preview.non_finite} : EndSpeed{};
+    // no record of the speeds (the preview tells only that the step was
+    // sound): a guard asked about this state would pass over v
+    end_speed = EndSpeed{};
     s.time = next_time;
     s.box = next;
     drift_bound.step = s.step;
