@@ -17,6 +17,7 @@
 // GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15) and of "fusion" (15).
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -24,6 +25,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/utsname.h>
 
 #include "core/build/bulk_solid.hpp"
@@ -143,13 +146,40 @@ double alu_block_seconds(int threads) {
 }
 
 struct Scaling {
-  double one, two;            // ns per particle-step, best round of each
+  double one, two;            // ns per particle-step, best round of each (one: on either CPU)
   double alu_one, alu_two;    // seconds of one ALU block per thread, best round of each
-  double cycles_one, cycles_two;  // cycles per particle-step (ns times the clock around the round), best of each
-  double ghz_one, ghz_two;        // the clock of those rounds
+  // One thread pinned to each of the first two CPUs in turn (when there are
+  // two): the best round on each, and each round's efficiency of two
+  // threads against the two CPUs' own speeds of the moment.
+  bool pinned = false;
+  int cpu[2] = {-1, -1};
+  double on_cpu[2] = {1e30, 1e30};
+  std::vector<double> efficiency;
 };
 
-std::vector<double> clocks_ghz(int threads, long adds);
+// The first two CPUs this process may run on (-1 where there are fewer).
+std::pair<int, int> first_two_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return {-1, -1};
+  int found[2] = {-1, -1}, k = 0;
+  for (int c = 0; c < CPU_SETSIZE && k < 2; ++c)
+    if (CPU_ISSET(c, &set)) found[k++] = c;
+  return {found[0], found[1]};
+}
+
+// Runs f with the calling thread alone allowed on `cpu` (the OpenMP team's
+// other threads keep their masks), then restores the mask.
+template <class F>
+void on_cpu(int cpu, F&& f) {
+  cpu_set_t old, one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  const bool pinned = pthread_getaffinity_np(pthread_self(), sizeof old, &old) == 0 &&
+                      pthread_setaffinity_np(pthread_self(), sizeof one, &one) == 0;
+  f();
+  if (pinned) pthread_setaffinity_np(pthread_self(), sizeof old, &old);
+}
 
 // Whole steps of the full model, 1 and 2 threads in alternating rounds of
 // 50 steps (one Integrator::run each, as jobs run the steps between rows:
@@ -158,37 +188,56 @@ std::vector<double> clocks_ghz(int threads, long adds);
 // one process, on one state (the VM's noise moves between processes by as
 // much as the speed-up itself). Each round also times the ALU block, so
 // the speed-up can be read against what the VM gave two threads then.
+//
+// The two vCPUs of this machine kind often run at different speeds for
+// minutes (one at 3.3 GHz, the other at 1.9), which bounds the speed-up of
+// two threads over the faster one alone by 1 + slow / fast, whatever the
+// code does. So where there are two CPUs each round runs one thread pinned
+// to the first, then to the second, then two threads (unpinned, as jobs
+// run): the two threads' efficiency is their rate against the sum of the
+// two CPUs' one-thread rates of the same round, (1 / t2) / (1 / t1a +
+// 1 / t1b), and twice that is the speed-up two equally fast CPUs would
+// show. It counts as a loss of the code what two threads lose to each
+// other (shared caches, the boundary's lines, waits), and a CPU slowed by
+// the other's load as well.
 Scaling scaling_ns(System s, int rounds) {
-  Integrator integ = compaction(s, Effects::paper());
-  double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30}, cycles[2] = {1e30, 1e30}, at[2] = {0, 0};
+  Integrator integ = compaction(s, Effects::paper());  // on 2 threads: the team exists, unpinned
+  Scaling out;
+  const auto [cpu_a, cpu_b] = first_two_cpus();
+  out.pinned = cpu_a >= 0 && cpu_b >= 0;
+  out.cpu[0] = cpu_a;
+  out.cpu[1] = cpu_b;
+  double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30};
   const int steps = 50;
-  // the clock of the threads that run the round (one thread: the first;
-  // two: their mean, since the split follows each one's speed), before
-  // and after it (about 2 ms each)
-  auto clock_of = [](int threads) {
-    const std::vector<double> g = clocks_ghz(threads, 5'000'000);
-    double sum = 0.0;
-    for (double x : g) sum += x;
-    return g.empty() ? 0.0 : sum / double(g.size());
+  auto timed_round = [&](int threads) {
+    omp_set_num_threads(threads);
+    integ.step(s, false);  // wake the threads
+    const auto t0 = clk::now();
+    integ.run(s, steps);  // as jobs run their stretches
+    const double ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                      (double(steps) * double(s.size()));
+    const int t = threads - 1;
+    best[t] = std::min(best[t], ns);
+    alu[t] = std::min(alu[t], alu_block_seconds(threads));
+    return ns;
   };
-  for (int round = 0; round < rounds; ++round)
-    for (int t = 0; t < 2; ++t) {
-      omp_set_num_threads(t + 1);
-      integ.step(s, false);  // wake the threads
-      const double ghz_before = clock_of(t + 1);
-      const auto t0 = clk::now();
-      integ.run(s, steps);  // as jobs run their stretches
-      const double ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
-                        (double(steps) * double(s.size()));
-      const double ghz = 0.5 * (ghz_before + clock_of(t + 1));
-      best[t] = std::min(best[t], ns);
-      if (ghz > 0.0 && ns * ghz < cycles[t]) {
-        cycles[t] = ns * ghz;
-        at[t] = ghz;
-      }
-      alu[t] = std::min(alu[t], alu_block_seconds(t + 1));
+  for (int round = 0; round < rounds; ++round) {
+    if (!out.pinned) {
+      timed_round(1);
+      timed_round(2);
+      continue;
     }
-  return {best[0], best[1], alu[0], alu[1], cycles[0], cycles[1], at[0], at[1]};
+    double t1[2];
+    for (int k = 0; k < 2; ++k) on_cpu(out.cpu[k], [&] { t1[k] = timed_round(1); });
+    for (int k = 0; k < 2; ++k) out.on_cpu[k] = std::min(out.on_cpu[k], t1[k]);
+    const double t2 = timed_round(2);
+    out.efficiency.push_back((1.0 / t2) / (1.0 / t1[0] + 1.0 / t1[1]));
+  }
+  out.one = best[0];
+  out.two = best[1];
+  out.alu_one = alu[0];
+  out.alu_two = alu[1];
+  return out;
 }
 
 // Whole steps of the full model, stepped one at a time against
@@ -369,12 +418,17 @@ int main(int argc, char** argv) {
                 "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", rounds, sc.one, sc.two, sc.one / sc.two);
     std::printf("# the VM's ceiling in the same rounds: a compute-only loop on 2 threads does %.2fx the work of 1\n",
                 2.0 * sc.alu_one / sc.alu_two);
-    if (sc.cycles_one < 1e30 && sc.cycles_two < 1e30)
-      std::printf("# the same rounds in cycles (ns times the clock measured around each round, for 2 threads the "
-                  "mean of both), best of each: %.1f cycles/particle-step at %.2f GHz and %.1f at %.2f GHz, "
-                  "%.2fx (memory stalls take fewer cycles at a lower clock: an upper bound on the speed-up at "
-                  "the higher of the two clocks)\n",
-                  sc.cycles_one, sc.ghz_one, sc.cycles_two, sc.ghz_two, sc.cycles_one / sc.cycles_two);
+    if (sc.pinned && !sc.efficiency.empty()) {
+      std::vector<double> e = sc.efficiency;
+      std::sort(e.begin(), e.end());
+      const double median = e.size() % 2 ? e[e.size() / 2] : 0.5 * (e[e.size() / 2 - 1] + e[e.size() / 2]);
+      std::printf("# one thread pinned to CPU %d and to CPU %d in each round: best %.2f and %.2f ns/particle-step; "
+                  "2 threads against the sum of the two CPUs' rates of the same round, efficiency median %.3f "
+                  "(quartiles %.3f-%.3f; the best round's pair %.3f): a speed-up of %.2fx on two equally fast "
+                  "CPUs\n",
+                  sc.cpu[0], sc.cpu[1], sc.on_cpu[0], sc.on_cpu[1], median, e[e.size() / 4], e[(3 * e.size()) / 4],
+                  (1.0 / sc.two) / (1.0 / sc.on_cpu[0] + 1.0 / sc.on_cpu[1]), 2.0 * median);
+    }
   }
   if (only == "fusion" || only == "all")
     for (int t : {1, 2}) {
