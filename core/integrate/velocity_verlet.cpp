@@ -173,6 +173,10 @@ struct StepStart {
         mx(map.fx), my(map.fy), mz(map.fz) {}
 };
 
+// How far ahead of its particle the pass below fetches x and v for writing,
+// in particles (64: 1.5 KB, 24 lines of each array).
+constexpr std::size_t write_ahead = 64;
+
 template <bool Remap, bool Nonaffine>
 double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1) {
   const double c0x = a.c0x, c0y = a.c0y, c0z = a.c0z, c1x = a.c1x, c1y = a.c1y, c1z = a.c1z;
@@ -183,6 +187,15 @@ double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1)
   Vec3* const na = a.nonaffine;
   double v2_max = 0.0;
   for (std::size_t i = i0; i < i1; ++i) {
+    // x and v are read and then written: fetched for writing, ahead of the
+    // loop. A line the hardware prefetcher fetched for reading alone needs
+    // a second request to be written, slow where the other core holds a
+    // copy (README, Performance: on two threads this pass once took as long
+    // as on one, and half as long with this).
+    const std::size_t ahead = std::min(i + write_ahead, i1 - 1);
+    __builtin_prefetch(&x[ahead], 1);
+    __builtin_prefetch(&v[ahead], 1);
+    if constexpr (Nonaffine) __builtin_prefetch(&na[ahead], 1);
     const double fx = f[i].x, fy = f[i].y, fz = f[i].z;
     // the second half kick, v += half f
     double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
