@@ -199,6 +199,41 @@ void require_same_state(const System& a, const System& b) {
   REQUIRE(a.contacts.builds == b.contacts.builds);
 }
 
+// A bonded gas of 24,000 particles (47 blocks), sorted as jobs sort it:
+// large enough that each of two threads has blocks that no other thread
+// reads as well as blocks at the threads' boundaries and across the
+// periodic faces. Compacted at 2e-3 per tau, so the contact list is rebuilt.
+System gas_of_blocks() {
+  System s = random_gas(24000, Box::cube(27.8), 63);
+  bond_all_within(s, 1.2);
+  s.effects = Effects::paper();
+  s.model.eps_p = 0.05;
+  s.sort_spatially();
+  random_velocities(s, 0.05, 64);
+  return s;
+}
+Integrator compaction_of(const System& s) {
+  Integrator integ;
+  integ.deformation.reference = s.box;
+  integ.deformation.compaction = StrainSchedule::constant(2e-3);
+  return integ;
+}
+
+// The blocks of the last force call's ranges that only their own thread's
+// sweep reads, and the others.
+std::pair<std::size_t, std::size_t> blocks_read_alone(const System& s, int threads) {
+  const System::ThreadRanges& r = s.force_ranges;
+  REQUIRE(r.bounds.size() == std::size_t(threads) + 1);
+  REQUIRE(r.readers.first.size() == r.nblocks);
+  std::size_t alone = 0, others = 0;
+  for (int t = 0; t < threads; ++t)
+    for (std::size_t c = r.bounds[t]; c < r.bounds[t + 1]; ++c) {
+      if (r.readers.first[c] >= r.bounds[t] && r.readers.last[c] < r.bounds[t + 1]) ++alone;
+      else ++others;
+    }
+  return {alone, others};
+}
+
 }  // namespace
 
 TEST_CASE("A run fusing the end of each step with the start of the next gives the bits of stepping one at a time",
@@ -248,6 +283,8 @@ TEST_CASE("A run fusing the end of each step with the start of the next gives th
   // and most of those starts ran inside the next force call (the rest, for the contact list's check, before it)
   if (fold == Integrator::FoldStarts::never || mode == 2) REQUIRE(by_run.folded_steps == 0u);
   else REQUIRE(by_run.folded_steps > by_run.fused_steps / 2);
+  // without the fold, every fused start was made by the force call before it, after its sweep
+  REQUIRE(by_run.made_after_sweep == (fold == Integrator::FoldStarts::never ? by_run.fused_steps : 0u));
   if (mode != 1) REQUIRE(stepped.contacts.builds > 1);  // the list was rebuilt during the run
   REQUIRE(stepped.bonds.count_activated() > 0);
 }
@@ -261,15 +298,8 @@ TEST_CASE("A step's start folded into the force call moves every block before a 
   const int threads = GENERATE(1, 2);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(threads);
-  System s = random_gas(24000, Box::cube(27.8), 63);
-  bond_all_within(s, 1.2);
-  s.effects = Effects::paper();
-  s.model.eps_p = 0.05;
-  s.sort_spatially();
-  random_velocities(s, 0.05, 64);
-  Integrator integ;
-  integ.deformation.reference = s.box;
-  integ.deformation.compaction = StrainSchedule::constant(2e-3);
+  const System s = gas_of_blocks();
+  Integrator integ = compaction_of(s);
   integ.fold_starts = Integrator::FoldStarts::always;  // this size would not by default
   REQUIRE(Integrator::step_bytes(s) < fold_beyond_bytes);
   INFO("threads " << threads);
@@ -288,16 +318,45 @@ TEST_CASE("A step's start folded into the force call moves every block before a 
   REQUIRE(by_run.fused_steps == 199u);
   REQUIRE(by_run.folded_steps > 150u);
   REQUIRE(by_run.folded_steps < by_run.fused_steps);
-  // which blocks moved inside the sweep, in the last force call's ranges
-  const System::ThreadRanges& r = folded.force_ranges;
-  REQUIRE(r.bounds.size() == std::size_t(threads) + 1);
-  REQUIRE(r.readers.first.size() == r.nblocks);
-  std::size_t inside = 0, first_moved = 0;
-  for (int t = 0; t < threads; ++t)
-    for (std::size_t c = r.bounds[t]; c < r.bounds[t + 1]; ++c) {
-      if (r.readers.first[c] >= r.bounds[t] && r.readers.last[c] < r.bounds[t + 1]) ++inside;
-      else ++first_moved;
-    }
+  // which blocks moved inside the sweep (read by their own thread alone), in the last force call's ranges
+  const auto [inside, first_moved] = blocks_read_alone(folded, threads);
   REQUIRE(inside > 5);
   if (threads == 2) REQUIRE(first_moved > 5);
+}
+
+TEST_CASE("A step's start made by the force call after its sweep (blocks no other thread reads first) gives the bits of "
+          "stepping one at a time",
+          "[integrate][threads]") {
+  // The size of the test above: each of two threads has blocks that no
+  // other thread reads (these move as soon as its own sweep ends) and
+  // blocks at the boundaries and the periodic faces (these move after the
+  // barrier). With the guard, nothing moves before every block's preview
+  // is in.
+  const int threads = GENERATE(1, 2);
+  const bool guarded = GENERATE(false, true);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  const System s = gas_of_blocks();
+  Integrator integ = compaction_of(s);
+  integ.fold_starts = Integrator::FoldStarts::never;
+  INFO("threads " << threads << ", guarded " << guarded);
+
+  System stepped = s, made = s;
+  Integrator by_step = integ, by_run = integ;
+  const ExplosionGuard guard(s);
+  for (int k = 0; k < 150; ++k) {
+    by_step.step(stepped, false);
+    if (guarded) guard.require_stable(stepped, by_step);
+  }
+  by_run.run(made, 150, guarded ? &guard : nullptr);
+  omp_set_num_threads(saved);
+  require_same_state(stepped, made);
+  REQUIRE(stepped.contacts.builds > 1);
+  REQUIRE(by_run.fused_steps == 149u);
+  REQUIRE(by_run.made_after_sweep == 149u);
+  REQUIRE(by_run.folded_steps == 0u);
+  // which blocks moved before the barrier (read by their own thread alone), in the last force call's ranges
+  const auto [alone, after_barrier] = blocks_read_alone(made, threads);
+  REQUIRE(alone > 5);
+  if (threads == 2) REQUIRE(after_barrier > 5);
 }

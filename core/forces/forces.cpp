@@ -174,7 +174,8 @@ void plan_readers(System::ThreadRanges::Readers& r, const System& s, std::size_t
 
 }  // namespace
 
-ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* preview, const FoldedStart* start) {
+ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* preview, const FoldedStart* start,
+                          NextStart* next) {
   Particles& p = s.particles;
   const Model& m = s.model;
   const Effects& fx = s.effects;
@@ -283,12 +284,23 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
   System::ThreadRanges& ranges = s.force_ranges;
   const std::size_t planned = n >= parallel_min_particles ? std::size_t(omp_get_max_threads()) : 1;
   std::vector<double> thread_seconds;
+  if (next) {
+    next->made = false;
+    next->v2_max = 0.0;
+    if (next->verdict && !preview) throw std::logic_error("compute_forces: a next start after the verdict needs a preview");
+  }
+  const bool make_next = next && half_kernel;
   if (half_kernel) {
     plan_ranges(ranges, hl, n, nblocks, planned);
     thread_seconds.assign(planned, 0.0);
-    if (start) plan_readers(ranges.readers, s, n, nblocks);
+    if (start || make_next) plan_readers(ranges.readers, s, n, nblocks);
   }
-#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_next) reduction(| : preview_over)
+  // each thread's preview verdict, for a next start that waits for it
+  std::vector<int> over_of(make_next && next->verdict ? std::size_t(omp_get_max_threads()) : 0, 0);
+  double next_v2 = 0.0;
+  int next_made = 0;
+#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_next, next_v2) \
+    reduction(| : preview_over, next_made)
   {
     ForceTally scratch;
     if (half_kernel) {
@@ -333,9 +345,9 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
       } else {  // more threads than planned for (omp_get_max_threads is the bound): not kept
         cross_kernel(my, s.bonds.cross(my.own_lo, my.own_hi), s.box);
       }
-      std::size_t next = 0;
+      std::size_t pending = 0;  // the next of `later`
       for (std::size_t b = lo; b < hi; ++b) {
-        for (; next < later.size() && later[next].first == b; ++next) move_block(later[next].second);
+        for (; pending < later.size() && later[pending].first == b; ++pending) move_block(later[pending].second);
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
         ForceTally& tb = per_block ? blocks[b] : scratch;
@@ -345,6 +357,32 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
       }
       // the time of its own work, not of the wait at the barrier
       if (ranges.bounds.size() == nt + 1) thread_seconds[t] = seconds + (omp_get_wtime() - t1);
+      if (make_next) {
+        // the next start (NextStart): blocks no other thread reads now,
+        // the others after the barrier; all after it when it waits for the
+        // verdict, and none unless every thread's preview is sound
+        const System::ThreadRanges::Readers& rd = ranges.readers;
+        auto alone = [&](std::size_t c) { return rd.first[c] >= lo && rd.last[c] < hi; };
+        auto move = [&](std::size_t c) {
+          const std::size_t i0 = c * force_block_size;
+          next_v2 = std::max(next_v2, next->apply(next->context, i0, std::min(n, i0 + force_block_size)));
+        };
+        bool sound = true;
+        if (next->verdict) {
+          over_of[t] = preview_over;
+#pragma omp barrier
+          for (std::size_t k = 0; k < nt; ++k) sound = sound && over_of[k] == 0;
+          if (sound)
+            for (std::size_t c = lo; c < hi; ++c) move(c);
+        } else {
+          for (std::size_t c = lo; c < hi; ++c)
+            if (alone(c)) move(c);
+#pragma omp barrier
+          for (std::size_t c = lo; c < hi; ++c)
+            if (!alone(c)) move(c);
+        }
+        next_made = sound ? 1 : 0;
+      }
     } else {
       if (start) {  // the start as a pass of its own: the rows read partners anywhere
 #pragma omp for schedule(static)
@@ -370,6 +408,10 @@ ForceTally compute_forces(System& s, bool tally, BondPath path, KickPreview* pre
   if (preview) {
     preview->sound = preview_over == 0;
     preview->v2_next = preview_next;
+  }
+  if (make_next) {
+    next->made = next_made != 0;
+    next->v2_max = next_v2;
   }
   if (!per_block) return ForceTally{};
   const ForceTally sum = sum_tallies(blocks.data(), nblocks);

@@ -51,12 +51,34 @@ struct FoldedStart {
   const void* context;
 };
 
+// The start of the next step, made by this force call once its forces are
+// in: apply(context, i0, i1) ends this step and starts the next for
+// particles [i0, i1) and returns the largest |v|^2 after the first half
+// kick (Integrator::run). Each thread makes it for its own particles in the
+// call's own region, right after its sweep: first the blocks that no other
+// thread reads, while the other threads may still be sweeping, then, after
+// a barrier (every sweep has read its last), the others. So a thread that
+// finishes its sweep first has work instead of a wait, and the step has
+// one region instead of two. With `verdict`, nothing moves before every
+// block's preview is in (a barrier first), and nothing at all unless it is
+// sound: the explosion guard judges the state the step ends in. Each
+// particle's operations are those of the pass, so the same bits. Made only
+// where the bond pass computes each bond once; `made` tells.
+struct NextStart {
+  double (*apply)(const void* context, std::size_t i0, std::size_t i1);
+  const void* context;
+  bool verdict = false;  // wait for a sound preview (which the call must then be given)
+  bool made = false;     // out
+  double v2_max = 0.0;   // out
+};
+
 // Computes forces into system.particles.f (and applies plasticity). With
 // `tally`, also energies, virial and counts; otherwise the tally is left zero.
 // With `preview`, fills it in. With `start`, makes it first (where the bond
 // pass computes each bond once, folded into the sweep; else as a pass of
-// its own).
+// its own). With `next`, makes it last, where it can (NextStart).
 ForceTally compute_forces(System& system, bool tally, BondPath path = BondPath::once,
-                          KickPreview* preview = nullptr, const FoldedStart* start = nullptr);
+                          KickPreview* preview = nullptr, const FoldedStart* start = nullptr,
+                          NextStart* next = nullptr);
 
 }  // namespace gp

@@ -245,6 +245,16 @@ template <bool Remap, bool Nonaffine>
 void start_block(const void* context, std::size_t i0, std::size_t i1) {
   kick_remap_kick_drift<Remap, Nonaffine>(*static_cast<const StepStart*>(context), i0, i1);
 }
+template <bool Remap, bool Nonaffine>
+double start_after(const void* context, std::size_t i0, std::size_t i1) {
+  return kick_remap_kick_drift<Remap, Nonaffine>(*static_cast<const StepStart*>(context), i0, i1);
+}
+NextStart made_after(const StepStart& a, bool remap, bool verdict) {
+  using Apply = double (*)(const void*, std::size_t, std::size_t);
+  const Apply apply = a.nonaffine ? (remap ? &start_after<true, true> : &start_after<false, true>)
+                                  : (remap ? &start_after<true, false> : &start_after<false, false>);
+  return {apply, &a, verdict};
+}
 FoldedStart folded(const StepStart& a, bool remap) {
   using Apply = void (*)(const void*, std::size_t, std::size_t);
   const Apply apply = a.nonaffine ? (remap ? &start_block<true, true> : &start_block<false, true>)
@@ -308,30 +318,42 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
   std::optional<StepStart> start;
   FoldedStart folded_start{};
   bool bound_checked = false;  // the contact list's check for this step's drift is made
+  std::optional<StepStart> after;  // the start of the next step when the force call makes it (NextStart)
   for (std::int64_t k = 0; k < steps; ++k) {
     const bool last = k + 1 == steps;
     if (!bound_checked) ensure_contacts_bounded(s, *this, dt * std::sqrt(v2_max));
     bound_checked = false;
-    KickPreview preview{half, guard ? guard->v2_limit(dt) : DBL_MAX, fold};
-    t = compute_forces(s, last, BondPath::once, guard || fold ? &preview : nullptr, start ? &folded_start : nullptr);
-    if (start) ++folded_steps;
-    start.reset();
     // The end of this step and the start of the next run as one pass when
     // nothing has to look at the state in between: not the last step, a
     // guard that will find the step sound (it judges what the kick will
     // find, known from the preview), and a box change without tilt (so no
     // flip, after which step() would rebuild and recompute at the next
-    // step's start).
+    // step's start). All but the guard's verdict is known before the force
+    // call.
     const std::int64_t next_step = s.step + 1;
     const double next_time = s.time_origin + double(next_step - s.step_origin) * dt;
     Box next = s.box;
-    bool fuse = !last && (guard == nullptr || preview.sound) &&
-                s.forces_current && (!s.effects.contacts || s.contacts.valid());
+    bool fuse = !last && s.forces_current && (!s.effects.contacts || s.contacts.valid());
     if (fuse && deformation.active()) {
       next = deformation.current_box(next_time);
       fuse = s.box.orthogonal() && next.orthogonal();
     }
+    const bool remap = deformation.active();
+    // without the fold, the force call makes the next start itself
+    NextStart next_start{};
+    if (fuse && !fold) {
+      after.emplace(s, half, dt, OrthogonalRemap(s.box, next));
+      next_start = made_after(*after, remap, guard != nullptr);
+    }
+    KickPreview preview{half, guard ? guard->v2_limit(dt) : DBL_MAX, fold};
+    t = compute_forces(s, last, BondPath::once, guard || fold ? &preview : nullptr, start ? &folded_start : nullptr,
+                       after ? &next_start : nullptr);
+    if (start) ++folded_steps;
+    start.reset();
+    fuse = fuse && (guard == nullptr || preview.sound);
+    if (next_start.made && !fuse) throw std::logic_error("Integrator::run: a start made for an unsound step");
     if (!fuse) {
+      after.reset();
       finish_step(s, half);
       if (guard) guard->require_stable(s, *this);
       if (!last) {
@@ -340,12 +362,17 @@ ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* 
       }
       continue;
     }
-    const bool remap = deformation.active();
-    start.emplace(s, half, dt, OrthogonalRemap(s.box, next));
     const StartRange range = start_range(remap, !s.nonaffine.empty());
     if (!fold) {
-      v2_max = start_pass(s, *start, range);
-      start.reset();
+      if (next_start.made) {
+        v2_max = next_start.v2_max;
+        ++made_after_sweep;
+      } else {
+        v2_max = start_pass(s, *after, range);
+      }
+      after.reset();
+    } else {
+      start.emplace(s, half, dt, OrthogonalRemap(s.box, next));
     }
     ++fused_steps;
     s.step = next_step;

@@ -46,6 +46,8 @@ struct Integrator {
   // the blocks (FoldedStart, core/forces/forces.hpp), when the contact
   // list's drift bound spares its check for that step (its drift is known
   // from the force call's preview); else on its own, before the check.
+  // Without the fold, the pass runs in the force call's own region, each
+  // thread's right after its sweep (NextStart, core/forces/forces.hpp).
   // Throws InstabilityError as require_stable does, at the step it would.
   ForceTally run(System& s, std::int64_t steps, const ExplosionGuard* guard = nullptr);
 
@@ -82,6 +84,7 @@ struct Integrator {
   std::uint64_t exact_checks = 0;  // counts the passes the bound did not spare, for the benchmarks
   std::uint64_t fused_steps = 0;   // steps whose end run() fused with the next one's start, for tests and benchmarks
   std::uint64_t folded_steps = 0;  // steps whose fused start ran inside their force call, likewise
+  std::uint64_t made_after_sweep = 0;  // fused starts made by the force call before, after its sweep, likewise
 
  private:
   // The second half kick, the step count and clock, the box change and
