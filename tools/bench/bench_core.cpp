@@ -15,14 +15,19 @@
 // force call). GP_BENCH_REPLICATE=r repeats the solid
 // r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size).
 // GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15) and of "fusion" (15).
+// "scaling" also pins one thread to each of the first two CPUs in every
+// round, for two threads' efficiency against both CPUs' own speeds, and
+// times a cache line's trip between the two CPUs before and after.
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 #include <pthread.h>
@@ -153,6 +158,7 @@ struct Scaling {
   // threads against the two CPUs' own speeds of the moment.
   bool pinned = false;
   int cpu[2] = {-1, -1};
+  double line_ns[2] = {0, 0};  // line_one_way_ns before and after the rounds
   double on_cpu[2] = {1e30, 1e30};
   std::vector<double> efficiency;
 };
@@ -181,6 +187,41 @@ void on_cpu(int cpu, F&& f) {
   if (pinned) pthread_setaffinity_np(pthread_self(), sizeof old, &old);
 }
 
+// How far apart the host has put two CPUs: the one-way time of a cache
+// line between a thread pinned to each, as one atomic is handed back and
+// forth 200,000 times (best of five). On this machine kind it moves by
+// the minute, between about 80 and 230 ns, and with it the time two
+// threads lose on the lines of their boundary (README, Performance).
+double line_one_way_ns(int cpu_a, int cpu_b) {
+  struct alignas(128) Line { std::atomic<long> turn{0}; };
+  Line line;
+  const long n = 200'000;
+  double best = 1e30;
+  for (int r = 0; r < 5; ++r) {
+    line.turn.store(0);
+    std::thread other([&] {
+      on_cpu(cpu_b, [&] {
+        for (long i = 0; i < n; ++i) {
+          while (line.turn.load(std::memory_order_acquire) != 2 * i + 1) {}
+          line.turn.store(2 * i + 2, std::memory_order_release);
+        }
+      });
+    });
+    double ns = 0.0;
+    on_cpu(cpu_a, [&] {
+      const auto t0 = clk::now();
+      for (long i = 0; i < n; ++i) {
+        line.turn.store(2 * i + 1, std::memory_order_release);
+        while (line.turn.load(std::memory_order_acquire) != 2 * i + 2) {}
+      }
+      ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / double(2 * n);
+    });
+    other.join();
+    best = std::min(best, ns);
+  }
+  return best;
+}
+
 // Whole steps of the full model, 1 and 2 threads in alternating rounds of
 // 50 steps (one Integrator::run each, as jobs run the steps between rows:
 // the last step of a round is tallied), best of `rounds` rounds each: the
@@ -207,6 +248,7 @@ Scaling scaling_ns(System s, int rounds) {
   out.pinned = cpu_a >= 0 && cpu_b >= 0;
   out.cpu[0] = cpu_a;
   out.cpu[1] = cpu_b;
+  if (out.pinned) out.line_ns[0] = line_one_way_ns(cpu_a, cpu_b);
   double best[2] = {1e30, 1e30}, alu[2] = {1e30, 1e30};
   const int steps = 50;
   auto timed_round = [&](int threads) {
@@ -233,6 +275,7 @@ Scaling scaling_ns(System s, int rounds) {
     const double t2 = timed_round(2);
     out.efficiency.push_back((1.0 / t2) / (1.0 / t1[0] + 1.0 / t1[1]));
   }
+  if (out.pinned) out.line_ns[1] = line_one_way_ns(cpu_a, cpu_b);
   out.one = best[0];
   out.two = best[1];
   out.alu_one = alu[0];
@@ -422,6 +465,8 @@ int main(int argc, char** argv) {
       std::vector<double> e = sc.efficiency;
       std::sort(e.begin(), e.end());
       const double median = e.size() % 2 ? e[e.size() / 2] : 0.5 * (e[e.size() / 2 - 1] + e[e.size() / 2]);
+      std::printf("# a cache line from CPU %d to CPU %d, one way: %.0f ns before the rounds, %.0f after\n", sc.cpu[0],
+                  sc.cpu[1], sc.line_ns[0], sc.line_ns[1]);
       std::printf("# one thread pinned to CPU %d and to CPU %d in each round: best %.2f and %.2f ns/particle-step; "
                   "2 threads against the sum of the two CPUs' rates of the same round, efficiency median %.3f "
                   "(quartiles %.3f-%.3f; the best round's pair %.3f): a speed-up of %.2fx on two equally fast "
