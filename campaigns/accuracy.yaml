@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # What accuracy costs (issue 6): one knob at a time around the paper's
 # settings, on a reduced scene. tools/accuracy compares every run with the
 # finest reference of its knob and prints error against wall time; the
@@ -76,7 +77,7 @@ sweep:
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_phi: 0.545},
          {rate: 1.0e-9, for_strain: 1.0e-5}, {rate: 1.0e-8, for_strain: 1.0e-4},
          {rate: 1.0e-7, for_strain: 1.0e-3}, {rate: 1.0e-6}]
-    measure.phi.points: [1.0e4, 1.0e5, 1.0e7]  # base 1e6
+    measure.phi.points: [1.0e+4, 1.0e+5, 1.0e+7]  # base 1e6
     measure.phi.sampler: [sobol]                # base random
     protocol.skin: [0.1, 0.5, 1.0]              # d (base 0.3)
 
@@ -96,7 +97,7 @@ measure:
   # Just above jamming (phi_c ~ 0.555 for this scene), mid-range, dense.
   targets: [0.57, 0.58, 0.60, 0.65, 0.70, 0.80]
   phi:
-    points: 1.0e6          # +-0.0005
+    points: 1.0e+6         # +-0.0005
   moduli: {}               # the paper's probe strains
   strains:
     bins: 200

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # The paper's appendix: compaction of the bulk solid the grains are cut from,
 # a periodic cube of side 50 d (about 154,000 particles), at a constant true
 # strain rate of 1e-6 / tau, to a true volumetric strain of about 0.6. The

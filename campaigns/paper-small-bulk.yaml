@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # The appendix of the reduced study (campaigns/paper-small.yaml): the bulk
 # solid the grains are cut from, compacted for Fig. 10 (P/K against true
 # volumetric strain). A 12 d cube (~2,100 particles; the paper: 50 d) at

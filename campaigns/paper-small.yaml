@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # The paper's study reduced so that it runs in a session, both with and
 # without shared trajectories: 64 grains of R = 3 d (about 140 particles
 # each, ~9,000 in all; the paper: 10 d, 5,137 each) and rates 10 to 3,000
@@ -53,7 +54,7 @@ protocol:
 measure:
   targets: [0.57, 0.58, 0.59, 0.60, 0.62, 0.65, 0.70, 0.80, 0.90, 0.94]
   phi:
-    points: 1.0e6          # +-0.0005 in phi: enough at these sizes, 10x cheaper than 1e7
+    points: 1.0e+6         # +-0.0005 in phi: enough at these sizes, 10x cheaper than 1e7
   moduli: {}               # the paper's probe strains
   strains:
     bins: 200

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # The paper's study at full scale (Clemmer & Lechman, "Onset and impact of
 # plastic deformation in granular compaction"): 1,024 grains of R = 10 d
 # (5,137 particles each, 5.3 million particles), compacted from the verge of
@@ -57,7 +58,7 @@ measure:
   # log axes; 0.61 is where the paper's Fig. 5(a) distributions are taken.
   targets: [0.6002, 0.6012, 0.6042, 0.61, 0.62, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95, 0.98]
   phi:
-    points: 1.0e7          # the paper's Monte Carlo count
+    points: 1.0e+7         # the paper's Monte Carlo count
     sampler: random
   moduli:
     bulk_strain: 6.0e-4    # the paper: 0.06 % compaction for K_P

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # Quick start: the paper's study in miniature, done in under two minutes on
 # 2 cores. This is what the README's main command runs:
 #   grainpress run campaigns/quickstart.yaml
