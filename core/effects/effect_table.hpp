@@ -1,7 +1,7 @@
 #pragma once
 // The effects a scene can name, and the one table that maps their names to
 // the switches the force kernels are compiled for. Add a row here when you
-// add an effect (see README, "How to add an effect").
+// add an effect (see docs/architecture.md, "How to add an effect").
 #include <array>
 #include <string>
 #include <string_view>

@@ -12,8 +12,8 @@
 // order, +s d is added to f_i and -s d to f_j, interleaved with the gather
 // of the next chunk into a second chunk: the two touch different arrays,
 // and the core overlaps the scatter's loads and stores of f with the
-// gather's loads of x and v (measured: each bond once against every row,
-// force call alone, 1.70-1.78x against 1.50-1.53x elastic).
+// gather's loads of x and v (measured against the gather and scatter one
+// after the other: docs/performance.md).
 //
 // The same bits as bond_rows. The row of j computes image(x_i - x_j) =
 // -image(x_j - x_i) to the bit, so the same r and s, and its term
@@ -238,8 +238,8 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
 // sweep. Without a.zero_f the range's forces are zero already where they
 // must be (a folded start zeroes each block as it moves it, these rows'
 // blocks first). The list is flat, in row order, so the pass gathers and scatters
-// like the sweep (measured against walking the rows of the range: README,
-// Performance).
+// like the sweep (measured against walking the rows of the range:
+// docs/performance.md).
 template <PlasticRule Rule, bool Damped, bool Triclinic>
 void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box) {
   Vec3* const f = a.f;

@@ -38,11 +38,9 @@
 // input when it is not. The message gives the deepest overlap and its
 // stiffness.
 //
-// Cost, measured on the 32 d bench solid (40,305 particles, one thread):
-// check()'s own pass 0.8-1.0 ns per particle, which was 0.4% of a step of
-// the full model at 210-230 ns per particle-step and would be 2% at today's
-// 45-60 (after Integrator::step it reads the kick's record instead); the
-// constructor 0.10-0.16 s (60 passes over the bond rows), once per run.
+// Cost: after Integrator::step the check reads the kick's record instead
+// of a pass of its own; the constructor makes 60 passes over the bond rows,
+// once per run (measured: docs/performance.md).
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>

@@ -190,8 +190,7 @@ double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1)
     // x and v are read and then written: fetched for writing, ahead of the
     // loop. A line the hardware prefetcher fetched for reading alone needs
     // a second request to be written, slow where the other core holds a
-    // copy (README, Performance: on two threads this pass once took as long
-    // as on one, and half as long with this).
+    // copy (measured on two threads: docs/performance.md).
     const std::size_t ahead = std::min(i + write_ahead, i1 - 1);
     __builtin_prefetch(&x[ahead], 1);
     __builtin_prefetch(&v[ahead], 1);

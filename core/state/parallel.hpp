@@ -11,11 +11,10 @@ inline constexpr std::size_t parallel_min_particles = 4096;
 inline constexpr std::size_t force_block_size = 512;
 // Above this many bytes of a step's data (x, v and f, the half list's bonds,
 // the contact entries: Integrator::step_bytes) a step's start is folded
-// into the next force call (Integrator::FoldStarts). Measured on the bench
-// solid, guarded runs, alternating: the 40k solid (about 11 MB) gains
-// nothing on one thread and loses about 5% on two; repeated 2 x 2 x 2
-// (322k, about 90 MB) and 3 x 3 x 3 (1.09M) it gains 6-19% (README,
-// Performance). The last-level cache one core sees on this machine kind is
-// 32 MiB (the operating system reports the whole package's).
+// into the next force call (Integrator::FoldStarts): the fold pays where x,
+// v and f stream from memory and not where they stay in the caches
+// (measured on the bench solid at 40k, 322k and 1.09M particles:
+// docs/performance.md). The last-level cache one core sees on this machine
+// kind is 32 MiB (the operating system reports the whole package's).
 inline constexpr std::size_t fold_beyond_bytes = std::size_t(32) << 20;
 }

@@ -86,7 +86,7 @@ struct System {
   // own, and the sweep reads each array in a few sequential streams (its
   // own row, the rows beside it and those of the next layer) that the
   // hardware prefetches. Measured against a Morton order of cells of d
-  // (README, Performance).
+  // (docs/performance.md).
   void sort_spatially();
   // Checks sizes, indices and finiteness; throws std::invalid_argument.
   void check() const;

@@ -190,8 +190,8 @@ void on_cpu(int cpu, F&& f) {
 // How far apart the host has put two CPUs: the one-way time of a cache
 // line between a thread pinned to each, as one atomic is handed back and
 // forth 200,000 times (best of five). On this machine kind it moves by
-// the minute, between about 80 and 230 ns, and with it the time two
-// threads lose on the lines of their boundary (README, Performance).
+// the minute, and with it the time two threads lose on the lines of their
+// boundary (measured: docs/performance.md).
 double line_one_way_ns(int cpu_a, int cpu_b) {
   struct alignas(128) Line { std::atomic<long> turn{0}; };
   Line line;
@@ -231,7 +231,7 @@ double line_one_way_ns(int cpu_a, int cpu_b) {
 // the speed-up can be read against what the VM gave two threads then.
 //
 // The two vCPUs of this machine kind often run at different speeds for
-// minutes (one at 3.3 GHz, the other at 1.9), which bounds the speed-up of
+// minutes (docs/performance.md), which bounds the speed-up of
 // two threads over the faster one alone by 1 + slow / fast, whatever the
 // code does. So where there are two CPUs each round runs one thread pinned
 // to the first, then to the second, then two threads (unpinned, as jobs
@@ -357,8 +357,8 @@ System replicated(const System& one, int r) {
 
 // The clock each of `threads` threads runs at, all at once: a chain of
 // dependent integer adds retires one add per cycle, so adds per second is
-// the cycle rate. On this VM the rate of a vCPU changes by up to 40% from
-// minute to minute (README, Performance), so the benchmark prints it
+// the cycle rate. On this VM the rate of a vCPU changes from minute to
+// minute (docs/performance.md), so the benchmark prints it
 // before and after its runs. x86-64 only (elsewhere: empty).
 std::vector<double> clocks_ghz(int threads, long adds) {
   std::vector<double> ghz;
