@@ -1,8 +1,8 @@
 # yaml-language-server: $schema=../schemas/campaign.schema.json
 # What accuracy costs (issue 6): one knob at a time around the paper's
 # settings, on a reduced scene. tools/accuracy compares every run with the
-# finest reference of its knob and prints error against wall time; the
-# README's "What accuracy costs" shows the result on a 2-core VM.
+# finest reference of its knob and prints error against wall time;
+# docs/studies/accuracy.md shows the result on a 2-core VM.
 #
 # Sized for about 25 minutes of one core; measured 2026-12-16 on the 2-core
 # VM with the other core busy: 1,745 s of job wall time (150-275 ns per

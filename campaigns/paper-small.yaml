@@ -6,7 +6,7 @@
 # the elastic limit's P ~ (phi - phi_c)^{3/2} near jamming, the softening of
 # P and K_P with decreasing eps_p, G_P nearly independent of it, and the
 # collapse of the plastic fraction. Finite-size effects are larger (phi_c
-# shifts, more scatter near jamming): see the README.
+# shifts, more scatter near jamming): see docs/studies/paper-small.md.
 #
 # The builder's packing starts at phi ~ 0.41 (the grains' bumpy hulls
 # nest before they press), so the schedule is keyed to phi, not strain: a
@@ -15,7 +15,7 @@
 # and each 0.01 costs ~5e4 steps more (the R = 4 d run of 2026-12-16).
 # Steps to phi 0.95, measured 2026-12-16: 366k (elastic), 441k (eps_p
 # 0.1), 533k (0.05), 646k (0.02); 0.01 stops at the strain cap below
-# (~700k). Wall times with and without shared trajectories in the README.
+# (~700k). Wall times with and without shared trajectories: docs/campaigns.md.
 name: paper-small
 description: >
   Reduced paper study: 64 grains of R = 3 d, eps_p from 0.01 to 1.0,
