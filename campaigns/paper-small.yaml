@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/campaign.schema.json
 # The paper's study reduced so that it runs in a session, both with and
 # without shared trajectories: 64 grains of R = 3 d (about 140 particles
 # each, ~9,000 in all; the paper: 10 d, 5,137 each) and rates 10 to 3,000
@@ -5,7 +6,7 @@
 # the elastic limit's P ~ (phi - phi_c)^{3/2} near jamming, the softening of
 # P and K_P with decreasing eps_p, G_P nearly independent of it, and the
 # collapse of the plastic fraction. Finite-size effects are larger (phi_c
-# shifts, more scatter near jamming): see the README.
+# shifts, more scatter near jamming): see docs/studies/paper-small.md.
 #
 # The builder's packing starts at phi ~ 0.41 (the grains' bumpy hulls
 # nest before they press), so the schedule is keyed to phi, not strain: a
@@ -14,7 +15,7 @@
 # and each 0.01 costs ~5e4 steps more (the R = 4 d run of 2026-12-16).
 # Steps to phi 0.95, measured 2026-12-16: 366k (elastic), 441k (eps_p
 # 0.1), 533k (0.05), 646k (0.02); 0.01 stops at the strain cap below
-# (~700k). Wall times with and without shared trajectories in the README.
+# (~700k). Wall times with and without shared trajectories: docs/campaigns.md.
 name: paper-small
 description: >
   Reduced paper study: 64 grains of R = 3 d, eps_p from 0.01 to 1.0,
@@ -53,7 +54,7 @@ protocol:
 measure:
   targets: [0.57, 0.58, 0.59, 0.60, 0.62, 0.65, 0.70, 0.80, 0.90, 0.94]
   phi:
-    points: 1.0e6          # +-0.0005 in phi: enough at these sizes, 10x cheaper than 1e7
+    points: 1.0e+6         # +-0.0005 in phi: enough at these sizes, 10x cheaper than 1e7
   moduli: {}               # the paper's probe strains
   strains:
     bins: 200
