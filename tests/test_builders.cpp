@@ -24,6 +24,7 @@
 #include "core/build/grain_packing.hpp"
 #include "core/build/rng.hpp"
 #include "core/build/sphere_packing.hpp"
+#include "core/state/parallel.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/state/system.hpp"
 
@@ -182,13 +183,19 @@ TEST_CASE("bond_within bonds every pair closer than 1.5 d and no other - through
 }
 
 TEST_CASE("The same seed gives the same amorphous packing bit for bit - for any thread count - another seed differs", "[build]") {
+  // Side 16 d: 5,038 particles, above parallel_min_particles, so the
+  // quench's force calls and passes really run on two threads. A looser FIRE
+  // tolerance than the default only shortens the quench: the claim is about
+  // its bits, not its end point.
   AmorphousOptions o;
-  o.side = 6.0;
+  o.side = 16.0;
   o.seed = 3;
+  o.fire.f_tol = 1e-2;
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
   const System a = amorphous_packing(o);
-  omp_set_num_threads(std::max(2, threads));
+  REQUIRE(a.size() >= gp::parallel_min_particles);
+  omp_set_num_threads(2);
   const System b = amorphous_packing(o);
   omp_set_num_threads(threads);
   REQUIRE(same_positions(a, b));

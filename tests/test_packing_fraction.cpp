@@ -390,10 +390,17 @@ TEST_CASE("phi has the same bits for any number of threads", "[phi]") {
 }
 
 TEST_CASE("The error of phi falls as N^-1/2 for random points and faster for Sobol", "[phi]") {
-  // Non-overlapping random spheres (exact phi = N (pi/6)/V). For random
-  // points err = sqrt(phi(1-phi)/N) exactly; randomised QMC for an integrand
-  // with a smooth discontinuity in 3-d converges as N^(-1/2 - 1/(2*3)) =
-  // N^-2/3, so at N = 2^22 the Sobol error must be below the random one.
+  // Non-overlapping random spheres, so the exact phi = N (pi/6)/V is known
+  // and the true error of each estimate is its deviation from it. At each N
+  // the rms deviation over 16 seeds is the measured error; the slope of
+  // log(rms) against log(N) over N = 2^12 .. 2^20 is fitted by least squares.
+  // Random points: err = sqrt(phi(1-phi)/N), slope -1/2. Randomised Sobol
+  // (Cranley-Patterson shifts) for an integrand with a smooth discontinuity
+  // in 3-d converges as N^(-1/2 - 1/(2*3)) = N^-2/3.
+  // Statistics of the bounds: the rms of 16 deviations has a relative
+  // standard deviation of about 1/sqrt(2*16) = 0.18, so the fitted slope over
+  // five points 4x apart has a standard error of 0.18 / (ln 4 sqrt(10)) =
+  // 0.04; the bounds below are 3.5 of those (0.15) around the expected slope.
   // (A lattice with a dyadic period is a poor case for Sobol: resonance.)
   gp::System s = make_system(gp::Box::cube(10.0));
   std::mt19937_64 rng(3);
@@ -405,16 +412,41 @@ TEST_CASE("The error of phi falls as N^-1/2 for random points and faster for Sob
     if (ok) add(s, x);
   }
   const double exact = 400 * v_sphere / 1000.0;
-  double err_r = 0, err_s = 0;
-  for (std::size_t n = std::size_t(1) << 14; n <= (std::size_t(1) << 22); n <<= 2) {
-    const gp::PhiResult r = gp::measure_phi(s, opts(n, PhiOptions::Sampler::random));
-    const gp::PhiResult q = gp::measure_phi(s, opts(n, PhiOptions::Sampler::sobol));
-    WARN("N = " << n << ": random err " << r.phi_err << " (|dev| " << std::abs(r.phi - exact) << "), sobol err "
-                << q.phi_err << " (|dev| " << std::abs(q.phi - exact) << ")");
-    err_r = r.phi_err;
-    err_s = q.phi_err;
-  }
-  CHECK(err_s < err_r);
+  constexpr int seeds = 16;
+  auto slope = [&](PhiOptions::Sampler sm, double* stated_over_rms) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int m = 0;
+    double worst_ratio = 1.0;
+    for (std::size_t n = std::size_t(1) << 12; n <= (std::size_t(1) << 20); n <<= 2) {
+      double sum2 = 0, stated2 = 0;
+      for (int k = 0; k < seeds; ++k) {
+        const gp::PhiResult r = gp::measure_phi(s, opts(n, sm, std::uint64_t(101 + k)));
+        sum2 += (r.phi - exact) * (r.phi - exact);
+        stated2 += r.phi_err * r.phi_err;
+      }
+      const double rms = std::sqrt(sum2 / seeds), stated = std::sqrt(stated2 / seeds);
+      WARN("sampler " << int(sm) << " N = " << n << ": rms deviation " << rms << ", stated error " << stated);
+      if (std::abs(std::log(stated / rms)) > std::abs(std::log(worst_ratio))) worst_ratio = stated / rms;
+      const double x = std::log(double(n)), y = std::log(rms);
+      sx += x, sy += y, sxx += x * x, sxy += x * y, ++m;
+    }
+    *stated_over_rms = worst_ratio;
+    return (m * sxy - sx * sy) / (m * sxx - sx * sx);
+  };
+  double ratio_r = 0, ratio_s = 0;
+  const double slope_r = slope(PhiOptions::Sampler::random, &ratio_r);
+  const double slope_s = slope(PhiOptions::Sampler::sobol, &ratio_s);
+  INFO("slopes: random " << slope_r << ", sobol " << slope_s);
+  CHECK(slope_r > -0.5 - 0.15);
+  CHECK(slope_r < -0.5 + 0.15);
+  CHECK(slope_s < -0.5);            // faster than random points
+  CHECK(slope_s > -2.0 / 3.0 - 0.15);
+  CHECK(slope_s < -2.0 / 3.0 + 0.15);
+  // The stated error is an honest standard error: the rms deviation of 16
+  // estimates is within a factor 1.7 of it (the 18% scatter at 3 standard
+  // deviations, for the worst of the five N).
+  CHECK(std::abs(std::log(ratio_r)) < std::log(1.7));
+  CHECK(std::abs(std::log(ratio_s)) < std::log(1.7));
 }
 
 TEST_CASE("Bad options for phi are refused with a clear error", "[phi]") {
