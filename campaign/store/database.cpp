@@ -1,6 +1,7 @@
 #include "campaign/store/database.hpp"
 
 #include <sqlite3.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <limits>
@@ -38,6 +39,13 @@ Database::Database(const std::string& path, OpenMode mode) : path_(path) {
     // point after a power cut anyway.
     exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = ON;");
     if (journal_mode() != "wal") throw SqlError("sqlite: '" + path + "' refused WAL mode", SQLITE_ERROR);
+    struct stat st {};
+    if (!path.empty() && path != ":memory:" && path.rfind("file:", 0) != 0 && ::stat(path.c_str(), &st) == 0) {
+      watch_ = true;
+      dev_ = std::uint64_t(st.st_dev);
+      ino_ = std::uint64_t(st.st_ino);
+      had_pages_ = st.st_size > 0;
+    }
   } catch (...) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -61,6 +69,28 @@ void Database::exec(std::string_view sql) {
 }
 
 Statement Database::prepare(std::string_view sql) { return Statement(db_, sql); }
+
+void Database::check_file() const {
+  if (!watch_) return;
+  struct stat st {};
+  const char* what = nullptr;
+  if (::stat(path_.c_str(), &st) != 0) what = "was deleted";
+  else if (std::uint64_t(st.st_dev) != dev_ || std::uint64_t(st.st_ino) != ino_) what = "was replaced by another file";
+  else if (st.st_size == 0 && had_pages_) what = "was emptied";
+  if (st.st_size > 0) had_pages_ = true;
+  if (what)
+    throw DatabaseLost("the results database " + path_ + " " + what +
+                       " while this process had it open: nothing more is written (it would be lost). "
+                       "Checkpoints are intact; restore the database (the .sqlite file with its -wal) and run again, "
+                       "or run again with --recompute-lost to recompute the jobs whose rows are gone");
+}
+
+void Database::checkpoint_wal() {
+  if (!watch_) return;
+  const int rc = sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
+  if (rc != SQLITE_OK && rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
+    throw SqlError(message(db_, "WAL checkpoint of '" + path_ + "' failed", {}), rc);
+}
 
 std::int64_t Database::last_insert_rowid() const { return sqlite3_last_insert_rowid(db_); }
 int Database::changes() const { return sqlite3_changes(db_); }
@@ -164,7 +194,10 @@ std::string Statement::sql() const {
 // ---------------------------------------------------------------------------
 // Transaction
 
-Transaction::Transaction(Database& db) : db_(db) { db_.exec("BEGIN IMMEDIATE"); }
+Transaction::Transaction(Database& db) : db_(db) {
+  db_.check_file();
+  db_.exec("BEGIN IMMEDIATE");
+}
 
 Transaction::~Transaction() {
   if (done_) return;

@@ -23,10 +23,26 @@ class SqlError : public std::runtime_error {
   int code_;
 };
 
+// The database file this connection writes to is no longer the one at its
+// path (deleted, emptied into a new file or replaced): every row written from
+// now on would go to an unlinked inode and be lost.
+class DatabaseLost : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 enum class OpenMode {
   read_write_create,  // WAL mode, busy timeout 10 s, foreign keys on
   read_only,          // for status and queries; never writes, not even pragmas
 };
+
+// What "the database" is: in WAL mode (every read-write open) the committed
+// state is the .sqlite file PLUS its "-wal" file while a writer has it open
+// (and after a kill, until the next open folds the WAL back in). Copying or
+// moving the .sqlite file alone then loses the transactions still in the
+// WAL. The writer folds the WAL into the main file at each job's end
+// (checkpoint_wal) and SQLite does so when the last connection closes, so
+// the .sqlite file alone holds at least every finished job.
 
 class Statement;
 
@@ -36,7 +52,10 @@ class Database {
 
   explicit Database(const std::string& path, OpenMode mode = OpenMode::read_write_create);
   ~Database();
-  Database(Database&& o) noexcept : db_(o.db_), path_(std::move(o.path_)) { o.db_ = nullptr; }
+  Database(Database&& o) noexcept
+      : db_(o.db_), path_(std::move(o.path_)), watch_(o.watch_), dev_(o.dev_), ino_(o.ino_), had_pages_(o.had_pages_) {
+    o.db_ = nullptr;
+  }
   Database& operator=(Database&&) = delete;
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
@@ -49,12 +68,24 @@ class Database {
   int changes() const;  // rows changed by the last INSERT/UPDATE/DELETE
   std::string journal_mode();
   bool read_only() const;
+  // Read-write connections to a file: throws DatabaseLost if the path no
+  // longer names the file opened (by device and inode), or has shrunk to
+  // nothing (emptied in place). Every Transaction checks it first, so no
+  // row is committed into a database that is gone.
+  void check_file() const;
+  // Copies the committed WAL frames into the main file (a PASSIVE
+  // checkpoint: never waits for readers, so what a reader still needs stays
+  // in the WAL until the next one). No-op for read-only or in-memory databases.
+  void checkpoint_wal();
   const std::string& path() const { return path_; }
   sqlite3* handle() const { return db_; }
 
  private:
   sqlite3* db_ = nullptr;
   std::string path_;
+  bool watch_ = false;  // check_file applies (a read-write connection to a file)
+  std::uint64_t dev_ = 0, ino_ = 0;
+  mutable bool had_pages_ = false;  // the main file was seen non-empty (a new WAL database may be 0 bytes)
 };
 
 // A prepared statement. Parameters are 1-based (SQLite's convention), or
