@@ -2,7 +2,8 @@
 --
 -- One file per campaign directory, opened in WAL mode so that `grainpress
 -- status` and `sqlite3` can read while a run writes. Applied on every open;
--- every statement is idempotent (IF NOT EXISTS). The C++ side embeds this
+-- every statement is idempotent (IF NOT EXISTS; the views are dropped
+-- and created again). The C++ side embeds this
 -- file at build time (campaign/store/results_schema.cpp.in); all SQL that
 -- reads or writes these tables lives in campaign/store/.
 --
@@ -44,7 +45,7 @@ CREATE TABLE IF NOT EXISTS jobs (
   params        TEXT NOT NULL,                -- canonical parameters (JSON), what the id hashes
   eps_p         REAL,                         -- plastic yield strain (dimensionless), NULL for build jobs
   seed          INTEGER,                      -- scene seed / replica
-  status        TEXT NOT NULL DEFAULT 'pending'
+  status        TEXT NOT NULL DEFAULT 'pending'  -- a job no campaign_jobs row links is retired (see the views)
                 CHECK (status IN ('pending', 'running', 'interrupted', 'done', 'failed', 'waiting')),
   attempts      INTEGER NOT NULL DEFAULT 0,   -- times the job was started
   error         TEXT,                         -- last error message, NULL if none
@@ -67,6 +68,8 @@ CREATE TABLE IF NOT EXISTS campaign_jobs (
   job_id      TEXT NOT NULL REFERENCES jobs(id),
   PRIMARY KEY (campaign_id, job_id)
 ) WITHOUT ROWID;
+-- Whether a job is in some plan (the views ask for every row they show).
+CREATE INDEX IF NOT EXISTS campaign_jobs_by_job ON campaign_jobs(job_id);
 
 -- The compaction trajectory, one row per sampled step.
 CREATE TABLE IF NOT EXISTS timeseries (
@@ -149,32 +152,55 @@ CREATE INDEX IF NOT EXISTS events_by_job ON events(job_id);
 
 -- ---------------------------------------------------------------------------
 -- The paper's curves.
+--
+-- Only the jobs of a current plan (issue 25): a job is in a campaign's plan
+-- while campaign_jobs links them; `grainpress run --replace-plan` unlinks the
+-- jobs an edited campaign no longer plans, and a job no campaign links is
+-- retired: its rows stay in the tables but no view shows them. A measurement
+-- row keyed by its compaction's id and target hides when every measurement
+-- job of that compaction and target is retired (a target taken out of the list). The views are dropped
+-- and created again on every read-write open, so an older database gets
+-- today's definitions.
 
 -- Fig. 2: pressure against packing fraction, normalised by E_eff, per eps_p and seed.
-CREATE VIEW IF NOT EXISTS pressure_vs_phi AS
+DROP VIEW IF EXISTS pressure_vs_phi;
+CREATE VIEW pressure_vs_phi AS
 SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step, t.phi,
        t.pressure,                                 -- k/d
        t.pressure / c.E_eff AS p_over_eeff         -- dimensionless
 FROM timeseries t JOIN jobs j ON j.id = t.job_id CROSS JOIN paper_constants c
-WHERE j.kind = 'compact' AND t.phi IS NOT NULL;
+WHERE j.kind = 'compact' AND t.phi IS NOT NULL
+  AND EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id);
 
 -- Fig. 4: moduli of the packing against phi; K_P and G_P also normalised by E_eff.
-CREATE VIEW IF NOT EXISTS moduli_vs_phi AS
+DROP VIEW IF EXISTS moduli_vs_phi;
+CREATE VIEW moduli_vs_phi AS
 SELECT j.campaign_id, m.job_id, j.eps_p, j.seed, m.target_phi, m.phi, m.phi_err,
        m.K_P, m.K_P_err, m.G_P, m.G_P_err, m.nu_P, m.nu_P_err,
        m.K_P / c.E_eff AS K_P_over_eeff, m.G_P / c.E_eff AS G_P_over_eeff
-FROM measurements m JOIN jobs j ON j.id = m.job_id CROSS JOIN paper_constants c;
+FROM measurements m JOIN jobs j ON j.id = m.job_id CROSS JOIN paper_constants c
+WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id)
+  AND (NOT EXISTS (SELECT 1 FROM jobs mj
+                   WHERE mj.kind = 'measure' AND mj.parent_id = m.job_id
+                     AND json_extract(mj.params, '$.target_phi') = m.target_phi)
+       OR EXISTS (SELECT 1 FROM jobs mj JOIN campaign_jobs cj ON cj.job_id = mj.id
+                  WHERE mj.kind = 'measure' AND mj.parent_id = m.job_id
+                    AND json_extract(mj.params, '$.target_phi') = m.target_phi));
 
 -- Fig. 3: fraction of plastically activated bonds against phi.
-CREATE VIEW IF NOT EXISTS frac_plastic_vs_phi AS
+DROP VIEW IF EXISTS frac_plastic_vs_phi;
+CREATE VIEW frac_plastic_vs_phi AS
 SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step, t.phi, t.frac_plastic
 FROM timeseries t JOIN jobs j ON j.id = t.job_id
-WHERE j.kind = 'compact' AND t.phi IS NOT NULL;
+WHERE j.kind = 'compact' AND t.phi IS NOT NULL
+  AND EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id);
 
 -- Appendix: bulk solid, P/K against the true volumetric strain 3 eps.
-CREATE VIEW IF NOT EXISTS bulk_pressure_vs_strain AS
+DROP VIEW IF EXISTS bulk_pressure_vs_strain;
+CREATE VIEW bulk_pressure_vs_strain AS
 SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step,
        3.0 * t.strain AS volumetric_strain,        -- true volumetric strain
        t.pressure / c.K AS p_over_k                 -- dimensionless
 FROM timeseries t JOIN jobs j ON j.id = t.job_id CROSS JOIN paper_constants c
-WHERE j.kind = 'compact';
+WHERE j.kind = 'compact'
+  AND EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id);

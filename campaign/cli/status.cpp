@@ -2,7 +2,9 @@
 // One line per job: id, kind, status, eps_p, seed, attempts, wall time, and
 // its progress (compaction: last stored step, strain, phi, P/E_eff; failed:
 // the error; a waiting branch of a shared trajectory, and where a branch
-// started). Reads the database read-only, so it works while a run writes.
+// started). Reads the database read-only, so it works while a run writes
+// (it takes no run lock). Only the jobs of a current plan: a job retired by
+// `run --replace-plan` (in no campaign's plan) is counted, not listed.
 #include "campaign/cli/status.hpp"
 
 #include <cstdio>
@@ -29,7 +31,8 @@ int run_status(const StatusOptions& o) {
         "SELECT j.id, j.kind, j.status, j.eps_p, j.seed, j.attempts, j.wall_seconds, j.particle_steps, j.error, "
         "j.branched_from, j.branch_step, "
         "t.step, t.strain, t.phi, t.p_over_eeff FROM jobs j LEFT JOIN timeseries t ON t.job_id = j.id AND t.step = "
-        "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) ORDER BY j.kind, j.eps_p, j.id")).c_str());
+        "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) "
+        "WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id) ORDER BY j.kind, j.eps_p, j.id")).c_str());
     return 0;
   }
   // Last row of each compaction.
@@ -45,7 +48,9 @@ int run_status(const StatusOptions& o) {
   }
   std::size_t counts[6] = {};
   std::printf("%-16s %-8s %-11s %8s %5s %4s %9s  %s\n", "id", "kind", "status", "eps_p", "seed", "att", "wall", "progress");
-  for (const store::JobInfo& j : db.all_jobs()) {
+  const std::vector<store::JobInfo> current = db.current_jobs();
+  const std::size_t retired = db.all_jobs().size() - current.size();
+  for (const store::JobInfo& j : current) {
     counts[int(j.status)]++;
     char eps[32] = "-";
     if (j.row.eps_p) std::snprintf(eps, sizeof eps, "%.4g", *j.row.eps_p);
@@ -62,6 +67,8 @@ int run_status(const StatusOptions& o) {
   }
   std::printf("%zu pending, %zu running, %zu interrupted, %zu done, %zu failed, %zu waiting\n", counts[0], counts[1],
               counts[2], counts[3], counts[4], counts[5]);
+  if (retired > 0)
+    std::printf("%zu retired job(s) not shown (no longer in any campaign's plan; their rows stay in the tables)\n", retired);
   return 0;
 }
 

@@ -62,6 +62,13 @@ std::int64_t Store::upsert_campaign(const CampaignRow& c) {
   return id;
 }
 
+std::optional<std::int64_t> Store::campaign_id(std::string_view name) {
+  Statement s = db_.prepare("SELECT id FROM campaigns WHERE name = ?1");
+  s.bind(1, name);
+  if (!s.step()) return std::nullopt;
+  return s.column_int64(0);
+}
+
 bool Store::insert_job_if_absent(const JobRow& r) {
   Transaction t(db_);
   Statement ins = db_.prepare(
@@ -138,6 +145,12 @@ std::optional<JobInfo> Store::job(std::string_view id) {
   return job_from(s);
 }
 
+std::string Store::job_canonical(std::string_view id) {
+  Statement s = db_.prepare("SELECT json_extract(params, '$.canonical') FROM jobs WHERE id = ?1");
+  s.bind(1, id);
+  return s.step() ? s.column_text(0) : std::string();
+}
+
 std::vector<JobInfo> Store::jobs_with_status(std::span<const JobStatus> statuses) {
   std::vector<JobInfo> out;
   Statement s = db_.prepare(std::string("SELECT ") + job_columns + " FROM jobs WHERE status = ?1 ORDER BY created, id");
@@ -147,6 +160,51 @@ std::vector<JobInfo> Store::jobs_with_status(std::span<const JobStatus> statuses
     s.reset();
   }
   return out;
+}
+
+std::vector<JobInfo> Store::campaign_jobs(std::int64_t cid) {
+  std::vector<JobInfo> out;
+  Statement s = db_.prepare(std::string("SELECT ") + job_columns +
+                            " FROM jobs WHERE id IN (SELECT job_id FROM campaign_jobs WHERE campaign_id = ?1) ORDER BY created, id");
+  s.bind(1, cid);
+  while (s.step()) out.push_back(job_from(s));
+  return out;
+}
+
+std::vector<JobInfo> Store::current_jobs() {
+  std::vector<JobInfo> out;
+  Statement s = db_.prepare(std::string("SELECT ") + job_columns +
+                            " FROM jobs WHERE id IN (SELECT job_id FROM campaign_jobs) ORDER BY created, id");
+  while (s.step()) out.push_back(job_from(s));
+  return out;
+}
+
+std::int64_t Store::retire_jobs(std::int64_t cid, std::span<const std::string> ids) {
+  Transaction t(db_);
+  std::int64_t retired = 0;
+  Statement unlink = db_.prepare("DELETE FROM campaign_jobs WHERE campaign_id = ?1 AND job_id = ?2");
+  Statement held = db_.prepare("SELECT COUNT(*) FROM campaign_jobs WHERE job_id = ?1");
+  Statement settle = db_.prepare(
+      "UPDATE jobs SET status = CASE status WHEN 'running' THEN 'interrupted' WHEN 'waiting' THEN 'pending' "
+      "ELSE status END WHERE id = ?1");
+  Statement event = db_.prepare("INSERT INTO events (job_id, level, message) VALUES (?1, 'info', ?2)");
+  for (const std::string& id : ids) {
+    unlink.bind(1, cid).bind(2, id).run();
+    held.bind(1, id);
+    held.step();
+    const bool still = held.column_int64(0) > 0;
+    held.reset();
+    if (!still) {
+      settle.bind(1, id).run();
+      ++retired;
+    }
+    event.bind(1, id)
+        .bind(2, still ? "taken out of campaign " + std::to_string(cid) + "'s plan (another campaign still holds it)"
+                       : "retired: no longer in the plan of campaign " + std::to_string(cid))
+        .run();
+  }
+  t.commit();
+  return retired;
 }
 
 std::vector<JobInfo> Store::all_jobs() {
@@ -189,6 +247,7 @@ void Store::finish_job(std::string_view id, JobStatus st, double wall_seconds, s
   s.run();
   require_one(db_, id, "finish_job");
   t.commit();
+  db_.checkpoint_wal();
 }
 
 void Store::set_branch(std::string_view id, std::string_view from_job, std::int64_t step) {
@@ -287,6 +346,23 @@ std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
 void Store::rewind_job(std::string_view job_id, std::int64_t step) {
   Transaction t(db_);
   db_.prepare("DELETE FROM timeseries WHERE job_id = ?1 AND step > ?2").bind(1, job_id).bind(2, step).run();
+  t.commit();
+}
+
+std::int64_t Store::rows_on_grid(std::string_view job_id, std::int64_t step, std::int64_t every) {
+  Statement s = db_.prepare("SELECT COUNT(*) FROM timeseries WHERE job_id = ?1 AND step <= ?2 AND step % ?3 = 0");
+  s.bind(1, job_id).bind(2, step).bind(3, std::max<std::int64_t>(1, every));
+  s.step();
+  return s.column_int64(0);
+}
+
+void Store::forget_progress(std::string_view job_id, JobStatus status) {
+  Transaction t(db_);
+  db_.prepare("DELETE FROM timeseries WHERE job_id = ?1").bind(1, job_id).run();
+  db_.prepare("DELETE FROM checkpoints WHERE job_id = ?1").bind(1, job_id).run();
+  db_.prepare("UPDATE jobs SET status = ?2, branched_from = NULL, branch_step = NULL WHERE id = ?1")
+      .bind(1, job_id).bind(2, to_string(status)).run();
+  require_one(db_, job_id, "forget_progress");
   t.commit();
 }
 

@@ -9,6 +9,18 @@
 // BEFORE writing the checkpoint of that step; on resume from the checkpoint
 // at step s, call rewind_job(id, s) (drops the rows after s), then go on
 // appending. append_timeseries refuses a step that already exists.
+//
+// The plan (issue 25): a campaign's current plan is its rows in
+// campaign_jobs. A job is current while some campaign's plan holds it;
+// retire_jobs takes jobs out of a campaign's plan, and a job no plan holds
+// is retired: its rows stay in the tables (a later plan that holds it again
+// reuses them) but the views of schemas/results.sql, current_jobs and
+// `grainpress status` leave it out, and the runner never runs it.
+//
+// A vanished file (issue 25): every transaction first checks that the path
+// still names the file opened (Database::check_file), so a database deleted
+// or replaced under a run stops it with DatabaseLost instead of committing
+// into an unlinked inode. finish_job folds the WAL into the main file.
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
@@ -140,6 +152,16 @@ class Store {
   // Inserts the campaign or, if one of that name exists, updates file and
   // spec; returns its id.
   std::int64_t upsert_campaign(const CampaignRow& c);
+  std::optional<std::int64_t> campaign_id(std::string_view name);
+  // The jobs in a campaign's plan (campaign_jobs), ordered by creation.
+  std::vector<JobInfo> campaign_jobs(std::int64_t campaign_id);
+  // Jobs that some campaign's plan holds (not retired), ordered by creation.
+  std::vector<JobInfo> current_jobs();
+  // Takes the jobs out of the campaign's plan, in one transaction; a job no
+  // plan holds any more is retired: if it was running (left so by a kill)
+  // it becomes interrupted, a waiting one pending, so none stays running.
+  // Logs an event per job. Returns how many jobs are now retired.
+  std::int64_t retire_jobs(std::int64_t campaign_id, std::span<const std::string> ids);
 
   // Inserts the job unless a job with its id exists (then it is reused as it
   // is: status, attempts and results are kept), and links it to
@@ -149,6 +171,8 @@ class Store {
   // (the variant's position) is kept as first stored.
   bool insert_job_if_absent(const JobRow& row);
   std::optional<JobInfo> job(std::string_view id);
+  // params.canonical of a stored job (what its id hashes); empty if unknown.
+  std::string job_canonical(std::string_view id);
   std::vector<JobInfo> jobs_with_status(std::span<const JobStatus> statuses);
   std::vector<JobInfo> jobs_with_status(std::initializer_list<JobStatus> statuses) {
     return jobs_with_status(std::span<const JobStatus>(statuses.begin(), statuses.size()));
@@ -159,7 +183,8 @@ class Store {
   void set_job_status(std::string_view id, JobStatus s, std::string_view error = {});
   // running: attempts + 1, host, rank, started = now, finished and error cleared.
   void start_job(std::string_view id, std::string_view host, int rank);
-  // done / failed / interrupted: finished = now, adds wall seconds and particle-steps.
+  // done / failed / interrupted: finished = now, adds wall seconds and
+  // particle-steps; then folds the WAL into the main file (a passive checkpoint).
   void finish_job(std::string_view id, JobStatus s, double wall_seconds, std::int64_t particle_steps,
                   std::string_view error = {});
   // Issue 7: the job starts from `from_job`'s checkpoint at `step`.
@@ -182,6 +207,13 @@ class Store {
   std::vector<TimeseriesRow> timeseries(std::string_view job_id);
   // Resume: drops the job's time series rows after `step` (see top of file).
   void rewind_job(std::string_view job_id, std::int64_t step);
+  // How many of the rows a compaction takes (step 0 and every `every`
+  // steps) up to `step` are stored: (step / every) + 1 if none is missing.
+  std::int64_t rows_on_grid(std::string_view job_id, std::int64_t step, std::int64_t every);
+  // Recompute from step 0: drops the job's time series, checkpoint rows and
+  // branch record, sets its status to `status` (pending, or waiting for a
+  // branch), in one transaction. Attempts and timings are kept.
+  void forget_progress(std::string_view job_id, JobStatus status);
 
   // Replaces an earlier measurement of the same job and target.
   void insert_measurement(const MeasurementRow& m);
