@@ -1,4 +1,5 @@
 // grainpress run FILE [--db results.sqlite] [--workdir DIR] [--threads T]
+//                     [--replace-plan] [--recompute-lost]
 // Runs every pending job of the campaign and resumes every interrupted one
 // (campaign/run/runner.hpp has the decisions: defaults, order, exit status
 // 0 done / 1 a job failed / 2 bad input / 75 interrupted, MPI).
@@ -19,6 +20,12 @@ void setup_run(CLI::App& app) {
   sub->add_option("--workdir", o->workdir, "work directory for scenes and checkpoints (default: ./grainpress-work/<name>)");
   sub->add_option("--threads", o->threads, "OpenMP threads per rank (default: all cores; 1 under mpirun)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--replace-plan", o->replace_plan,
+                "the campaign file was edited on purpose: retire the jobs the database holds for it that it no longer "
+                "plans (they leave the views and `status`), instead of refusing");
+  sub->add_flag("--recompute-lost", o->recompute_lost,
+                "compute again from step 0 the compactions whose checkpoints outlived their rows in the database "
+                "(database lost or replaced), instead of refusing");
   sub->callback([o]() {
     const int rc = run::run_campaign(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

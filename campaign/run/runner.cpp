@@ -14,12 +14,14 @@
 #include <set>
 #include <sstream>
 
+#include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign/plan/plan.hpp"
 #include "campaign/run/jobs.hpp"
 #include "campaign/run/log.hpp"
 #include "campaign/run/mpi_link.hpp"
 #include "campaign/run/signals.hpp"
 #include "campaign/spec/load_campaign.hpp"
+#include "campaign/store/run_lock.hpp"
 #include "campaign/store/store.hpp"
 
 namespace gp::run {
@@ -42,6 +44,12 @@ std::string hostname() {
   gethostname(buf, sizeof buf - 1);
   return buf;
 }
+
+// A run that must not start (another run holds the lock, the plan changed,
+// rows are lost): the message says what and what to do; exit status 2.
+struct Refusal : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -105,6 +113,162 @@ void register_jobs(store::Store& db, const campaign::CampaignSpec& c, const camp
   for (const PlannedJob& j : plan.jobs) db.insert_job_if_absent(campaign::job_row(j, cid));
 }
 
+// ---------------------------------------------------------------- the plan
+// The fields of a canonical string ("tag{a=1;b=2}", a measurement's
+// "<compaction id>|tag{...}"), to name what an edit changed.
+std::vector<std::string> fields_of(const std::string& canonical) {
+  std::vector<std::string> out;
+  std::string cur;
+  const std::size_t bar = canonical.find('|');
+  if (bar != std::string::npos) out.push_back("compaction " + canonical.substr(0, bar));
+  for (char ch : canonical.substr(bar == std::string::npos ? 0 : bar + 1)) {
+    if (ch == ';' || ch == '{' || ch == '}' || ch == '|') {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+// "field was X, now Y" against the planned job of the same kind that shares
+// the most fields with the stored one.
+std::string what_differs(const std::string& old_canonical, store::JobKind kind, const campaign::Plan& plan) {
+  const std::vector<std::string> old_f = fields_of(old_canonical);
+  const std::set<std::string> old_set(old_f.begin(), old_f.end());
+  const PlannedJob* best = nullptr;
+  std::size_t best_common = 0;
+  for (const PlannedJob& j : plan.jobs) {
+    if (j.kind != kind) continue;
+    std::size_t common = 0;
+    for (const std::string& f : fields_of(j.canonical)) common += old_set.count(f);
+    if (!best || common > best_common) best = &j, best_common = common;
+  }
+  if (!best) return "no job of its kind is planned now";
+  const std::vector<std::string> new_f = fields_of(best->canonical);
+  const std::set<std::string> new_set(new_f.begin(), new_f.end());
+  std::string was, now;
+  for (const std::string& f : old_f)
+    if (!new_set.count(f)) was += (was.empty() ? "" : ", ") + f;
+  for (const std::string& f : new_f)
+    if (!old_set.count(f)) now += (now.empty() ? "" : ", ") + f;
+  return "was " + (was.empty() ? std::string("-") : was) + "; the nearest planned job " + best->id + " has " +
+         (now.empty() ? std::string("-") : now);
+}
+
+// The jobs the database holds in this campaign's plan that the file no
+// longer plans (only jobs that disappear: added ones are no conflict).
+std::vector<store::JobInfo> orphaned_jobs(store::Store& db, const campaign::CampaignSpec& c, const campaign::Plan& plan) {
+  std::vector<store::JobInfo> out;
+  const std::optional<std::int64_t> cid = db.campaign_id(c.name);
+  if (!cid) return out;
+  for (store::JobInfo& j : db.campaign_jobs(*cid))
+    if (!plan.find(j.row.id)) out.push_back(std::move(j));
+  return out;
+}
+
+std::string describe_orphans(store::Store& db, const std::string& db_path, const campaign::CampaignSpec& c,
+                             const campaign::Plan& plan, const std::vector<store::JobInfo>& orphans) {
+  std::ostringstream m;
+  m << "campaign '" << c.name << "' in the results database " << db_path << " was planned differently: "
+    << orphans.size() << " of its jobs are not in " << c.file
+    << " any more (the campaign is the plan: its old jobs would stay beside the new ones in the views):";
+  constexpr std::size_t shown = 12;
+  for (std::size_t k = 0; k < orphans.size() && k < shown; ++k) {
+    const store::JobInfo& j = orphans[k];
+    m << "\n  " << store::to_string(j.row.kind) << " " << j.row.id << " (" << store::to_string(j.status);
+    if (j.row.eps_p) m << ", eps_p " << *j.row.eps_p;
+    m << "): " << what_differs(db.job_canonical(j.row.id), j.row.kind, plan);
+  }
+  if (orphans.size() > shown) m << "\n  ... and " << orphans.size() - shown << " more";
+  m << "\nRun again with --replace-plan to retire them (their rows stay in the tables, but no view and no "
+       "`grainpress status` shows them and they never run), or restore the campaign file, or use another --db.";
+  return m.str();
+}
+
+// ---------------------------------------------------------------- lost rows
+// A compaction whose checkpoints are in the work directory but whose rows up
+// to the newest one's step are not all in the database: the database was
+// lost or replaced since (a resume would leave a gap before that step).
+struct LostJob {
+  const PlannedJob* job = nullptr;
+  std::int64_t step = 0;                  // newest checkpoint on disk
+  std::int64_t rows = 0, expected = 0;    // rows on the grid up to it: stored, and taken
+};
+
+std::vector<LostJob> lost_jobs(store::Store& db, const campaign::CampaignSpec& c, const campaign::Plan& plan,
+                               const fs::path& workdir) {
+  std::vector<LostJob> out;
+  if (!fs::is_directory(checkpoint_dir(workdir))) return out;
+  for (const PlannedJob& j : plan.jobs) {
+    if (j.kind != store::JobKind::compact) continue;
+    // By name: the newest file's step. Its rows were committed before it was
+    // written (store.hpp), so with the database intact they are all there,
+    // whichever file a resume ends up reading.
+    const std::vector<checkpoint::CheckpointSet::Entry> files = checkpoint::CheckpointSet(checkpoint_dir(workdir), j.id).list();
+    if (files.empty()) continue;
+    const std::int64_t every = std::max<std::int64_t>(1, c.variants.at(j.variant).protocol.thermo_every);
+    LostJob l{&j, files.front().step, 0, files.front().step / every + 1};
+    l.rows = db.rows_on_grid(j.id, l.step, every);
+    if (l.rows < l.expected) out.push_back(l);
+  }
+  return out;
+}
+
+std::string describe_lost(const std::string& db_path, const fs::path& workdir, const std::vector<LostJob>& lost) {
+  std::ostringstream m;
+  m << "the results database " << db_path << " lacks the time series that the checkpoints in "
+    << checkpoint_dir(workdir).string() << " continue (the database was lost, emptied or replaced since they were "
+    << "written): resuming would leave a gap. " << lost.size() << " compaction(s):";
+  constexpr std::size_t shown = 20;
+  for (std::size_t k = 0; k < lost.size() && k < shown; ++k) {
+    const LostJob& l = lost[k];
+    m << "\n  " << l.job->id << " (eps_p " << l.job->eps_p << ", seed " << l.job->seed << "): checkpoint at step "
+      << l.step << ", " << l.rows << " of its " << l.expected << " rows from step 0 to " << l.step << " stored";
+  }
+  if (lost.size() > shown) m << "\n  ... and " << lost.size() - shown << " more";
+  m << "\nRestore the database (the .sqlite file together with its -wal file, if any), or run again with "
+       "--recompute-lost to compute these jobs again from step 0 (their checkpoints, target and branch files are "
+       "deleted first).";
+  return m.str();
+}
+
+void remove_prefixed(const fs::path& dir, const std::string& prefix) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  std::vector<fs::path> doomed;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) doomed.push_back(e.path());
+  for (const fs::path& p : doomed) fs::remove(p);
+}
+
+// --recompute-lost: the jobs start again from step 0, and what they left in
+// the work directory goes, so nothing of the old trajectory is resumed or
+// shared before the new rows exist (a trunk's branch files would release
+// its branches at once, and they would copy rows not yet computed).
+void recompute_lost(store::Store& db, const campaign::Plan& plan, const fs::path& workdir, const std::vector<LostJob>& lost) {
+  for (const LostJob& l : lost) {
+    const PlannedJob& j = *l.job;
+    remove_prefixed(checkpoint_dir(workdir), j.id + ".");
+    remove_prefixed(workdir / "targets", j.id + ".");
+    remove_prefixed(workdir / "branches", j.id + ".");  // its own branch file and its ladder states
+    db.forget_progress(j.id, j.trunk.empty() ? JobStatus::pending : JobStatus::waiting);
+    for (const std::string& b : j.branches) {
+      const PlannedJob* bj = plan.find(b);
+      if (!bj || !checkpoint::CheckpointSet(checkpoint_dir(workdir), b).list().empty()) continue;  // has its own state
+      fs::remove(branch_path(workdir, b));
+      db.forget_progress(b, JobStatus::waiting);
+    }
+    db.log_event(store::Level::warn,
+                 "--recompute-lost: rows up to the checkpoint at step " + std::to_string(l.step) +
+                     " were missing from the database; computing again from step 0",
+                 std::string_view(j.id));
+    logger()->warn("job {}: rows missing from the database; computing again from step 0", j.id);
+  }
+}
+
 JobOutcome timed_run(const JobContext& ctx, const PlannedJob& j, double* wall) {
   const auto t0 = std::chrono::steady_clock::now();
   logger()->info("[{} r{}] {} job started", j.id, ctx.rank, store::to_string(j.kind));
@@ -165,6 +329,8 @@ int run_scheduler(const campaign::Plan& plan, store::Store& db, int size) {
       std::string err;
       try {
         apply_sink_call(msg, sink);
+      } catch (const store::DatabaseLost&) {
+        throw;  // the whole run stops (MPI_Abort below), not just the job
       } catch (const std::exception& e) {
         err = e.what();
         if (err.empty()) err = "unknown error";
@@ -229,8 +395,27 @@ int run_campaign(const RunOptions& o) {
     const fs::path workdir = fs::absolute(o.workdir.empty() ? default_workdir(c.name) : o.workdir);
     fs::create_directories(workdir);
     if (rank == 0) {
-      store::Store db = store::Store::open(o.db.empty() ? default_db(workdir.string()) : o.db);
+      const std::string db_path = o.db.empty() ? default_db(workdir.string()) : o.db;
+      // One run per work directory and per database (store/run_lock.hpp),
+      // taken before anything is read or written.
+      const store::RunLock work_lock((workdir / "run.lock").string(), "the work directory " + workdir.string());
+      const store::RunLock db_lock(db_path + ".lock", "the results database " + db_path);
+      store::Store db = store::Store::open(db_path);
+      // Before anything changes: the plan the database holds, and the rows
+      // the checkpoints continue.
+      const std::vector<store::JobInfo> orphans = orphaned_jobs(db, c, plan);
+      if (!orphans.empty() && !o.replace_plan) throw Refusal(describe_orphans(db, db_path, c, plan, orphans));
+      const std::vector<LostJob> lost = lost_jobs(db, c, plan, workdir);
+      if (!lost.empty() && !o.recompute_lost) throw Refusal(describe_lost(db_path, workdir, lost));
       register_jobs(db, c, plan);
+      if (!orphans.empty()) {
+        std::vector<std::string> ids;
+        for (const store::JobInfo& j : orphans) ids.push_back(j.row.id);
+        const std::int64_t n = db.retire_jobs(*db.campaign_id(c.name), ids);
+        logger()->info("campaign {}: {} job(s) no longer in the plan taken out of it ({} retired)", c.name, ids.size(), n);
+      }
+      if (!lost.empty()) recompute_lost(db, plan, workdir, lost);
+      db.database().checkpoint_wal();
       logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(), workdir.string(), size);
       rc = size > 1 ? run_scheduler(plan, db, size) : run_serial(c, plan, db, workdir);
       // this campaign's jobs only: the database may hold other campaigns' too
@@ -240,6 +425,7 @@ int run_campaign(const RunOptions& o) {
       for (const store::JobInfo& j : db.all_jobs()) done += j.status == JobStatus::done && mine.count(j.row.id);
       logger()->info("campaign {}: {} of {} jobs done{}", c.name, done, plan.jobs.size(),
                      rc == exit_interrupted ? " (interrupted: run again to continue)" : "");
+      db.database().checkpoint_wal();
     } else {
       run_worker(c, plan, workdir, rank);
     }
