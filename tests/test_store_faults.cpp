@@ -280,6 +280,13 @@ TEST_CASE("A second run on the same database or work directory refuses at once n
     INFO(o.output);
     CHECK(o.output.find("the results database " + db.string() + " " + holder) != std::string::npos);
   }
+  SECTION("the same database through a symbolic link") {
+    fs::create_symlink(db, dir / "link.sqlite");
+    const Outcome o = grainpress_output(run_args(file, dir / "other", "--db " + (dir / "link.sqlite").string()));
+    CHECK(o.rc == 2);
+    INFO(o.output);
+    CHECK(o.output.find(holder) != std::string::npos);
+  }
   SECTION("same work directory, another database") {
     const Outcome o = grainpress_output(run_args(file, work, "--db " + (dir / "other.sqlite").string()));
     CHECK(o.rc == 2);

@@ -399,7 +399,9 @@ int run_campaign(const RunOptions& o) {
       // One run per work directory and per database (store/run_lock.hpp),
       // taken before anything is read or written.
       const store::RunLock work_lock((workdir / "run.lock").string(), "the work directory " + workdir.string());
-      const store::RunLock db_lock(db_path + ".lock", "the results database " + db_path);
+      // beside the file itself: a database reached through a symbolic link is locked once
+      const store::RunLock db_lock(fs::weakly_canonical(fs::absolute(db_path)).string() + ".lock",
+                                   "the results database " + db_path);
       store::Store db = store::Store::open(db_path);
       // Before anything changes: the plan the database holds, and the rows
       // the checkpoints continue.
