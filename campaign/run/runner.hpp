@@ -12,13 +12,14 @@
 //    order (builds, then each compaction and its measurements) and only once the parent is
 //    done, every job that is pending, interrupted, running (left so by a
 //    kill: it resumes from its checkpoints) or failed (retried once per run).
-//    A branch of a shared trajectory (plan.hpp) is
-//    'waiting' until its trunk releases it (a sink call, so under MPI rank 0
-//    learns of it while the trunk runs); it runs from step 0 instead if its
-//    trunk is done or failed without releasing it.
+//    A branch of a shared trajectory (plan.hpp) is 'waiting' until its trunk
+//    releases it (a sink call, so under MPI rank 0 learns of it while the
+//    trunk runs); it runs from step 0 instead if its trunk is done or failed
+//    without releasing it.
 //  - Issue 25, before any job runs (rank 0):
 //    * One run per database and per work directory: flock(2) on
-//      "<db>.lock" and "<workdir>/run.lock" (store/run_lock.hpp); a second
+//      "<db>.lock" (beside the file a symbolic link leads to) and
+//      "<workdir>/run.lock" (store/run_lock.hpp); a second
 //      run refuses at once (exit 2) naming the holder's pid, host and start.
 //      status, query and export take no lock.
 //    * The campaign is the plan: the jobs the database holds in this

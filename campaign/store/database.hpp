@@ -42,7 +42,9 @@ enum class OpenMode {
 // moving the .sqlite file alone then loses the transactions still in the
 // WAL. The writer folds the WAL into the main file at each job's end
 // (checkpoint_wal) and SQLite does so when the last connection closes, so
-// the .sqlite file alone holds at least every finished job.
+// the .sqlite file alone holds at least every finished job. Between those,
+// SQLite's own automatic checkpoint (wal_autocheckpoint, its default of
+// 1000 pages, kept) bounds the WAL during long jobs.
 
 class Statement;
 
