@@ -34,7 +34,8 @@
 //    (always: they give the row's frac_plastic and moments; the histogram
 //    rows only when asked), a LAMMPS dump when asked. Rows are keyed by the
 //    compaction's id and the target. A target the compaction never reached
-//    (its stop came first) fails the measurement with that message.
+//    (its stop came first), or passed before the target was added, fails
+//    the measurement with that message (issue 25, below).
 //  - Shared trajectories (issue 7; which jobs share is decided in plan.hpp).
 //    The trunk switches on System::watch_bond_strain and keeps, at every row
 //    and before every checkpoint, an in-memory copy of its state (`held`).
@@ -47,7 +48,8 @@
 //    first exceeded. A branch without checkpoints of its own starts from its
 //    branch file: its rows up to the branch step are copied from the trunk
 //    (marked shared_from), the target files the trunk wrote before that step
-//    are copied with the branch's model, and it runs on as if resumed. The
+//    are copied with the branch's model (one unreadable is left to its
+//    measurement to recompute), and it runs on as if resumed. The
 //    bits are those of a run from step 0 because no bond of the branch can
 //    have yielded before (core/forces/bond_loop.hpp, the Watch switch).
 //    For branches not planned yet the trunk also keeps, for each strain of
@@ -58,6 +60,45 @@
 //    own (added to the sweep after its trunk finished, or whose trunk
 //    failed) starts from the state of the largest ladder strain <= its
 //    eps_p, in the same way; with none, it runs from step 0.
+//  - Nothing silently wrong after a fault (issue 25):
+//    * Every checkpoint holds the watched maximum and whether it is exact
+//      (watch_exact: the watch has been on at every force call since step
+//      0). A resume restores both, so a trunk that stopped watching (its
+//      branches released, its ladder kept) does not start again from 0 and
+//      never rewrites a kept state. A branch or ladder state is written only
+//      with an exact watched maximum <= its eps_p (strain), keeps that value,
+//      and is checked for it when read; ladder files without watch_exact
+//      (kept before this) are not used. A resumed trunk whose watch is not
+//      exact releases its pending branches to start from a kept state or
+//      step 0.
+//    * A branch state that is damaged (or not the branch's, or past its
+//      eps_p) is reported by the trunk and by the branch (a warn event
+//      naming the file and why) and not used: the trunk branches it off
+//      again if its exact watch is still below the eps_p, else the branch
+//      starts from the largest valid ladder state below its eps_p or from
+//      step 0, never from a later trunk state.
+//    * Targets by value: the checkpoint holds phi_max (the largest tracked
+//      phi of any row so far), the target it is heading for, and each
+//      target written with the step of its row (target_written:<phi>). On
+//      resume next_target = the number of targets <= phi_max, whatever the
+//      list is now; a target <= phi_max that was not written (added after
+//      the compaction passed it) has no state: reported, and its
+//      measurement fails saying so. The schedule position (phi_segment,
+//      the resolved schedule, next_strain_checkpoint) needs no such care: the
+//      schedule, stop and thermo_every are in the compaction's canonical
+//      string, so a changed schedule is another job (a changed every_strain
+//      only moves checkpoints, which leave the bits alone).
+//    * A target state that is missing or damaged (or whose step is not the
+//      one its compaction recorded) is recomputed by its measurement: the
+//      compaction runs again (TargetRecompute) from its newest checkpoint
+//      before the target's row, or from step 0, storing nothing but that
+//      target file (same bits: the trajectory is deterministic), then it is
+//      measured. No job is reopened, so it needs nothing of the scheduler.
+//    * A scene file that is missing or damaged when a compaction starts from
+//      it is rebuilt by the build job's code (deterministic from the seed:
+//      the same bits). Scene and recomputed target files are written under
+//      a name of the writing process and renamed, as two MPI ranks may do it
+//      at once.
 //  - Explosions (core/integrate/explosion_guard.hpp): every step of a
 //    compaction is checked before anything of it is stored; an unstable run
 //    fails the job with the guard's message (what moved, the likely cause,
@@ -158,6 +199,17 @@ KillAt kill_at() {
   return k;
 }
 
+// Writes a file that other processes may be reading or writing at the same
+// time (a scene rebuilt by a compaction, a target state recomputed by a
+// measurement: under MPI two jobs may do it at once): through a name of this
+// process's own, then renamed over `path`, so `path` is always a whole file.
+void write_replacing(const JobContext& ctx, const fs::path& path, const System& s, const CheckpointExtra& x) {
+  fs::create_directories(path.parent_path());
+  const fs::path own = path.string() + ".r" + std::to_string(ctx.rank) + "p" + std::to_string(getpid()) + ".part";
+  checkpoint::write_checkpoint(own, s, x);
+  fs::rename(own, path);
+}
+
 // ---------------------------------------------------------------- build
 JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
   const fs::path out = scene_path(ctx.workdir, job.id);
@@ -206,10 +258,9 @@ JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
   s.forces_current = false;
   s.particles.v.assign(s.size(), Vec3{0, 0, 0});
   s.contacts.invalidate();
-  fs::create_directories(out.parent_path());
   CheckpointExtra extra;
   extra.job_params = job.canonical;
-  checkpoint::write_checkpoint(out, s, extra);
+  write_replacing(ctx, out, s, extra);
   JobOutcome r;
   r.particle_steps = 0;
   return r;
@@ -266,14 +317,53 @@ double value(const CheckpointExtra& x, const char* key, double fallback) {
   return it == x.values.end() ? fallback : it->second;
 }
 
-JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
+// The key under which a compaction's checkpoints record that it wrote the
+// state of target t (the value: the step of the row that crossed it).
+std::string target_key(double t) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "target_written:%.17g", t);
+  return buf;
+}
+
+// A compaction run again only to write one target state that was lost (see
+// run_measurement): from its newest checkpoint before the target's row (or
+// from step 0) to that row, storing nothing else.
+struct TargetRecompute {
+  double target = nan;
+  std::int64_t before_step = -1;  // the row that crossed it (-1: not known)
+  fs::path out;
+  bool written = false;
+};
+
+// The scene a compaction starts from at step 0. A missing or damaged scene
+// file (or one of another scene) is rebuilt from its build job, which is
+// deterministic from the seed.
+System load_scene(const JobContext& ctx, const PlannedJob& job) {
+  const fs::path p = scene_path(ctx.workdir, job.parent);
+  const PlannedJob* build = ctx.plan ? ctx.plan->find(job.parent) : nullptr;
+  std::string why;
+  try {
+    Checkpoint c = checkpoint::read_checkpoint(p);
+    if (!build || c.extra.job_params == build->canonical) return std::move(c.system);
+    why = "it holds another scene";
+  } catch (const checkpoint::CheckpointError& e) {
+    if (!build) throw;
+    why = e.what();
+  }
+  ctx.sink->log_event(store::Level::warn, "scene file " + p.string() + " is unusable (" + why + "); rebuilding it", job.id);
+  run_build(ctx, *build);
+  return checkpoint::read_checkpoint(p).system;
+}
+
+JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRecompute* rc = nullptr) {
   const campaign::CampaignSpec& spec = *ctx.spec;
   const campaign::Variant& var = spec.variants.at(job.variant);
   const campaign::ProtocolSpec& prot = var.protocol;
-  const std::vector<double>& targets = job.targets.empty() ? var.measure.targets : job.targets;
+  std::vector<double> targets = job.targets.empty() ? var.measure.targets : job.targets;
+  std::sort(targets.begin(), targets.end());
   const campaign::CompactionJob cj = campaign::compaction_job(spec, job.variant, job.seed, job.eps_p);
   CheckpointSet set(checkpoint_dir(ctx.workdir), job.id);
-  const KillAt kill = kill_at();
+  const KillAt kill = rc ? KillAt{} : kill_at();
   static int checkpoints_written = 0;  // this process, for the kill hook
 
   System s;
@@ -281,13 +371,26 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   integ.dt = prot.dt;
   // Job state beside the System, all in the checkpoint's values.
   int phi_segment = -1;       // spec index of the pending until_phi segment
+  // Targets by value, never by index (the list may change between runs):
+  // the largest tracked phi of any row so far decides which targets are
+  // behind (next_target = how many are <= it), and `written` which of those
+  // have a state (target value -> the step of the row that crossed it).
   std::size_t next_target = 0;
+  double phi_max = -INFINITY;
+  std::map<double, std::int64_t> written;
+  // The watched maximum is exact (covers every force call since step 0)
+  // while the watch has never been off; only then may states be kept for
+  // branches by it.
+  bool watch_exact = true;
   double next_strain_ckpt = std::isfinite(spec.checkpoint.every_strain) ? spec.checkpoint.every_strain : INFINITY;
   double max_strain_hist = 0.0;
   bool finished = false;
   double last_phi = nan;
 
-  auto latest = set.latest_good([&](const Checkpoint& c) { return c.extra.job_params == job.canonical; });
+  auto latest = set.latest_good([&](const Checkpoint& c) {
+    // a recomputation: only a checkpoint before the target's row (its step unknown: none, from step 0)
+    return c.extra.job_params == job.canonical && (!rc || (rc->before_step >= 0 && c.system.step < rc->before_step));
+  });
   for (const auto& rej : latest.rejected) {
     ctx.sink->log_event(store::Level::warn,
                         "checkpoint " + rej.path.string() + " is damaged (" + rej.reason + "); falling back to an older one",
@@ -297,15 +400,29 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   }
   // A branch of a shared trajectory with no checkpoint of its own starts from
   // the state its trunk left for it.
+  // It is checked like any state: it reads back, it is this job's, and its
+  // watched maximum (kept in it since issue 25) is at most this job's eps_p.
+  // One that fails is reported and not used: the job starts from a kept
+  // ladder state below its eps_p, or from step 0 (never from a later state).
   std::optional<Checkpoint> branch_start;
-  if (!latest.found() && !job.trunk.empty() && fs::exists(branch_path(ctx.workdir, job.id))) {
+  if (!rc && !latest.found() && !job.trunk.empty() && fs::exists(branch_path(ctx.workdir, job.id))) {
+    const fs::path bp = branch_path(ctx.workdir, job.id);
+    std::string why;
     try {
-      Checkpoint c = checkpoint::read_checkpoint(branch_path(ctx.workdir, job.id));
-      if (c.extra.job_params == job.canonical) branch_start = std::move(c);
+      Checkpoint c = checkpoint::read_checkpoint(bp);
+      const double w = value(c.extra, "watched_bond_strain", 0.0);  // files before issue 25 lack it: checked when written
+      if (c.extra.job_params != job.canonical) why = "it belongs to another job";
+      else if (!(w <= job.eps_p)) why = "its watched bond strain " + std::to_string(w) + " exceeds eps_p";
+      else if (value(c.extra, "watch_exact", 1) == 0) why = "its watched bond strain is not exact";
+      else branch_start = std::move(c);
     } catch (const checkpoint::CheckpointError& e) {
-      ctx.sink->log_event(store::Level::warn, std::string("branch file rejected, running from step 0: ") + e.what(),
-                          job.id);
+      why = e.what();
     }
+    if (!branch_start)
+      ctx.sink->log_event(store::Level::warn,
+                          "branch state " + bp.string() + " rejected (" + why +
+                              "): starting from a state its trunk kept below eps_p, or from step 0",
+                          job.id);
   }
   // A branch with neither checkpoints nor a branch file (added to the sweep
   // after its trunk finished, or its trunk failed first) starts from the
@@ -313,13 +430,24 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   // there no bond of this job has yielded yet, so that state, with this
   // job's model, is this job's own.
   const PlannedJob* trunk_job = !job.trunk.empty() && ctx.plan ? ctx.plan->find(job.trunk) : nullptr;
-  for (std::size_t k = std::size(strain_ladder); !latest.found() && !branch_start && trunk_job && k-- > 0;) {
+  // A ladder state is used only if its watched maximum is exact and at most
+  // both its strain and this job's eps_p (files kept before issue 25 do not
+  // say whether it was exact: a resume could lose the watch, so they are not
+  // used).
+  for (std::size_t k = std::size(strain_ladder); !rc && !latest.found() && !branch_start && trunk_job && k-- > 0;) {
     const fs::path f = ladder_path(ctx.workdir, job.trunk, strain_ladder[k]);
     if (strain_ladder[k] > job.eps_p || !fs::exists(f)) continue;
     try {
       Checkpoint c = checkpoint::read_checkpoint(f);
       const double w = value(c.extra, "watched_bond_strain", INFINITY);
-      if (c.extra.job_params != trunk_job->canonical || !(w <= job.eps_p)) continue;
+      if (c.extra.job_params != trunk_job->canonical || !(w <= job.eps_p) || !(w <= strain_ladder[k]) ||
+          value(c.extra, "watch_exact", 0) != 1) {
+        ctx.sink->log_event(store::Level::warn,
+                            "trunk state " + f.string() + " not used: its watched bond strain is not known to be <= " +
+                                std::to_string(strain_ladder[k]),
+                            job.id);
+        continue;
+      }
       c.system.model = cj.model;
       c.system.effects = cj.effects;
       c.extra.job_params = job.canonical;
@@ -334,37 +462,78 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     s = std::move(c.system);
     integ.deformation = c.extra.deformation;
     phi_segment = int(value(c.extra, "phi_segment", -1));
-    next_target = std::size_t(value(c.extra, "next_target", 0));
     next_strain_ckpt = value(c.extra, "next_strain_checkpoint", next_strain_ckpt);
     finished = value(c.extra, "finished", 0) != 0;
     last_phi = value(c.extra, "phi", nan);
     watched = value(c.extra, "watched_bond_strain", 0.0);
+    // Before issue 25 the value was stored only while watching, which was exact.
+    watch_exact = value(c.extra, "watch_exact", c.extra.values.count("watched_bond_strain") ? 1 : 0) == 1;
     max_strain_hist = c.extra.max_bond_strain;
+    written.clear();
+    for (const auto& [key, step] : c.extra.values)
+      if (key.rfind("target_written:", 0) == 0) written[std::strtod(key.c_str() + 15, nullptr)] = std::int64_t(step);
+    if (c.extra.values.count("phi_max")) {
+      phi_max = c.extra.values.at("phi_max");
+    } else {
+      // Before issue 25: an index into the target list of that run (assumed unchanged).
+      const auto k = std::min(targets.size(), std::size_t(value(c.extra, "next_target", 0)));
+      phi_max = k > 0 ? targets[k - 1] : -INFINITY;
+      for (std::size_t t = 0; t < k; ++t) written.emplace(targets[t], -1);
+    }
+    next_target = std::size_t(std::upper_bound(targets.begin(), targets.end(), phi_max) - targets.begin());
+  };
+  // Targets behind the restored position that have no state: added to the
+  // campaign after this compaction had passed them. Their measurements fail
+  // and say so (run_measurement); they are never given another phi's state.
+  auto report_passed = [&] {
+    for (std::size_t t = 0; t < next_target; ++t)
+      if (!written.count(targets[t]))
+        ctx.sink->log_event(store::Level::warn,
+                            "target phi " + std::to_string(targets[t]) +
+                                " was added after this compaction had passed it (largest phi so far " +
+                                std::to_string(phi_max) + "): it has no state there",
+                            job.id);
   };
   if (latest.found()) {
     restore(*latest.checkpoint);
-    ctx.sink->rewind_job(job.id, s.step);
-    ctx.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s.step) +
-                                                (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
-                        job.id);
+    if (rc) {
+      ctx.sink->log_event(store::Level::info, "recomputing the state at target phi " + std::to_string(rc->target) +
+                                                  " from the checkpoint at step " + std::to_string(s.step), job.id);
+    } else {
+      ctx.sink->rewind_job(job.id, s.step);
+      ctx.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s.step) +
+                                                  (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
+                          job.id);
+      report_passed();
+    }
   } else if (branch_start) {
     restore(*branch_start);
     ctx.sink->share_trunk_rows(job.trunk, job.id, s.step);
-    // The targets the trunk passed before the branch step: its files with this job's model.
+    // The targets the trunk wrote before the branch step: its files with this
+    // job's model. One that cannot be read is left out (and reported): this
+    // job's measurement of it recomputes it (run_measurement).
     for (std::size_t t = 0; t < next_target; ++t) {
-      const fs::path dst = target_path(ctx.workdir, job.id, targets[t]);
-      Checkpoint c = checkpoint::read_checkpoint(target_path(ctx.workdir, job.trunk, targets[t]));
-      c.system.model = cj.model;
-      c.system.effects = cj.effects;
-      c.extra.job_params = job.canonical;
-      c.extra.values.erase("watched_bond_strain");
-      checkpoint::write_checkpoint(dst, c.system, c.extra);
+      if (!written.count(targets[t])) continue;
+      const fs::path src = target_path(ctx.workdir, job.trunk, targets[t]);
+      try {
+        Checkpoint c = checkpoint::read_checkpoint(src);
+        c.system.model = cj.model;
+        c.system.effects = cj.effects;
+        c.extra.job_params = job.canonical;
+        checkpoint::write_checkpoint(target_path(ctx.workdir, job.id, targets[t]), c.system, c.extra);
+      } catch (const checkpoint::CheckpointError& e) {
+        ctx.sink->log_event(store::Level::warn,
+                            "trunk target state " + src.string() + " unusable (" + e.what() +
+                                "): the measurement at phi " + std::to_string(targets[t]) + " will recompute it",
+                            job.id);
+      }
     }
+    report_passed();
     ctx.sink->log_event(store::Level::info,
                         "branched off " + job.trunk + " at step " + std::to_string(s.step) + " (shared trajectory)",
                         job.id);
   } else {
-    s = checkpoint::read_checkpoint(scene_path(ctx.workdir, job.parent)).system;
+    s = load_scene(ctx, job);
     s.effects = cj.effects;
     s.model = cj.model;
     s.contacts.skin = prot.skin;
@@ -375,26 +544,49 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     std::vector<RateSegment> segs;
     phi_segment = extend_schedule(prot, segs, 0, 0.0);
     integ.deformation.compaction = StrainSchedule(segs);
-    ctx.sink->rewind_job(job.id, -1);
+    if (!rc) ctx.sink->rewind_job(job.id, -1);
+    else
+      ctx.sink->log_event(store::Level::info,
+                          "recomputing the state at target phi " + std::to_string(rc->target) + " from step 0", job.id);
   }
 
   // Trunk of shared trajectories: the branches not yet released, eps_p ascending.
+  // A branch state written by an earlier attempt releases the branch again
+  // (a no-op if it was). One that is unusable is reported; the branch stays
+  // pending, and is branched off again if the watch still knows where (it is
+  // exact and below the branch's eps_p), else released to start from a
+  // ladder state or from step 0.
   std::vector<const PlannedJob*> pending;
-  for (const std::string& id : job.branches) {
+  for (const std::string& id : rc ? std::vector<std::string>{} : job.branches) {
     const PlannedJob* b = ctx.plan ? ctx.plan->find(id) : nullptr;
     if (!b) continue;
-    if (fs::exists(branch_path(ctx.workdir, id))) {
-      // Written by an earlier attempt: release it again (a no-op if it was).
+    const fs::path bp = branch_path(ctx.workdir, id);
+    if (fs::exists(bp)) {
+      if (!CheckpointSet(checkpoint_dir(ctx.workdir), id).list().empty()) continue;  // started: it resumes on its own
+      std::string why;
       try {
-        const Checkpoint c = checkpoint::read_checkpoint(branch_path(ctx.workdir, id));
-        if (c.extra.job_params == b->canonical) {
+        const Checkpoint c = checkpoint::read_checkpoint(bp);
+        if (c.extra.job_params == b->canonical && value(c.extra, "watched_bond_strain", 0.0) <= b->eps_p) {
           ctx.sink->release_branch(id, job.id, c.system.step);
           continue;
         }
-      } catch (const checkpoint::CheckpointError&) {
+        why = "not this branch's state below its eps_p";
+      } catch (const checkpoint::CheckpointError& e) {
+        why = e.what();
       }
+      ctx.sink->log_event(store::Level::warn, "branch state " + bp.string() + " of " + id + " is unusable (" + why + ")",
+                          job.id);
     }
     pending.push_back(b);
+  }
+  if (!watch_exact && !pending.empty()) {
+    // The watch was off for a while: where it passes an eps_p is unknown.
+    for (const PlannedJob* b : pending) ctx.sink->release_branch(b->id, job.id, -1);
+    ctx.sink->log_event(store::Level::info,
+                        "the watched bond strain is not known past step " + std::to_string(s.step) + ": " +
+                            std::to_string(pending.size()) + " branch(es) released to start from a kept state or step 0",
+                        job.id);
+    pending.clear();
   }
   // The ladder strains still ahead (a trunk only: a job with branches), up
   // to its largest branch's eps_p: the trunk watches and holds its state
@@ -404,9 +596,10 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   for (const std::string& id : job.branches)
     if (const PlannedJob* b = ctx.plan ? ctx.plan->find(id) : nullptr) ladder_top = std::max(ladder_top, b->eps_p);
   for (double l : strain_ladder)
-    if (l < job.eps_p && l <= ladder_top && watched <= l) ladder.push_back(l);
+    if (!rc && watch_exact && l < job.eps_p && l <= ladder_top && watched <= l) ladder.push_back(l);
   s.watch_bond_strain = !pending.empty() || !ladder.empty();
   s.watched_bond_strain = watched;
+  watch_exact = watch_exact && s.watch_bond_strain;
 
   const std::size_t n = s.size();
   JobOutcome out;
@@ -415,7 +608,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   std::vector<store::TimeseriesRow> rows;
 
   auto flush = [&] {
-    ctx.sink->append_timeseries(job.id, rows);
+    if (!rc) ctx.sink->append_timeseries(job.id, rows);
     rows.clear();
   };
   auto extra_now = [&] {
@@ -425,11 +618,16 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     x.rng_state = "none: phi samples are seeded from (job, step)";
     x.max_bond_strain = max_strain_hist;
     x.values["phi_segment"] = phi_segment;
-    x.values["next_target"] = double(next_target);
     x.values["next_strain_checkpoint"] = next_strain_ckpt;
     x.values["finished"] = finished ? 1 : 0;
     x.values["phi"] = last_phi;
-    if (s.watch_bond_strain) x.values["watched_bond_strain"] = s.watched_bond_strain;
+    // Always (issue 25): the watched maximum, and whether it is exact.
+    x.values["watched_bond_strain"] = s.watched_bond_strain;
+    x.values["watch_exact"] = watch_exact ? 1 : 0;
+    // The targets by value: the largest phi so far, the one ahead, the ones written.
+    x.values["phi_max"] = phi_max;
+    x.values["heading_target"] = next_target < targets.size() ? targets[next_target] : INFINITY;
+    for (const auto& [t, step] : written) x.values[target_key(t)] = double(step);
     return x;
   };
 
@@ -444,8 +642,11 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     c.effects = bj.effects;
     c.watch_bond_strain = false;
     c.watched_bond_strain = 0.0;
-    x.job_params = b.canonical;
-    x.values.erase("watched_bond_strain");
+    x.job_params = b.canonical;  // keeps the trunk's watched maximum: the branch checks it
+    if (!(value(x, "watched_bond_strain", INFINITY) <= b.eps_p)) {  // never a state past the branch point
+      ctx.sink->release_branch(b.id, job.id, -1);
+      return;
+    }
     const fs::path bp = branch_path(ctx.workdir, b.id);
     fs::create_directories(bp.parent_path());
     checkpoint::write_checkpoint(bp, c, x);
@@ -453,8 +654,10 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   };
   // A state for branches not planned yet: one that cannot be written (a
   // full disk, say) costs those branches their shared start, not the trunk.
+  // Never a state whose watched maximum is above l or not exact.
   auto keep_for_ladder = [&](double l, const System& from, const CheckpointExtra& x) {
     const fs::path lp = ladder_path(ctx.workdir, job.id, l);
+    if (!(value(x, "watched_bond_strain", INFINITY) <= l) || value(x, "watch_exact", 0) != 1) return;
     try {
       fs::create_directories(lp.parent_path());
       checkpoint::write_checkpoint(lp, from, x);  // the trunk's own model, and its watched maximum
@@ -498,6 +701,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     }
     if (pending.empty() && ladder.empty()) {
       s.watch_bond_strain = false;
+      watch_exact = false;
       held.reset();
     }
   };
@@ -508,6 +712,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     held_watched = s.watched_bond_strain;
   };
   auto checkpoint_now = [&] {
+    if (rc) return;  // a recomputation stores nothing but its target
     release(false);
     hold();
     flush();
@@ -544,6 +749,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
     last_phi = phi;
     const double strain = integ.deformation.strain_at(s.time);
     max_strain_hist = std::max(max_strain_hist, th.max_strain);
+    phi_max = std::max(phi_max, phi);
     rows.push_back(make_row(th, strain, phi));
     if (phi_segment >= 0 && phi >= prot.schedule[std::size_t(phi_segment)].until_phi) {
       std::vector<RateSegment> segs = integ.deformation.compaction.segments();
@@ -552,11 +758,20 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
       integ.deformation.compaction = StrainSchedule(segs);
     }
     while (next_target < targets.size() && phi >= targets[next_target]) {
-      flush();
-      const fs::path tp = target_path(ctx.workdir, job.id, targets[next_target]);
-      fs::create_directories(tp.parent_path());
-      checkpoint::write_checkpoint(tp, s, extra_now());
+      const double t = targets[next_target];
+      written[t] = s.step;
       ++next_target;
+      if (rc) {
+        if (t != rc->target) continue;
+        write_replacing(ctx, rc->out, s, extra_now());
+        rc->written = true;
+        finished = true;
+      } else {
+        flush();
+        const fs::path tp = target_path(ctx.workdir, job.id, t);
+        fs::create_directories(tp.parent_path());
+        checkpoint::write_checkpoint(tp, s, extra_now());
+      }
     }
     const campaign::StopSpec& st = prot.stop;
     if ((st.has_phi() && phi >= st.phi) || (st.has_pressure() && th.pressure / e_eff() >= st.pressure) ||
@@ -624,7 +839,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job) {
   }
   release(true);
   flush();
-  if (next_target < targets.size())
+  if (!rc && next_target < targets.size())
     ctx.sink->log_event(store::Level::warn,
                         "stopped before reaching target phi " + std::to_string(targets[next_target]), job.id);
   progress.finish("done at step " + std::to_string(s.step) + ", phi " + std::to_string(last_phi));
@@ -637,13 +852,77 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
   const campaign::MeasureSpec& m = var.measure;
   const fs::path in = target_path(ctx.workdir, job.parent, job.target_phi);
   JobOutcome out;
-  if (!fs::exists(in)) {
+  const std::string target = std::to_string(job.target_phi);
+  auto fail = [&](const std::string& e) {
     out.status = store::JobStatus::failed;
-    out.error = "compaction " + job.parent + " never reached phi " + std::to_string(job.target_phi) +
-                " (its stop condition came first, or the target was added after it finished: no state to measure)";
+    out.error = e;
     return out;
+  };
+  // What the (done) compaction knows of this target, from its final
+  // checkpoint: whether it wrote the state, at which step, how far it got.
+  const PlannedJob* comp = ctx.plan ? ctx.plan->find(job.parent) : nullptr;
+  std::optional<Checkpoint> last;
+  if (comp)
+    last = CheckpointSet(checkpoint_dir(ctx.workdir), comp->id)
+               .latest_good([&](const Checkpoint& c) { return c.extra.job_params == comp->canonical; })
+               .checkpoint;
+  bool was_written = false;      // the compaction wrote this target's state
+  std::int64_t written_at = -1;  // at the row of this step (-1: not known, a resume of a checkpoint before issue 25)
+  if (last)
+    if (const auto w = last->extra.values.find(target_key(job.target_phi)); w != last->extra.values.end()) {
+      was_written = true;
+      written_at = std::int64_t(w->second);
+    }
+
+  // The input: it reads back, it is this compaction's, and its step is the one recorded.
+  std::optional<Checkpoint> input;
+  std::string why = "missing";
+  if (fs::exists(in)) {
+    try {
+      Checkpoint c = checkpoint::read_checkpoint(in);
+      if (comp && c.extra.job_params != comp->canonical) why = "the state of another job";
+      else if (written_at >= 0 && c.system.step != written_at)
+        why = "the state at step " + std::to_string(c.system.step) + ", not the target's step " + std::to_string(written_at);
+      else input = std::move(c);
+    } catch (const checkpoint::CheckpointError& e) {
+      why = e.what();
+    }
   }
-  const Checkpoint c = checkpoint::read_checkpoint(in);
+  if (!input) {
+    if (last && !was_written) {
+      const CheckpointExtra& x = last->extra;
+      if (x.values.count("phi_max")) {
+        const double reached = x.values.at("phi_max");
+        if (job.target_phi <= reached)
+          return fail("no state at phi " + target + " to measure: compaction " + job.parent +
+                      " had already passed it (up to phi " + std::to_string(reached) +
+                      ") when the target was added to the campaign");
+        return fail("compaction " + job.parent + " never reached phi " + target + " (it stopped at phi " +
+                    std::to_string(reached) + "): no state to measure");
+      }
+      if (!fs::exists(in))  // a checkpoint from before issue 25: it does not say
+        return fail("compaction " + job.parent + " never reached phi " + target +
+                    " (its stop condition came first, or the target was added after it finished: no state to measure)");
+    }
+    if (!comp) return fail("target state " + in.string() + " is " + why + " and compaction " + job.parent + " is not in the plan");
+    // The compaction wrote this state and it is lost: computed again, with
+    // the bits of the first time (the trajectory is deterministic), from the
+    // compaction's newest checkpoint before that row or from step 0.
+    ctx.sink->log_event(store::Level::warn,
+                        "target state " + in.string() + " is " + why + ": recomputing it from compaction " + job.parent,
+                        job.id);
+    TargetRecompute rc;
+    rc.target = job.target_phi;
+    rc.before_step = written_at;
+    rc.out = in;
+    const JobOutcome r = run_compaction(ctx, *comp, &rc);
+    out.particle_steps += r.particle_steps;
+    if (r.status != store::JobStatus::done) return r;
+    if (!rc.written)
+      return fail("recomputing compaction " + job.parent + " did not reach phi " + target + " again: no state to measure");
+    input = checkpoint::read_checkpoint(in);
+  }
+  const Checkpoint& c = *input;
   const System& s = c.system;
 
   store::MeasurementRow row;
