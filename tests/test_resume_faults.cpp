@@ -213,3 +213,25 @@ TEST_CASE("Branches added while a resumed trunk no longer watches start from its
   CHECK(value_of(db, "SELECT branched_from FROM jobs WHERE kind = 'compact' AND eps_p = 0.002") == trunk);
   CHECK(value_of(db, "SELECT branched_from FROM jobs WHERE kind = 'compact' AND eps_p = 0.05") == trunk);
 }
+
+TEST_CASE("A lost target state is recomputed from the compaction's newest checkpoint before its row - with the same bits", "[resume][run]") {
+  const fs::path dir = scratch_dir("resume_target_from_checkpoint");
+  const fs::path ref = dir / "ref", work = dir / "work";
+  std::string text = campaign_text("[1.0]", false);
+  text.replace(text.find("keep: 3"), 7, "keep: 20");  // every checkpoint kept (every 250 steps)
+  REQUIRE(run(dir, ref, text, "c") == 0);
+  const fs::path rdb = ref / "results.sqlite";
+  const std::string id = compaction_id(rdb, "1.0");
+  REQUIRE(run(dir, work, text, "c", "GRAINPRESS_TEST_KILL_AT=step:1450@" + id) == -1);
+  const fs::path lost = work / "targets" / gp::campaign::target_file_name(id, 0.68);
+  const std::int64_t row = step_of(lost);
+  REQUIRE(fs::remove(lost));
+  REQUIRE(run(dir, work, text, "c") == 0);
+  const fs::path db = work / "results.sqlite";
+  CHECK(results_of(db) == results_of(rdb));
+  CHECK(same_state(lost, ref / "targets" / lost.filename()));
+  // from the checkpoint at the last multiple of 250 steps before the target's row
+  const std::int64_t from = (row - 1) / 250 * 250;
+  CHECK(count(db, "SELECT COUNT(*) FROM events WHERE instr(message, 'recomputing the state at target phi 0.680000 from "
+                  "the checkpoint at step " + std::to_string(from) + "') > 0") == 1);
+}

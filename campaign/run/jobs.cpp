@@ -317,6 +317,18 @@ double value(const CheckpointExtra& x, const char* key, double fallback) {
   return it == x.values.end() ? fallback : it->second;
 }
 
+// Why a branch state (written by the trunk for `branch`) may not be its
+// start, or empty: it must be the branch's, and its watched maximum (kept in
+// it since issue 25; older files lack it and were checked when written) at
+// most the branch's eps_p and exact.
+std::string branch_state_problem(const Checkpoint& c, const PlannedJob& branch) {
+  const double w = value(c.extra, "watched_bond_strain", 0.0);
+  if (c.extra.job_params != branch.canonical) return "it belongs to another job";
+  if (!(w <= branch.eps_p)) return "its watched bond strain " + std::to_string(w) + " exceeds eps_p";
+  if (value(c.extra, "watch_exact", 1) == 0) return "its watched bond strain is not exact";
+  return {};
+}
+
 // The key under which a compaction's checkpoints record that it wrote the
 // state of target t (the value: the step of the row that crossed it).
 std::string target_key(double t) {
@@ -410,11 +422,8 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
     std::string why;
     try {
       Checkpoint c = checkpoint::read_checkpoint(bp);
-      const double w = value(c.extra, "watched_bond_strain", 0.0);  // files before issue 25 lack it: checked when written
-      if (c.extra.job_params != job.canonical) why = "it belongs to another job";
-      else if (!(w <= job.eps_p)) why = "its watched bond strain " + std::to_string(w) + " exceeds eps_p";
-      else if (value(c.extra, "watch_exact", 1) == 0) why = "its watched bond strain is not exact";
-      else branch_start = std::move(c);
+      why = branch_state_problem(c, job);
+      if (why.empty()) branch_start = std::move(c);
     } catch (const checkpoint::CheckpointError& e) {
       why = e.what();
     }
@@ -566,11 +575,11 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
       std::string why;
       try {
         const Checkpoint c = checkpoint::read_checkpoint(bp);
-        if (c.extra.job_params == b->canonical && value(c.extra, "watched_bond_strain", 0.0) <= b->eps_p) {
+        why = branch_state_problem(c, *b);
+        if (why.empty()) {
           ctx.sink->release_branch(id, job.id, c.system.step);
           continue;
         }
-        why = "not this branch's state below its eps_p";
       } catch (const checkpoint::CheckpointError& e) {
         why = e.what();
       }
@@ -832,7 +841,8 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
       due = true;
     if (due) checkpoint_now();
     if (*ctx.stop != 0 && !finished) {
-      progress.finish("interrupted at step " + std::to_string(s.step) + ", checkpoint written");
+      progress.finish("interrupted at step " + std::to_string(s.step) +
+                      (rc ? " (recomputing a target state: the next run starts it again)" : ", checkpoint written"));
       out.status = store::JobStatus::interrupted;
       return out;
     }
