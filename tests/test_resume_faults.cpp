@@ -235,3 +235,39 @@ TEST_CASE("A lost target state is recomputed from the compaction's newest checkp
   CHECK(count(db, "SELECT COUNT(*) FROM events WHERE instr(message, 'recomputing the state at target phi 0.680000 from "
                   "the checkpoint at step " + std::to_string(from) + "') > 0") == 1);
 }
+
+TEST_CASE("A damaged branch state is written again by a trunk resumed before the branch point - with the rows of an uninterrupted run", "[resume][run]") {
+  const fs::path dir = scratch_dir("resume_branch_rewritten");
+  const fs::path ref = dir / "ref", work = dir / "work";
+  REQUIRE(run(dir, ref, campaign_text("[1.0, 0.02]", false), "ref") == 0);
+  const std::string trunk = compaction_id(ref / "results.sqlite", "1.0");
+  const std::string branch = compaction_id(ref / "results.sqlite", "0.02");
+  REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "c", "GRAINPRESS_TEST_KILL_AT=step:800@" + trunk) == -1);
+  const fs::path bp = work / "branches" / (branch + ".h5");
+  const std::int64_t branch_step = step_of(bp);
+  damage(bp);
+  // The trunk's checkpoints past the branch point damaged too: it resumes
+  // before it (step 250), where its watch is still exact.
+  for (const auto& e : gp::checkpoint::CheckpointSet(work / "checkpoints", trunk).list())
+    if (e.step > branch_step) damage(e.path);
+  REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "c") == 0);
+  const fs::path db = work / "results.sqlite";
+  CHECK(results_of(db, false) == results_of(ref / "results.sqlite", false));
+  CHECK(warned_about(db, bp.string()));
+  CHECK(step_of(bp) == branch_step);  // branched off again where it first did
+  CHECK(value_of(db, "SELECT branch_step FROM jobs WHERE id = '" + branch + "'") == std::to_string(branch_step));
+}
+
+TEST_CASE("Checkpoints taken by the clock at every stretch resume with the watch - a branch added later gets the rows of a run from step 0", "[resume][run]") {
+  const fs::path dir = scratch_dir("resume_watch_clock");
+  const fs::path ref = dir / "ref", work = dir / "work";
+  auto text = [](const std::string& eps_p) {
+    return tiny_campaign_text(eps_p, "[0.665, 0.68]", 1e-6);  // a checkpoint after every stretch (<= 50 steps)
+  };
+  REQUIRE(run(dir, ref, campaign_text("[1.0, 0.02, 0.002]", false), "ref") == 0);
+  const std::string trunk = compaction_id(ref / "results.sqlite", "1.0");
+  REQUIRE(run(dir, work, text("[1.0, 0.02]"), "before", "GRAINPRESS_TEST_KILL_AT=step:800@" + trunk) == -1);
+  REQUIRE(run(dir, work, text("[1.0, 0.02]"), "before") == 0);
+  REQUIRE(run(dir, work, text("[1.0, 0.02, 0.002]"), "after") == 0);
+  CHECK(results_of(work / "results.sqlite", false) == results_of(ref / "results.sqlite", false));
+}
