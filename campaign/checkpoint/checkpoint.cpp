@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -19,6 +21,7 @@ namespace gp::checkpoint {
 // checks their sizes and fails until the field is written, read and listed
 // in schemas/checkpoint.md (or declared as not needed for a restart).
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(std::array<int, 3>) == 3 * sizeof(int));
+static_assert(std::endian::native == std::endian::little, "the superblock is read in place (Writer::finish)");
 
 namespace {
 
@@ -146,15 +149,69 @@ class File {
 
 class Writer : public File {
  public:
-  explicit Writer(const std::string& path) : File(path) {
+  // The file is built in memory (the core driver without a backing store):
+  // HDF5 never writes to the disk, so a full disk can never fail one of its
+  // calls. (HDF5 1.10 leaves a file whose flush or close failed half-closed
+  // in its table, and its exit handler then crashes on it.) The image is
+  // taken over at close by the callbacks below and written by write_image.
+  // `name`: the file's name inside HDF5 (never created: the temporary's);
+  // `path`: the checkpoint's, for messages.
+  Writer(const std::string& name, const std::string& path) : File(path) {
     Hid fapl(check(H5Pcreate(H5P_FILE_ACCESS), "property list"), H5Pclose);
     // v1.8 object format: metadata checksums, and every HDF5 >= 1.8 reads it
     check(H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18), "libver", path);
     check(H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG), "fclose degree", path);
-    // no POSIX locks: they fail on some network file systems; the rename protects readers
-    check(H5Pset_file_locking(fapl, false, true), "file locking", path);
-    file = Hid(check(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "cannot create"), H5Fclose);
+    check(H5Pset_fapl_core(fapl, image_increment, false), "core driver", path);
+    H5FD_file_image_callbacks_t cb = {image_malloc, image_memcpy, image_realloc, image_free, udata_copy, udata_free, &image_};
+    check(H5Pset_file_image_callbacks(fapl, &cb), "file image callbacks", path);
+    file = Hid(check(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "cannot create"), H5Fclose);
   }
+  ~Writer() {
+    file = Hid();  // closes the file first: its image is handed to image_
+    std::free(image_.buffer);
+  }
+
+  // Flushes and closes the file; returns its image (owned by the writer).
+  std::pair<const unsigned char*, std::size_t> finish() {
+    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "cannot flush", path_);
+    const ssize_t size = H5Fget_file_image(file, nullptr, 0);
+    if (size < 0) fail("cannot size the file image");
+    const hid_t f = file.release();  // closed here, to see its error
+    if (H5Fclose(f) < 0) fail("cannot close");
+    if (!image_.buffer) fail("the file image was not handed over at close");
+    const auto* data = static_cast<const unsigned char*>(image_.buffer);
+    // The image may end in space the close freed; the file is what its
+    // superblock (version 2, as libver v1.8 writes it) says: base address and
+    // end-of-file address after the signature, version, sizes of offsets and
+    // lengths and flags (HDF5 file format specification, "Superblock").
+    static const unsigned char signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+    if (std::size_t(size) < 48 || std::memcmp(data, signature, 8) != 0 || (data[8] != 2 && data[8] != 3) || data[9] != 8)
+      fail("unexpected superblock in the file image");
+    std::uint64_t base = 0, eof = 0;
+    std::memcpy(&base, data + 12, 8);
+    std::memcpy(&eof, data + 28, 8);
+    if (base != 0 || eof < 48 || eof > std::uint64_t(size)) fail("the superblock's end of file is outside the image");
+    return {data, std::size_t(eof)};
+  }
+
+ private:
+  static constexpr std::size_t image_increment = std::size_t(8) << 20;  // the in-memory file grows by 8 MiB
+  struct Image {
+    void* buffer = nullptr;  // the file's bytes once it is closed
+  } image_;
+  static void* image_malloc(std::size_t n, H5FD_file_image_op_t, void*) { return std::malloc(n); }
+  static void* image_memcpy(void* d, const void* s, std::size_t n, H5FD_file_image_op_t, void*) { return std::memcpy(d, s, n); }
+  static void* image_realloc(void* p, std::size_t n, H5FD_file_image_op_t, void*) { return std::realloc(p, n); }
+  static herr_t image_free(void* p, H5FD_file_image_op_t op, void* u) {
+    auto* im = static_cast<Image*>(u);
+    if (op == H5FD_FILE_IMAGE_OP_FILE_CLOSE && !im->buffer) im->buffer = p;  // kept for write_image
+    else std::free(p);
+    return 0;
+  }
+  static void* udata_copy(void* u) { return u; }  // the property list's copies share the one Image
+  static herr_t udata_free(void*) { return 0; }
+
+ public:
 
   Hid group(const std::string& name) {
     return Hid(check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create group " + name), H5Gclose);
@@ -718,27 +775,82 @@ Checkpoint read_file(Reader& r) {
 
 }  // namespace
 
+std::string io_error_text(int err) {
+  const std::string what = std::strerror(err);
+  switch (err) {
+    case ENOSPC: return "disk full (" + what + ")";
+    case EDQUOT: return "disk quota exceeded (" + what + ")";
+    case EFBIG: return "file larger than allowed, e.g. by ulimit -f (" + what + ")";
+    default: return what;
+  }
+}
+
+std::filesystem::path temporary_path(const std::filesystem::path& path) {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || !*host) std::strcpy(host, "unknown");
+  std::string h = host;
+  for (char& c : h)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';  // no '.': the pid is after the last one
+  std::filesystem::path tmp = path;
+  tmp += ".tmp." + h + "." + std::to_string(::getpid());
+  return tmp;
+}
+
+namespace {
+
+// Writes `size` bytes to a new file `tmp` and syncs it; on failure removes
+// it and throws naming `path`, `tmp` and the cause.
+void write_image(const std::filesystem::path& path, const std::filesystem::path& tmp, const unsigned char* data,
+                 std::size_t size) {
+  auto fail = [&](const char* what, int err) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw CheckpointError("checkpoint '" + path.string() + "': " + what + " " + tmp.string() + ": " + io_error_text(err));
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("cannot create", errno);
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t k = ::write(fd, data + done, size - done);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) {
+      const int err = k < 0 ? errno : EIO;
+      ::close(fd);
+      fail("cannot write", err);
+    }
+    done += std::size_t(k);
+  }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    fail("cannot sync", err);
+  }
+  if (::close(fd) != 0) fail("cannot close", errno);
+}
+
+}  // namespace
+
 void write_checkpoint(const std::filesystem::path& path, const System& s, const CheckpointExtra& extra) {
   quiet_hdf5();
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
+  const std::filesystem::path tmp = temporary_path(path);
   std::error_code ec;
   std::filesystem::remove(tmp, ec);
   try {
     {
-      Writer w(tmp.string());
+      Writer w(tmp.string(), path.string());  // in memory: nothing on the disk yet
       write_file(w, s, extra);
-      w.check(H5Fflush(w.file, H5F_SCOPE_GLOBAL), "cannot flush", tmp.string());
-      const hid_t f = w.file.release();  // closed here, to see its error
-      if (H5Fclose(f) < 0) w.fail("cannot close");
+      const auto [data, size] = w.finish();
+      write_image(path, tmp, data, size);
     }
-    fsync_path(tmp, false, path.string());
     std::filesystem::rename(tmp, path);
     const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
     fsync_path(dir, true, path.string());
   } catch (const std::filesystem::filesystem_error& e) {
     std::filesystem::remove(tmp, ec);
     throw CheckpointError("checkpoint '" + path.string() + "': " + e.what());
+  } catch (const std::bad_alloc&) {
+    std::filesystem::remove(tmp, ec);
+    throw CheckpointError("checkpoint '" + path.string() + "': out of memory building the file");
   } catch (...) {
     std::filesystem::remove(tmp, ec);
     throw;

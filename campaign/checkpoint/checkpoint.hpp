@@ -6,11 +6,20 @@
 // A restored System equals the written one array for array and bit for bit
 // (particles in the same order, bond rows, contact list and its reference,
 // clock, model), so a resumed run continues with the very same bits as one
-// never interrupted. Files are written to "<path>.tmp", flushed, fsync'ed and
-// renamed, so `path` is either the old file or the complete new one. Every
-// dataset carries HDF5's Fletcher32 checksum and the file a content checksum
-// over all it restores; a damaged or truncated file throws CheckpointError,
-// never crashes.
+// never interrupted. Every dataset carries HDF5's Fletcher32 checksum and
+// the file a content checksum over all it restores; a damaged or truncated
+// file throws CheckpointError, never crashes.
+//
+// Writing (issue 25): HDF5 builds the file in memory (its core driver; the
+// price is one copy of the file in memory while it is written), then the
+// bytes go to the temporary "<path>.tmp.<host>.<pid>" (one per process, so
+// two processes never write the same temporary), which is fsync'ed and
+// renamed over `path`, and the directory fsync'ed: `path` is either the old
+// file or the complete new one. HDF5 itself never writes to the disk, so a
+// full disk or an I/O error is one write(2) failing: CheckpointError naming
+// the path and the cause ("disk full (No space left on device)"), the
+// temporary removed, every HDF5 identifier closed (HDF5 1.10 crashes in its
+// exit handler on a file whose flush failed, which this avoids).
 //
 // HDF5 (serial) is not thread-safe: write and read checkpoints from one thread.
 #include <cstdint>
@@ -44,11 +53,19 @@ struct Checkpoint {
   CheckpointExtra extra;
 };
 
-// Throws CheckpointError (with the path and HDF5's message) on any failure;
-// on failure `path` is untouched and no "<path>.tmp" is left behind.
+// Throws CheckpointError (with the path and HDF5's message or the system's
+// error) on any failure; on failure `path` is untouched and no temporary is
+// left behind.
 void write_checkpoint(const std::filesystem::path& path, const System& s, const CheckpointExtra& extra);
 // Throws CheckpointError if the file is missing, truncated, corrupted
 // (Fletcher32 or content checksum), or inconsistent.
 Checkpoint read_checkpoint(const std::filesystem::path& path);
+
+// The temporary write_checkpoint writes `path` to: "<path>.tmp.<host>.<pid>",
+// the host name with every character but letters, digits and '-' made '_'.
+std::filesystem::path temporary_path(const std::filesystem::path& path);
+// strerror(err), with what it means for a file being written first for a
+// full disk, a quota and a file-size limit: "disk full (No space left on device)".
+std::string io_error_text(int err);
 
 }  // namespace gp::checkpoint

@@ -1,7 +1,13 @@
 #include "campaign/checkpoint/checkpoint_set.hpp"
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cstdio>
+#include <limits>
 
 namespace gp::checkpoint {
 
@@ -64,6 +70,43 @@ CheckpointSet::Latest CheckpointSet::latest_good(const std::function<bool(const 
   return r;
 }
 
+namespace {
+
+// A temporary of a checkpoint write that no process is finishing:
+//  - "<name>.h5.tmp", the name of earlier versions (and of the kill hook of
+//    campaign/run/jobs.cpp): always;
+//  - "<name>.h5.tmp.<host>.<pid>" of this host: when that pid is this
+//    process (checkpoints are written from one thread, and prune is called
+//    after a write returned) or no live process;
+//  - of another host, whose processes cannot be asked, or a live pid (which
+//    may be a reused one): when unmodified for stale_age. A write streams
+//    its bytes and then syncs and renames, so a live one is modified seconds
+//    before it is gone.
+constexpr auto stale_age = std::chrono::hours(1);
+
+bool stale_temporary(const std::filesystem::path& p, const std::string& name) {
+  if (name.ends_with(".h5.tmp")) return true;
+  const std::size_t at = name.find(".h5.tmp.");
+  if (at == std::string::npos) return false;
+  const std::string rest = name.substr(at + 8);  // <host>.<pid>
+  const std::size_t dot = rest.rfind('.');
+  if (dot == std::string::npos || dot + 1 == rest.size() || rest.find_first_not_of("0123456789", dot + 1) != std::string::npos)
+    return false;  // not a name write_checkpoint makes
+  const std::string host = rest.substr(0, dot);
+  const long long pid = std::stoll(rest.substr(dot + 1));
+  const std::string mine = temporary_path("x").string();  // x.tmp.<host>.<pid>
+  const std::string my_host = mine.substr(6, mine.rfind('.') - 6);
+  if (host == my_host && pid > 0 && pid <= std::numeric_limits<pid_t>::max()) {
+    if (pid_t(pid) == ::getpid()) return true;
+    if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH) return true;
+  }
+  std::error_code ec;
+  const auto t = std::filesystem::last_write_time(p, ec);
+  return !ec && std::filesystem::file_time_type::clock::now() - t > stale_age;
+}
+
+}  // namespace
+
 std::vector<std::filesystem::path> CheckpointSet::prune(std::size_t keep) const {
   std::vector<std::filesystem::path> removed;
   const auto all = list();
@@ -73,7 +116,7 @@ std::vector<std::filesystem::path> CheckpointSet::prune(std::size_t keep) const 
   const std::string prefix = job_id_ + ".";
   for (const auto& e : std::filesystem::directory_iterator(dir_)) {
     const std::string name = e.path().filename().string();
-    if (name.compare(0, prefix.size(), prefix) == 0 && name.ends_with(".h5.tmp") && std::filesystem::remove(e.path()))
+    if (name.compare(0, prefix.size(), prefix) == 0 && stale_temporary(e.path(), name) && std::filesystem::remove(e.path()))
       removed.push_back(e.path());
   }
   return removed;

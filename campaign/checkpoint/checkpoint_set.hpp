@@ -1,8 +1,8 @@
 #pragma once
 // The checkpoints of one job: where they go, which one to resume from, and
 // how many to keep. A resume tries the newest file first and falls back to
-// older ones when it is damaged (a kill mid-write leaves only a .tmp, but a
-// disk or a copy can still damage a finished file).
+// older ones when it is damaged (a kill mid-write leaves only a temporary,
+// but a disk or a copy can still damage a finished file).
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -44,8 +44,10 @@ class CheckpointSet {
   // e.g. issue 7's "running max below my eps_p"); damaged newer files are
   // reported in `rejected`, files `accept` turns down are skipped silently.
   Latest latest_good(const std::function<bool(const Checkpoint&)>& accept = {}) const;
-  // Keeps the newest `keep` files, deletes older ones and stale "*.tmp";
-  // returns what it deleted. Call it after a successful write.
+  // Keeps the newest `keep` files, deletes older ones and the stale
+  // temporaries of the job (see checkpoint_set.cpp for which are stale: never
+  // one a live process on this host may still be writing); returns what it
+  // deleted. Call it after a successful write.
   std::vector<std::filesystem::path> prune(std::size_t keep) const;
 
   const std::filesystem::path& dir() const { return dir_; }
