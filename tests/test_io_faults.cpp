@@ -29,6 +29,7 @@
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign_fixture.hpp"
 #include "core/build/bulk_solid.hpp"
+#include "core/io/lammps_dump.hpp"
 #include "core/state/system.hpp"
 
 using namespace gp;
@@ -182,4 +183,95 @@ TEST_CASE("prune removes stale temporaries - old names, dead or own processes, o
   CHECK(fs::exists(other_host_new));
   CHECK(fs::exists(other_job));  // another job's files are not this set's to prune
   CHECK(set.list().size() == 1);
+}
+
+TEST_CASE("A campaign on a full disk fails its job with the cause - no crash - and the rerun with room completes with the same rows",
+          "[run][io]") {
+  using gp_test::results_of;
+  const fs::path dir = scratch_dir("io_faults_run");
+  const fs::path file = gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0]", "[0.665]"));
+  const std::string bin = GP_BINARY;
+  const fs::path ref = dir / "ref", work = dir / "full";
+  REQUIRE(run_limited(bin + " run " + file.string() + " --workdir " + ref.string() + " --threads 1", 0, dir / "out",
+                      dir / "err") == 0);
+  // room for the database (some 80 kB) but not for the scene (some 200 kB)
+  std::uintmax_t scene = 0;
+  for (const auto& e : fs::directory_iterator(ref / "scenes")) scene = std::max(scene, fs::file_size(e.path()));
+  REQUIRE(scene > 2 * fs::file_size(ref / "results.sqlite"));
+  const int rc = run_limited(bin + " run " + file.string() + " --workdir " + work.string() + " --threads 1",
+                             rlim_t(scene - 4096), dir / "out", dir / "err");
+  const std::string err = slurp(dir / "err");
+  INFO(err);
+  CHECK(rc == 1);  // a job failed (campaign/run/runner.hpp), not a crash
+  CHECK(err.find(std::strerror(EFBIG)) != std::string::npos);
+  CHECK(err.find((work / "scenes").string()) != std::string::npos);
+  CHECK(!any_temporary(work / "scenes"));
+  // space freed: the rerun completes with the uninterrupted run's rows
+  CHECK(run_limited(bin + " run " + file.string() + " --workdir " + work.string() + " --threads 1", 0, dir / "out",
+                    dir / "err") == 0);
+  CHECK(results_of(ref / "results.sqlite") == results_of(work / "results.sqlite"));
+}
+
+TEST_CASE("grainpress build --out on a full disk exits 2 naming the file and the cause and keeps the older file", "[cli][io]") {
+  const fs::path dir = scratch_dir("io_faults_build");
+  const std::string bin = GP_BINARY;
+  const fs::path out = dir / "b.data";
+  const std::string line = bin + " build bulk --side 4 --phi-points 0 --threads 1 --out " + out.string();
+  REQUIRE(run_limited(line, 0, dir / "out", dir / "err") == 0);
+  const std::string good = slurp(out);
+  REQUIRE(good.size() > 8192);  // some 13 kB: 79 particles, 606 bonds
+  const int rc = run_limited(line + " --seed 2", 4096, dir / "out", dir / "err");
+  const std::string err = slurp(dir / "err");
+  INFO(err);
+  CHECK(rc == 2);
+  CHECK(err.find(out.string()) != std::string::npos);
+  CHECK(err.find(std::strerror(EFBIG)) != std::string::npos);
+  CHECK(slurp(out) == good);
+  CHECK(!any_temporary(dir));
+  SECTION("a new file is not created at all") {
+    const fs::path fresh = dir / "new.data";
+    CHECK(run_limited(bin + " build bulk --side 4 --phi-points 0 --threads 1 --out " + fresh.string(), 4096, dir / "out",
+                      dir / "err") == 2);
+    CHECK(!fs::exists(fresh));
+  }
+}
+
+TEST_CASE("grainpress md --dump on a full disk fails naming the file and the cause and keeps the older dump", "[cli][io]") {
+  const fs::path dir = scratch_dir("io_faults_md");
+  const std::string bin = GP_BINARY;
+  REQUIRE(run_limited(bin + " build bulk --side 4 --phi-points 0 --threads 1 --out " + (dir / "b.data").string(), 0,
+                      dir / "out", dir / "err") == 0);
+  const fs::path dump = dir / "b.dump";
+  const std::string previous = "ITEM: TIMESTEP\n0\n(the dump of an earlier run)\n";
+  std::ofstream(dump) << previous;
+  // the table on stdout (three rows) fits in 4 kB, the dump of 79 particles (some 16 kB) does not
+  const int rc = run_limited(bin + " md --data " + (dir / "b.data").string() + " --steps 4 --threads 1 --dump " + dump.string(),
+                             4096, dir / "out", dir / "err");
+  const std::string err = slurp(dir / "err");
+  INFO(err);
+  CHECK(rc == 2);
+  CHECK(err.find(dump.string()) != std::string::npos);
+  CHECK(err.find(std::strerror(EFBIG)) != std::string::npos);
+  CHECK(slurp(dump) == previous);
+  CHECK(!any_temporary(dir));
+}
+
+TEST_CASE("A dump frame appended on a full disk is cut off again: the earlier frames stay whole", "[io]") {
+  const fs::path dir = scratch_dir("io_faults_append");
+  const fs::path dump = dir / "a.dump";
+  write_lammps_dump(small_solid(), dump.string());
+  const std::string one = slurp(dump);
+  std::string message;
+  {
+    const FileSizeLimit limit(one.size() + one.size() / 2);  // room for half a frame more
+    try {
+      write_lammps_dump(small_solid(), dump.string(), true);
+    } catch (const std::exception& e) {
+      message = e.what();
+    }
+  }
+  INFO(message);
+  CHECK(message.find(dump.string()) != std::string::npos);
+  CHECK(message.find(std::strerror(EFBIG)) != std::string::npos);
+  CHECK(slurp(dump) == one);
 }

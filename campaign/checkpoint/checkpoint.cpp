@@ -13,6 +13,8 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "core/io/lammps_dump.hpp"  // io_error_text
+
 namespace gp::checkpoint {
 
 // A field added to Model, Box, Deformation, ContactList, Particles, Bonds or
@@ -774,16 +776,6 @@ Checkpoint read_file(Reader& r) {
 }
 
 }  // namespace
-
-std::string io_error_text(int err) {
-  const std::string what = std::strerror(err);
-  switch (err) {
-    case ENOSPC: return "disk full (" + what + ")";
-    case EDQUOT: return "disk quota exceeded (" + what + ")";
-    case EFBIG: return "file larger than allowed, e.g. by ulimit -f (" + what + ")";
-    default: return what;
-  }
-}
 
 std::filesystem::path temporary_path(const std::filesystem::path& path) {
   char host[256] = {};

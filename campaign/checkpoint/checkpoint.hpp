@@ -64,8 +64,5 @@ Checkpoint read_checkpoint(const std::filesystem::path& path);
 // The temporary write_checkpoint writes `path` to: "<path>.tmp.<host>.<pid>",
 // the host name with every character but letters, digits and '-' made '_'.
 std::filesystem::path temporary_path(const std::filesystem::path& path);
-// strerror(err), with what it means for a file being written first for a
-// full disk, a quota and a file-size limit: "disk full (No space left on device)".
-std::string io_error_text(int err);
 
 }  // namespace gp::checkpoint

@@ -13,11 +13,13 @@
 // N (4/3) pi R^3 / V).
 #include "campaign/cli/build.hpp"
 
+#include <fcntl.h>
 #include <omp.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -26,6 +28,7 @@
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
 #include "core/io/lammps_data.hpp"
+#include "core/io/lammps_dump.hpp"  // io_error_text
 #include "core/measure/packing_fraction.hpp"
 #include "core/state/system.hpp"
 
@@ -52,10 +55,34 @@ std::string num(double x) {
   return buf;
 }
 
+// The file the data file is written to before it is renamed to --out.
+std::string temporary_out(const std::string& out) { return out + ".tmp." + std::to_string(::getpid()); }
+
+// Writes the data file beside --out and renames it, so --out is the old file
+// or the complete new one; a failed write says why (full disk, ...).
+void write_out(const System& s, const std::string& out) {
+  const std::string tmp = temporary_out(out);
+  errno = 0;
+  try {
+    write_lammps_data(s, tmp);
+  } catch (const std::exception& e) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    std::string why = e.what();
+    if (err == ENOSPC || err == EDQUOT || err == EFBIG || err == EIO) why += ": " + io_error_text(err);
+    throw std::runtime_error(out + ": " + why);
+  }
+  if (::rename(tmp.c_str(), out.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(out + ": cannot rename " + tmp + " to it: " + io_error_text(err));
+  }
+}
+
 // Writes the scene, measures phi if asked, prints the summary.
 void finish(const char* kind, const BuildCommon& c, const System& s, const BuildReport& r, const std::string& extra_json,
             const std::string& extra_text) {
-  write_lammps_data(s, c.out);
+  write_out(s, c.out);
   double phi = r.phi, phi_err = 0.0;
   std::string method = r.phi_method;
   if (c.phi_points > 0) {
@@ -97,10 +124,14 @@ void common_options(CLI::App* sub, BuildCommon& c) {
       ->check(CLI::NonNegativeNumber);
 }
 
-// Fails before a long build if the output cannot be written.
+// Fails before a long build if the output cannot be written (by creating
+// and removing its temporary: --out itself is not touched).
 void check_writable(const std::string& path) {
-  std::ofstream f(path, std::ios::app);
-  if (!f) throw std::runtime_error(path + ": cannot open the output data file for writing");
+  const std::string tmp = temporary_out(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(path + ": cannot write the output data file here: " + io_error_text(errno));
+  ::close(fd);
+  ::unlink(tmp.c_str());
 }
 
 // Runs a build, turning exceptions into a message and exit code 2.

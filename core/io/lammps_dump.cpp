@@ -8,10 +8,15 @@
 // frames of a spatially reordered system compare line by line.
 #include "core/io/lammps_dump.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -77,12 +82,62 @@ void write_lammps_dump(const System& s, std::ostream& out) {
   out << t;
 }
 
+std::string io_error_text(int err) {
+  const std::string what = std::strerror(err);
+  switch (err) {
+    case ENOSPC: return "disk full (" + what + ")";
+    case EDQUOT: return "disk quota exceeded (" + what + ")";
+    case EFBIG: return "file larger than allowed, e.g. by ulimit -f (" + what + ")";
+    default: return what;
+  }
+}
+
+namespace {
+
+// Writes all of `t` to fd; returns 0 or the errno of the failure.
+int write_all(int fd, const std::string& t) {
+  std::size_t done = 0;
+  while (done < t.size()) {
+    const ssize_t k = ::write(fd, t.data() + done, t.size() - done);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) return k < 0 ? errno : EIO;
+    done += std::size_t(k);
+  }
+  return 0;
+}
+
+}  // namespace
+
 void write_lammps_dump(const System& s, const std::string& path, bool append) {
-  std::ofstream out(path, append ? std::ios::app : std::ios::trunc);
-  if (!out) throw DataFileError(path + ": cannot open the dump file for writing");
-  write_lammps_dump(s, out);
-  out.flush();
-  if (!out) throw DataFileError(path + ": writing the dump file failed");
+  std::ostringstream text;
+  write_lammps_dump(s, text);
+  const std::string t = std::move(text).str();
+  auto fail = [&](const std::string& what, int err) {
+    throw DataFileError(path + ": " + what + ": " + io_error_text(err));
+  };
+  if (append) {
+    // a frame that cannot be written whole is cut off again: the file keeps its earlier frames
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd < 0) fail("cannot open the dump file for writing", errno);
+    const off_t before = ::lseek(fd, 0, SEEK_END);
+    int err = before < 0 ? errno : write_all(fd, t);
+    if (err != 0 && before >= 0 && ::ftruncate(fd, before) != 0) err = errno;
+    if (::close(fd) != 0 && err == 0) err = errno;
+    if (err != 0) fail("writing the dump file failed", err);
+    return;
+  }
+  // a new file: written beside it, then renamed, so `path` is the old file or the complete new one
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("cannot create " + tmp + " for the dump", errno);
+  int err = write_all(fd, t);
+  if (err == 0 && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && err == 0) err = errno;
+  if (err == 0 && ::rename(tmp.c_str(), path.c_str()) != 0) err = errno;
+  if (err != 0) {
+    ::unlink(tmp.c_str());
+    fail("writing the dump file failed", err);
+  }
 }
 
 }  // namespace gp
