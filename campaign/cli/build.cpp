@@ -11,6 +11,9 @@
 // points, 1e6: error ~5e-4); --phi-points 0 prints the cheap estimate only
 // (bulk: N (pi/6) d^3 / V; grain: the same within its sphere; packing:
 // N (4/3) pi R^3 / V).
+// Every numeric option is checked (options.hpp: exit 2 for a bad one). The
+// data file is written beside --out and renamed: --out is the old file or
+// the complete new one, and a full disk is reported as such (exit 2).
 #include "campaign/cli/build.hpp"
 
 #include <fcntl.h>
@@ -24,6 +27,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "campaign/cli/options.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
@@ -90,6 +94,7 @@ void finish(const char* kind, const BuildCommon& c, const System& s, const Build
     po.points = c.phi_points;
     po.seed = c.seed;
     const PhiResult pr = measure_phi(s, po);
+    require_finite("phi of the built scene", pr.phi, "the builder made a broken state (a bug: please report it)");
     phi = pr.phi;
     phi_err = pr.phi_err;
     method = "Monte Carlo, " + std::to_string(pr.points) + " random points";
@@ -116,12 +121,13 @@ void finish(const char* kind, const BuildCommon& c, const System& s, const Build
 
 void common_options(CLI::App* sub, BuildCommon& c) {
   sub->add_option("--out", c.out, "LAMMPS data file to write")->required();
-  sub->add_option("--seed", c.seed, "random seed (the same seed gives the same scene, bit for bit)");
+  sub->add_option("--seed", c.seed, "random seed (the same seed gives the same scene, bit for bit)")
+      ->check(count(0, max_seed));
   sub->add_flag("--json", c.json, "print one JSON object instead of text");
   sub->add_option("--threads", c.threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_threads));
   sub->add_option("--phi-points", c.phi_points, "Monte Carlo points for phi (0: the cheap estimate only)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_points));
 }
 
 // Fails before a long build if the output cannot be written (by creating
@@ -159,7 +165,7 @@ void setup_build(CLI::App& app) {
   CLI::App* b = build->add_subcommand("bulk", "Periodic cube of the bonded amorphous solid (the paper's appendix)");
   b->add_option("--side", bulk->side, "cube edge L, units of d (N = round(1.23 L^3); more than 3 d)")
       ->required()
-      ->check(CLI::Range(3.0 + 1e-9, 1e6));
+      ->check(finite_range(3.0, 1e4, true));  // at most the campaign schema's 10,000 d
   common_options(b, bulk->c);
   b->callback([bulk]() {
     guarded("bulk", bulk->c, [&] {
@@ -171,10 +177,11 @@ void setup_build(CLI::App& app) {
 
   auto grain_cmd = std::make_shared<GrainCmd>();
   CLI::App* g = build->add_subcommand("grain", "One grain: a sphere cut from the amorphous solid, smoothed, bonded");
-  g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(CLI::PositiveNumber);
+  // radii and counts at most the campaign schema's (scene.grains: R <= 1000 d, N <= 1e6)
+  g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(finite_positive(1000.0));
   g->add_option("--wall-radius", grain_cmd->wall_radius,
                  "smoothing wall radius, units of d (default R + d/2: centres stay within R, density kept)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive(1001.0));
   common_options(g, grain_cmd->c);
   g->callback([grain_cmd]() {
     guarded("grain", grain_cmd->c, [&] {
@@ -190,14 +197,14 @@ void setup_build(CLI::App& app) {
 
   auto pk = std::make_shared<PackingCmd>();
   CLI::App* p = build->add_subcommand("packing", "Jammed packing of N grains, expanded until no two grains touch");
-  p->add_option("--grains", pk->grains, "number of grains N")->required()->check(CLI::PositiveNumber);
-  p->add_option("--radius", pk->radius, "grain radius R, units of d")->required()->check(CLI::PositiveNumber);
+  p->add_option("--grains", pk->grains, "number of grains N")->required()->check(count(1, 1000000));
+  p->add_option("--radius", pk->radius, "grain radius R, units of d")->required()->check(finite_positive(1000.0));
   p->add_option("--templates", pk->templates, "distinct grains built and copied (at most N)")
-      ->check(CLI::PositiveNumber);
+      ->check(count(1, 1000000));
   p->add_option("--pressure", pk->p_target, "target pressure of the DEM sphere packing, k_sphere/(2R)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive());
   p->add_option("--wall-radius", pk->wall_radius, "smoothing wall radius of the grains, units of d (default R + d/2)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive(1001.0));
   common_options(p, pk->c);
   p->callback([pk]() {
     guarded("packing", pk->c, [&] {

@@ -14,6 +14,7 @@
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign/cli/db_option.hpp"
+#include "campaign/cli/options.hpp"
 #include "campaign/run/jobs.hpp"
 #include "campaign/store/store.hpp"
 #include "core/io/lammps_dump.hpp"
@@ -58,7 +59,8 @@ void setup_export(CLI::App& app) {
   auto o = std::make_shared<ExportOptions>();
   CLI::App* sub = app.add_subcommand("export", "Write a job's state as a LAMMPS dump (for OVITO)");
   sub->add_option("--job", o->job, "job id (compaction or measurement)")->required();
-  sub->add_option("--target", o->target, "target phi of the campaign (default: the newest checkpoint)");
+  sub->add_option("--target", o->target, "target phi of the campaign (default: the newest checkpoint)")
+      ->check(finite_range(0.0, 1.0, true));
   sub->add_option("--out", o->out, "dump file to write")->required();
   sub->add_option("--db", o->db, "results database");
   sub->add_option("--campaign", o->file, "campaign YAML file (finds its default database)");

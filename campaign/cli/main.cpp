@@ -24,6 +24,14 @@ int main(int argc, char** argv) {
   gp::cli::setup_status(app);
   gp::cli::setup_query(app);
   gp::cli::setup_export(app);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a subcommand's own status, its message already printed
+  } catch (const CLI::ParseError& e) {
+    // --help (status 0) or a usage error: CLI11 prints it; every usage error
+    // exits 2, the status of every other bad input (runner.hpp, validate.cpp)
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   return 0;
 }

@@ -7,7 +7,9 @@
 // explosion guard (core/integrate/explosion_guard.hpp): a run going unstable
 // stops within a few steps with the likely cause on stderr and exit status 3,
 // before a bad row is printed, and no dump is written (a dump file of an
-// earlier run is left as it was).
+// earlier run is left as it was); so does a state that is non-finite from
+// the start (two particles at the same place), before its first row. Every
+// numeric option is checked (options.hpp): a bad one exits 2.
 #include "campaign/cli/md.hpp"
 
 #include <omp.h>
@@ -18,6 +20,7 @@
 #include <memory>
 #include <string>
 
+#include "campaign/cli/options.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -54,9 +57,9 @@ void print_row(const Thermo& t) {
 }
 
 bool finite(const Thermo& t) {
-  if (!std::isfinite(t.pressure) || !std::isfinite(t.e_kinetic) || !std::isfinite(t.e_bond) ||
-      !std::isfinite(t.e_contact))
-    return false;
+  // every printed column
+  for (double x : {t.time, t.volume, t.pressure, t.e_kinetic, t.e_bond, t.e_contact, t.frac_plastic, t.max_strain})
+    if (!std::isfinite(x)) return false;
   for (double c : t.stress.v)
     if (!std::isfinite(c)) return false;
   return true;
@@ -83,7 +86,25 @@ int run_md(const MdOptions& o) {
   const ExplosionGuard guard(s);
   print_header();
   const std::int64_t every = o.thermo > 0 ? o.thermo : std::max<std::int64_t>(1, o.steps);
-  print_row(measure_thermo(s, compute_forces(s, true)));
+  // a row is judged before it is printed: the table holds finite rows only
+  const auto print_if_finite = [&](const Thermo& th) {
+    if (finite(th)) {
+      print_row(th);
+      return true;
+    }
+    if (s.step == 0)
+      std::fprintf(stderr,
+                   "grainpress md: the state read from %s is non-finite at step 0 (pressure %g, bond energy %g, contact "
+                   "energy %g): overlapping particles, e.g. two at the same place, or a bond of zero length?\n",
+                   o.data.c_str(), th.pressure, th.e_bond, th.e_contact);
+    else
+      std::fprintf(stderr,
+                   "grainpress md: the state became non-finite at step %lld (timestep %g too large, or "
+                   "overlapping particles in the data file?); no dump written\n",
+                   static_cast<long long>(s.step), o.dt);
+    return false;
+  };
+  if (!print_if_finite(measure_thermo(s, compute_forces(s, true)))) return 3;
   // stretches of steps up to each thermo row (Integrator::run: the guard
   // judges every step)
   for (std::int64_t k = 0; k < o.steps;) {
@@ -97,17 +118,7 @@ int run_md(const MdOptions& o) {
       std::fprintf(stderr, "grainpress md: %s; no dump written\n", e.info().message().c_str());
       return 3;
     }
-    if (want) {
-      const Thermo th = measure_thermo(s, t);
-      print_row(th);
-      if (!finite(th)) {
-        std::fprintf(stderr,
-                     "grainpress md: the state became non-finite at step %lld (timestep %g too large, or "
-                     "overlapping particles in the data file?)\n",
-                     static_cast<long long>(s.step), o.dt);
-        return 3;
-      }
-    }
+    if (want && !print_if_finite(measure_thermo(s, t))) return 3;
   }
   if (!o.dump.empty()) write_lammps_dump(s, o.dump);
   std::fprintf(stderr, "grainpress md: %lld steps, %llu contact list builds\n", static_cast<long long>(o.steps),
@@ -123,17 +134,18 @@ void setup_md(CLI::App& app) {
   sub->add_option("--data", o->data, "LAMMPS data file (atom_style bond or bpm/sphere, with Bonds)")
       ->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("--steps", o->steps, "number of steps")->required()->check(CLI::NonNegativeNumber);
-  sub->add_option("--dt", o->dt, "timestep, tau")->check(CLI::PositiveNumber);
-  sub->add_option("--eps-p", o->eps_p, "plastic yield strain eps_p")->check(CLI::PositiveNumber);
+  sub->add_option("--steps", o->steps, "number of steps")->required()->check(count(0, max_steps));
+  sub->add_option("--dt", o->dt, "timestep, tau")->check(finite_positive());
+  sub->add_option("--eps-p", o->eps_p, "plastic yield strain eps_p")->check(finite_positive());
   sub->add_option("--cap", o->cap, "plastic cap relative to r0 (LAMMPS) or r_eq (paper's wording)")
       ->check(CLI::IsMember({"r0", "r_eq"}));
-  sub->add_option("--rate", o->rate, "per-edge true strain rate of isotropic compaction, 1/tau");
-  sub->add_option("--skin", o->skin, "neighbour skin, d")->check(CLI::PositiveNumber);
+  sub->add_option("--rate", o->rate, "per-edge true strain rate of isotropic compaction, 1/tau")->check(finite_number());
+  // as the campaign schema's protocol.skin
+  sub->add_option("--skin", o->skin, "neighbour skin, d (at most 5)")->check(finite_positive(5.0));
   sub->add_option("--threads", o->threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_threads));
   sub->add_option("--thermo", o->thermo, "print thermo every M steps (default: first and last)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_steps));
   sub->add_option("--dump", o->dump, "write the final state as a LAMMPS dump");
   sub->callback([o]() {
     int rc = 0;

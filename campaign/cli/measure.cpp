@@ -9,6 +9,10 @@
 // length in the file and e_p = 0. `strains` therefore takes the built lengths
 // from --reference (the scene as built, matched by atom ids); without it
 // every strain is 0 by construction (said on stderr).
+// Every numeric option is checked (options.hpp: exit 2 for a bad one), and a
+// result that is not finite (a broken state: overlapping particles, a bond
+// of zero length) fails with the quantity named and exit 2; nothing is
+// printed then.
 #include "campaign/cli/measure.hpp"
 
 #include <omp.h>
@@ -18,13 +22,18 @@
 #include <memory>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
+#include "campaign/cli/options.hpp"
+#include "core/forces/forces.hpp"
+#include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/measure/bond_strain.hpp"
 #include "core/measure/excess_strain.hpp"
 #include "core/measure/moduli.hpp"
 #include "core/measure/packing_fraction.hpp"
+#include "core/measure/thermo.hpp"
 #include "core/state/system.hpp"
 
 namespace gp::cli {
@@ -108,6 +117,8 @@ int run_phi(const PhiCmd& o) {
   p.sampler = o.sampler == "sobol" ? PhiOptions::Sampler::sobol : PhiOptions::Sampler::random;
   p.seed = o.seed;
   const PhiResult r = measure_phi(s, p);
+  require_finite("phi", r.phi, broken_state_cause());
+  require_finite("the error of phi", r.phi_err, broken_state_cause());
   if (o.c.json) {
     std::printf("{\"file\": %s, \"phi\": %s, \"phi_err\": %s, \"points\": %zu, \"sampler\": %s, \"seed\": %llu, "
                 "\"hulls\": %zu}\n",
@@ -129,7 +140,24 @@ int run_moduli(const ModuliCmd& o) {
   s.model.eps_p = o.eps_p;
   s.check();
   s.sort_spatially();
+  {
+    // a broken state fails now, not after both deformations (a copy: the measurement's bits stay its own)
+    System first = s;
+    Integrator setup;
+    setup.dt = o.m.dt;
+    setup.setup(first);  // builds the contact list
+    const Thermo th = measure_thermo(first, compute_forces(first, true));
+    require_finite("the pressure of the state before the moduli are measured", th.pressure, broken_state_cause());
+  }
   const ModuliResult r = measure_moduli(s, o.m);
+  const std::string cause = std::string(broken_state_cause()) + ", or a deformation too fast for the timestep";
+  require_finite("P0", r.P0, cause);
+  require_finite("K_P", r.K_P, cause);
+  require_finite("the error of K_P", r.K_P_err, cause);
+  require_finite("G_P", r.G_P, cause);
+  require_finite("the error of G_P", r.G_P_err, cause);
+  require_finite("nu_P", r.nu_P, cause);
+  require_finite("the error of nu_P", r.nu_P_err, cause);
   if (o.c.json) {
     std::printf("{\"file\": %s, \"eps_p\": %s, \"K_P\": %s, \"K_P_err\": %s, \"G_P\": %s, \"G_P_err\": %s, "
                 "\"nu_P\": %s, \"nu_P_err\": %s, \"P0\": %s, \"bulk_strain\": %s, \"shear_strain\": %s, "
@@ -182,6 +210,11 @@ int run_strains(const StrainsCmd& o) {
   double ex_mean = 0, ex_max = 0;
   for (double e : excess) { ex_mean += e; ex_max = std::max(ex_max, e); }
   if (!excess.empty()) ex_mean /= double(excess.size());
+  for (const auto& [name, x] : {std::pair{"the mean bond strain", st.mean}, std::pair{"the mean |bond strain|", st.mean_abs},
+                                std::pair{"the rms bond strain", st.rms}, std::pair{"the largest |bond strain|", st.max},
+                                std::pair{"frac_plastic", st.frac_plastic}, std::pair{"the mean excess strain", ex_mean},
+                                std::pair{"the largest excess strain", ex_max}})
+    require_finite(name, x, "a bond of zero length (two bonded particles at the same place in --reference?) or a broken state");
   if (o.c.json) {
     std::printf("{\"file\": %s, \"bonds\": %llu, \"compression_bonds\": %llu, \"tension_bonds\": %llu, "
                 "\"frac_plastic\": %s, \"mean\": %s, \"mean_abs\": %s, \"rms\": %s, \"max\": %s, \"eps_p\": %s, "
@@ -212,7 +245,7 @@ void add_common(CLI::App* sub, MeasureCommon& c) {
       ->check(CLI::ExistingFile);
   sub->add_flag("--json", c.json, "one JSON object on stdout instead of text");
   sub->add_option("--threads", c.threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_threads));
 }
 
 // Runs a measurement, turning exceptions into a message naming the file and a
@@ -240,26 +273,26 @@ void setup_measure(CLI::App& app) {
   auto phi = std::make_shared<PhiCmd>();
   CLI::App* p = measure->add_subcommand("phi", "Packing fraction phi by Monte Carlo, with its standard error");
   add_common(p, phi->c);
-  p->add_option("--points", phi->points, "number of sample points (paper: 1e7)")->check(CLI::PositiveNumber);
+  p->add_option("--points", phi->points, "number of sample points (paper: 1e7)")->check(count(1, max_points));
   p->add_option("--sampler", phi->sampler, "random points or a randomised Sobol sequence")
       ->check(CLI::IsMember({"random", "sobol"}));
-  p->add_option("--seed", phi->seed, "seed of the point set");
+  p->add_option("--seed", phi->seed, "seed of the point set")->check(count(0, max_seed));
   p->callback([phi]() { guarded("phi", phi->c.data, [&] { return run_phi(*phi); }); });
 
   auto mod = std::make_shared<ModuliCmd>();
   CLI::App* m = measure->add_subcommand("moduli", "K_P, G_P and nu_P of a confined packing (least-squares fits)");
   add_common(m, mod->c);
-  m->add_option("--eps-p", mod->eps_p, "plastic yield strain eps_p (1: elastic)")->check(CLI::PositiveNumber);
+  m->add_option("--eps-p", mod->eps_p, "plastic yield strain eps_p (1: elastic)")->check(finite_positive());
   m->add_option("--bulk-strain", mod->m.bulk_strain, "volumetric true strain of the compaction for K_P (paper: 6e-4)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive());
   m->add_option("--shear-strain", mod->m.shear_strain, "xy shear strain gamma for G_P (paper: 4e-4)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive());
   m->add_option("--rate", mod->m.rate, "strain rate of each deformation, 1/tau (volumetric for K_P)")
-      ->check(CLI::PositiveNumber);
-  m->add_option("--steps", mod->m.steps, "steps per deformation (overrides --rate)")->check(CLI::PositiveNumber);
-  m->add_option("--dt", mod->m.dt, "timestep, tau")->check(CLI::PositiveNumber);
-  m->add_option("--relax", mod->m.relax_steps, "steps without deformation first")->check(CLI::NonNegativeNumber);
-  m->add_option("--samples", mod->m.samples, "stress samples per deformation")->check(CLI::Range(2, 1000000));
+      ->check(finite_positive());
+  m->add_option("--steps", mod->m.steps, "steps per deformation (overrides --rate)")->check(count(1, max_steps));
+  m->add_option("--dt", mod->m.dt, "timestep, tau")->check(finite_positive());
+  m->add_option("--relax", mod->m.relax_steps, "steps without deformation first")->check(count(0, max_steps));
+  m->add_option("--samples", mod->m.samples, "stress samples per deformation")->check(count(2, 1000000));
   m->callback([mod]() { guarded("moduli", mod->c.data, [&] { return run_moduli(*mod); }); });
 
   auto str = std::make_shared<StrainsCmd>();
@@ -267,13 +300,13 @@ void setup_measure(CLI::App& app) {
   add_common(s, str->c);
   s->add_option("--reference", str->reference, "data file of the scene as built: r0 = bond lengths there")
       ->check(CLI::ExistingFile);
-  s->add_option("--eps-p", str->eps_p, "eps_p for the per-particle excess strain")->check(CLI::PositiveNumber);
-  s->add_option("--log-bins", str->h.log_bins, "log-spaced bins in |e|")->check(CLI::PositiveNumber);
-  s->add_option("--log-min", str->h.log_min, "lowest edge of the log bins")->check(CLI::PositiveNumber);
-  s->add_option("--log-max", str->h.log_max, "highest edge of the log bins")->check(CLI::PositiveNumber);
-  s->add_option("--linear-bins", str->h.linear_bins, "linear bins in e")->check(CLI::PositiveNumber);
-  s->add_option("--linear-min", str->h.linear_min, "lowest edge of the linear bins");
-  s->add_option("--linear-max", str->h.linear_max, "highest edge of the linear bins");
+  s->add_option("--eps-p", str->eps_p, "eps_p for the per-particle excess strain")->check(finite_positive());
+  s->add_option("--log-bins", str->h.log_bins, "log-spaced bins in |e|")->check(count(1, 1000000));
+  s->add_option("--log-min", str->h.log_min, "lowest edge of the log bins")->check(finite_positive());
+  s->add_option("--log-max", str->h.log_max, "highest edge of the log bins")->check(finite_positive());
+  s->add_option("--linear-bins", str->h.linear_bins, "linear bins in e")->check(count(1, 1000000));
+  s->add_option("--linear-min", str->h.linear_min, "lowest edge of the linear bins")->check(finite_number());
+  s->add_option("--linear-max", str->h.linear_max, "highest edge of the linear bins")->check(finite_number());
   s->callback([str]() { guarded("strains", str->c.data, [&] { return run_strains(*str); }); });
 }
 

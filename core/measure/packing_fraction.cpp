@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core/measure/sobol.hpp"
@@ -72,6 +73,9 @@ std::uint64_t count_sobol(const SolidIndex& idx, const Sobol3& sob, const Vec3& 
 
 PhiResult measure_phi(const System& s, const PhiOptions& opt) {
   if (opt.points == 0) throw std::invalid_argument("packing fraction: points must be positive");
+  // counted exactly as a double, and no overflow in the blocks' bounds
+  if (opt.points > (std::size_t(1) << 53))
+    throw std::invalid_argument("packing fraction: more than 2^53 points (" + std::to_string(opt.points) + ")");
   const bool sobol = opt.sampler == PhiOptions::Sampler::sobol;
   if (sobol && opt.replicas < 2) throw std::invalid_argument("packing fraction: sobol needs replicas >= 2");
   if (sobol && opt.points < opt.replicas)
