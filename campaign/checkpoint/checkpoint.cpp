@@ -214,7 +214,6 @@ class Writer : public File {
   static herr_t udata_free(void*) { return 0; }
 
  public:
-
   Hid group(const std::string& name) {
     return Hid(check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create group " + name), H5Gclose);
   }

@@ -3,7 +3,9 @@
 // phi (the file the compaction wrote when it passed the target), or without
 // --target from its newest checkpoint that reads back. ID may also be a
 // measurement job (its input state). The work directory defaults to the
-// database's directory (where `grainpress run` puts it).
+// database's directory (where `grainpress run` puts it). --target must be a
+// finite phi in (0, 1] (options.hpp); the dump is written beside --out and
+// renamed (core/io/lammps_dump.hpp), so --out is never left partial.
 #include "campaign/cli/export.hpp"
 
 #include <cmath>
