@@ -11,21 +11,28 @@
 // points, 1e6: error ~5e-4); --phi-points 0 prints the cheap estimate only
 // (bulk: N (pi/6) d^3 / V; grain: the same within its sphere; packing:
 // N (4/3) pi R^3 / V).
+// Every numeric option is checked (options.hpp: exit 2 for a bad one). The
+// data file is written beside --out and renamed: --out is the old file or
+// the complete new one, and a full disk is reported as such (exit 2).
 #include "campaign/cli/build.hpp"
 
+#include <fcntl.h>
 #include <omp.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
+#include "campaign/cli/options.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
 #include "core/io/lammps_data.hpp"
+#include "core/io/lammps_dump.hpp"  // io_error_text
 #include "core/measure/packing_fraction.hpp"
 #include "core/state/system.hpp"
 
@@ -52,10 +59,34 @@ std::string num(double x) {
   return buf;
 }
 
+// The file the data file is written to before it is renamed to --out.
+std::string temporary_out(const std::string& out) { return out + ".tmp." + std::to_string(::getpid()); }
+
+// Writes the data file beside --out and renames it, so --out is the old file
+// or the complete new one; a failed write says why (full disk, ...).
+void write_out(const System& s, const std::string& out) {
+  const std::string tmp = temporary_out(out);
+  errno = 0;
+  try {
+    write_lammps_data(s, tmp);
+  } catch (const std::exception& e) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    std::string why = e.what();
+    if (err == ENOSPC || err == EDQUOT || err == EFBIG || err == EIO) why += ": " + io_error_text(err);
+    throw std::runtime_error(out + ": " + why);
+  }
+  if (::rename(tmp.c_str(), out.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(out + ": cannot rename " + tmp + " to it: " + io_error_text(err));
+  }
+}
+
 // Writes the scene, measures phi if asked, prints the summary.
 void finish(const char* kind, const BuildCommon& c, const System& s, const BuildReport& r, const std::string& extra_json,
             const std::string& extra_text) {
-  write_lammps_data(s, c.out);
+  write_out(s, c.out);
   double phi = r.phi, phi_err = 0.0;
   std::string method = r.phi_method;
   if (c.phi_points > 0) {
@@ -63,6 +94,7 @@ void finish(const char* kind, const BuildCommon& c, const System& s, const Build
     po.points = c.phi_points;
     po.seed = c.seed;
     const PhiResult pr = measure_phi(s, po);
+    require_finite("phi of the built scene", pr.phi, "the builder made a broken state (a bug: please report it)");
     phi = pr.phi;
     phi_err = pr.phi_err;
     method = "Monte Carlo, " + std::to_string(pr.points) + " random points";
@@ -89,18 +121,23 @@ void finish(const char* kind, const BuildCommon& c, const System& s, const Build
 
 void common_options(CLI::App* sub, BuildCommon& c) {
   sub->add_option("--out", c.out, "LAMMPS data file to write")->required();
-  sub->add_option("--seed", c.seed, "random seed (the same seed gives the same scene, bit for bit)");
+  sub->add_option("--seed", c.seed, "random seed (the same seed gives the same scene, bit for bit)")
+      ->check(count(0, max_seed));
   sub->add_flag("--json", c.json, "print one JSON object instead of text");
   sub->add_option("--threads", c.threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_threads));
   sub->add_option("--phi-points", c.phi_points, "Monte Carlo points for phi (0: the cheap estimate only)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_points));
 }
 
-// Fails before a long build if the output cannot be written.
+// Fails before a long build if the output cannot be written (by creating
+// and removing its temporary: --out itself is not touched).
 void check_writable(const std::string& path) {
-  std::ofstream f(path, std::ios::app);
-  if (!f) throw std::runtime_error(path + ": cannot open the output data file for writing");
+  const std::string tmp = temporary_out(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(path + ": cannot write the output data file here: " + io_error_text(errno));
+  ::close(fd);
+  ::unlink(tmp.c_str());
 }
 
 // Runs a build, turning exceptions into a message and exit code 2.
@@ -128,7 +165,7 @@ void setup_build(CLI::App& app) {
   CLI::App* b = build->add_subcommand("bulk", "Periodic cube of the bonded amorphous solid (the paper's appendix)");
   b->add_option("--side", bulk->side, "cube edge L, units of d (N = round(1.23 L^3); more than 3 d)")
       ->required()
-      ->check(CLI::Range(3.0 + 1e-9, 1e6));
+      ->check(finite_range(3.0, 1e4, true));  // at most the campaign schema's 10,000 d
   common_options(b, bulk->c);
   b->callback([bulk]() {
     guarded("bulk", bulk->c, [&] {
@@ -140,10 +177,11 @@ void setup_build(CLI::App& app) {
 
   auto grain_cmd = std::make_shared<GrainCmd>();
   CLI::App* g = build->add_subcommand("grain", "One grain: a sphere cut from the amorphous solid, smoothed, bonded");
-  g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(CLI::PositiveNumber);
+  // radii and counts at most the campaign schema's (scene.grains: R <= 1000 d, N <= 1e6)
+  g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(finite_positive(1000.0));
   g->add_option("--wall-radius", grain_cmd->wall_radius,
                  "smoothing wall radius, units of d (default R + d/2: centres stay within R, density kept)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive(1001.0));
   common_options(g, grain_cmd->c);
   g->callback([grain_cmd]() {
     guarded("grain", grain_cmd->c, [&] {
@@ -159,14 +197,14 @@ void setup_build(CLI::App& app) {
 
   auto pk = std::make_shared<PackingCmd>();
   CLI::App* p = build->add_subcommand("packing", "Jammed packing of N grains, expanded until no two grains touch");
-  p->add_option("--grains", pk->grains, "number of grains N")->required()->check(CLI::PositiveNumber);
-  p->add_option("--radius", pk->radius, "grain radius R, units of d")->required()->check(CLI::PositiveNumber);
+  p->add_option("--grains", pk->grains, "number of grains N")->required()->check(count(1, 1000000));
+  p->add_option("--radius", pk->radius, "grain radius R, units of d")->required()->check(finite_positive(1000.0));
   p->add_option("--templates", pk->templates, "distinct grains built and copied (at most N)")
-      ->check(CLI::PositiveNumber);
+      ->check(count(1, 1000000));
   p->add_option("--pressure", pk->p_target, "target pressure of the DEM sphere packing, k_sphere/(2R)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive());
   p->add_option("--wall-radius", pk->wall_radius, "smoothing wall radius of the grains, units of d (default R + d/2)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive(1001.0));
   common_options(p, pk->c);
   p->callback([pk]() {
     guarded("packing", pk->c, [&] {
