@@ -177,6 +177,8 @@ TEST_CASE("A count near 2^64, negative or not whole is refused naming the option
   refused("md --data " + d + " --steps 5 --threads 100000", "--threads", "100000");
   refused("build packing --grains 18446744073709551615 --radius 3 --out x.data", "--grains", "18446744073709551615");
   refused("build bulk --side 4 --phi-points 18446744073709551615 --out x.data", "--phi-points", "18446744073709551615");
+  refused("run x.yaml --threads 100000", "--threads", "100000");
+  refused("run x.yaml --threads nan", "--threads", "nan");
 }
 
 TEST_CASE("Every usage error exits 2 - an unknown option, a missing one - and --help exits 0", "[cli]") {

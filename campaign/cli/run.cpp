@@ -5,6 +5,8 @@
 // 0 done / 1 a job failed / 2 bad input / 75 interrupted, MPI).
 #include "campaign/cli/run.hpp"
 
+#include "campaign/cli/options.hpp"
+
 #include <memory>
 #include <string>
 
@@ -19,7 +21,7 @@ void setup_run(CLI::App& app) {
   sub->add_option("--db", o->db, "results database (default: <workdir>/results.sqlite)");
   sub->add_option("--workdir", o->workdir, "work directory for scenes and checkpoints (default: ./grainpress-work/<name>)");
   sub->add_option("--threads", o->threads, "OpenMP threads per rank (default: all cores; 1 under mpirun)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count(0, max_threads));
   sub->add_flag("--replace-plan", o->replace_plan,
                 "the campaign file was edited on purpose: retire the jobs the database holds for it that it no longer "
                 "plans (they leave the views and `status`), instead of refusing");
