@@ -113,28 +113,23 @@
 //    leaving a truncated "<file>.tmp" as a real kill would.
 #include "campaign/run/jobs.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <csignal>
 #include <cstdlib>
-#include <fstream>
 #include <optional>
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
+#include "campaign/run/build_job.hpp"
+#include "campaign/run/compaction.hpp"
+#include "campaign/run/measure_job.hpp"
 #include "campaign/run/progress.hpp"
-#include "core/build/bulk_solid.hpp"
-#include "core/build/grain_packing.hpp"
+#include "campaign/run/state_files.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
-#include "core/io/lammps_data.hpp"
-#include "core/io/lammps_dump.hpp"
-#include "core/measure/bond_strain.hpp"
-#include "core/measure/moduli.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/thermo.hpp"
 
@@ -199,73 +194,6 @@ KillAt kill_at() {
   return k;
 }
 
-// Writes a file that other processes may be reading or writing at the same
-// time (a scene rebuilt by a compaction, a target state recomputed by a
-// measurement: under MPI two jobs may do it at once): through a name of this
-// process's own, then renamed over `path`, so `path` is always a whole file.
-void write_replacing(const JobContext& ctx, const fs::path& path, const System& s, const CheckpointExtra& x) {
-  fs::create_directories(path.parent_path());
-  const fs::path own = path.string() + ".r" + std::to_string(ctx.rank) + "p" + std::to_string(getpid()) + ".part";
-  checkpoint::write_checkpoint(own, s, x);
-  fs::rename(own, path);
-}
-
-// ---------------------------------------------------------------- build
-JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
-  const fs::path out = scene_path(ctx.workdir, job.id);
-  if (fs::exists(out)) {
-    try {
-      if (checkpoint::read_checkpoint(out).extra.job_params == job.canonical) return {};
-    } catch (const checkpoint::CheckpointError& e) {
-      ctx.sink->log_event(store::Level::warn, std::string("scene file rejected, rebuilding: ") + e.what(), job.id);
-    }
-  }
-  const campaign::SceneSpec& sc = ctx.spec->variants.at(job.variant).scene;
-  System s;
-  switch (sc.kind) {
-    case campaign::SceneKind::grains: {
-      GrainPackingOptions o;
-      o.grains = std::size_t(sc.grains.count);
-      o.radius = sc.grains.radius;
-      o.seed = job.seed;
-      o.p_target = 2.0 * sc.grains.jamming_pressure;  // P R / k  ->  P (2R) / k, the builder's unit
-      o.grain.packing.number_density = sc.grains.solid.phi_insert * 6.0 / 3.14159265358979323846;
-      if (!sc.grains.smooth || sc.grains.solid.bond_cutoff != 1.5)
-        ctx.sink->log_event(store::Level::warn,
-                            "grains.smooth = false and solid.bond_cutoff != 1.5 are not supported by the builder yet: "
-                            "built smoothed, bonds within 1.5 d",
-                            job.id);
-      s = grain_packing(o);
-      break;
-    }
-    case campaign::SceneKind::bulk: {
-      AmorphousOptions o;
-      o.side = sc.bulk.side;
-      o.seed = job.seed;
-      o.number_density = sc.bulk.solid.phi_insert * 6.0 / 3.14159265358979323846;
-      s = bulk_solid(o);
-      break;
-    }
-    case campaign::SceneKind::from_data: s = read_lammps_data(sc.from_data.path); break;
-  }
-  s.sort_spatially();
-  s.step = 0;
-  s.time = 0;
-  s.step_origin = 0;
-  s.time_origin = 0;
-  s.clock_dt = 0;
-  s.nonaffine.clear();
-  s.forces_current = false;
-  s.particles.v.assign(s.size(), Vec3{0, 0, 0});
-  s.contacts.invalidate();
-  CheckpointExtra extra;
-  extra.job_params = job.canonical;
-  write_replacing(ctx, out, s, extra);
-  JobOutcome r;
-  r.particle_steps = 0;
-  return r;
-}
-
 // ---------------------------------------------------------------- compaction
 // The schedule as the Deformation runs it, from spec segment `from` on,
 // which starts at per-edge strain `strain`: until_strain segments as they are
@@ -312,40 +240,17 @@ bool finite(const Thermo& t) {
   return std::isfinite(t.pressure) && std::isfinite(t.e_kinetic) && std::isfinite(t.e_bond) && std::isfinite(t.e_contact);
 }
 
-double value(const CheckpointExtra& x, const char* key, double fallback) {
-  auto it = x.values.find(key);
-  return it == x.values.end() ? fallback : it->second;
-}
-
 // Why a branch state (written by the trunk for `branch`) may not be its
 // start, or empty: it must be the branch's, and its watched maximum (kept in
 // it since issue 25; older files lack it and were checked when written) at
 // most the branch's eps_p and exact.
 std::string branch_state_problem(const Checkpoint& c, const PlannedJob& branch) {
-  const double w = value(c.extra, "watched_bond_strain", 0.0);
+  const double w = extra_value(c.extra, "watched_bond_strain", 0.0);
   if (c.extra.job_params != branch.canonical) return "it belongs to another job";
   if (!(w <= branch.eps_p)) return "its watched bond strain " + std::to_string(w) + " exceeds eps_p";
-  if (value(c.extra, "watch_exact", 1) == 0) return "its watched bond strain is not exact";
+  if (extra_value(c.extra, "watch_exact", 1) == 0) return "its watched bond strain is not exact";
   return {};
 }
-
-// The key under which a compaction's checkpoints record that it wrote the
-// state of target t (the value: the step of the row that crossed it).
-std::string target_key(double t) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "target_written:%.17g", t);
-  return buf;
-}
-
-// A compaction run again only to write one target state that was lost (see
-// run_measurement): from its newest checkpoint before the target's row (or
-// from step 0) to that row, storing nothing else.
-struct TargetRecompute {
-  double target = nan;
-  std::int64_t before_step = -1;  // the row that crossed it (-1: not known)
-  fs::path out;
-  bool written = false;
-};
 
 // The scene a compaction starts from at step 0. A missing or damaged scene
 // file (or one of another scene) is rebuilt from its build job, which is
@@ -367,7 +272,9 @@ System load_scene(const JobContext& ctx, const PlannedJob& job) {
   return checkpoint::read_checkpoint(p).system;
 }
 
-JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRecompute* rc = nullptr) {
+}  // namespace
+
+JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRecompute* rc) {
   const campaign::CampaignSpec& spec = *ctx.spec;
   const campaign::Variant& var = spec.variants.at(job.variant);
   const campaign::ProtocolSpec& prot = var.protocol;
@@ -448,9 +355,9 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
     if (strain_ladder[k] > job.eps_p || !fs::exists(f)) continue;
     try {
       Checkpoint c = checkpoint::read_checkpoint(f);
-      const double w = value(c.extra, "watched_bond_strain", INFINITY);
+      const double w = extra_value(c.extra, "watched_bond_strain", INFINITY);
       if (c.extra.job_params != trunk_job->canonical || !(w <= job.eps_p) || !(w <= strain_ladder[k]) ||
-          value(c.extra, "watch_exact", 0) != 1) {
+          extra_value(c.extra, "watch_exact", 0) != 1) {
         ctx.sink->log_event(store::Level::warn,
                             "trunk state " + f.string() + " not used: its watched bond strain is not known to be <= " +
                                 std::to_string(strain_ladder[k]),
@@ -470,13 +377,13 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
   auto restore = [&](Checkpoint& c) {
     s = std::move(c.system);
     integ.deformation = c.extra.deformation;
-    phi_segment = int(value(c.extra, "phi_segment", -1));
-    next_strain_ckpt = value(c.extra, "next_strain_checkpoint", next_strain_ckpt);
-    finished = value(c.extra, "finished", 0) != 0;
-    last_phi = value(c.extra, "phi", nan);
-    watched = value(c.extra, "watched_bond_strain", 0.0);
+    phi_segment = int(extra_value(c.extra, "phi_segment", -1));
+    next_strain_ckpt = extra_value(c.extra, "next_strain_checkpoint", next_strain_ckpt);
+    finished = extra_value(c.extra, "finished", 0) != 0;
+    last_phi = extra_value(c.extra, "phi", nan);
+    watched = extra_value(c.extra, "watched_bond_strain", 0.0);
     // Before issue 25 the value was stored only while watching, which was exact.
-    watch_exact = value(c.extra, "watch_exact", c.extra.values.count("watched_bond_strain") ? 1 : 0) == 1;
+    watch_exact = extra_value(c.extra, "watch_exact", c.extra.values.count("watched_bond_strain") ? 1 : 0) == 1;
     max_strain_hist = c.extra.max_bond_strain;
     written.clear();
     for (const auto& [key, step] : c.extra.values)
@@ -485,7 +392,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
       phi_max = c.extra.values.at("phi_max");
     } else {
       // Before issue 25: an index into the target list of that run (assumed unchanged).
-      const auto k = std::min(targets.size(), std::size_t(value(c.extra, "next_target", 0)));
+      const auto k = std::min(targets.size(), std::size_t(extra_value(c.extra, "next_target", 0)));
       phi_max = k > 0 ? targets[k - 1] : -INFINITY;
       for (std::size_t t = 0; t < k; ++t) written.emplace(targets[t], -1);
     }
@@ -652,7 +559,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
     c.watch_bond_strain = false;
     c.watched_bond_strain = 0.0;
     x.job_params = b.canonical;  // keeps the trunk's watched maximum: the branch checks it
-    if (!(value(x, "watched_bond_strain", INFINITY) <= b.eps_p)) {  // never a state past the branch point
+    if (!(extra_value(x, "watched_bond_strain", INFINITY) <= b.eps_p)) {  // never a state past the branch point
       ctx.sink->release_branch(b.id, job.id, -1);
       return;
     }
@@ -666,7 +573,7 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
   // Never a state whose watched maximum is above l or not exact.
   auto keep_for_ladder = [&](double l, const System& from, const CheckpointExtra& x) {
     const fs::path lp = ladder_path(ctx.workdir, job.id, l);
-    if (!(value(x, "watched_bond_strain", INFINITY) <= l) || value(x, "watch_exact", 0) != 1) return;
+    if (!(extra_value(x, "watched_bond_strain", INFINITY) <= l) || extra_value(x, "watch_exact", 0) != 1) return;
     try {
       fs::create_directories(lp.parent_path());
       checkpoint::write_checkpoint(lp, from, x);  // the trunk's own model, and its watched maximum
@@ -855,170 +762,6 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
   progress.finish("done at step " + std::to_string(s.step) + ", phi " + std::to_string(last_phi));
   return out;
 }
-
-// ---------------------------------------------------------------- measurement
-JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
-  const campaign::Variant& var = ctx.spec->variants.at(job.variant);
-  const campaign::MeasureSpec& m = var.measure;
-  const fs::path in = target_path(ctx.workdir, job.parent, job.target_phi);
-  JobOutcome out;
-  const std::string target = std::to_string(job.target_phi);
-  auto fail = [&](const std::string& e) {
-    out.status = store::JobStatus::failed;
-    out.error = e;
-    return out;
-  };
-  // What the (done) compaction knows of this target, from its final
-  // checkpoint: whether it wrote the state, at which step, how far it got.
-  const PlannedJob* comp = ctx.plan ? ctx.plan->find(job.parent) : nullptr;
-  std::optional<Checkpoint> last;
-  if (comp)
-    last = CheckpointSet(checkpoint_dir(ctx.workdir), comp->id)
-               .latest_good([&](const Checkpoint& c) { return c.extra.job_params == comp->canonical; })
-               .checkpoint;
-  bool was_written = false;      // the compaction wrote this target's state
-  std::int64_t written_at = -1;  // at the row of this step (-1: not known, a resume of a checkpoint before issue 25)
-  if (last)
-    if (const auto w = last->extra.values.find(target_key(job.target_phi)); w != last->extra.values.end()) {
-      was_written = true;
-      written_at = std::int64_t(w->second);
-    }
-
-  // The input: it reads back, it is this compaction's, and its step is the one recorded.
-  std::optional<Checkpoint> input;
-  std::string why = "missing";
-  if (fs::exists(in)) {
-    try {
-      Checkpoint c = checkpoint::read_checkpoint(in);
-      if (comp && c.extra.job_params != comp->canonical) why = "the state of another job";
-      else if (written_at >= 0 && c.system.step != written_at)
-        why = "the state at step " + std::to_string(c.system.step) + ", not the target's step " + std::to_string(written_at);
-      else input = std::move(c);
-    } catch (const checkpoint::CheckpointError& e) {
-      why = e.what();
-    }
-  }
-  if (!input) {
-    if (last && !was_written) {
-      const CheckpointExtra& x = last->extra;
-      if (x.values.count("phi_max")) {
-        const double reached = x.values.at("phi_max");
-        if (job.target_phi <= reached)
-          return fail("no state at phi " + target + " to measure: compaction " + job.parent +
-                      " had already passed it (up to phi " + std::to_string(reached) +
-                      ") when the target was added to the campaign");
-        return fail("compaction " + job.parent + " never reached phi " + target + " (it stopped at phi " +
-                    std::to_string(reached) + "): no state to measure");
-      }
-      if (!fs::exists(in))  // a checkpoint from before issue 25: it does not say
-        return fail("compaction " + job.parent + " never reached phi " + target +
-                    " (its stop condition came first, or the target was added after it finished: no state to measure)");
-    }
-    if (!comp) return fail("target state " + in.string() + " is " + why + " and compaction " + job.parent + " is not in the plan");
-    // The compaction wrote this state and it is lost: computed again, with
-    // the bits of the first time (the trajectory is deterministic), from the
-    // compaction's newest checkpoint before that row or from step 0.
-    ctx.sink->log_event(store::Level::warn,
-                        "target state " + in.string() + " is " + why + ": recomputing it from compaction " + job.parent,
-                        job.id);
-    TargetRecompute rc;
-    rc.target = job.target_phi;
-    rc.before_step = written_at;
-    rc.out = in;
-    const JobOutcome r = run_compaction(ctx, *comp, &rc);
-    out.particle_steps += r.particle_steps;
-    if (r.status != store::JobStatus::done) return r;
-    if (!rc.written)
-      return fail("recomputing compaction " + job.parent + " did not reach phi " + target + " again: no state to measure");
-    input = checkpoint::read_checkpoint(in);
-  }
-  const Checkpoint& c = *input;
-  const System& s = c.system;
-
-  store::MeasurementRow row;
-  row.job_id = job.rows_by_measurement ? job.id : job.parent;
-  row.target_phi = job.target_phi;
-  row.step = s.step;
-  row.strain = c.extra.deformation.strain_at(s.time);
-
-  PhiOptions po;
-  po.points = std::size_t(m.phi_points);
-  po.sampler = m.phi_sampler == campaign::Sampler::sobol ? PhiOptions::Sampler::sobol : PhiOptions::Sampler::random;
-  po.seed = campaign::fnv1a64(job.id);
-  const PhiResult phi = measure_phi(s, po);
-  row.phi = phi.phi;
-  row.phi_err = phi.phi_err;
-  row.phi_points = std::int64_t(phi.points);
-
-  {
-    System copy = s;
-    row.pressure = measure_thermo(copy, compute_forces(copy, true)).pressure;
-  }
-  if (m.moduli) {
-    ModuliOptions mo;
-    mo.bulk_strain = m.bulk_strain;
-    mo.shear_strain = m.shear_strain;
-    mo.dt = var.protocol.dt;
-    const ModuliResult r = measure_moduli(s, mo);
-    out.particle_steps += std::int64_t(s.size()) * (r.steps_bulk + r.steps_shear);
-    row.K_P = r.K_P;
-    row.K_P_err = r.K_P_err;
-    row.G_P = r.G_P;
-    row.G_P_err = r.G_P_err;
-    row.nu_P = r.nu_P;
-    row.nu_P_err = r.nu_P_err;
-  }
-  StrainHistogramOptions ho;
-  const bool log = m.strain_spacing == campaign::Spacing::log;
-  if (log) {
-    ho.log_bins = std::size_t(m.strain_bins);
-    ho.log_min = m.strain_lo;
-    ho.log_max = m.strain_hi;
-  } else {
-    ho.linear_bins = std::size_t(m.strain_bins);
-    ho.linear_min = m.strain_lo;
-    ho.linear_max = m.strain_hi;
-  }
-  const BondStrainStats bs = bond_strain_stats(s, ho);
-  row.frac_plastic = bs.frac_plastic;
-  row.mean_strain = bs.mean;
-  row.rms_strain = bs.rms;
-  row.max_strain = bs.max;
-  if (m.strains) {
-    auto put = [&](store::HistogramKind kind, const StrainHistogram& h) {
-      store::HistogramRow hr;
-      hr.job_id = job.rows_by_measurement ? job.id : job.parent;
-      hr.target_phi = job.target_phi;
-      hr.kind = kind;
-      hr.edges = h.edges;
-      hr.counts.assign(h.counts.begin(), h.counts.end());
-      ctx.sink->insert_histogram(hr);
-    };
-    if (log) {
-      put(store::HistogramKind::compression, bs.compression);
-      put(store::HistogramKind::tension, bs.tension);
-    } else {
-      put(store::HistogramKind::linear, bs.linear);
-    }
-  }
-  if (m.snapshot) {
-    const fs::path snap = snapshot_path(ctx.workdir, job.parent, job.target_phi);
-    fs::create_directories(snap.parent_path());
-    write_lammps_dump(s, snap.string());
-  }
-  ctx.sink->insert_measurement(row);
-  store::CheckpointRow cr;  // the measurement's input, so `grainpress export` finds it
-  cr.job_id = job.id;
-  cr.step = s.step;
-  cr.time = s.time;
-  cr.strain = row.strain;
-  cr.max_strain = c.extra.max_bond_strain;
-  cr.path = fs::absolute(in).string();
-  ctx.sink->insert_checkpoint(cr);
-  return out;
-}
-
-}  // namespace
 
 JobOutcome run_job(const JobContext& ctx, const PlannedJob& job) {
   try {
