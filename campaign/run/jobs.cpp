@@ -127,6 +127,7 @@
 #include "campaign/run/measure_job.hpp"
 #include "campaign/run/progress.hpp"
 #include "campaign/run/state_files.hpp"
+#include "campaign/run/trunk.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -147,19 +148,6 @@ fs::path target_path(const fs::path& w, const std::string& id, double t) {
   return w / "targets" / campaign::target_file_name(id, t);
 }
 fs::path branch_path(const fs::path& w, const std::string& id) { return w / "branches" / (id + ".h5"); }
-// Branch points for branches not planned yet: a trunk keeps, for each of
-// these bond strains up to its largest branch's eps_p, its last state whose
-// watched maximum was still at most that strain (at most six states per
-// trunk, each the size of a checkpoint). A branch added later with eps_p e
-// starts from the one for the largest of them <= e: it shares the trunk's
-// steps up to where the largest bond strain passed that value, at most a
-// factor of about 3 below e while e is within the ladder.
-constexpr double strain_ladder[] = {1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3};
-fs::path ladder_path(const fs::path& w, const std::string& trunk, double strain) {
-  char label[32];
-  std::snprintf(label, sizeof label, "%g", strain);
-  return w / "branches" / (trunk + ".strain" + label + ".h5");
-}
 fs::path snapshot_path(const fs::path& w, const std::string& id, double t) {
   fs::path p = w / "snapshots" / campaign::target_file_name(id, t);
   p.replace_extension(".dump");
@@ -240,18 +228,6 @@ bool finite(const Thermo& t) {
   return std::isfinite(t.pressure) && std::isfinite(t.e_kinetic) && std::isfinite(t.e_bond) && std::isfinite(t.e_contact);
 }
 
-// Why a branch state (written by the trunk for `branch`) may not be its
-// start, or empty: it must be the branch's, and its watched maximum (kept in
-// it since issue 25; older files lack it and were checked when written) at
-// most the branch's eps_p and exact.
-std::string branch_state_problem(const Checkpoint& c, const PlannedJob& branch) {
-  const double w = extra_value(c.extra, "watched_bond_strain", 0.0);
-  if (c.extra.job_params != branch.canonical) return "it belongs to another job";
-  if (!(w <= branch.eps_p)) return "its watched bond strain " + std::to_string(w) + " exceeds eps_p";
-  if (extra_value(c.extra, "watch_exact", 1) == 0) return "its watched bond strain is not exact";
-  return {};
-}
-
 // The scene a compaction starts from at step 0. A missing or damaged scene
 // file (or one of another scene) is rebuilt from its build job, which is
 // deterministic from the seed.
@@ -318,61 +294,9 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
       if (e.path == rej.path) ctx.sink->mark_checkpoint_bad(job.id, e.step);
   }
   // A branch of a shared trajectory with no checkpoint of its own starts from
-  // the state its trunk left for it.
-  // It is checked like any state: it reads back, it is this job's, and its
-  // watched maximum (kept in it since issue 25) is at most this job's eps_p.
-  // One that fails is reported and not used: the job starts from a kept
-  // ladder state below its eps_p, or from step 0 (never from a later state).
+  // the state its trunk left for it, or from one it kept (trunk.hpp).
   std::optional<Checkpoint> branch_start;
-  if (!rc && !latest.found() && !job.trunk.empty() && fs::exists(branch_path(ctx.workdir, job.id))) {
-    const fs::path bp = branch_path(ctx.workdir, job.id);
-    std::string why;
-    try {
-      Checkpoint c = checkpoint::read_checkpoint(bp);
-      why = branch_state_problem(c, job);
-      if (why.empty()) branch_start = std::move(c);
-    } catch (const checkpoint::CheckpointError& e) {
-      why = e.what();
-    }
-    if (!branch_start)
-      ctx.sink->log_event(store::Level::warn,
-                          "branch state " + bp.string() + " rejected (" + why +
-                              "): starting from a state its trunk kept below eps_p, or from step 0",
-                          job.id);
-  }
-  // A branch with neither checkpoints nor a branch file (added to the sweep
-  // after its trunk finished, or its trunk failed first) starts from the
-  // trunk's state kept for the largest ladder strain at most its eps_p:
-  // there no bond of this job has yielded yet, so that state, with this
-  // job's model, is this job's own.
-  const PlannedJob* trunk_job = !job.trunk.empty() && ctx.plan ? ctx.plan->find(job.trunk) : nullptr;
-  // A ladder state is used only if its watched maximum is exact and at most
-  // both its strain and this job's eps_p (files kept before issue 25 do not
-  // say whether it was exact: a resume could lose the watch, so they are not
-  // used).
-  for (std::size_t k = std::size(strain_ladder); !rc && !latest.found() && !branch_start && trunk_job && k-- > 0;) {
-    const fs::path f = ladder_path(ctx.workdir, job.trunk, strain_ladder[k]);
-    if (strain_ladder[k] > job.eps_p || !fs::exists(f)) continue;
-    try {
-      Checkpoint c = checkpoint::read_checkpoint(f);
-      const double w = extra_value(c.extra, "watched_bond_strain", INFINITY);
-      if (c.extra.job_params != trunk_job->canonical || !(w <= job.eps_p) || !(w <= strain_ladder[k]) ||
-          extra_value(c.extra, "watch_exact", 0) != 1) {
-        ctx.sink->log_event(store::Level::warn,
-                            "trunk state " + f.string() + " not used: its watched bond strain is not known to be <= " +
-                                std::to_string(strain_ladder[k]),
-                            job.id);
-        continue;
-      }
-      c.system.model = cj.model;
-      c.system.effects = cj.effects;
-      c.extra.job_params = job.canonical;
-      c.extra.values.erase("watched_bond_strain");
-      branch_start = std::move(c);
-    } catch (const checkpoint::CheckpointError& e) {
-      ctx.sink->log_event(store::Level::warn, "trunk state " + f.string() + " rejected: " + e.what(), job.id);
-    }
-  }
+  if (!rc && !latest.found()) branch_start = find_branch_start(ctx, job);
   double watched = 0.0;  // trunk: running max of |r - r0|/r0 over every force call
   auto restore = [&](Checkpoint& c) {
     s = std::move(c.system);
@@ -428,22 +352,10 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
     // The targets the trunk wrote before the branch step: its files with this
     // job's model. One that cannot be read is left out (and reported): this
     // job's measurement of it recomputes it (run_measurement).
-    for (std::size_t t = 0; t < next_target; ++t) {
-      if (!written.count(targets[t])) continue;
-      const fs::path src = target_path(ctx.workdir, job.trunk, targets[t]);
-      try {
-        Checkpoint c = checkpoint::read_checkpoint(src);
-        c.system.model = cj.model;
-        c.system.effects = cj.effects;
-        c.extra.job_params = job.canonical;
-        checkpoint::write_checkpoint(target_path(ctx.workdir, job.id, targets[t]), c.system, c.extra);
-      } catch (const checkpoint::CheckpointError& e) {
-        ctx.sink->log_event(store::Level::warn,
-                            "trunk target state " + src.string() + " unusable (" + e.what() +
-                                "): the measurement at phi " + std::to_string(targets[t]) + " will recompute it",
-                            job.id);
-      }
-    }
+    std::vector<double> behind;
+    for (std::size_t t = 0; t < next_target; ++t)
+      if (written.count(targets[t])) behind.push_back(targets[t]);
+    share_trunk_targets(ctx, job, behind);
     report_passed();
     ctx.sink->log_event(store::Level::info,
                         "branched off " + job.trunk + " at step " + std::to_string(s.step) + " (shared trajectory)",
@@ -466,54 +378,10 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
                           "recomputing the state at target phi " + std::to_string(rc->target) + " from step 0", job.id);
   }
 
-  // Trunk of shared trajectories: the branches not yet released, eps_p ascending.
-  // A branch state written by an earlier attempt releases the branch again
-  // (a no-op if it was). One that is unusable is reported; the branch stays
-  // pending, and is branched off again if the watch still knows where (it is
-  // exact and below the branch's eps_p), else released to start from a
-  // ladder state or from step 0.
-  std::vector<const PlannedJob*> pending;
-  for (const std::string& id : rc ? std::vector<std::string>{} : job.branches) {
-    const PlannedJob* b = ctx.plan ? ctx.plan->find(id) : nullptr;
-    if (!b) continue;
-    const fs::path bp = branch_path(ctx.workdir, id);
-    if (fs::exists(bp)) {
-      if (!CheckpointSet(checkpoint_dir(ctx.workdir), id).list().empty()) continue;  // started: it resumes on its own
-      std::string why;
-      try {
-        const Checkpoint c = checkpoint::read_checkpoint(bp);
-        why = branch_state_problem(c, *b);
-        if (why.empty()) {
-          ctx.sink->release_branch(id, job.id, c.system.step);
-          continue;
-        }
-      } catch (const checkpoint::CheckpointError& e) {
-        why = e.what();
-      }
-      ctx.sink->log_event(store::Level::warn, "branch state " + bp.string() + " of " + id + " is unusable (" + why + ")",
-                          job.id);
-    }
-    pending.push_back(b);
-  }
-  if (!watch_exact && !pending.empty()) {
-    // The watch was off for a while: where it passes an eps_p is unknown.
-    for (const PlannedJob* b : pending) ctx.sink->release_branch(b->id, job.id, -1);
-    ctx.sink->log_event(store::Level::info,
-                        "the watched bond strain is not known past step " + std::to_string(s.step) + ": " +
-                            std::to_string(pending.size()) + " branch(es) released to start from a kept state or step 0",
-                        job.id);
-    pending.clear();
-  }
-  // The ladder strains still ahead (a trunk only: a job with branches), up
-  // to its largest branch's eps_p: the trunk watches and holds its state
-  // until then anyway, so the ladder costs no more than its files.
-  std::vector<double> ladder;
-  double ladder_top = 0.0;
-  for (const std::string& id : job.branches)
-    if (const PlannedJob* b = ctx.plan ? ctx.plan->find(id) : nullptr) ladder_top = std::max(ladder_top, b->eps_p);
-  for (double l : strain_ladder)
-    if (!rc && watch_exact && l < job.eps_p && l <= ladder_top && watched <= l) ladder.push_back(l);
-  s.watch_bond_strain = !pending.empty() || !ladder.empty();
+  // Trunk of shared trajectories: the branches not yet released and the
+  // ladder strains ahead (a recomputation hands nothing off).
+  Trunk trunk = rc ? Trunk() : Trunk(ctx, job, watched, watch_exact, s.step);
+  s.watch_bond_strain = trunk.watching();
   s.watched_bond_strain = watched;
   watch_exact = watch_exact && s.watch_bond_strain;
 
@@ -547,86 +415,19 @@ JobOutcome run_compaction(const JobContext& ctx, const PlannedJob& job, TargetRe
     return x;
   };
 
-  // Shared trajectories: the trunk's held state and the release of branches.
-  std::optional<System> held;
-  CheckpointExtra held_extra;
-  double held_watched = 0.0;
-  auto branch_off = [&](const PlannedJob& b, const System& from, CheckpointExtra x) {
-    const campaign::CompactionJob bj = campaign::compaction_job(spec, b.variant, b.seed, b.eps_p);
-    System c = from;
-    c.model = bj.model;
-    c.effects = bj.effects;
-    c.watch_bond_strain = false;
-    c.watched_bond_strain = 0.0;
-    x.job_params = b.canonical;  // keeps the trunk's watched maximum: the branch checks it
-    if (!(extra_value(x, "watched_bond_strain", INFINITY) <= b.eps_p)) {  // never a state past the branch point
-      ctx.sink->release_branch(b.id, job.id, -1);
-      return;
-    }
-    const fs::path bp = branch_path(ctx.workdir, b.id);
-    fs::create_directories(bp.parent_path());
-    checkpoint::write_checkpoint(bp, c, x);
-    ctx.sink->release_branch(b.id, job.id, c.step);
-  };
-  // A state for branches not planned yet: one that cannot be written (a
-  // full disk, say) costs those branches their shared start, not the trunk.
-  // Never a state whose watched maximum is above l or not exact.
-  auto keep_for_ladder = [&](double l, const System& from, const CheckpointExtra& x) {
-    const fs::path lp = ladder_path(ctx.workdir, job.id, l);
-    if (!(extra_value(x, "watched_bond_strain", INFINITY) <= l) || extra_value(x, "watch_exact", 0) != 1) return;
-    try {
-      fs::create_directories(lp.parent_path());
-      checkpoint::write_checkpoint(lp, from, x);  // the trunk's own model, and its watched maximum
-    } catch (const std::exception& e) {
-      ctx.sink->log_event(store::Level::warn,
-                          "could not keep " + lp.string() + " for branches added later: " + e.what(),
-                          job.id);
-    }
-  };
-  // Releases every pending branch whose eps_p the watched maximum has passed
-  // (from the held state) and, at the end, all others (from the final state);
-  // keeps the states of the ladder strains passed the same way.
+  // Releases the branches and keeps the ladder states the watch has passed
+  // (all, at the end: trunk.hpp); the watch ends with the last of them.
   auto release = [&](bool at_end) {
-    if (pending.empty() && ladder.empty()) return;
+    if (!trunk.watching()) return;
     // the trunk's rows up to here are in the database before a branch copies them
-    if (!pending.empty()) flush();
-    while (!ladder.empty()) {
-      const double l = ladder.front();
-      if (s.watched_bond_strain > l) {
-        if (held && held_watched <= l) keep_for_ladder(l, *held, held_extra);
-      } else if (at_end) {
-        keep_for_ladder(l, s, extra_now());  // the final state serves every strain from l on
-        ladder.clear();
-        break;
-      } else {
-        break;
-      }
-      ladder.erase(ladder.begin());
-    }
-    while (!pending.empty()) {
-      const PlannedJob& b = *pending.front();
-      if (s.watched_bond_strain > b.eps_p) {
-        if (held && held_watched <= b.eps_p) branch_off(b, *held, held_extra);
-        else ctx.sink->release_branch(b.id, job.id, -1);  // no state to share: it runs from step 0
-      } else if (at_end) {
-        branch_off(b, s, extra_now());
-      } else {
-        break;
-      }
-      pending.erase(pending.begin());
-    }
-    if (pending.empty() && ladder.empty()) {
+    if (trunk.has_pending()) flush();
+    trunk.release(s, at_end, extra_now);
+    if (!trunk.watching()) {
       s.watch_bond_strain = false;
       watch_exact = false;
-      held.reset();
     }
   };
-  auto hold = [&] {
-    if (pending.empty() && ladder.empty()) return;
-    held = s;
-    held_extra = extra_now();
-    held_watched = s.watched_bond_strain;
-  };
+  auto hold = [&] { trunk.hold(s, extra_now()); };
   auto checkpoint_now = [&] {
     if (rc) return;  // a recomputation stores nothing but its target
     release(false);
