@@ -1,0 +1,434 @@
+#include "campaign/run/compaction.hpp"
+
+#include <algorithm>
+#include <csignal>
+#include <cstdlib>
+#include <optional>
+#include <stdexcept>
+
+#include "campaign/run/build_job.hpp"
+#include "campaign/run/state_files.hpp"
+#include "core/forces/forces.hpp"
+#include "core/integrate/explosion_guard.hpp"
+#include "core/measure/packing_fraction.hpp"
+#include "core/measure/thermo.hpp"
+
+namespace gp::run {
+
+namespace fs = std::filesystem;
+using checkpoint::Checkpoint;
+using checkpoint::CheckpointExtra;
+
+namespace {
+
+const double nan = std::numeric_limits<double>::quiet_NaN();
+
+int checkpoints_written = 0;  // by this process, for the kill hook
+
+// The schedule as the Deformation runs it, from spec segment `from` on,
+// which starts at per-edge strain `strain`: until_strain segments as they are
+// (skipped if `strain` is past them), for_strain segments ending at their
+// start + for_strain, up to the first until_phi segment, open-ended until its
+// row crosses it. Returns the index of that pending segment, or -1.
+int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& segs, std::size_t from, double strain) {
+  for (std::size_t i = from; i < p.schedule.size(); ++i) {
+    const campaign::RateStep& r = p.schedule[i];
+    if (r.has_until_strain() || r.has_for_strain()) {
+      const double end = r.end_strain(strain);
+      if (end > strain) segs.push_back({r.rate, end});
+      strain = end;
+    } else if (r.has_until_phi()) {
+      segs.push_back({r.rate});
+      return int(i);
+    } else {
+      segs.push_back({r.rate});
+      return -1;
+    }
+  }
+  if (segs.empty() || std::isfinite(segs.back().until_strain)) segs.push_back({p.schedule.back().rate});
+  return -1;
+}
+
+store::TimeseriesRow make_row(const Thermo& th, double strain, double phi) {
+  store::TimeseriesRow r;
+  r.step = th.step;
+  r.time = th.time;
+  r.strain = strain;
+  r.phi = phi;
+  r.pressure = th.pressure;
+  for (int k = 0; k < 6; ++k) r.p[k] = th.stress.v[k];
+  r.e_kinetic = th.e_kinetic;
+  r.e_bond = th.e_bond;
+  r.e_contact = th.e_contact;
+  r.contacts = std::int64_t(th.contacts);
+  r.frac_plastic = th.frac_plastic;
+  r.max_strain = th.max_strain;
+  return r;
+}
+
+bool finite(const Thermo& t) {
+  return std::isfinite(t.pressure) && std::isfinite(t.e_kinetic) && std::isfinite(t.e_bond) && std::isfinite(t.e_contact);
+}
+
+// The scene a compaction starts from at step 0. A missing or damaged scene
+// file (or one of another scene) is rebuilt from its build job, which is
+// deterministic from the seed.
+System load_scene(const JobContext& ctx, const campaign::PlannedJob& job) {
+  const fs::path p = scene_path(ctx.workdir, job.parent);
+  const campaign::PlannedJob* build = ctx.plan ? ctx.plan->find(job.parent) : nullptr;
+  std::string why;
+  try {
+    Checkpoint c = checkpoint::read_checkpoint(p);
+    if (!build || c.extra.job_params == build->canonical) return std::move(c.system);
+    why = "it holds another scene";
+  } catch (const checkpoint::CheckpointError& e) {
+    if (!build) throw;
+    why = e.what();
+  }
+  ctx.sink->log_event(store::Level::warn, "scene file " + p.string() + " is unusable (" + why + "); rebuilding it", job.id);
+  run_build(ctx, *build);
+  return checkpoint::read_checkpoint(p).system;
+}
+
+std::vector<double> sorted_targets(const campaign::Variant& var, const campaign::PlannedJob& job) {
+  std::vector<double> targets = job.targets.empty() ? var.measure.targets : job.targets;
+  std::sort(targets.begin(), targets.end());
+  return targets;
+}
+
+}  // namespace
+
+JobOutcome run_compaction(const JobContext& ctx, const campaign::PlannedJob& job, TargetRecompute* rc) {
+  return Compaction(ctx, job, rc).run();
+}
+
+Compaction::Compaction(const JobContext& ctx, const campaign::PlannedJob& job, TargetRecompute* rc)
+    : ctx_(ctx),
+      job_(job),
+      spec_(*ctx.spec),
+      prot_(spec_.variants.at(job.variant).protocol),
+      rc_(rc),
+      targets_(sorted_targets(spec_.variants.at(job.variant), job)),
+      cj_(campaign::compaction_job(spec_, job.variant, job.seed, job.eps_p)),
+      set_(checkpoint_dir(ctx.workdir), job.id),
+      kill_(rc ? KillHook{} : kill_hook()),
+      next_strain_ckpt_(std::isfinite(spec_.checkpoint.every_strain) ? spec_.checkpoint.every_strain : INFINITY),
+      progress_(job.id, ctx.rank) {
+  integ_.dt = prot_.dt;
+}
+
+Compaction::KillHook Compaction::kill_hook() {
+  KillHook k;
+  if (const char* e = std::getenv("GRAINPRESS_TEST_KILL_AT")) {
+    std::string s = e;
+    if (const auto at = s.find('@'); at != std::string::npos) {
+      k.job = s.substr(at + 1);
+      s.resize(at);
+    }
+    if (s.rfind("step:", 0) == 0) k.step = std::stoll(s.substr(5));
+    else if (s.rfind("checkpoint", 0) == 0) k.checkpoint = s.size() > 11 ? std::stoi(s.substr(11)) : 1;
+  }
+  return k;
+}
+
+JobOutcome Compaction::run() {
+  const Start how = start();
+  // Trunk of shared trajectories: the branches not yet released and the
+  // ladder strains ahead (a recomputation hands nothing off).
+  trunk_ = rc_ ? Trunk() : Trunk(ctx_, job_, watched_, watch_exact_, s_.step);
+  s_.watch_bond_strain = trunk_.watching();
+  s_.watched_bond_strain = watched_;
+  watch_exact_ = watch_exact_ && s_.watch_bond_strain;
+  last_ckpt_ = std::chrono::steady_clock::now();
+
+  if (how == Start::branched) {
+    checkpoint_now();  // the branch's own first checkpoint: later resumes start here
+  } else if (how == Start::scene) {
+    integ_.setup(s_);
+    take_row(compute_forces(s_, true));  // same forces again (deterministic), with the tally
+    if (!finished_) checkpoint_now();    // step 0: a resume never rebuilds the start
+  }
+  release(false);
+  hold();
+  if (!run_stretches()) {
+    progress_.finish("interrupted at step " + std::to_string(s_.step) +
+                     (rc_ ? " (recomputing a target state: the next run starts it again)" : ", checkpoint written"));
+    out_.status = store::JobStatus::interrupted;
+    return out_;
+  }
+  release(true);
+  flush();
+  if (!rc_ && next_target_ < targets_.size())
+    ctx_.sink->log_event(store::Level::warn,
+                         "stopped before reaching target phi " + std::to_string(targets_[next_target_]), job_.id);
+  progress_.finish("done at step " + std::to_string(s_.step) + ", phi " + std::to_string(last_phi_));
+  return out_;
+}
+
+// ---------------------------------------------------------------- resume or start
+Compaction::Start Compaction::start() {
+  auto latest = set_.latest_good([&](const Checkpoint& c) {
+    // a recomputation: only a checkpoint before the target's row (its step unknown: none, from step 0)
+    return c.extra.job_params == job_.canonical && (!rc_ || (rc_->before_step >= 0 && c.system.step < rc_->before_step));
+  });
+  for (const auto& rej : latest.rejected) {
+    ctx_.sink->log_event(store::Level::warn,
+                         "checkpoint " + rej.path.string() + " is damaged (" + rej.reason + "); falling back to an older one",
+                         job_.id);
+    for (const auto& e : set_.list())
+      if (e.path == rej.path) ctx_.sink->mark_checkpoint_bad(job_.id, e.step);
+  }
+  // A branch of a shared trajectory with no checkpoint of its own starts from
+  // the state its trunk left for it, or from one it kept (trunk.hpp).
+  std::optional<Checkpoint> branch_start;
+  if (!rc_ && !latest.found()) branch_start = find_branch_start(ctx_, job_);
+  if (latest.found()) {
+    restore(*latest.checkpoint);
+    if (rc_) {
+      ctx_.sink->log_event(store::Level::info, "recomputing the state at target phi " + std::to_string(rc_->target) +
+                                                   " from the checkpoint at step " + std::to_string(s_.step), job_.id);
+    } else {
+      ctx_.sink->rewind_job(job_.id, s_.step);
+      ctx_.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s_.step) +
+                                                   (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
+                           job_.id);
+      report_passed();
+    }
+    return Start::resumed;
+  }
+  if (branch_start) {
+    restore(*branch_start);
+    ctx_.sink->share_trunk_rows(job_.trunk, job_.id, s_.step);
+    // The targets the trunk wrote before the branch step: its files with this
+    // job's model. One that cannot be read is left out (and reported): this
+    // job's measurement of it recomputes it (run_measurement).
+    std::vector<double> behind;
+    for (std::size_t t = 0; t < next_target_; ++t)
+      if (written_.count(targets_[t])) behind.push_back(targets_[t]);
+    share_trunk_targets(ctx_, job_, behind);
+    report_passed();
+    ctx_.sink->log_event(store::Level::info,
+                         "branched off " + job_.trunk + " at step " + std::to_string(s_.step) + " (shared trajectory)",
+                         job_.id);
+    return Start::branched;
+  }
+  s_ = load_scene(ctx_, job_);
+  s_.effects = cj_.effects;
+  s_.model = cj_.model;
+  s_.contacts.skin = prot_.skin;
+  s_.contacts.invalidate();
+  s_.forces_current = false;
+  integ_.deformation.reference = s_.box;
+  integ_.deformation.t_reference = s_.time;
+  std::vector<RateSegment> segs;
+  phi_segment_ = extend_schedule(prot_, segs, 0, 0.0);
+  integ_.deformation.compaction = StrainSchedule(segs);
+  if (!rc_) ctx_.sink->rewind_job(job_.id, -1);
+  else
+    ctx_.sink->log_event(store::Level::info,
+                         "recomputing the state at target phi " + std::to_string(rc_->target) + " from step 0", job_.id);
+  return Start::scene;
+}
+
+void Compaction::restore(Checkpoint& c) {
+  s_ = std::move(c.system);
+  integ_.deformation = c.extra.deformation;
+  phi_segment_ = int(extra_value(c.extra, "phi_segment", -1));
+  next_strain_ckpt_ = extra_value(c.extra, "next_strain_checkpoint", next_strain_ckpt_);
+  finished_ = extra_value(c.extra, "finished", 0) != 0;
+  last_phi_ = extra_value(c.extra, "phi", nan);
+  watched_ = extra_value(c.extra, "watched_bond_strain", 0.0);
+  // Before issue 25 the value was stored only while watching, which was exact.
+  watch_exact_ = extra_value(c.extra, "watch_exact", c.extra.values.count("watched_bond_strain") ? 1 : 0) == 1;
+  max_strain_hist_ = c.extra.max_bond_strain;
+  written_.clear();
+  for (const auto& [key, step] : c.extra.values)
+    if (key.rfind("target_written:", 0) == 0) written_[std::strtod(key.c_str() + 15, nullptr)] = std::int64_t(step);
+  if (c.extra.values.count("phi_max")) {
+    phi_max_ = c.extra.values.at("phi_max");
+  } else {
+    // Before issue 25: an index into the target list of that run (assumed unchanged).
+    const auto k = std::min(targets_.size(), std::size_t(extra_value(c.extra, "next_target", 0)));
+    phi_max_ = k > 0 ? targets_[k - 1] : -INFINITY;
+    for (std::size_t t = 0; t < k; ++t) written_.emplace(targets_[t], -1);
+  }
+  next_target_ = std::size_t(std::upper_bound(targets_.begin(), targets_.end(), phi_max_) - targets_.begin());
+}
+
+// Targets behind the restored position that have no state: added to the
+// campaign after this compaction had passed them. Their measurements fail
+// and say so (run_measurement); they are never given another phi's state.
+void Compaction::report_passed() const {
+  for (std::size_t t = 0; t < next_target_; ++t)
+    if (!written_.count(targets_[t]))
+      ctx_.sink->log_event(store::Level::warn,
+                           "target phi " + std::to_string(targets_[t]) +
+                               " was added after this compaction had passed it (largest phi so far " +
+                               std::to_string(phi_max_) + "): it has no state there",
+                           job_.id);
+}
+
+// ---------------------------------------------------------------- a row
+void Compaction::take_row(const ForceTally& tally) {
+  const Thermo th = measure_thermo(s_, tally);
+  if (!finite(th)) throw std::runtime_error("the state became non-finite at step " + std::to_string(s_.step) +
+                                            " (timestep too large or rate too fast?)");
+  PhiOptions po;
+  po.points = tracking_points;
+  po.seed = tracking_seed(job_.trajectory.empty() ? job_.id : job_.trajectory, s_.step);
+  const double phi = measure_phi(s_, po).phi;
+  last_phi_ = phi;
+  const double strain = integ_.deformation.strain_at(s_.time);
+  max_strain_hist_ = std::max(max_strain_hist_, th.max_strain);
+  phi_max_ = std::max(phi_max_, phi);
+  rows_.push_back(make_row(th, strain, phi));
+  if (phi_segment_ >= 0 && phi >= prot_.schedule[std::size_t(phi_segment_)].until_phi) {
+    std::vector<RateSegment> segs = integ_.deformation.compaction.segments();
+    segs.back().until_strain = strain;
+    phi_segment_ = extend_schedule(prot_, segs, std::size_t(phi_segment_) + 1, strain);
+    integ_.deformation.compaction = StrainSchedule(segs);
+  }
+  while (next_target_ < targets_.size() && phi >= targets_[next_target_]) {
+    const double t = targets_[next_target_];
+    written_[t] = s_.step;
+    ++next_target_;
+    if (rc_) {
+      if (t != rc_->target) continue;
+      write_replacing(ctx_, rc_->out, s_, extra_now());
+      rc_->written = true;
+      finished_ = true;
+    } else {
+      flush();
+      const fs::path tp = target_path(ctx_.workdir, job_.id, t);
+      fs::create_directories(tp.parent_path());
+      checkpoint::write_checkpoint(tp, s_, extra_now());
+    }
+  }
+  const campaign::StopSpec& st = prot_.stop;
+  if ((st.has_phi() && phi >= st.phi) || (st.has_pressure() && th.pressure / e_eff() >= st.pressure) ||
+      (st.has_volumetric_strain() && 3.0 * strain >= st.volumetric_strain))
+    finished_ = true;
+  progress_.update(s_.step, phi, th.pressure / e_eff(),
+                   integ_.deformation.compaction.rate_at(s_.time - integ_.deformation.t_reference), prot_.dt,
+                   next_target_ < targets_.size() ? targets_[next_target_] : nan);
+}
+
+void Compaction::flush() {
+  if (!rc_) ctx_.sink->append_timeseries(job_.id, rows_);
+  rows_.clear();
+}
+
+// ---------------------------------------------------------------- checkpoint
+CheckpointExtra Compaction::extra_now() const {
+  CheckpointExtra x;
+  x.job_params = job_.canonical;
+  x.deformation = integ_.deformation;
+  x.rng_state = "none: phi samples are seeded from (job, step)";
+  x.max_bond_strain = max_strain_hist_;
+  x.values["phi_segment"] = phi_segment_;
+  x.values["next_strain_checkpoint"] = next_strain_ckpt_;
+  x.values["finished"] = finished_ ? 1 : 0;
+  x.values["phi"] = last_phi_;
+  // Always (issue 25): the watched maximum, and whether it is exact.
+  x.values["watched_bond_strain"] = s_.watched_bond_strain;
+  x.values["watch_exact"] = watch_exact_ ? 1 : 0;
+  // The targets by value: the largest phi so far, the one ahead, the ones written.
+  x.values["phi_max"] = phi_max_;
+  x.values["heading_target"] = next_target_ < targets_.size() ? targets_[next_target_] : INFINITY;
+  for (const auto& [t, step] : written_) x.values[target_key(t)] = double(step);
+  return x;
+}
+
+void Compaction::checkpoint_now() {
+  if (rc_) return;  // a recomputation stores nothing but its target
+  release(false);
+  hold();
+  flush();
+  const CheckpointExtra x = extra_now();
+  if (kill_.checkpoint > 0 && ++checkpoints_written == kill_.checkpoint) {
+    // Test hook: a kill half-way through the write.
+    const fs::path tmp = set_.path_for(s_.step).string() + ".tmp";
+    checkpoint::write_checkpoint(tmp, s_, x);
+    fs::resize_file(tmp, fs::file_size(tmp) / 2);
+    std::raise(SIGKILL);
+  }
+  const fs::path p = set_.write(s_, x);
+  store::CheckpointRow row;
+  row.job_id = job_.id;
+  row.step = s_.step;
+  row.time = s_.time;
+  row.strain = integ_.deformation.strain_at(s_.time);
+  row.max_strain = max_strain_hist_;
+  row.path = fs::absolute(p).string();
+  ctx_.sink->insert_checkpoint(row);
+  set_.prune(std::size_t(std::max(1, spec_.checkpoint.keep)));
+  last_ckpt_ = std::chrono::steady_clock::now();
+}
+
+// ---------------------------------------------------------------- hand-off
+// Releases the branches and keeps the ladder states the watch has passed
+// (all, at the end: trunk.hpp); the watch ends with the last of them.
+void Compaction::release(bool at_end) {
+  if (!trunk_.watching()) return;
+  // the trunk's rows up to here are in the database before a branch copies them
+  if (trunk_.has_pending()) flush();
+  trunk_.release(s_, at_end, [this] { return extra_now(); });
+  if (!trunk_.watching()) {
+    s_.watch_bond_strain = false;
+    watch_exact_ = false;
+  }
+}
+
+void Compaction::hold() { trunk_.hold(s_, extra_now()); }
+
+// ---------------------------------------------------------------- the steps
+bool Compaction::run_stretches() {
+  const std::size_t n = s_.size();
+  const std::int64_t every = std::max<std::int64_t>(1, prot_.thermo_every);
+  const ExplosionGuard guard(s_);
+  // Steps run in stretches that end where something looks at the state: a
+  // row, the kill hook's step, the step whose strain reaches the next strain
+  // checkpoint, and at most max_stretch steps (so a stop signal or a
+  // checkpoint due by the clock waits no longer than that). Within a stretch
+  // Integrator::run joins each step's end to the next one's start, with the
+  // bits of stepping one at a time and the guard judging every step.
+  const std::int64_t max_stretch = std::clamp<std::int64_t>(std::int64_t(5e7 / double(std::max<std::size_t>(n, 1))), 4, 64);
+  integ_.setup(s_);  // the clock's origin, which the strain of the steps ahead is computed from
+  auto strain_after = [&](std::int64_t step) {
+    return integ_.deformation.strain_at(s_.time_origin + double(step - s_.step_origin) * integ_.dt);
+  };
+  const bool kill_here = kill_.job.empty() || kill_.job == job_.id;
+  while (!finished_) {
+    std::int64_t k = std::min(every - s_.step % every, max_stretch);
+    if (kill_.step > s_.step && kill_here) k = std::min(k, kill_.step - s_.step);
+    for (std::int64_t j = 1; j < k; ++j)
+      if (strain_after(s_.step + j) >= next_strain_ckpt_) { k = j; break; }
+    const bool want = (s_.step + k) % every == 0;
+    // throws InstabilityError at the step the guard objects to, before it reaches a row or a checkpoint
+    const ForceTally tally = integ_.run(s_, k, &guard);
+    out_.particle_steps += std::int64_t(n) * k;
+    if (want) {
+      take_row(tally);
+      release(false);
+      hold();
+    }
+    if (kill_.step >= 0 && s_.step == kill_.step && kill_here) {
+      flush();
+      std::raise(SIGKILL);
+    }
+    bool due = *ctx_.stop != 0 || finished_;
+    const double strain = integ_.deformation.strain_at(s_.time);
+    if (strain >= next_strain_ckpt_) {
+      while (next_strain_ckpt_ <= strain) next_strain_ckpt_ += spec_.checkpoint.every_strain;
+      due = true;
+    }
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt_).count() >=
+        spec_.checkpoint.every_seconds)
+      due = true;
+    if (due) checkpoint_now();
+    if (*ctx_.stop != 0 && !finished_) return false;
+  }
+  return true;
+}
+
+}  // namespace gp::run
