@@ -18,7 +18,11 @@
 -- paper_constants and, because a generated column cannot read a table, once
 -- more in timeseries.p_over_eeff and measurements.p_over_eeff.
 
-PRAGMA user_version = 1;  -- schema version; raise it when a table changes
+PRAGMA user_version = 2;  -- schema version; raise it when a table changes
+-- 2: timeseries.phi_err and phi_points; the analysis table (tools/analyse).
+--    A database of version 1 gets the two columns by ALTER TABLE ADD COLUMN
+--    when opened read-write (campaign/store/store.cpp, Store::open): a
+--    CREATE TABLE IF NOT EXISTS never changes a table that exists.
 
 -- The paper's normalising constants, one row.
 CREATE VIEW IF NOT EXISTS paper_constants AS
@@ -89,6 +93,10 @@ CREATE TABLE IF NOT EXISTS timeseries (
   frac_plastic REAL NOT NULL,                 -- fraction of bonds plastically activated
   max_strain  REAL NOT NULL,                  -- largest |bond strain| (r - r0)/r0 at this step
   shared_from TEXT REFERENCES jobs(id),       -- issue 7: NULL, or the job this row was copied from
+  -- Schema 2, last so that a version-1 database given them by ALTER TABLE
+  -- ADD COLUMN has the same columns in the same order:
+  phi_err     REAL,                           -- standard error of phi, NULL where not known
+  phi_points  INTEGER,                        -- Monte Carlo points behind phi, NULL where not known
   PRIMARY KEY (job_id, step)
 ) WITHOUT ROWID;
 
@@ -150,6 +158,29 @@ CREATE TABLE IF NOT EXISTS events (
 );
 CREATE INDEX IF NOT EXISTS events_by_job ON events(job_id);
 
+-- The paper's numbers as tools/analyse fits them (definitions: tools/PLOTS.md,
+-- "Analysis"); a run of tools/analyse replaces its campaign's rows. The
+-- statement between the two marker lines is, character for character, the
+-- one tools/grainpress_analysis/analysis.py runs (ANALYSIS_SCHEMA), so a
+-- database made by either has the same table; tests/test_plan_cost.cpp
+-- checks that they agree.
+-- analysis table: begin
+CREATE TABLE IF NOT EXISTS analysis (
+  campaign    TEXT NOT NULL,     -- campaign name, or '*' for every job in the database
+  quantity    TEXT NOT NULL,     -- phi_c, phi_star, beta_onset, beta_pressure, beta_frac_plastic, decay_slope
+  eps_p       REAL,              -- yield strain the row is about; NULL for quantities of the whole study
+  value       REAL,              -- the number (dimensionless)
+  uncertainty REAL,              -- its uncertainty, see method
+  range_lo    REAL,              -- range it was fitted on (phi - phi_c, phi, or u; see method)
+  range_hi    REAL,
+  residual    REAL,              -- rms residual of the fit (log10 units for collapses and slopes)
+  n_points    INTEGER,           -- data points used
+  paper_value REAL,              -- the paper's value, NULL if it gives none
+  method      TEXT NOT NULL,     -- how value, uncertainty and range were obtained
+  created     TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+-- analysis table: end
+
 -- ---------------------------------------------------------------------------
 -- The paper's curves.
 --
@@ -162,7 +193,15 @@ CREATE INDEX IF NOT EXISTS events_by_job ON events(job_id);
 -- and created again on every read-write open, so an older database gets
 -- today's definitions.
 
--- Fig. 2: pressure against packing fraction, normalised by E_eff, per eps_p and seed.
+-- Figure numbers are the paper's, as tools/plot names its files
+-- (tools/PLOTS.md); tools/plot leaves bulk-solid jobs out of every figure
+-- but Fig. 10 (tools/grainpress_analysis/queries.py). Fig. 2 (the packing
+-- rendered) reads LAMMPS dumps, Figs. 7 and 8 the histograms table and
+-- Fig. 11 the measurements table directly: no view of their own.
+
+-- Figs. 3 and 6: pressure against packing fraction, normalised by E_eff, per
+-- eps_p and seed (Fig. 3: P/E_eff; Fig. 6: P over the elastic curve's P).
+-- tools/analyse fits phi_c, phi* and beta_pressure on it.
 DROP VIEW IF EXISTS pressure_vs_phi;
 CREATE VIEW pressure_vs_phi AS
 SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step, t.phi,
@@ -172,7 +211,7 @@ FROM timeseries t JOIN jobs j ON j.id = t.job_id CROSS JOIN paper_constants c
 WHERE j.kind = 'compact' AND t.phi IS NOT NULL
   AND EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id);
 
--- Fig. 4: moduli of the packing against phi; K_P and G_P also normalised by E_eff.
+-- Fig. 5: moduli of the packing against phi; K_P and G_P also normalised by E_eff.
 DROP VIEW IF EXISTS moduli_vs_phi;
 CREATE VIEW moduli_vs_phi AS
 SELECT j.campaign_id, m.job_id, j.eps_p, j.seed, m.target_phi, m.phi, m.phi_err,
@@ -187,7 +226,7 @@ WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id)
                   WHERE mj.kind = 'measure' AND mj.parent_id = m.job_id
                     AND json_extract(mj.params, '$.target_phi') = m.target_phi));
 
--- Fig. 3: fraction of plastically activated bonds against phi.
+-- Fig. 9: fraction of plastically activated bonds against phi (tools/analyse: beta_frac_plastic).
 DROP VIEW IF EXISTS frac_plastic_vs_phi;
 CREATE VIEW frac_plastic_vs_phi AS
 SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step, t.phi, t.frac_plastic
@@ -195,7 +234,7 @@ FROM timeseries t JOIN jobs j ON j.id = t.job_id
 WHERE j.kind = 'compact' AND t.phi IS NOT NULL
   AND EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id);
 
--- Appendix: bulk solid, P/K against the true volumetric strain 3 eps.
+-- Fig. 10 (appendix): bulk solid, P/K against the true volumetric strain 3 eps.
 DROP VIEW IF EXISTS bulk_pressure_vs_strain;
 CREATE VIEW bulk_pressure_vs_strain AS
 SELECT j.campaign_id, j.id AS job_id, j.eps_p, j.seed, t.step,

@@ -38,10 +38,32 @@ JobStatus job_status_from(std::string_view s) { return from_name<JobStatus>(s, s
 
 // ---------------------------------------------------------------------------
 
+namespace {
+bool has_column(Database& db, std::string_view table, std::string_view column) {
+  Statement s = db.prepare("SELECT COUNT(*) FROM pragma_table_info(?1) WHERE name = ?2");
+  s.bind(1, table).bind(2, column);
+  return s.step() && s.column_int64(0) > 0;
+}
+
+// Schema 1 -> 2 (schemas/results.sql): columns a CREATE TABLE IF NOT EXISTS
+// cannot add to a table that exists. Added at the end of the table, where
+// the schema declares them, before the schema's views are made again.
+void add_missing_columns(Database& db) {
+  struct Added { const char* table; const char* column; const char* type; };
+  static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"}, {"timeseries", "phi_points", "INTEGER"}};
+  for (const Added& a : added) {
+    if (!has_column(db, a.table, "job_id")) continue;  // a new database: the schema creates the table whole
+    if (!has_column(db, a.table, a.column))
+      db.exec(std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type);
+  }
+}
+}  // namespace
+
 Store Store::open(const std::string& path, OpenMode mode) {
   Database db(path, mode);
   if (mode != OpenMode::read_only) {
     Transaction t(db);
+    add_missing_columns(db);
     db.exec(results_schema_sql());
     t.commit();
   }
@@ -277,19 +299,23 @@ bool Store::release_branch(std::string_view id, std::string_view trunk, std::int
 namespace {
 constexpr const char* ts_columns =
     "step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, e_kinetic, e_bond, e_contact, "
-    "contacts, frac_plastic, max_strain";
+    "contacts, frac_plastic, max_strain, phi_err, phi_points";
 }
 
 void Store::append_timeseries(std::string_view job_id, std::span<const TimeseriesRow> rows) {
   Transaction t(db_);
   Statement s = db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns +
-                            ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
+                            ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, "
+                            "?19, ?20)");
   s.bind(1, job_id);
   for (const TimeseriesRow& r : rows) {
     s.bind(2, r.step).bind(3, r.time).bind(4, r.strain).bind(5, r.phi).bind(6, r.pressure);
     for (int k = 0; k < 6; ++k) s.bind(7 + k, r.p[k]);
     s.bind(13, r.e_kinetic).bind(14, r.e_bond).bind(15, r.e_contact).bind(16, r.contacts);
     s.bind(17, r.frac_plastic).bind(18, r.max_strain);
+    s.bind(19, r.phi_err);  // NaN: NULL
+    if (r.phi_points > 0) s.bind(20, r.phi_points);
+    else s.bind(20, nullptr);
     s.run();
   }
   t.commit();
@@ -321,7 +347,12 @@ std::int64_t Store::share_trunk_rows(std::string_view trunk, std::string_view br
 
 std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
   std::vector<TimeseriesRow> out;
-  Statement s = db_.prepare(std::string("SELECT ") + ts_columns + ", shared_from FROM timeseries WHERE job_id = ?1 ORDER BY step");
+  // A version-1 database opened read-only has no phi_err and phi_points (a
+  // read-write open adds them): read them as not known.
+  const bool v2 = db_.read_only() ? has_column(db_, "timeseries", "phi_err") : true;
+  std::string cols = ts_columns;
+  if (!v2) cols.replace(cols.find("phi_err, phi_points"), std::string::npos, "NULL, NULL");
+  Statement s = db_.prepare("SELECT " + cols + ", shared_from FROM timeseries WHERE job_id = ?1 ORDER BY step");
   s.bind(1, job_id);
   while (s.step()) {
     TimeseriesRow r;
@@ -337,10 +368,27 @@ std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
     r.contacts = s.column_int64(14);
     r.frac_plastic = s.column_double(15);
     r.max_strain = s.column_double(16);
-    r.shared_from = s.column_optional_text(17);
+    r.phi_err = s.column_double(17);
+    r.phi_points = s.column_is_null(18) ? 0 : s.column_int64(18);
+    r.shared_from = s.column_optional_text(19);
     out.push_back(std::move(r));
   }
   return out;
+}
+
+Store::WorkDone Store::finished_compactions(std::int64_t campaign_id) {
+  Statement s = db_.prepare(
+      "SELECT COUNT(*), TOTAL(j.wall_seconds), TOTAL(j.particle_steps) FROM jobs j "
+      "JOIN campaign_jobs cj ON cj.job_id = j.id AND cj.campaign_id = ?1 "
+      "WHERE j.kind = 'compact' AND j.status = 'done' AND j.wall_seconds > 0 AND j.particle_steps > 0");
+  s.bind(1, campaign_id);
+  WorkDone w;
+  if (s.step()) {
+    w.jobs = s.column_int64(0);
+    w.wall_seconds = s.column_double(1);
+    w.particle_steps = s.column_double(2);
+  }
+  return w;
 }
 
 void Store::rewind_job(std::string_view job_id, std::int64_t step) {

@@ -17,6 +17,12 @@
 // reuses them) but the views of schemas/results.sql, current_jobs and
 // `grainpress status` leave it out, and the runner never runs it.
 //
+// Schema versions (issue 23): a read-write open upgrades an older database
+// in place before applying schemas/results.sql (columns a CREATE TABLE IF
+// NOT EXISTS cannot add: version 2's timeseries.phi_err and phi_points, by
+// ALTER TABLE ADD COLUMN, NULL in the rows there were). A read-only open
+// changes nothing; timeseries() then reads those columns as not known.
+//
 // A vanished file (issue 25): every transaction first checks that the path
 // still names the file opened (Database::check_file), so a database deleted
 // or replaced under a run stops it with DatabaseLost instead of committing
@@ -84,6 +90,8 @@ struct TimeseriesRow {
   std::int64_t contacts = 0;
   double frac_plastic = 0;
   double max_strain = 0;  // largest |bond strain| at this step
+  double phi_err = NAN;         // standard error of phi (NaN: not known, NULL)
+  std::int64_t phi_points = 0;  // Monte Carlo points behind phi (0: not known, NULL)
   // NULL unless copied from another job by copy_timeseries (read back only)
   std::optional<std::string> shared_from;
 };
@@ -178,6 +186,15 @@ class Store {
     return jobs_with_status(std::span<const JobStatus>(statuses.begin(), statuses.size()));
   }
   std::vector<JobInfo> all_jobs();
+  // The work of a campaign's compaction jobs that are done (in its plan,
+  // campaign_jobs), with wall_seconds and particle_steps both > 0: how many,
+  // and their sums. What `grainpress plan` calibrates its cost with.
+  struct WorkDone {
+    std::int64_t jobs = 0;
+    double wall_seconds = 0;
+    double particle_steps = 0;
+  };
+  WorkDone finished_compactions(std::int64_t campaign_id);
 
   // Status changes; each throws if the job does not exist.
   void set_job_status(std::string_view id, JobStatus s, std::string_view error = {});

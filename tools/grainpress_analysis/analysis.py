@@ -12,6 +12,10 @@ from . import PAPER_BETA, PAPER_DECAY_SLOPE, PAPER_PHI_C, fits, queries
 
 X_MIN = 2e-3  # phi - phi_c below which P/P_elastic is not compared (the paper, Sec. III C)
 
+# The same statement, character for character, is in schemas/results.sql
+# (between its "analysis table: begin/end" lines), so a database made by
+# `grainpress run` has the table already: change both together
+# (tests/test_plan_cost.cpp compares them).
 ANALYSIS_SCHEMA = """
 CREATE TABLE IF NOT EXISTS analysis (
   campaign    TEXT NOT NULL,     -- campaign name, or '*' for every job in the database
