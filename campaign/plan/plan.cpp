@@ -155,7 +155,7 @@ Plan make_plan(const CampaignSpec& c) {
   Plan plan;
   std::vector<PlannedJob> builds, compacts, measures;
   std::map<std::string, bool> seen;
-  const double speed = ns_per_particle_step * 1e-9;
+  const double speed = default_ns_per_particle_step * 1e-9;
   for (std::size_t v = 0; v < c.variants.size(); ++v) {
     const Variant& var = c.variants[v];
     const double n = estimate_particles(var.scene);
@@ -352,10 +352,13 @@ void print_plan(const CampaignSpec& c, const Plan& plan, std::ostream& out) {
                   strain, human(j.particle_steps).c_str(), duration(j.wall_seconds).c_str());
     out << line;
   }
+  std::snprintf(line, sizeof line, "cost: %.0f ns per particle-step, %s\n", plan.cost.ns_per_particle_step,
+                plan.cost.source.c_str());
+  out << line;
   std::snprintf(line, sizeof line,
-                "total: %s particle-steps, %s on one rank at %.0f ns/particle-step (measured on this machine, "
-                "see campaign/plan/plan.hpp); largest job needs ~%sB\n",
-                human(ps).c_str(), duration(wall).c_str(), ns_per_particle_step, human(mem).c_str());
+                "total: %s particle-steps, %s on one rank at %.0f ns/particle-step (the cost above); "
+                "largest job needs ~%sB\n",
+                human(ps).c_str(), duration(wall).c_str(), plan.cost.ns_per_particle_step, human(mem).c_str());
   out << line;
 }
 

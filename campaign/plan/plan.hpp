@@ -43,8 +43,10 @@
 //    overestimates the strain once the packing is dense (phi saturates), so
 //    the estimate is an upper bound there. Measurement: the moduli's two
 //    deformations (strain / rate 1e-5 / dt steps each) plus phi points.
-//  - Wall time = particle-steps x ns_per_particle_step (below), measured on
-//    this machine.
+//  - Wall time = particle-steps x the cost of a particle-step: the default
+//    figure (below) from make_plan; `grainpress plan` measures it instead
+//    (campaign/plan/cost.hpp: from the database's finished jobs, or a probe)
+//    and prints where it came from.
 #include <cstdint>
 #include <iosfwd>
 #include <optional>
@@ -56,14 +58,25 @@
 
 namespace gp::campaign {
 
-// Speed of the full model (bonds, plasticity, contacts, cubic term, damping)
-// on this machine, 2 OpenMP threads, ns per particle-step, including the
-// compaction's phi tracking and thermo rows. Source: `grainpress run
-// campaigns/quickstart.yaml --threads 2` (8 grains of R = 3 d, 1,112
-// particles): sum(particle_steps) / sum(wall_seconds) over its compaction
-// jobs = 1.00e8 / 28.3 s = 283 ns (2026-12, this 2-core machine, shared
-// with other builds: load average ~12, so an idle machine is faster).
-inline constexpr double ns_per_particle_step = 280.0;
+// What a particle-step costs: ns per particle-step and where the figure
+// comes from (measured: campaign/plan/cost.hpp). The default is the
+// unmeasured figure `grainpress plan --no-probe` uses. Measured on this
+// 2-core machine, shared with compilers (load average 4 to 5), 2026-12:
+// the probe (cost.hpp) of campaigns/paper.yaml's solid (33,993 particles)
+// 55 to 59 ns on one thread; campaigns/quickstart.yaml (1,112 particles,
+// rows every 200 steps), one thread, 121 ns from its finished jobs and 112
+// ns from the probe. Two threads there ran at 47 ns when the load was low
+// and 160 to 560 ns (quickstart's jobs: 452 ns) when it was high: a thread
+// of a team that waits for a descheduled partner at every barrier. bench_core's
+// full model alone, idle machine, 2 threads: 40 to 50 ns. 100 ns sits
+// between the one-thread figures. The figure before (283 ns) came from the
+// quick start's jobs on 2 threads under a load average of ~12.
+inline constexpr double default_ns_per_particle_step = 100.0;
+
+struct Cost {
+  double ns_per_particle_step = default_ns_per_particle_step;
+  std::string source = "default figure, not measured";  // printed after "cost: N ns per particle-step, "
+};
 
 // Memory of the state, bytes per particle: positions, velocities, forces,
 // images, ids (100 B), ~15 bond entries x 21 B (partner, r0, e_p, flag),
@@ -104,6 +117,7 @@ struct Plan {
   std::vector<PlannedJob> jobs;  // dependency order: builds, then each compaction and its measurements
   const PlannedJob* find(const std::string& id) const;
   std::vector<const PlannedJob*> children(const std::string& id) const;
+  Cost cost;  // what wall_seconds were computed with (apply_cost, cost.hpp, sets another)
 };
 
 Plan make_plan(const CampaignSpec& c);
