@@ -183,3 +183,16 @@ TEST_CASE("A --db that does not exist is refused naming it", "[plan][cost]") {
   CHECK(o.text.find("--db nowhere.sqlite: no such database file") != std::string::npos);
   CHECK(!fs::exists(dir / "nowhere.sqlite"));
 }
+
+TEST_CASE("A probe that fails leaves the plan standing at the default figure - with the reason said", "[plan][cost]") {
+  const fs::path dir = gp_test::scratch_dir("plan_cost_unstable");
+  std::string text = gp_test::tiny_campaign_text("[1.0]", "[0.665, 0.68]", 900, "0.1");
+  text.replace(text.find("dt: 0.1"), 7, "dt: 1.0");  // ten times the damped bonds' stability limit (~0.09 tau)
+  gp_test::write_campaign(dir, text);
+  const Output o = grainpress_in(dir, "plan tiny.yaml --threads 1");
+  INFO(o.text);
+  REQUIRE(o.status == 0);
+  const auto [ns, source] = cost_line(o.text);
+  CHECK(ns == campaign::default_ns_per_particle_step);
+  CHECK(source.rfind("default figure, not measured (the probe failed: unstable at step ", 0) == 0);
+}

@@ -8,10 +8,10 @@
 // compactions of this campaign (--db, default the run's
 // ./grainpress-work/<name>/results.sqlite, opened read-only), else from a
 // probe of a few seconds on this machine (--threads as `grainpress run`
-// would use), else with --no-probe the default figure, said to be
-// unmeasured. Writes nothing. Exit 2 on a bad campaign (errors as
-// `grainpress validate` prints them), a --db that does not exist or a
-// database that cannot be read.
+// would use), else (--no-probe, or a probe that fails: the reason is
+// printed) the default figure, said to be unmeasured. Writes nothing.
+// Exit 2 on a bad campaign (errors as `grainpress validate` prints them),
+// a --db that does not exist or a database that cannot be read.
 #include "campaign/cli/plan.hpp"
 
 #include <cstdio>
@@ -62,8 +62,14 @@ int run_plan(const PlanOptions& o) {
   if (!cost) {
     campaign::ProbeOptions po;
     po.threads = o.threads;
-    cost = campaign::probe_cost(c, plan, po);
-    cost->source += none;
+    try {
+      cost = campaign::probe_cost(c, plan, po);
+      cost->source += none;
+    } catch (const std::exception& e) {
+      // The plan stands without a measured cost (the run would meet the same problem and say so).
+      cost = campaign::default_cost();
+      cost->source += std::string(" (the probe failed: ") + e.what() + ")" + none;
+    }
   }
   campaign::apply_cost(plan, *cost);
   campaign::print_plan(c, plan, std::cout);

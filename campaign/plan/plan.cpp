@@ -237,7 +237,9 @@ Plan make_plan(const CampaignSpec& c) {
           m.memory_bytes = n * bytes_per_particle;
           const double dt = var.protocol.dt;
           m.steps = var.measure.moduli ? (var.measure.bulk_strain + var.measure.shear_strain) / 1e-5 / dt : 0;
-          // phi: ~50 ns per point and particle-independent; counted as particle-steps at the model's speed
+          // phi: ~50 ns per point and particle-independent; counted as particle-steps at the default
+          // figure's speed (a measured cost, cost.hpp, then scales it too: a second-order error, as
+          // phi of 1e7 points is ~0.5 s against the moduli's steps)
           m.particle_steps = n * m.steps + double(var.measure.phi_points) * 50e-9 / speed;
           m.wall_seconds = m.particle_steps * speed;
           measures.push_back(m);
