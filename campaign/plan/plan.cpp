@@ -155,7 +155,7 @@ Plan make_plan(const CampaignSpec& c) {
   Plan plan;
   std::vector<PlannedJob> builds, compacts, measures;
   std::map<std::string, bool> seen;
-  const double speed = ns_per_particle_step * 1e-9;
+  const double speed = default_ns_per_particle_step * 1e-9;
   for (std::size_t v = 0; v < c.variants.size(); ++v) {
     const Variant& var = c.variants[v];
     const double n = estimate_particles(var.scene);
@@ -237,7 +237,9 @@ Plan make_plan(const CampaignSpec& c) {
           m.memory_bytes = n * bytes_per_particle;
           const double dt = var.protocol.dt;
           m.steps = var.measure.moduli ? (var.measure.bulk_strain + var.measure.shear_strain) / 1e-5 / dt : 0;
-          // phi: ~50 ns per point and particle-independent; counted as particle-steps at the model's speed
+          // phi: ~50 ns per point and particle-independent; counted as particle-steps at the default
+          // figure's speed (a measured cost, cost.hpp, then scales it too: a second-order error, as
+          // phi of 1e7 points is ~0.5 s against the moduli's steps)
           m.particle_steps = n * m.steps + double(var.measure.phi_points) * 50e-9 / speed;
           m.wall_seconds = m.particle_steps * speed;
           measures.push_back(m);
@@ -352,10 +354,13 @@ void print_plan(const CampaignSpec& c, const Plan& plan, std::ostream& out) {
                   strain, human(j.particle_steps).c_str(), duration(j.wall_seconds).c_str());
     out << line;
   }
+  std::snprintf(line, sizeof line, "cost: %.0f ns per particle-step, %s\n", plan.cost.ns_per_particle_step,
+                plan.cost.source.c_str());
+  out << line;
   std::snprintf(line, sizeof line,
-                "total: %s particle-steps, %s on one rank at %.0f ns/particle-step (measured on this machine, "
-                "see campaign/plan/plan.hpp); largest job needs ~%sB\n",
-                human(ps).c_str(), duration(wall).c_str(), ns_per_particle_step, human(mem).c_str());
+                "total: %s particle-steps, %s on one rank at %.0f ns/particle-step (the cost above); "
+                "largest job needs ~%sB\n",
+                human(ps).c_str(), duration(wall).c_str(), plan.cost.ns_per_particle_step, human(mem).c_str());
   out << line;
 }
 
