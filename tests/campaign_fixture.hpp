@@ -88,7 +88,7 @@ inline std::string results_of(const fs::path& db, bool sharing = true) {
   std::string out;
   out += gp::store::to_csv(s.query(
       std::string("SELECT job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, e_kinetic, e_bond, "
-                  "e_contact, contacts, frac_plastic, max_strain") +
+                  "e_contact, contacts, frac_plastic, max_strain, phi_err, phi_points") +
       (sharing ? ", shared_from" : "") + " FROM timeseries ORDER BY job_id, step"));
   out += gp::store::to_csv(s.query(
       "SELECT job_id, target_phi, step, strain, phi, phi_err, phi_points, pressure, K_P, K_P_err, G_P, G_P_err, nu_P, "

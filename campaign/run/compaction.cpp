@@ -49,12 +49,14 @@ int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& s
   return -1;
 }
 
-store::TimeseriesRow make_row(const Thermo& th, double strain, double phi) {
+store::TimeseriesRow make_row(const Thermo& th, double strain, const PhiResult& phi) {
   store::TimeseriesRow r;
   r.step = th.step;
   r.time = th.time;
   r.strain = strain;
-  r.phi = phi;
+  r.phi = phi.phi;
+  r.phi_err = phi.phi_err;
+  r.phi_points = std::int64_t(phi.points);
   r.pressure = th.pressure;
   for (int k = 0; k < 6; ++k) r.p[k] = th.stress.v[k];
   r.e_kinetic = th.e_kinetic;
@@ -276,12 +278,13 @@ void Compaction::take_row(const ForceTally& tally) {
   PhiOptions po;
   po.points = tracking_points;
   po.seed = tracking_seed(job_.trajectory.empty() ? job_.id : job_.trajectory, s_.step);
-  const double phi = measure_phi(s_, po).phi;
+  const PhiResult tracked = measure_phi(s_, po);
+  const double phi = tracked.phi;
   last_phi_ = phi;
   const double strain = integ_.deformation.strain_at(s_.time);
   max_strain_hist_ = std::max(max_strain_hist_, th.max_strain);
   phi_max_ = std::max(phi_max_, phi);
-  rows_.push_back(make_row(th, strain, phi));
+  rows_.push_back(make_row(th, strain, tracked));
   if (phi_segment_ >= 0 && phi >= prot_.schedule[std::size_t(phi_segment_)].until_phi) {
     std::vector<RateSegment> segs = integ_.deformation.compaction.segments();
     segs.back().until_strain = strain;

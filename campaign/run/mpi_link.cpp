@@ -88,6 +88,7 @@ void MpiSink::append_timeseries(const std::string& job, std::span<const store::T
     w.pod(r.step).pod(r.time).pod(r.strain).pod(r.phi).pod(r.pressure);
     for (double p : r.p) w.pod(p);
     w.pod(r.e_kinetic).pod(r.e_bond).pod(r.e_contact).pod(r.contacts).pod(r.frac_plastic).pod(r.max_strain);
+    w.pod(r.phi_err).pod(r.phi_points);
   }
   call(w.b);
 }
@@ -152,6 +153,8 @@ void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
         t.contacts = r.pod<std::int64_t>();
         t.frac_plastic = r.pod<double>();
         t.max_strain = r.pod<double>();
+        t.phi_err = r.pod<double>();
+        t.phi_points = r.pod<std::int64_t>();
       }
       local.append_timeseries(job, rows);
       return;
