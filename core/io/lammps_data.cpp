@@ -13,18 +13,36 @@
 // skipped with their declared counts.
 //
 // Every malformed input throws DataFileError "FILE:LINE: expected ..., got ...".
+//
+// Hostile sizes. The file is read in 1 MiB blocks and split into lines as it
+// comes; a line longer than 64 KiB stops the reading there ("FILE:LINE: line
+// longer than 65536 bytes"): no line of a data file is longer than a few
+// hundred bytes (14 numbers of 25 characters at most), and before the limit a
+// 64 MiB line cost 2.4 GB (its copies and one std::string per word) and a
+// 1 GiB one ended in std::bad_alloc. A line has at most 64 columns (no
+// section has more than 14), so a line's words cost at most 64 strings. Every
+// header count of entries (atoms, bonds, angles, ...) is at most the file's
+// number of lines, since each entry is a line, and is checked when it is read,
+// before anything is sized by it; atoms are also fewer than 2^32 (particle
+// indices are 32-bit). Counts that do not fit 64 bits are not integers to
+// from_chars and are refused as such. What is kept in memory is then
+// proportional to the file: each line's text and words (a few times its
+// length).
 #include "core/io/lammps_data.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <memory>
 #include <map>
 #include <numbers>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -49,22 +67,37 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-Line split(std::size_t number, const std::string& raw) {
-  Line l;
+constexpr std::size_t max_line_bytes = 65536;  // see the top of the file
+constexpr std::size_t max_columns = 64;
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+
+// Splits into words as `istream >> string` would (on the same white space);
+// false if there are more than max_columns.
+bool split(std::size_t number, std::string raw, Line& l) {
   l.number = number;
-  l.text = raw;
-  std::string body = raw;
-  if (const auto h = raw.find('#'); h != std::string::npos) {
-    body = raw.substr(0, h);
-    l.comment = trim(raw.substr(h + 1));
+  l.text = std::move(raw);
+  std::string_view body = l.text;
+  if (const auto h = body.find('#'); h != std::string_view::npos) {
+    l.comment = trim(std::string(body.substr(h + 1)));
+    body = body.substr(0, h);
   }
-  std::istringstream in(body);
-  for (std::string w; in >> w;) l.words.push_back(w);
-  return l;
+  std::size_t k = 0;
+  while (k < body.size()) {
+    while (k < body.size() && is_space(body[k])) ++k;
+    if (k == body.size()) break;
+    const std::size_t b = k;
+    while (k < body.size() && !is_space(body[k])) ++k;
+    if (l.words.size() == max_columns) return false;
+    l.words.emplace_back(body.substr(b, k - b));
+  }
+  return true;
 }
 
+// A line as quoted in a message: at most 100 characters of it.
 std::string quoted(const std::string& s) {
   const std::string t = trim(s);
+  if (t.size() > 100) return "'" + t.substr(0, 100) + "...' (" + std::to_string(t.size()) + " characters)";
   return t.empty() ? "an empty line" : "'" + t + "'";
 }
 
@@ -191,6 +224,8 @@ class Reader {
     return it == counts_.end() ? 0 : it->second;
   }
 
+  void read_lines();
+  void add_line(std::string raw);
   void read_header();
   void read_section(const Line& head);
   void atoms_section(const Line& head, const std::vector<Line>& body);
@@ -257,6 +292,13 @@ void Reader::read_header() {
       if (n < 0) fail(l.number, "expected a non-negative count of " + name + ", got " + l.words[0]);
       if (name.ends_with("types") && n > INT32_MAX)
         fail(l.number, "expected fewer than 2^31 " + name + ", got " + l.words[0]);
+      // Counts of entries: each entry is a line of this file.
+      if (!name.ends_with("types") && !name.starts_with("extra ") && std::uint64_t(n) > lines_.size())
+        fail(l.number, "expected at most " + std::to_string(lines_.size()) + " " + name +
+                           " (one entry per line, and the file has " + std::to_string(lines_.size()) +
+                           " lines), got " + l.words[0]);
+      if (name == "atoms" && n > std::int64_t(UINT32_MAX))
+        fail(l.number, "expected fewer than 2^32 atoms (particle indices are 32-bit), got " + l.words[0]);
       counts_[name] = n;
     }
   }
@@ -509,11 +551,49 @@ void Reader::build(System& s) {
   s.bonds = Bonds::from_pairs(n, pairs);
 }
 
+void Reader::add_line(std::string raw) {
+  const std::size_t number = lines_.size() + 1;
+  Line l;
+  if (!split(number, std::move(raw), l))
+    fail(number, "expected at most " + std::to_string(max_columns) + " columns, got more (no section of a data "
+                 "file has more than 14)");
+  lines_.push_back(std::move(l));
+}
+
+// Lines as getline would give them (a last line without a newline counts),
+// read in blocks so that no line is ever held beyond max_line_bytes.
+void Reader::read_lines() {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path_.c_str(), "rb"), &std::fclose);
+  if (!f) throw DataFileError(path_ + ": cannot open the data file for reading");
+  std::vector<char> buf(1 << 20);
+  std::string line;
+  bool pending = false;  // bytes of an unfinished line are in `line`
+  for (;;) {
+    const std::size_t got = std::fread(buf.data(), 1, buf.size(), f.get());
+    if (got == 0) break;
+    const char* p = buf.data();
+    const char* end = p + got;
+    while (p < end) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
+      const char* stop = nl ? nl : end;
+      if (line.size() + std::size_t(stop - p) > max_line_bytes)
+        fail(lines_.size() + 1, "line longer than " + std::to_string(max_line_bytes) +
+                                    " bytes (no line of a data file is longer than a few hundred; is this a data file?)");
+      line.append(p, stop);
+      pending = true;
+      if (!nl) break;
+      add_line(std::move(line));
+      line.clear();
+      pending = false;
+      p = nl + 1;
+    }
+  }
+  if (std::ferror(f.get())) throw DataFileError(path_ + ": reading the data file failed");
+  if (pending) add_line(std::move(line));
+}
+
 System Reader::read() {
-  std::ifstream in(path_);
-  if (!in) throw DataFileError(path_ + ": cannot open the data file for reading");
-  std::string raw;
-  for (std::size_t k = 1; std::getline(in, raw); ++k) lines_.push_back(split(k, raw));
+  read_lines();
   if (lines_.empty()) fail(1, "expected a title line and a header, got an empty file");
   pos_ = 1;  // line 1 is the title, always skipped (as LAMMPS does)
   read_header();
