@@ -2,6 +2,28 @@
 // the checks a schema cannot express -> CampaignSpec. Each stage reports every
 // error it finds, located; a later stage runs only on a document the earlier
 // ones accepted, so conversion can trust types and ranges.
+//
+// Hostile sizes. A campaign is a few kB and a few hundred YAML nodes; what is
+// read is bounded before any stage walks it: at most 1 MiB of file, and at
+// most 20000 nodes with every alias counted as the nodes it names (a first
+// pass over yaml-cpp's parse events, before the document is built). yaml-cpp
+// shares an aliased node, so a 500-byte "billion laughs" (nine anchors, each
+// nine aliases of the one before) loads in microseconds, but every walk over
+// it (structure check, valijson, the spec reader) visits 9^9 nodes: it ran
+// for ever. The pass counts each anchor's expanded size once and refuses the
+// alias that takes the document past the budget, naming its line, column and
+// anchor; an alias inside the node it names (a cycle) is refused too. With
+// these bounds loading takes well under a second at worst, so a SIGINT or
+// SIGTERM that arrives while loading is acted on when loading ends (the
+// runner's flag is read after it): no check of the flag is needed in here.
+// Measured (`grainpress validate`, this machine, process start included):
+// 1 MiB in one scalar 0.4 s, in one comment 0.13 s, 20000 nodes in a list or
+// a mapping under 0.2 s (100000 took 0.8 s, hence 20000: the examples in
+// campaigns/ have 54 to 214 nodes), a 500-byte alias bomb 0.02 s.
+// yaml-cpp scans about 4 MB/s of plain scalar, and the file was allowed 16
+// MiB (4 s of scanning); a campaign is a few kB, so 1 MiB still leaves a
+// hundredfold margin. Lists whose items must be distinct (eps_p, seeds) are
+// checked with a set, not pairwise.
 #include "campaign/spec/load_campaign.hpp"
 
 #include <algorithm>
@@ -14,6 +36,10 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <unordered_map>
+
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 
 #include "campaign/spec/schema_check.hpp"
 #include "campaign/spec/yaml_path.hpp"
@@ -24,10 +50,100 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::size_t max_file_bytes = 16u << 20;  // a campaign is a few kB
+constexpr std::size_t max_file_bytes = 1u << 20;  // a campaign is a few kB; see the top of the file
 constexpr std::size_t max_scalar_chars = 4096;     // longer strings: junk (and std::regex recursion)
 constexpr int max_depth = 64;                      // the format nests 5 deep
 constexpr std::size_t max_variants = 100000;
+constexpr std::size_t max_nodes = 20000;  // with aliases expanded; campaigns/ has 54 to 214
+
+// ---------------------------------------------------------------- stage 0
+// The node budget: counts the nodes of the document as every later walk
+// will see them (an alias counts as the expanded size of what it names) and
+// stops the parse at the first node past max_nodes.
+struct BudgetExceeded {
+  YAML::Mark mark;
+  std::string message;
+};
+
+class NodeBudget : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t a) override { leaf(m, a); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t a, const std::string&) override { leaf(m, a); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t a) override {
+    auto it = anchors_.find(a);
+    if (it == anchors_.end()) return;  // unknown anchor: the parser reports it
+    const Anchor& an = it->second;
+    if (an.open)
+      throw BudgetExceeded{m, "alias *" + an.name + " is inside the node it names (anchor &" + an.name + " at line " +
+                                  std::to_string(an.mark.line + 1) + "): a cycle"};
+    total_ += an.size;
+    if (total_ > max_nodes)
+      throw BudgetExceeded{m, "alias *" + an.name + " (anchor &" + an.name + " at line " +
+                                  std::to_string(an.mark.line + 1) + ", " + std::to_string(an.size) +
+                                  " nodes) makes the document larger than " + std::to_string(max_nodes) +
+                                  " nodes with its aliases expanded (a campaign has a few hundred): an alias bomb?"};
+  }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnMapEnd() override { close(); }
+  void OnAnchor(const YAML::Mark&, const std::string& name) override { pending_name_ = name; }
+
+ private:
+  struct Anchor {
+    std::string name;
+    YAML::Mark mark;
+    std::size_t size = 0;  // nodes, aliases within expanded
+    bool open = false;
+  };
+  void count(const YAML::Mark& m) {
+    if (++total_ > max_nodes)
+      throw BudgetExceeded{m, "more than " + std::to_string(max_nodes) + " nodes (a campaign has a few hundred)"};
+  }
+  void name(const YAML::Mark& m, YAML::anchor_t a, bool open) {
+    if (a == YAML::NullAnchor) return;
+    anchors_[a] = Anchor{pending_name_, m, 1, open};
+    pending_name_.clear();
+  }
+  void leaf(const YAML::Mark& m, YAML::anchor_t a) {
+    count(m);
+    name(m, a, false);
+  }
+  void open(const YAML::Mark& m, YAML::anchor_t a) {
+    count(m);
+    name(m, a, true);
+    stack_.push_back({a, total_ - 1});
+  }
+  void close() {
+    if (stack_.empty()) return;
+    const auto [a, start] = stack_.back();
+    stack_.pop_back();
+    if (a == YAML::NullAnchor) return;
+    Anchor& an = anchors_[a];
+    an.size = total_ - start;
+    an.open = false;
+  }
+
+  std::size_t total_ = 0;
+  std::string pending_name_;
+  std::unordered_map<YAML::anchor_t, Anchor> anchors_;
+  std::vector<std::pair<YAML::anchor_t, std::size_t>> stack_;  // open containers: anchor, total at start
+};
+
+// Throws BudgetExceeded, or the parser's own exceptions for bad syntax.
+void check_node_budget(const std::string& text) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  NodeBudget budget;
+  while (parser.HandleNextDocument(budget)) {
+  }
+}
 
 Path P(std::initializer_list<const char*> keys) {
   Path p;
@@ -244,11 +360,11 @@ Effects Reader::effects() {
   const YAML::Node list = value(p);
   std::vector<std::string> names;
   for (const auto& x : list) names.push_back(x.Scalar());
+  std::map<std::string, std::size_t> first_effect;
   for (std::size_t i = 0; i < names.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (names[i] == names[j] && has(p))
-        error(child(p, static_cast<long>(i)),
-              "expected distinct effects, got '" + names[i] + "' again (as in [" + std::to_string(j) + "])");
+    if (auto [it, fresh] = first_effect.emplace(names[i], i); !fresh && has(p))
+      error(child(p, static_cast<long>(i)),
+            "expected distinct effects, got '" + names[i] + "' again (as in [" + std::to_string(it->second) + "])");
   Effects e;
   for (const std::string& n : names) {
     // The schema's enum lists the table's names (a test checks they agree);
@@ -434,12 +550,13 @@ void Reader::sweep(CampaignSpec& c, const Variant& base) {
   const Path e = P({"sweep", "eps_p"});
   const YAML::Node en = node(e);
   if (en.IsSequence()) {
+    std::map<double, std::size_t> first_eps_p;  // value -> its index
     for (std::size_t i = 0; i < en.size(); ++i) {
       const Path ei = child(e, static_cast<long>(i));
       const double x = number(ei);
-      for (std::size_t j = 0; j < c.eps_p.size(); ++j)
-        if (c.eps_p[j] == x)
-          error(ei, "expected distinct values, got " + fmt_num(x) + " again (as in [" + std::to_string(j) + "])");
+      if (!std::isnan(x))
+        if (auto [it, fresh] = first_eps_p.emplace(x, c.eps_p.size()); !fresh)
+          error(ei, "expected distinct values, got " + fmt_num(x) + " again (as in [" + std::to_string(it->second) + "])");
       c.eps_p.push_back(x);
     }
   } else {
@@ -466,12 +583,12 @@ void Reader::sweep(CampaignSpec& c, const Variant& base) {
   if (seeds && replicas) error(P({"sweep", "replicas"}), "give seeds or replicas, not both");
   if (seeds) {
     const std::size_t n = size(P({"sweep", "seeds"}));
+    std::map<std::uint64_t, std::size_t> first_seed;  // seed -> its index
     for (std::size_t i = 0; i < n; ++i) {
       const Path si = child(P({"sweep", "seeds"}), static_cast<long>(i));
       const auto seed = static_cast<std::uint64_t>(integer(si, 0));
-      for (std::size_t j = 0; j < c.seeds.size(); ++j)
-        if (c.seeds[j] == seed)
-          error(si, "expected distinct seeds, got " + std::to_string(seed) + " again (as in [" + std::to_string(j) + "])");
+      if (auto [it, fresh] = first_seed.emplace(seed, c.seeds.size()); !fresh)
+        error(si, "expected distinct seeds, got " + std::to_string(seed) + " again (as in [" + std::to_string(it->second) + "])");
       c.seeds.push_back(seed);
     }
   } else if (replicas) {
@@ -523,7 +640,12 @@ void set_path(YAML::Node doc, const Path& p, const YAML::Node& value) {
     YAML::Node next = n[p[i].key];
     n.reset(next);
   }
-  n[p.back().key] = value;
+  // A clone: assigning a node of the original document would merge the two
+  // documents' node stores (yaml-cpp shares one store between nodes that
+  // are linked), so every copy made for a swept value added itself to the
+  // original's store and the next merge copied it all again: 200 values
+  // took 4 s and 400 took 35.
+  n[p.back().key] = YAML::Clone(value);
 }
 
 std::vector<std::string> split_dots(const std::string& s) {
@@ -552,7 +674,7 @@ std::string read_file(const std::string& path, std::string& why) {
     in.read(buf, sizeof buf);
     text.append(buf, static_cast<std::size_t>(in.gcount()));
     if (text.size() > max_file_bytes) {
-      why = "file larger than " + std::to_string(max_file_bytes >> 20) + " MB: not a campaign";
+      why = "file larger than " + std::to_string(max_file_bytes >> 20) + " MiB: not a campaign (a campaign is a few kB)";
       return {};
     }
   }
@@ -595,7 +717,11 @@ CampaignSpec load_campaign(const std::string& path) {
   // Stage 1: YAML syntax.
   std::vector<YAML::Node> docs;
   try {
+    check_node_budget(text);
     docs = YAML::LoadAll(text);
+  } catch (const BudgetExceeded& e) {
+    const int line = e.mark.line >= 0 ? e.mark.line + 1 : 1, col = e.mark.column >= 0 ? e.mark.column + 1 : 1;
+    fail(line, col, "(top level)", e.message);
   } catch (const YAML::ParserException& e) {
     const int line = e.mark.line >= 0 ? e.mark.line + 1 : 1, col = e.mark.column >= 0 ? e.mark.column + 1 : 1;
     fail(line, col, "(top level)", "YAML syntax error: " + e.msg);
@@ -638,6 +764,10 @@ CampaignSpec load_campaign(const std::string& path) {
   std::vector<std::pair<std::string, std::vector<YAML::Node>>> axes;  // key -> values
   std::vector<std::vector<Path>> value_paths;
   const YAML::Node pn = Reader(doc, schema, file, dir).node(params);
+  // The document without sweep.parameters, cloned once: each value's copy
+  // is a clone of this, not of the document with all the values in it.
+  YAML::Node stripped = YAML::Clone(doc);
+  if (pn.IsDefined()) stripped["sweep"].remove("parameters");
   if (pn.IsMap()) {
     static const std::set<std::string> fixed{"name", "description", "sweep", "share_trajectories", "checkpoint"};
     for (auto it = pn.begin(); it != pn.end(); ++it) {
@@ -665,8 +795,7 @@ CampaignSpec load_campaign(const std::string& path) {
         const YAML::Node v = it->second[i];
         const Path vp = child(kp, static_cast<long>(i));
         const Location vl = lookup(doc, vp).where;
-        YAML::Node copy = YAML::Clone(doc);
-        copy["sweep"].remove("parameters");
+        YAML::Node copy = YAML::Clone(stripped);
         set_path(copy, target, v);
         std::vector<SpecError> sub_errors = check_document(copy, schema, file);
         if (sub_errors.empty()) {
@@ -731,8 +860,7 @@ CampaignSpec load_campaign(const std::string& path) {
     if (cmb.empty() || std::all_of(cmb.begin(), cmb.end(), [](std::size_t i) { return i == SIZE_MAX; })) {
       v = base;
     } else {
-      YAML::Node copy = YAML::Clone(doc);
-      copy["sweep"].remove("parameters");
+      YAML::Node copy = YAML::Clone(stripped);
       for (std::size_t a = 0; a < axes.size(); ++a) {
         if (cmb[a] == SIZE_MAX) continue;
         Path target;

@@ -1,0 +1,281 @@
+// Hostile sizes: inputs built to exhaust memory or time (a data file with a
+// 64 MiB line, a header claiming 10^18 atoms, a YAML alias bomb, counts near
+// 2^64) are refused quickly, within a bounded memory, naming the file, the
+// line and the limit; and the crash inputs the fuzz targets found
+// (tests/fuzz/regressions/) are replayed through the readers they broke.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "campaign/spec/load_campaign.hpp"
+#include "core/io/lammps_data.hpp"
+#include "core/state/system.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path source_dir = fs::path(GP_TEST_DIR).parent_path();
+
+fs::path scratch_dir() {
+  const fs::path dir = fs::temp_directory_path() / ("gp_hostile_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path scratch(const std::string& name, const std::string& text) {
+  const fs::path p = scratch_dir() / name;
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
+}
+
+// Peak resident memory since the last reset, in bytes (Linux: VmHWM, reset by
+// writing 5 to /proc/self/clear_refs). -1 if the kernel does not offer it.
+long long peak_rss_bytes() {
+  std::ifstream in("/proc/self/status");
+  for (std::string l; std::getline(in, l);)
+    if (l.rfind("VmHWM:", 0) == 0) return std::stoll(l.substr(6)) * 1024;
+  return -1;
+}
+long long current_rss_bytes() {
+  std::ifstream in("/proc/self/status");
+  for (std::string l; std::getline(in, l);)
+    if (l.rfind("VmRSS:", 0) == 0) return std::stoll(l.substr(6)) * 1024;
+  return -1;
+}
+bool reset_peak_rss() {
+  std::ofstream f("/proc/self/clear_refs");
+  f << "5";
+  f.flush();
+  return f.good();
+}
+
+// The message of the DataFileError that reading `path` throws ("" if none).
+std::string data_error(const fs::path& path) {
+  try {
+    gp::read_lammps_data(path.string());
+  } catch (const gp::DataFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string small_header(const std::string& atoms_line) {
+  return "hostile header\n\n" + atoms_line + "\n1 atom types\n\n0 4 xlo xhi\n0 4 ylo yhi\n0 4 zlo zhi\n\n"
+         "Atoms # bond\n\n1 1 1 0.5 0.5 0.5\n";
+}
+
+struct Run {
+  int status;
+  std::string out;
+  double seconds;
+};
+
+Run run_binary(const std::string& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string cmd = std::string(GP_BINARY) + " " + args + " 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  REQUIRE(f != nullptr);
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, f)) out.append(buf, n);
+  const int st = ::pclose(f);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out, s};
+}
+
+}  // namespace
+
+TEST_CASE("A data file with a 64 MiB line is refused at that line within 16 MiB of memory", "[io][hostile]") {
+  // Line 3 is 64 MiB of "1 " (what a runaway script writes); before the
+  // limit it cost about 37 times that (2.4 GB) and ended in std::bad_alloc.
+  const fs::path p = scratch_dir() / "long_line.data";
+  {
+    std::ofstream out(p, std::ios::binary);
+    out << "long line\n\n";
+    const std::string chunk(1 << 20, ' ');
+    std::string ones = chunk;
+    for (std::size_t k = 0; k < ones.size(); k += 2) ones[k] = '1';
+    for (int k = 0; k < 64; ++k) out << ones;
+    out << " atoms\n";
+    REQUIRE(out.good());
+  }
+  const bool can_measure = reset_peak_rss();
+  const long long before = current_rss_bytes();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string msg = data_error(p);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const long long peak = peak_rss_bytes();
+  fs::remove(p);
+  // At most 400 characters: the reader before the limit quoted the whole line.
+  const std::string shown = msg.substr(0, 400);
+  INFO(shown);
+  CHECK(shown == p.string() + ":3: line longer than 65536 bytes (no line of a data file is longer than a few "
+                            "hundred; is this a data file?)");
+  // 0.5 s: the reader stops after the first 64 KiB of the line; reading
+  // them takes microseconds, the margin is for a loaded machine.
+  CHECK(seconds < 0.5);
+  if (can_measure && before > 0 && peak > 0) {
+    INFO("peak RSS above the start: " << (peak - before) / 1024 << " KiB");
+    // 16 MiB: the reader holds one 1 MiB read buffer and one line of at most
+    // 64 KiB; the rest is headroom for the allocator and the test itself.
+    CHECK(peak - before < (16ll << 20));
+  } else {
+    WARN("peak RSS cannot be reset on this kernel: memory bound not measured");
+  }
+}
+
+TEST_CASE("A data file line with more columns than any section has is refused naming the line", "[io][hostile]") {
+  // 30000 one-digit columns in a 60 kB line (under the line limit): each
+  // word was a std::string of its own, 32 bytes for 2 bytes of input.
+  std::string many;
+  for (int k = 0; k < 30000; ++k) many += "1 ";
+  const fs::path p = scratch("many_columns.data", small_header("1 atoms") + many + "\n");
+  const std::string msg = data_error(p);
+  INFO(msg);
+  CHECK(msg.rfind(p.string() + ":13: expected at most 64 columns, got more", 0) == 0);
+}
+
+TEST_CASE("A data file header with counts beyond the file or beyond 64 bits is refused at its line", "[io][hostile]") {
+  struct Case {
+    std::string line, expect;
+  };
+  const std::vector<Case> cases = {
+      // 10^18 atoms: nothing may be sized by the count before it is checked.
+      {"1000000000000000000 atoms",
+       ":3: expected at most 12 atoms (one entry per line, and the file has 12 lines), got 1000000000000000000"},
+      {"18446744073709551615 atoms", ":3: expected an integer count of atoms in column 1, got '18446744073709551615'"},
+      {"18446744073709551616 atoms", ":3: expected an integer count of atoms in column 1, got '18446744073709551616'"},
+      {"-1 atoms", ":3: expected a non-negative count of atoms, got -1"},
+  };
+  for (const Case& c : cases) {
+    const fs::path p = scratch("counts.data", small_header(c.line));
+    const std::string msg = data_error(p);
+    INFO(c.line << ": " << msg);
+    CHECK(msg == p.string() + c.expect);
+  }
+  // Bonds and atom types likewise (the count of a section's entries).
+  const fs::path p = scratch("bonds.data", small_header("1 atoms\n9223372036854775807 bonds\n1 bond types"));
+  const std::string msg = data_error(p);
+  INFO(msg);
+  CHECK(msg == p.string() + ":4: expected at most 14 bonds (one entry per line, and the file has 14 lines), got "
+                            "9223372036854775807");
+}
+
+TEST_CASE("A 500-byte YAML alias bomb is refused by validate and plan in well under a second", "[spec][hostile]") {
+  // Nine anchors, each a list of nine aliases of the one before: 9^9 nodes
+  // when expanded. yaml-cpp shares aliased nodes, so loading is cheap, but
+  // every walk over the document (structure check, schema, spec reader)
+  // expanded them, and validate ran for ever.
+  const fs::path bomb = source_dir / "tests/bad_campaigns/alias_bomb.yaml";
+  REQUIRE(fs::file_size(bomb) <= 500);
+  for (const char* cmd : {"validate", "plan"}) {
+    const Run r = run_binary(std::string(cmd) + " " + bomb.string());
+    INFO(cmd << ": " << r.out);
+    CHECK(r.status == 2);
+    CHECK(r.out.rfind(bomb.string() + ":8:12: (top level): ", 0) == 0);
+    CHECK(r.out.find("20000 nodes") != std::string::npos);
+    // 1 s, process start included: the budget stops the count after 20000
+    // nodes, which takes about a millisecond.
+    CHECK(r.seconds < 1.0);
+  }
+}
+
+TEST_CASE("Aliases within the node budget are read as the values they name", "[spec][hostile]") {
+  // The budget counts expanded nodes: a campaign that reuses a block through
+  // an anchor (a few hundred nodes) is unaffected.
+  const fs::path p = scratch("anchored.yaml", R"(name: anchored
+scene:
+  grains:
+    count: 8
+    radius: 3
+sweep:
+  eps_p: &e [1.0, 0.1]
+protocol:
+  schedule:
+    - &seg {rate: 1.0e-4}
+  stop:
+    phi: 0.9
+)");
+  std::vector<gp::campaign::SpecError> errors = gp::campaign::validate_campaign(p.string());
+  for (const auto& e : errors) UNSCOPED_INFO(e.str());
+  CHECK(errors.empty());
+}
+
+TEST_CASE("Campaign counts near 2^64 are refused naming their field - never wrapped", "[spec][hostile]") {
+  const std::string head = "name: big\nscene:\n  grains:\n    count: 8\n    radius: 3\n";
+  const std::string tail = "protocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n    phi: 0.9\n";
+  struct Case {
+    std::string name, text, path;
+  };
+  const std::vector<Case> cases = {
+      {"count", "name: big\nscene:\n  grains:\n    count: 18446744073709551615\n    radius: 3\nsweep:\n  eps_p: [1.0]\n" + tail,
+       "scene.grains.count"},
+      {"replicas", head + "sweep:\n  eps_p: [1.0]\n  replicas: 18446744073709551615\n" + tail, "sweep.replicas"},
+      {"seed", head + "sweep:\n  eps_p: [1.0]\n  seeds: [18446744073709551616]\n" + tail, "sweep.seeds[0]"},
+      {"eps_p_count", head + "sweep:\n  eps_p: {from: 0.1, to: 1.0, count: 18446744073709551615}\n" + tail,
+       "sweep.eps_p.count"},
+      {"thermo_every", head + "sweep:\n  eps_p: [1.0]\n" + tail + "  thermo_every: 1e300\n", "protocol.thermo_every"},
+  };
+  for (const Case& c : cases) {
+    const fs::path p = scratch(c.name + ".yaml", c.text);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<gp::campaign::SpecError> errors;
+    REQUIRE_NOTHROW(errors = gp::campaign::validate_campaign(p.string()));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    bool named = false;
+    for (const auto& e : errors) {
+      UNSCOPED_INFO(e.str());
+      named |= e.path == c.path && e.file == p.string();
+    }
+    INFO(c.name);
+    CHECK(named);
+    CHECK(seconds < 1.0);  // nothing is generated from the count before it is checked
+  }
+}
+
+TEST_CASE("A long list of seeds or eps_p values is checked for repeats in well under a second", "[spec][hostile]") {
+  // 19000 distinct seeds (just under the node budget): the repeat check
+  // compared every pair.
+  std::string seeds = "[";
+  for (int k = 0; k < 19000; ++k) seeds += (k ? "," : "") + std::to_string(k);
+  seeds += "]";
+  const fs::path p = scratch("many_seeds.yaml", "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                                                "  eps_p: [1.0]\n  seeds: " + seeds +
+                                                    "\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n    phi: 0.9\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto errors = gp::campaign::validate_campaign(p.string());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const auto& e : errors) UNSCOPED_INFO(e.str());
+  CHECK(errors.empty());
+  // 1 s: about 0.1 s here; the margin is for a loaded machine.
+  CHECK(seconds < 1.0);
+}
+
+TEST_CASE("A swept parameter with 1000 values is checked in well under a second", "[spec][hostile]") {
+  // Each value is checked on a copy of the document; the copies were clones
+  // of the whole document (values included) merged into its node store, so
+  // the time grew with the cube of the count (400 values: 35 s).
+  std::string values;
+  for (int k = 0; k < 1000; ++k) values += (k ? "," : "") + std::to_string(0.001 + 1e-9 * k);
+  const fs::path p = scratch("many_values.yaml", "name: t\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                                                 "  eps_p: [1.0]\n  parameters:\n    protocol.dt: [" + values +
+                                                     "]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
+                                                     "    phi: 0.9\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto errors = gp::campaign::validate_campaign(p.string());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const auto& e : errors) UNSCOPED_INFO(e.str());
+  CHECK(errors.empty());
+  // 1 s: about 0.2 s here; the margin is for a loaded machine.
+  CHECK(seconds < 1.0);
+}
