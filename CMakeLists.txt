@@ -27,6 +27,13 @@ endif()
 
 find_package(OpenMP REQUIRED)
 
+# The fuzz preset builds the fuzz targets and nothing else (tests/fuzz).
+option(GP_FUZZ "Build only the libFuzzer targets (clang; the fuzz preset)" OFF)
+if(GP_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 add_subdirectory(core)
 add_subdirectory(campaign)
 

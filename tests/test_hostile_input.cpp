@@ -279,3 +279,41 @@ TEST_CASE("A swept parameter with 1000 values is checked in well under a second"
   // 1 s: about 0.2 s here; the margin is for a loaded machine.
   CHECK(seconds < 1.0);
 }
+
+TEST_CASE("Every crash input the fuzz targets found is refused with located errors", "[spec][io][hostile]") {
+  // tests/fuzz/regressions/TARGET/: the inputs that once crashed a reader
+  // or tripped a sanitizer under tests/fuzz/run.sh; each must now be an
+  // ordinary error (or a valid input), never anything else.
+  const fs::path dir = source_dir / "tests/fuzz/regressions";
+  std::size_t replayed = 0;
+  for (const auto& e : fs::directory_iterator(dir / "campaign")) {
+    INFO(e.path().string());
+    std::vector<gp::campaign::SpecError> errors;
+    REQUIRE_NOTHROW(errors = gp::campaign::validate_campaign(e.path().string()));
+    for (const auto& err : errors) {
+      UNSCOPED_INFO(err.str());
+      CHECK(err.file == e.path().string());
+      CHECK(err.line >= 1);
+      CHECK(err.column >= 1);
+    }
+    ++replayed;
+  }
+  for (const auto& e : fs::directory_iterator(dir / "lammps_data")) {
+    if (e.path().filename().string().front() == '.') continue;  // .keep
+    INFO(e.path().string());
+    try {
+      gp::read_lammps_data(e.path().string());
+    } catch (const gp::DataFileError& err) {
+      CHECK(std::string(err.what()).rfind(e.path().string() + ":", 0) == 0);
+    }
+    ++replayed;
+  }
+  CHECK(replayed >= 1);
+  // The first one: a name of 98 UTF-8 continuation bytes, on which valijson's
+  // character count read past its table.
+  const fs::path utf8 = dir / "campaign/valijson_utf8_continuation_bytes.yaml";
+  const auto errors = gp::campaign::validate_campaign(utf8.string());
+  REQUIRE(!errors.empty());
+  CHECK(errors.front().str() == utf8.string() + ":3:7: name: expected UTF-8 text, got the byte 0x9D at byte 2 that "
+                                                "starts no valid character");
+}

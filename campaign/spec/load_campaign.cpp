@@ -160,7 +160,48 @@ std::string fmt_num(double x) {
 
 // ---------------------------------------------------------------- stage 2
 // What the schema cannot see, because yaml-cpp keeps it and valijson's
-// adapter hides it: repeated keys, keys that are not names, absurd depth.
+// adapter hides it: repeated keys, keys that are not names, absurd depth,
+// text that is not UTF-8 (YAML is Unicode; yaml-cpp passes any bytes, and
+// valijson's character count reads past a table on a run of continuation
+// bytes: found by tests/fuzz/fuzz_campaign.cpp).
+
+// The offset of the first byte that is not part of a well-formed UTF-8
+// sequence (no overlong forms, no surrogates, nothing above U+10FFFF), or npos.
+std::size_t bad_utf8_at(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t len = 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // the range of the second byte
+    if (c >= 0xC2 && c <= 0xDF) len = 2;
+    else if (c == 0xE0) len = 3, lo = 0xA0;
+    else if (c >= 0xE1 && c <= 0xEC) len = 3;
+    else if (c == 0xED) len = 3, hi = 0x9F;
+    else if (c >= 0xEE && c <= 0xEF) len = 3;
+    else if (c == 0xF0) len = 4, lo = 0x90;
+    else if (c >= 0xF1 && c <= 0xF3) len = 4;
+    else if (c == 0xF4) len = 4, hi = 0x8F;
+    else return i;
+    if (i + len > s.size()) return i;
+    for (std::size_t k = 1; k < len; ++k) {
+      const unsigned char b = static_cast<unsigned char>(s[i + k]);
+      if (k == 1 ? (b < lo || b > hi) : (b < 0x80 || b > 0xBF)) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
+std::string utf8_error(const std::string& s, std::size_t at) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "0x%02X", static_cast<unsigned char>(s[at]));
+  return "expected UTF-8 text, got the byte " + std::string(buf) + " at byte " + std::to_string(at + 1) +
+         " that starts no valid character";
+}
 void check_structure(const YAML::Node& n, const Path& p, int depth, const std::string& file,
                      std::vector<SpecError>& errors, Location fallback) {
   const Location here = location_of(n, fallback);
@@ -173,6 +214,9 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
     errors.push_back({file, here.line, here.column, to_string(p),
                       "expected a value of at most " + std::to_string(max_scalar_chars) + " characters, got " +
                           std::to_string(n.Scalar().size())});
+  } else if (n.IsScalar()) {
+    if (const std::size_t bad = bad_utf8_at(n.Scalar()); bad != std::string::npos)
+      errors.push_back({file, here.line, here.column, to_string(p), utf8_error(n.Scalar(), bad)});
   } else if (n.IsSequence()) {
     long i = 0;
     for (const auto& x : n) check_structure(x, child(p, i++), depth + 1, file, errors, here);
@@ -189,6 +233,10 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
       if (key.size() > max_scalar_chars) {
         errors.push_back({file, kl.line, kl.column, to_string(p), "key longer than " +
                                                                       std::to_string(max_scalar_chars) + " characters"});
+        continue;
+      }
+      if (const std::size_t bad = bad_utf8_at(key); bad != std::string::npos) {
+        errors.push_back({file, kl.line, kl.column, to_string(p), "in a key: " + utf8_error(key, bad)});
         continue;
       }
       auto [pos, fresh] = seen.emplace(key, kl);
