@@ -126,7 +126,7 @@ TEST_CASE("A data file with a 64 MiB line is refused at that line within 16 MiB 
   CHECK(seconds < 0.5);
   if (can_measure && before > 0 && peak > 0) {
     INFO("peak RSS above the start: " << (peak - before) / 1024 << " KiB");
-    // 16 MiB: the reader holds one 1 MiB read buffer and one line of at most
+    // 16 MiB: the reader holds one 64 KiB read buffer and one line of at most
     // 64 KiB; the rest is headroom for the allocator and the test itself.
     CHECK(peak - before < (16ll << 20));
   } else {

@@ -14,7 +14,7 @@
 //
 // Every malformed input throws DataFileError "FILE:LINE: expected ..., got ...".
 //
-// Hostile sizes. The file is read in 1 MiB blocks and split into lines as it
+// Hostile sizes. The file is read in 64 KiB blocks and split into lines as it
 // comes; a line longer than 64 KiB stops the reading there ("FILE:LINE: line
 // longer than 65536 bytes"): no line of a data file is longer than a few
 // hundred bytes (14 numbers of 25 characters at most), and before the limit a
@@ -565,13 +565,14 @@ void Reader::add_line(std::string raw) {
 void Reader::read_lines() {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path_.c_str(), "rb"), &std::fclose);
   if (!f) throw DataFileError(path_ + ": cannot open the data file for reading");
-  std::vector<char> buf(1 << 20);
+  constexpr std::size_t block = 1 << 16;
+  const std::unique_ptr<char[]> buf(new char[block]);  // not zeroed: fread fills what is used
   std::string line;
   bool pending = false;  // bytes of an unfinished line are in `line`
   for (;;) {
-    const std::size_t got = std::fread(buf.data(), 1, buf.size(), f.get());
+    const std::size_t got = std::fread(buf.get(), 1, block, f.get());
     if (got == 0) break;
-    const char* p = buf.data();
+    const char* p = buf.get();
     const char* end = p + got;
     while (p < end) {
       const char* nl = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
