@@ -13,9 +13,14 @@
 // for ever. The pass counts each anchor's expanded size once and refuses the
 // alias that takes the document past the budget, naming its line, column and
 // anchor; an alias inside the node it names (a cycle) is refused too. With
-// these bounds loading takes well under a second at worst, so a SIGINT or
-// SIGTERM that arrives while loading is acted on when loading ends (the
-// runner's flag is read after it): no check of the flag is needed in here.
+// these bounds reading and checking the document takes well under a second
+// at worst. What can take longer is a large sweep: each swept value and each
+// combination of values is checked on its own copy of the document (about
+// 0.4 ms each: 10000 combinations take 4 s, the limit of 100000 some 40 s),
+// so those loops poll the runner's SIGINT/SIGTERM flag (campaign/run/
+// signals.hpp; it stays 0 where no handler is installed, as in validate and
+// plan, which a signal ends at once) and stop with "interrupted while
+// loading".
 // Measured (`grainpress validate`, this machine, process start included):
 // 1 MiB in one scalar 0.4 s, in one comment 0.13 s, 20000 nodes in a list or
 // a mapping under 0.2 s (100000 took 0.8 s, hence 20000: the examples in
@@ -41,6 +46,7 @@
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/parser.h>
 
+#include "campaign/run/signals.hpp"
 #include "campaign/spec/schema_check.hpp"
 #include "campaign/spec/yaml_path.hpp"
 
@@ -742,6 +748,13 @@ void sort_unique(std::vector<SpecError>& e) {
           e.end());
 }
 
+// SIGINT or SIGTERM under `grainpress run` (see the top of the file).
+void check_interrupt(const std::string& file) {
+  if (*gp::run::stop_flag() != 0)
+    throw CampaignError({SpecError{file, 1, 1, "(top level)",
+                                   "interrupted while loading (SIGINT or SIGTERM): nothing was run"}});
+}
+
 // Stages 1 to 3 for one document; empty = valid.
 std::vector<SpecError> check_document(const YAML::Node& doc, const CampaignSchema& schema, const std::string& file) {
   std::vector<SpecError> errors;
@@ -840,6 +853,7 @@ CampaignSpec load_campaign(const std::string& path) {
       std::vector<YAML::Node> values;
       std::vector<Path> vpaths;
       for (std::size_t i = 0; i < it->second.size(); ++i) {
+        check_interrupt(file);
         const YAML::Node v = it->second[i];
         const Path vp = child(kp, static_cast<long>(i));
         const Location vl = lookup(doc, vp).where;
@@ -904,6 +918,7 @@ CampaignSpec load_campaign(const std::string& path) {
   }
   std::set<std::string> seen;
   for (const auto& cmb : combos) {
+    check_interrupt(file);
     Variant v;
     if (cmb.empty() || std::all_of(cmb.begin(), cmb.end(), [](std::size_t i) { return i == SIZE_MAX; })) {
       v = base;

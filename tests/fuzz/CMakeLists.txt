@@ -18,7 +18,8 @@ set(GP_FUZZ_SANITIZE address,undefined)
 set(GP_FUZZ_FLAGS -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
 
 # Only what the readers reach: the state types, the effect table, the contact
-# list (part of a System), the deformation (part of a checkpoint).
+# list (part of a System), the deformation (part of a checkpoint), the
+# signal flag (the campaign loader polls it).
 set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/core/state/bonds.cpp
     ${PROJECT_SOURCE_DIR}/core/state/box.cpp
@@ -32,6 +33,7 @@ set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/campaign/spec/load_campaign.cpp
     ${PROJECT_SOURCE_DIR}/campaign/spec/schema_check.cpp
     ${PROJECT_SOURCE_DIR}/campaign/spec/yaml_path.cpp
+    ${PROJECT_SOURCE_DIR}/campaign/run/signals.cpp
     ${PROJECT_SOURCE_DIR}/campaign/checkpoint/checkpoint.cpp)
 add_library(gp_fuzz_readers STATIC ${GP_FUZZ_SOURCES})
 target_include_directories(gp_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
