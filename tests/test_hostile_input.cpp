@@ -250,7 +250,7 @@ TEST_CASE("A long list of seeds is checked for repeats in under two seconds", "[
   // 19000 distinct seeds (just under the node budget): the repeat check
   // compared every pair.
   std::string seeds = "[";
-  for (int k = 0; k < 19000; ++k) seeds += (k ? "," : "") + std::to_string(k);
+  for (int k = 0; k < 19000; ++k) seeds += std::string(k ? "," : "") + std::to_string(k);
   seeds += "]";
   const fs::path p = scratch("many_seeds.yaml", "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
                                                 "  eps_p: [1.0]\n  seeds: " + seeds +
@@ -269,7 +269,7 @@ TEST_CASE("A swept parameter with 400 values is checked in under two seconds", "
   // of the whole document (values included) merged into its node store, so
   // the time grew with the cube of the count (400 values: 35 s).
   std::string values;
-  for (int k = 0; k < 400; ++k) values += (k ? "," : "") + std::to_string(0.001 + 1e-9 * k);
+  for (int k = 0; k < 400; ++k) values += std::string(k ? "," : "") + std::to_string(0.001 + 1e-9 * k);
   const fs::path p = scratch("many_values.yaml", "name: t\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
                                                  "  eps_p: [1.0]\n  parameters:\n    protocol.dt: [" + values +
                                                      "]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
@@ -328,7 +328,7 @@ TEST_CASE("grainpress run stops at a SIGTERM while it loads a large sweep and ru
   // polls it.
   auto values = [](double a, double b) {
     std::string v = "[";
-    for (int i = 0; i < 10; ++i) v += (i ? "," : "") + std::to_string(a + (b - a) * i / 9);
+    for (int i = 0; i < 10; ++i) v += std::string(i ? "," : "") + std::to_string(a + (b - a) * i / 9);
     return v + "]";
   };
   const fs::path p = scratch("big_sweep.yaml", "name: big\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
