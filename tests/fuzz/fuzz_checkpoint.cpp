@@ -3,6 +3,11 @@
 // target writes a small valid checkpoint there and exits (the seed corpus:
 // tests/fuzz/run.sh makes it, since checkpoints are binary and not kept in
 // the repository).
+//
+// Leak detection is off for this target (run.sh): HDF5 1.10 leaks a few
+// hundred bytes inside H5Lexists on some damaged files (its metadata cache,
+// H5C_protect), which no caller can free; regressions/checkpoint/
+// hdf5_leak_in_h5lexists.h5 is one.
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -44,7 +49,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = gp::fuzz::as_file(data, size);
+  const std::string path = gp::fuzz::as_named_file(data, size);
   try {
     const gp::checkpoint::Checkpoint c = gp::checkpoint::read_checkpoint(path);
     (void)c;
@@ -53,5 +58,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::exception& e) {
     gp::fuzz::unexpected("read_checkpoint", e.what());
   }
+  std::remove(path.c_str());
   return 0;
 }

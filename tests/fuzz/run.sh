@@ -10,6 +10,11 @@
 # build/fuzz/corpus/TARGET, so later runs start from it. A crash leaves its
 # input in build/fuzz/crashes/; once fixed, copy it into
 # tests/fuzz/regressions/TARGET/ (the unit tests replay those too).
+#
+# The mutations follow a fixed random seed (GP_FUZZ_SEED, default 1), so a
+# run from the same corpus tries the same inputs in the same order: a short
+# run in CI fails the same way again, not by chance. GP_FUZZ_SEED=0 draws a
+# new seed each run (libFuzzer's default), which a long run wants.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 seconds=${1:-10}
@@ -29,10 +34,12 @@ for t in "${targets[@]}"; do
     checkpoint) [ -e "$corpus/seed.h5" ] || GP_FUZZ_WRITE_SEED="$corpus/seed.h5" "$bin/fuzz_checkpoint" ;;
     *) echo "run.sh: unknown target $t" >&2; exit 2 ;;
   esac
+  leaks=1
+  [ "$t" = checkpoint ] && leaks=0  # HDF5 leaks on damaged files (tests/fuzz/fuzz_checkpoint.cpp)
   echo "fuzz_$t: ${seconds} s"
   # -timeout 10: an input that takes 10 s is a hang; -rss_limit_mb 2048: one
   # that takes 2 GB is a memory blow-up (the readers need a few MB).
-  if ! "$bin/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if ! ASAN_OPTIONS="detect_leaks=$leaks${ASAN_OPTIONS:+:$ASAN_OPTIONS}" "$bin/fuzz_$t" -seed="${GP_FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -detect_leaks=$leaks -print_final_stats=1 \
       -artifact_prefix="build/fuzz/crashes/$t-" "$corpus" "tests/fuzz/regressions/$t" \
       >"build/fuzz/$t.log" 2>&1; then
     echo "fuzz_$t FAILED (log: build/fuzz/$t.log; input in build/fuzz/crashes/):" >&2
