@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "campaign/checkpoint/checkpoint.hpp"
 #include "campaign/spec/load_campaign.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/state/system.hpp"
@@ -312,7 +313,17 @@ TEST_CASE("Every crash input the fuzz targets found is refused with located erro
     }
     ++replayed;
   }
-  CHECK(replayed >= 1);
+  for (const auto& e : fs::directory_iterator(dir / "checkpoint")) {
+    if (e.path().filename().string().front() == '.') continue;
+    INFO(e.path().string());
+    try {
+      gp::checkpoint::read_checkpoint(e.path());
+    } catch (const gp::checkpoint::CheckpointError& err) {
+      CHECK(std::string(err.what()).find(e.path().string()) != std::string::npos);
+    }
+    ++replayed;
+  }
+  CHECK(replayed >= 2);
   // The first one: a name of 98 UTF-8 continuation bytes, on which valijson's
   // character count read past its table.
   const fs::path utf8 = dir / "campaign/valijson_utf8_continuation_bytes.yaml";
