@@ -2,6 +2,33 @@
 // the checks a schema cannot express -> CampaignSpec. Each stage reports every
 // error it finds, located; a later stage runs only on a document the earlier
 // ones accepted, so conversion can trust types and ranges.
+//
+// Hostile sizes. A campaign is a few kB and a few hundred YAML nodes; what is
+// read is bounded before any stage walks it: at most 1 MiB of file, and at
+// most 20000 nodes with every alias counted as the nodes it names (a first
+// pass over yaml-cpp's parse events, before the document is built). yaml-cpp
+// shares an aliased node, so a 500-byte "billion laughs" (nine anchors, each
+// nine aliases of the one before) loads in microseconds, but every walk over
+// it (structure check, valijson, the spec reader) visits 9^9 nodes: it ran
+// for ever. The pass counts each anchor's expanded size once and refuses the
+// alias that takes the document past the budget, naming its line, column and
+// anchor; an alias inside the node it names (a cycle) is refused too. With
+// these bounds reading and checking the document takes well under a second
+// at worst. What can take longer is a large sweep: each swept value and each
+// combination of values is checked on its own copy of the document (about
+// 0.4 ms each: 10000 combinations take 4 s, the limit of 100000 some 40 s),
+// so those loops poll the runner's SIGINT/SIGTERM flag (campaign/run/
+// signals.hpp; it stays 0 where no handler is installed, as in validate and
+// plan, which a signal ends at once) and stop with "interrupted while
+// loading".
+// Measured (`grainpress validate`, this machine, process start included):
+// 1 MiB in one scalar 0.4 s, in one comment 0.13 s, 20000 nodes in a list or
+// a mapping under 0.2 s (100000 took 0.8 s, hence 20000: the examples in
+// campaigns/ have 54 to 214 nodes), a 500-byte alias bomb 0.02 s.
+// yaml-cpp scans about 4 MB/s of plain scalar, and the file was allowed 16
+// MiB (4 s of scanning); a campaign is a few kB, so 1 MiB still leaves a
+// hundredfold margin. Lists whose items must be distinct (eps_p, seeds) are
+// checked with a set, not pairwise.
 #include "campaign/spec/load_campaign.hpp"
 
 #include <algorithm>
@@ -14,7 +41,12 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
+
+#include "campaign/run/signals.hpp"
 #include "campaign/spec/schema_check.hpp"
 #include "campaign/spec/yaml_path.hpp"
 
@@ -24,10 +56,100 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::size_t max_file_bytes = 16u << 20;  // a campaign is a few kB
+constexpr std::size_t max_file_bytes = 1u << 20;  // a campaign is a few kB; see the top of the file
 constexpr std::size_t max_scalar_chars = 4096;     // longer strings: junk (and std::regex recursion)
 constexpr int max_depth = 64;                      // the format nests 5 deep
 constexpr std::size_t max_variants = 100000;
+constexpr std::size_t max_nodes = 20000;  // with aliases expanded; campaigns/ has 54 to 214
+
+// ---------------------------------------------------------------- stage 0
+// The node budget: counts the nodes of the document as every later walk
+// will see them (an alias counts as the expanded size of what it names) and
+// stops the parse at the first node past max_nodes.
+struct BudgetExceeded {
+  YAML::Mark mark;
+  std::string message;
+};
+
+class NodeBudget : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t a) override { leaf(m, a); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t a, const std::string&) override { leaf(m, a); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t a) override {
+    auto it = anchors_.find(a);
+    if (it == anchors_.end()) return;  // unknown anchor: the parser reports it
+    const Anchor& an = it->second;
+    if (an.open)
+      throw BudgetExceeded{m, "alias *" + an.name + " is inside the node it names (anchor &" + an.name + " at line " +
+                                  std::to_string(an.mark.line + 1) + "): a cycle"};
+    total_ += an.size;
+    if (total_ > max_nodes)
+      throw BudgetExceeded{m, "alias *" + an.name + " (anchor &" + an.name + " at line " +
+                                  std::to_string(an.mark.line + 1) + ", " + std::to_string(an.size) +
+                                  " nodes) makes the document larger than " + std::to_string(max_nodes) +
+                                  " nodes with its aliases expanded (a campaign has a few hundred): an alias bomb?"};
+  }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnMapEnd() override { close(); }
+  void OnAnchor(const YAML::Mark&, const std::string& name) override { pending_name_ = name; }
+
+ private:
+  struct Anchor {
+    std::string name;
+    YAML::Mark mark;
+    std::size_t size = 0;  // nodes, aliases within expanded
+    bool open = false;
+  };
+  void count(const YAML::Mark& m) {
+    if (++total_ > max_nodes)
+      throw BudgetExceeded{m, "more than " + std::to_string(max_nodes) + " nodes (a campaign has a few hundred)"};
+  }
+  void name(const YAML::Mark& m, YAML::anchor_t a, bool open) {
+    if (a == YAML::NullAnchor) return;
+    anchors_[a] = Anchor{pending_name_, m, 1, open};
+    pending_name_.clear();
+  }
+  void leaf(const YAML::Mark& m, YAML::anchor_t a) {
+    count(m);
+    name(m, a, false);
+  }
+  void open(const YAML::Mark& m, YAML::anchor_t a) {
+    count(m);
+    name(m, a, true);
+    stack_.push_back({a, total_ - 1});
+  }
+  void close() {
+    if (stack_.empty()) return;
+    const auto [a, start] = stack_.back();
+    stack_.pop_back();
+    if (a == YAML::NullAnchor) return;
+    Anchor& an = anchors_[a];
+    an.size = total_ - start;
+    an.open = false;
+  }
+
+  std::size_t total_ = 0;
+  std::string pending_name_;
+  std::unordered_map<YAML::anchor_t, Anchor> anchors_;
+  std::vector<std::pair<YAML::anchor_t, std::size_t>> stack_;  // open containers: anchor, total at start
+};
+
+// Throws BudgetExceeded, or the parser's own exceptions for bad syntax.
+void check_node_budget(const std::string& text) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  NodeBudget budget;
+  while (parser.HandleNextDocument(budget)) {
+  }
+}
 
 Path P(std::initializer_list<const char*> keys) {
   Path p;
@@ -44,7 +166,48 @@ std::string fmt_num(double x) {
 
 // ---------------------------------------------------------------- stage 2
 // What the schema cannot see, because yaml-cpp keeps it and valijson's
-// adapter hides it: repeated keys, keys that are not names, absurd depth.
+// adapter hides it: repeated keys, keys that are not names, absurd depth,
+// text that is not UTF-8 (YAML is Unicode; yaml-cpp passes any bytes, and
+// valijson's character count reads past a table on a run of continuation
+// bytes: found by tests/fuzz/fuzz_campaign.cpp).
+
+// The offset of the first byte that is not part of a well-formed UTF-8
+// sequence (no overlong forms, no surrogates, nothing above U+10FFFF), or npos.
+std::size_t bad_utf8_at(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t len = 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // the range of the second byte
+    if (c >= 0xC2 && c <= 0xDF) len = 2;
+    else if (c == 0xE0) len = 3, lo = 0xA0;
+    else if (c >= 0xE1 && c <= 0xEC) len = 3;
+    else if (c == 0xED) len = 3, hi = 0x9F;
+    else if (c >= 0xEE && c <= 0xEF) len = 3;
+    else if (c == 0xF0) len = 4, lo = 0x90;
+    else if (c >= 0xF1 && c <= 0xF3) len = 4;
+    else if (c == 0xF4) len = 4, hi = 0x8F;
+    else return i;
+    if (i + len > s.size()) return i;
+    for (std::size_t k = 1; k < len; ++k) {
+      const unsigned char b = static_cast<unsigned char>(s[i + k]);
+      if (k == 1 ? (b < lo || b > hi) : (b < 0x80 || b > 0xBF)) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
+std::string utf8_error(const std::string& s, std::size_t at) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "0x%02X", static_cast<unsigned char>(s[at]));
+  return "expected UTF-8 text, got the byte " + std::string(buf) + " at byte " + std::to_string(at + 1) +
+         " that starts no valid character";
+}
 void check_structure(const YAML::Node& n, const Path& p, int depth, const std::string& file,
                      std::vector<SpecError>& errors, Location fallback) {
   const Location here = location_of(n, fallback);
@@ -57,6 +220,9 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
     errors.push_back({file, here.line, here.column, to_string(p),
                       "expected a value of at most " + std::to_string(max_scalar_chars) + " characters, got " +
                           std::to_string(n.Scalar().size())});
+  } else if (n.IsScalar()) {
+    if (const std::size_t bad = bad_utf8_at(n.Scalar()); bad != std::string::npos)
+      errors.push_back({file, here.line, here.column, to_string(p), utf8_error(n.Scalar(), bad)});
   } else if (n.IsSequence()) {
     long i = 0;
     for (const auto& x : n) check_structure(x, child(p, i++), depth + 1, file, errors, here);
@@ -73,6 +239,10 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
       if (key.size() > max_scalar_chars) {
         errors.push_back({file, kl.line, kl.column, to_string(p), "key longer than " +
                                                                       std::to_string(max_scalar_chars) + " characters"});
+        continue;
+      }
+      if (const std::size_t bad = bad_utf8_at(key); bad != std::string::npos) {
+        errors.push_back({file, kl.line, kl.column, to_string(p), "in a key: " + utf8_error(key, bad)});
         continue;
       }
       auto [pos, fresh] = seen.emplace(key, kl);
@@ -244,11 +414,11 @@ Effects Reader::effects() {
   const YAML::Node list = value(p);
   std::vector<std::string> names;
   for (const auto& x : list) names.push_back(x.Scalar());
+  std::map<std::string, std::size_t> first_effect;
   for (std::size_t i = 0; i < names.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (names[i] == names[j] && has(p))
-        error(child(p, static_cast<long>(i)),
-              "expected distinct effects, got '" + names[i] + "' again (as in [" + std::to_string(j) + "])");
+    if (auto [it, fresh] = first_effect.emplace(names[i], i); !fresh && has(p))
+      error(child(p, static_cast<long>(i)),
+            "expected distinct effects, got '" + names[i] + "' again (as in [" + std::to_string(it->second) + "])");
   Effects e;
   for (const std::string& n : names) {
     // The schema's enum lists the table's names (a test checks they agree);
@@ -434,12 +604,13 @@ void Reader::sweep(CampaignSpec& c, const Variant& base) {
   const Path e = P({"sweep", "eps_p"});
   const YAML::Node en = node(e);
   if (en.IsSequence()) {
+    std::map<double, std::size_t> first_eps_p;  // value -> its index
     for (std::size_t i = 0; i < en.size(); ++i) {
       const Path ei = child(e, static_cast<long>(i));
       const double x = number(ei);
-      for (std::size_t j = 0; j < c.eps_p.size(); ++j)
-        if (c.eps_p[j] == x)
-          error(ei, "expected distinct values, got " + fmt_num(x) + " again (as in [" + std::to_string(j) + "])");
+      if (!std::isnan(x))
+        if (auto [it, fresh] = first_eps_p.emplace(x, c.eps_p.size()); !fresh)
+          error(ei, "expected distinct values, got " + fmt_num(x) + " again (as in [" + std::to_string(it->second) + "])");
       c.eps_p.push_back(x);
     }
   } else {
@@ -466,12 +637,12 @@ void Reader::sweep(CampaignSpec& c, const Variant& base) {
   if (seeds && replicas) error(P({"sweep", "replicas"}), "give seeds or replicas, not both");
   if (seeds) {
     const std::size_t n = size(P({"sweep", "seeds"}));
+    std::map<std::uint64_t, std::size_t> first_seed;  // seed -> its index
     for (std::size_t i = 0; i < n; ++i) {
       const Path si = child(P({"sweep", "seeds"}), static_cast<long>(i));
       const auto seed = static_cast<std::uint64_t>(integer(si, 0));
-      for (std::size_t j = 0; j < c.seeds.size(); ++j)
-        if (c.seeds[j] == seed)
-          error(si, "expected distinct seeds, got " + std::to_string(seed) + " again (as in [" + std::to_string(j) + "])");
+      if (auto [it, fresh] = first_seed.emplace(seed, c.seeds.size()); !fresh)
+        error(si, "expected distinct seeds, got " + std::to_string(seed) + " again (as in [" + std::to_string(it->second) + "])");
       c.seeds.push_back(seed);
     }
   } else if (replicas) {
@@ -523,7 +694,12 @@ void set_path(YAML::Node doc, const Path& p, const YAML::Node& value) {
     YAML::Node next = n[p[i].key];
     n.reset(next);
   }
-  n[p.back().key] = value;
+  // A clone: assigning a node of the original document would merge the two
+  // documents' node stores (yaml-cpp shares one store between nodes that
+  // are linked), so every copy made for a swept value added itself to the
+  // original's store and the next merge copied it all again: 200 values
+  // took 4 s and 400 took 35.
+  n[p.back().key] = YAML::Clone(value);
 }
 
 std::vector<std::string> split_dots(const std::string& s) {
@@ -552,7 +728,7 @@ std::string read_file(const std::string& path, std::string& why) {
     in.read(buf, sizeof buf);
     text.append(buf, static_cast<std::size_t>(in.gcount()));
     if (text.size() > max_file_bytes) {
-      why = "file larger than " + std::to_string(max_file_bytes >> 20) + " MB: not a campaign";
+      why = "file larger than " + std::to_string(max_file_bytes >> 20) + " MiB: not a campaign (a campaign is a few kB)";
       return {};
     }
   }
@@ -570,6 +746,13 @@ void sort_unique(std::vector<SpecError>& e) {
   e.erase(std::unique(e.begin(), e.end(),
                       [](const SpecError& a, const SpecError& b) { return a.str() == b.str(); }),
           e.end());
+}
+
+// SIGINT or SIGTERM under `grainpress run` (see the top of the file).
+void check_interrupt(const std::string& file) {
+  if (*gp::run::stop_flag() != 0)
+    throw CampaignError({SpecError{file, 1, 1, "(top level)",
+                                   "interrupted while loading (SIGINT or SIGTERM): nothing was run"}});
 }
 
 // Stages 1 to 3 for one document; empty = valid.
@@ -595,7 +778,11 @@ CampaignSpec load_campaign(const std::string& path) {
   // Stage 1: YAML syntax.
   std::vector<YAML::Node> docs;
   try {
+    check_node_budget(text);
     docs = YAML::LoadAll(text);
+  } catch (const BudgetExceeded& e) {
+    const int line = e.mark.line >= 0 ? e.mark.line + 1 : 1, col = e.mark.column >= 0 ? e.mark.column + 1 : 1;
+    fail(line, col, "(top level)", e.message);
   } catch (const YAML::ParserException& e) {
     const int line = e.mark.line >= 0 ? e.mark.line + 1 : 1, col = e.mark.column >= 0 ? e.mark.column + 1 : 1;
     fail(line, col, "(top level)", "YAML syntax error: " + e.msg);
@@ -638,6 +825,10 @@ CampaignSpec load_campaign(const std::string& path) {
   std::vector<std::pair<std::string, std::vector<YAML::Node>>> axes;  // key -> values
   std::vector<std::vector<Path>> value_paths;
   const YAML::Node pn = Reader(doc, schema, file, dir).node(params);
+  // The document without sweep.parameters, cloned once: each value's copy
+  // is a clone of this, not of the document with all the values in it.
+  YAML::Node stripped = YAML::Clone(doc);
+  if (pn.IsDefined()) stripped["sweep"].remove("parameters");
   if (pn.IsMap()) {
     static const std::set<std::string> fixed{"name", "description", "sweep", "share_trajectories", "checkpoint"};
     for (auto it = pn.begin(); it != pn.end(); ++it) {
@@ -662,11 +853,11 @@ CampaignSpec load_campaign(const std::string& path) {
       std::vector<YAML::Node> values;
       std::vector<Path> vpaths;
       for (std::size_t i = 0; i < it->second.size(); ++i) {
+        check_interrupt(file);
         const YAML::Node v = it->second[i];
         const Path vp = child(kp, static_cast<long>(i));
         const Location vl = lookup(doc, vp).where;
-        YAML::Node copy = YAML::Clone(doc);
-        copy["sweep"].remove("parameters");
+        YAML::Node copy = YAML::Clone(stripped);
         set_path(copy, target, v);
         std::vector<SpecError> sub_errors = check_document(copy, schema, file);
         if (sub_errors.empty()) {
@@ -727,12 +918,12 @@ CampaignSpec load_campaign(const std::string& path) {
   }
   std::set<std::string> seen;
   for (const auto& cmb : combos) {
+    check_interrupt(file);
     Variant v;
     if (cmb.empty() || std::all_of(cmb.begin(), cmb.end(), [](std::size_t i) { return i == SIZE_MAX; })) {
       v = base;
     } else {
-      YAML::Node copy = YAML::Clone(doc);
-      copy["sweep"].remove("parameters");
+      YAML::Node copy = YAML::Clone(stripped);
       for (std::size_t a = 0; a < axes.size(); ++a) {
         if (cmb[a] == SIZE_MAX) continue;
         Path target;
