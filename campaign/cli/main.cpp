@@ -1,5 +1,6 @@
 // grainpress: the one command. main only wires the subcommands; each lives
 // in its own file under campaign/cli/ (an options struct, setup_x, run_x).
+// `grainpress --version` prints "grainpress <version_string()>" and exits 0.
 #include <CLI/CLI.hpp>
 
 #include "campaign/cli/build.hpp"
@@ -11,9 +12,12 @@
 #include "campaign/cli/run.hpp"
 #include "campaign/cli/status.hpp"
 #include "campaign/cli/validate.hpp"
+#include "core/version.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"grainpress: compaction of elastic-plastic granular matter with a bonded particle model"};
+  // the build's provenance (core/version.hpp): the string checkpoints and dumps carry
+  app.set_version_flag("--version", "grainpress " + gp::version_string());
   app.require_subcommand(1);
   gp::cli::setup_md(app);
   gp::cli::setup_build(app);

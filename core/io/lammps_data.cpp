@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "core/state/system.hpp"
+#include "core/version.hpp"
 
 namespace gp {
 
@@ -555,8 +556,8 @@ void write_lammps_data(const System& s, const std::string& path) {
   // when the box was read from a data file, and otherwise may differ from L
   // in its last bit. Checkpoints, not data files, are the exact record.
   const Box& box = s.box;
-  std::fprintf(f, "LAMMPS data file written by grainpress, timestep = %lld, units = lj\n\n",
-               static_cast<long long>(s.step));
+  std::fprintf(f, "LAMMPS data file written by grainpress %s, timestep = %lld, units = lj\n\n",
+               version_string().c_str(), static_cast<long long>(s.step));
   std::fprintf(f, "%zu atoms\n%zu bonds\n%d atom types\n1 bond types\n\n", n, bonds.size(), types);
   const double lo[3] = {box.lo.x, box.lo.y, box.lo.z};
   const double len[3] = {box.lx, box.ly, box.lz};

@@ -6,6 +6,10 @@
 // Positions are wrapped into the cell, with the image flags beside them, so
 // unwrapped positions are recoverable exactly; rows are sorted by id so
 // frames of a spatially reordered system compare line by line.
+// Provenance: the TIMESTEP line ends in "# grainpress <version_string()>".
+// Readers match that line by its start (LAMMPS's read_dump and rerun,
+// tools/grainpress_analysis/dump.py), by substring (ASE) or skip it unread
+// (MDAnalysis); a line added anywhere would shift the readers that count lines.
 #include "core/io/lammps_dump.hpp"
 
 #include <fcntl.h>
@@ -23,6 +27,7 @@
 #include "core/io/lammps_data.hpp"
 #include "core/measure/excess_strain.hpp"
 #include "core/state/system.hpp"
+#include "core/version.hpp"
 
 namespace gp {
 
@@ -48,7 +53,7 @@ void write_lammps_dump(const System& s, std::ostream& out) {
 
   std::string t;
   t.reserve(256 + n * 200);
-  t += "ITEM: TIMESTEP\n" + std::to_string(s.step) + "\nITEM: NUMBER OF ATOMS\n" + std::to_string(n) + "\n";
+  t += "ITEM: TIMESTEP # grainpress " + version_string() + "\n" + std::to_string(s.step) + "\nITEM: NUMBER OF ATOMS\n" + std::to_string(n) + "\n";
   const double xhi = b.lo.x + b.lx, yhi = b.lo.y + b.ly, zhi = b.lo.z + b.lz;
   if (b.orthogonal()) {
     t += "ITEM: BOX BOUNDS pp pp pp\n";
