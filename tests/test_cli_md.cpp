@@ -143,7 +143,7 @@ TEST_CASE("grainpress md runs a bonded lattice: damping dissipates all but the c
   std::vector<std::string> lines;
   for (std::string l; std::getline(dump, l);) lines.push_back(l);
   REQUIRE(lines.size() >= 9);
-  REQUIRE(lines[0] == "ITEM: TIMESTEP");
+  REQUIRE(lines[0].rfind("ITEM: TIMESTEP", 0) == 0);  // then "# grainpress <version>"
   REQUIRE(lines[1] == "20");
   REQUIRE(lines[3] == "64");
   REQUIRE(lines[8].rfind("ITEM: ATOMS id type mol x y z", 0) == 0);

@@ -182,7 +182,7 @@ DumpFrame read_dump(const std::string& path) {
   DumpFrame f;
   std::string line;
   while (std::getline(in, line)) {
-    if (line == "ITEM: TIMESTEP") {
+    if (line.rfind("ITEM: TIMESTEP", 0) == 0) {  // then "# grainpress <version>"
       std::getline(in, line);
       f.step = std::stoll(line);
     } else if (line == "ITEM: NUMBER OF ATOMS") {

@@ -7,7 +7,7 @@
 // unwrapped positions are recoverable exactly; rows are sorted by id so
 // frames of a spatially reordered system compare line by line.
 // Provenance: the TIMESTEP line ends in "# grainpress <version_string()>".
-// Readers match that line by its start (LAMMPS's read_dump and rerun,
+// Readers match that line by its start (LAMMPS's read_dump and rerun, OVITO,
 // tools/grainpress_analysis/dump.py), by substring (ASE) or skip it unread
 // (MDAnalysis); a line added anywhere would shift the readers that count lines.
 #include "core/io/lammps_dump.hpp"
