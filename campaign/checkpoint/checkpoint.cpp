@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <pwd.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,9 +12,11 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <numeric>
 #include <unordered_map>
 
 #include "core/io/lammps_dump.hpp"  // io_error_text
+#include "core/version.hpp"
 
 namespace gp::checkpoint {
 
@@ -27,7 +30,11 @@ static_assert(std::endian::native == std::endian::little, "the superblock is rea
 
 namespace {
 
-constexpr int format_version = 1;  // of the /grainpress group; raise when the layout changes
+// Of the whole layout; raise when it changes. 2: the H5MD view in id order
+// with positions relative to the box origin, the exact positions and the
+// memory order in /grainpress/particles (1: the H5MD view was the memory
+// order with the origin included; still read).
+constexpr int format_version = 2;
 
 // ---------------------------------------------------------------------------
 // HDF5 errors become exceptions; its automatic printing is off.
@@ -294,6 +301,11 @@ class Writer : public File {
     if (hash)
       for (const auto& s : v) checksum += field_hash(object + "@" + name, s.data(), s.size());
   }
+
+  // `name` as a second hard link to the object at `target` (H5MD's shared step and time).
+  void link(const std::string& target, const std::string& name) {
+    check(H5Lcreate_hard(file, target.c_str(), file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "cannot link", name);
+  }
 };
 
 // ---------------------------------------------------------------------------
@@ -467,6 +479,19 @@ void fsync_path(const std::filesystem::path& p, bool directory, const std::strin
   if (rc != 0) throw CheckpointError("checkpoint '" + what + "': fsync of " + p.string() + " failed: " + std::strerror(err));
 }
 
+// The H5MD author: $USER, else the passwd entry of the effective user
+// (batch systems and containers often leave $USER unset), else "unknown".
+std::string author_name() {
+  if (const char* user = std::getenv("USER"); user && *user) return user;
+  if (const passwd* pw = ::getpwuid(::geteuid()); pw && pw->pw_name && *pw->pw_name) return pw->pw_name;
+  return "unknown";
+}
+
+// A position in the H5MD view: relative to the box origin. Not exactly
+// invertible ((x - lo) + lo may differ from x in the last bit), so the
+// restart reads /grainpress/particles/position instead.
+Vec3 relative_position(const Vec3& x, const Vec3& lo) { return {x.x - lo.x, x.y - lo.y, x.z - lo.z}; }
+
 void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   const Particles& p = s.particles;
   const hsize_t n = p.n_local;
@@ -480,38 +505,69 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   const std::int32_t version[2] = {1, 1};
   w.attr_array("/h5md", "version", version, 2, false);
   w.group("/h5md/author");
-  const char* user = std::getenv("USER");
-  w.attr_strings("/h5md/author", "name", {user && *user ? user : "unknown"}, false);
+  w.attr_strings("/h5md/author", "name", {author_name()}, false);
   w.group("/h5md/creator");
   w.attr_strings("/h5md/creator", "name", {"grainpress"}, false);
-  w.attr_strings("/h5md/creator", "version", {"0.1"}, false);
+  w.attr_strings("/h5md/creator", "version", {version_string()}, false);
 
-  // particles: time-dependent elements with one frame, fixed id/species/grain
+  // The H5MD view (format 2): rows in id order, positions relative to the
+  // box origin. row_of[k] is the row of the particle at memory index k.
+  std::vector<std::size_t> by_id(n);
+  std::iota(by_id.begin(), by_id.end(), std::size_t(0));
+  std::sort(by_id.begin(), by_id.end(), [&](std::size_t i, std::size_t j) { return p.id[i] < p.id[j]; });
+  if (n > 0xffffffffULL) w.fail("more than 2^32 - 1 particles");
+  std::vector<std::uint32_t> row_of(n);
+  for (std::size_t r = 0; r < n; ++r) row_of[by_id[r]] = std::uint32_t(r);
+  std::vector<double> rel(3 * n), vel(3 * n), frc(3 * n);
+  std::vector<std::int32_t> img(3 * n), species(n), grain(n);
+  std::vector<std::int64_t> ids(n);
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::size_t i = by_id[r];
+    const Vec3 rx = relative_position(p.x[i], s.box.lo);
+    for (int c = 0; c < 3; ++c) {
+      rel[3 * r + c] = rx[c];
+      vel[3 * r + c] = p.v[i][c];
+      frc[3 * r + c] = p.f[i][c];
+      img[3 * r + c] = p.image[i][c];
+    }
+    ids[r] = p.id[i];
+    species[r] = p.type[i];
+    grain[r] = p.grain[i];
+  }
+
+  // No `unit` attributes: the model's units are reduced (d, m, k, tau; see
+  // /grainpress@units) and H5MD readers know physical units only: MDAnalysis
+  // 2.4 refuses a file whose `unit` it does not know, whatever its
+  // convert_units, and opens one without units given convert_units=False.
+  // particles: time-dependent elements with one frame, fixed id/species/grain;
+  // every element's step and time are hard links to position's (one frame)
   w.group("/particles");
   w.group("/particles/all");
+  w.group("/particles/all/position");
+  w.dataset("/particles/all/position/step", &s.step, {1}, false);
+  w.dataset("/particles/all/position/time", &s.time, {1}, false);
+  auto element = [&](const std::string& name) {
+    w.group(name);
+    w.link("/particles/all/position/step", name + "/step");
+    w.link("/particles/all/position/time", name + "/time");
+  };
   w.group("/particles/all/box");
   w.attr<std::int32_t>("/particles/all/box", "dimension", 3, false);
   w.attr_strings("/particles/all/box", "boundary", {"periodic", "periodic", "periodic"}, false);
-  auto element = [&](const std::string& name) {
-    w.group(name);
-    w.dataset(name + "/step", &s.step, {1}, false);
-    w.dataset(name + "/time", &s.time, {1}, false);
-  };
   element("/particles/all/box/edges");
   // rows are the edge vectors a, b, c (H5MD's triclinic form)
   const double edges[9] = {s.box.lx, 0, 0, s.box.xy, s.box.ly, 0, s.box.xz, s.box.yz, s.box.lz};
   w.dataset("/particles/all/box/edges/value", edges, {1, 3, 3}, false);
-  element("/particles/all/position");
-  w.dataset("/particles/all/position/value", doubles(p.x), {1, n, 3});
+  w.dataset("/particles/all/position/value", rel, {1, n, 3});
   element("/particles/all/velocity");
-  w.dataset("/particles/all/velocity/value", doubles(p.v), {1, n, 3});
+  w.dataset("/particles/all/velocity/value", vel, {1, n, 3});
   element("/particles/all/force");
-  w.dataset("/particles/all/force/value", doubles(p.f), {1, n, 3});
+  w.dataset("/particles/all/force/value", frc, {1, n, 3});
   element("/particles/all/image");
-  w.dataset("/particles/all/image/value", reinterpret_cast<const std::int32_t*>(p.image.data()), {1, n, 3});
-  w.dataset("/particles/all/id", p.id, {n});
-  w.dataset("/particles/all/species", p.type, {n});
-  w.dataset("/particles/all/grain", p.grain, {n});
+  w.dataset("/particles/all/image/value", img, {1, n, 3});
+  w.dataset("/particles/all/id", ids, {n});
+  w.dataset("/particles/all/species", species, {n});
+  w.dataset("/particles/all/grain", grain, {n});
 
   // bonds, each once, in the order of Bonds::pairs(); both copies must agree
   const std::vector<BondPair> pairs = s.bonds.pairs();
@@ -549,6 +605,7 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   // what an exact restart needs
   w.group("/grainpress");
   w.attr<std::int32_t>("/grainpress", "format_version", format_version);
+  w.attr_strings("/grainpress", "units", {"reduced: length d (particle diameter), mass m, force k d (k bond stiffness), time tau = sqrt(m/k)"}, false);
   w.group("/grainpress/clock");
   w.attr("/grainpress/clock", "step", s.step);
   w.attr("/grainpress/clock", "time", s.time);
@@ -562,6 +619,9 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   w.group("/grainpress/particles");
   w.attr<std::int64_t>("/grainpress/particles", "n_local", std::int64_t(n));
   w.attr<std::int64_t>("/grainpress/particles", "n_ghost", 0);
+  // the exact restart data: memory order and positions as they are
+  w.dataset("/grainpress/particles/row_of", row_of, {n});
+  w.dataset("/grainpress/particles/position", doubles(p.x), {n, 3});
 
   // non-affine displacement, tracked only while non-empty (length 0 or n)
   if (!s.nonaffine.empty() && s.nonaffine.size() != n) w.fail("non-affine displacements of unequal length");
@@ -637,8 +697,8 @@ Checkpoint read_file(Reader& r) {
   if (!r.exists("/h5md") || !r.exists("/particles/all/position/value") || !r.exists("/grainpress"))
     r.fail("not a grainpress checkpoint (no /h5md, /particles/all/position/value or /grainpress)");
   const auto fv = r.attr<std::int32_t>("/grainpress", "format_version");
-  if (fv != format_version)
-    r.fail("format version " + std::to_string(fv) + ", this build reads " + std::to_string(format_version));
+  if (fv != format_version && fv != 1)
+    r.fail("format version " + std::to_string(fv) + ", this build reads 1 and " + std::to_string(format_version));
 
   s.step = r.attr<std::int64_t>("/grainpress/clock", "step");
   s.time = r.attr<double>("/grainpress/clock", "time");
@@ -655,21 +715,56 @@ Checkpoint read_file(Reader& r) {
   // positions first: their shape is checked before n sizes any allocation
   const auto pos = r.dataset<double>("/particles/all/position/value", {1, n, 3});
   p.resize(n);
+  // The H5MD rows back to memory order: format 2 stores the row of each
+  // memory index and the exact positions; format 1's rows were the memory
+  // order and its positions the exact ones.
+  std::vector<std::uint32_t> row_of(n);
+  std::vector<double> exact;
+  if (fv >= 2) {
+    row_of = r.dataset<std::uint32_t>("/grainpress/particles/row_of", {n});
+    std::vector<char> seen(n, 0);
+    for (std::uint32_t row : row_of) {
+      if (row >= n || seen[row]) r.fail("/grainpress/particles/row_of is not a permutation of the rows");
+      seen[row] = 1;
+    }
+    exact = r.dataset<double>("/grainpress/particles/position", {n, 3});
+  } else {
+    std::iota(row_of.begin(), row_of.end(), std::uint32_t(0));
+  }
+  const std::vector<double>& px = fv >= 2 ? exact : pos;
+  if (!px.empty()) std::memcpy(static_cast<void*>(p.x.data()), px.data(), px.size() * sizeof(double));
+  if (fv >= 2)
+    for (std::size_t k = 0; k < n; ++k) {
+      // the two positions must be of one state, to the bit
+      const Vec3 rel = relative_position(p.x[k], s.box.lo);
+      if (std::memcmp(&rel, &pos[3 * std::size_t(row_of[k])], sizeof rel) != 0)
+        r.fail("/particles/all/position/value and /grainpress/particles/position disagree at row " +
+               std::to_string(row_of[k]));
+    }
+  auto gather_vec3s = [&](const std::string& name, std::vector<Vec3>& dst) {
+    const auto v = r.dataset<double>(name, {1, n, 3});
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t row = row_of[k];
+      dst[k] = {v[3 * row], v[3 * row + 1], v[3 * row + 2]};
+    }
+  };
+  gather_vec3s("/particles/all/velocity/value", p.v);
+  gather_vec3s("/particles/all/force/value", p.f);
+  {
+    const auto v = r.dataset<std::int32_t>("/particles/all/image/value", {1, n, 3});
+    for (std::size_t k = 0; k < n; ++k)
+      for (int c = 0; c < 3; ++c) p.image[k][c] = v[3 * std::size_t(row_of[k]) + c];
+  }
+  auto gather = [&](const auto& v, auto& dst) {
+    for (std::size_t k = 0; k < n; ++k) dst[k] = v[row_of[k]];
+  };
+  gather(r.dataset<std::int64_t>("/particles/all/id", {n}), p.id);
+  gather(r.dataset<std::int32_t>("/particles/all/species", {n}), p.type);
+  gather(r.dataset<std::int32_t>("/particles/all/grain", {n}), p.grain);
+
   auto vec3s = [&](const std::vector<double>& v, std::vector<Vec3>& dst) {
     if (!v.empty()) std::memcpy(static_cast<void*>(dst.data()), v.data(), v.size() * sizeof(double));
   };
-  auto read_vec3s = [&](const std::string& name, std::vector<Vec3>& dst) { vec3s(r.dataset<double>(name, {1, n, 3}), dst); };
-  vec3s(pos, p.x);
-  read_vec3s("/particles/all/velocity/value", p.v);
-  read_vec3s("/particles/all/force/value", p.f);
-  {
-    const auto v = r.dataset<std::int32_t>("/particles/all/image/value", {1, n, 3});
-    if (!v.empty()) std::memcpy(p.image.data(), v.data(), v.size() * sizeof(std::int32_t));
-  }
-  p.id = r.dataset<std::int64_t>("/particles/all/id", {n});
-  p.type = r.dataset<std::int32_t>("/particles/all/species", {n});
-  p.grain = r.dataset<std::int32_t>("/particles/all/grain", {n});
-
   const hsize_t nna = r.length("/grainpress/nonaffine");
   if (nna != 0 && nna != n) r.fail("/grainpress/nonaffine has " + std::to_string(nna) + " rows, expected 0 or " + std::to_string(n));
   s.nonaffine.resize(nna);

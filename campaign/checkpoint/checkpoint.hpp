@@ -1,7 +1,18 @@
 #pragma once
-// Checkpoints: one HDF5 file per saved state, laid out as H5MD 1.1 (so H5MD
-// readers and OVITO open it) plus a /grainpress group with everything an
-// exact restart needs. The layout is documented in schemas/checkpoint.md.
+// Checkpoints: one HDF5 file per saved state, laid out as H5MD 1.1 plus a
+// /grainpress group with everything an exact restart needs. The layout is
+// documented in schemas/checkpoint.md.
+//
+// Format 2 (issue 23): the H5MD part is what a standard reader expects (h5py,
+// MDAnalysis given convert_units=False: tests/python/test_standard_readers.py):
+// rows in id order, positions relative to the box origin (H5MD 1.1's box has
+// no origin), step and time shared by hard links, the author from the passwd
+// entry when $USER is unset, the creator version gp::version_string(). The
+// exact restart does not go through that view: x - lo is not exactly
+// invertible, so /grainpress/particles keeps the positions as they are and the
+// memory order as a permutation of the rows (28 bytes a particle); the other
+// particle arrays are exact in any order and come from the H5MD rows. Format-1
+// files (rows in memory order, origin included) are still read.
 //
 // A restored System equals the written one array for array and bit for bit
 // (particles in the same order, bond rows, contact list and its reference,
@@ -41,7 +52,7 @@ class CheckpointError : public std::runtime_error {
 
 // What the campaign runner saves beside the System.
 struct CheckpointExtra {
-  std::string job_params;       // the job's canonical parameters (JSON), to check a resume is the same job
+  std::string job_params;       // the job's canonical parameter string (campaign/spec/canonical.cpp; not JSON), to check a resume is the same job
   Deformation deformation;      // the strain schedule and its position (reference box, flips)
   std::string rng_state;        // random generator state as text (e.g. operator<< of std::mt19937_64); no NUL bytes
   double max_bond_strain = 0.0; // issue 7: running max over the history of |bond strain|
