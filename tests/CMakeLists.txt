@@ -28,3 +28,11 @@ add_test(NAME "long: tools/plot on the quick start's database"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_real_db.sh $<TARGET_FILE:grainpress> ${CMAKE_SOURCE_DIR}
                  ${GP_SYSTEM_PYTHON3})
 set_tests_properties("long: tools/plot on the quick start's database" PROPERTIES LABELS long TIMEOUT 900)
+
+# The files the binary writes (checkpoint, dump, exported data file) read by
+# h5py, MDAnalysis and ASE (tests/python/test_standard_readers.py): ~3 s.
+add_test(NAME "unit: standard readers on the binary's files"
+         COMMAND ${GP_SYSTEM_PYTHON3} -m unittest -v test_standard_readers
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties("unit: standard readers on the binary's files" PROPERTIES LABELS unit TIMEOUT 120
+                     ENVIRONMENT "GRAINPRESS_BINARY=$<TARGET_FILE:grainpress>")
