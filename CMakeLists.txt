@@ -21,8 +21,10 @@ if(GP_NATIVE)
   add_compile_options(-march=native)
 endif()
 if(GP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # Undefined behaviour stops the process (as an ASan report does), so a test
+  # cannot pass over a report.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
 find_package(OpenMP REQUIRED)

@@ -11,6 +11,22 @@ target_compile_definitions(grainpress_tests PRIVATE GP_TEST_DIR="${CMAKE_CURRENT
 add_dependencies(grainpress_tests grainpress)
 catch_discover_tests(grainpress_tests TEST_SPEC "~[long]" TEST_PREFIX "unit: " PROPERTIES LABELS unit)
 catch_discover_tests(grainpress_tests TEST_SPEC "[long]" TEST_PREFIX "long: " PROPERTIES LABELS long)
+# The sanitizer pass of tools/test (the `sanitize` preset: ASan and UBSan):
+# the fault, resume, input and I/O tests, whose subjects are where memory
+# errors hide, and the force, integrator and neighbour tests of the core.
+# Not MPI (Open MPI's own allocations are reported at exit) and not [long].
+# HDF5's known leaks inside its own calls are suppressed by name
+# (sanitize/lsan.supp), nothing of the project's.
+set(GP_SANITIZE_TAGS faults resume hostile checkpoint io cli store spec forces integrate guard neighbor plasticity
+    strain nonaffine shared)
+set(GP_SANITIZE_SPEC "")
+foreach(tag IN LISTS GP_SANITIZE_TAGS)
+  string(APPEND GP_SANITIZE_SPEC "[${tag}]~[mpi]~[long],")
+endforeach()
+string(REGEX REPLACE ",$" "" GP_SANITIZE_SPEC "${GP_SANITIZE_SPEC}")
+catch_discover_tests(grainpress_tests TEST_SPEC "${GP_SANITIZE_SPEC}" TEST_PREFIX "sanitize: "
+                     PROPERTIES LABELS sanitize
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitize/lsan.supp:print_suppressions=0")
 
 # Python analysis and figures (tools/plot, tools/analyse, tools/grainpress_analysis):
 # unittest on synthetic data, no C++ build needed. Debian's python3 (numpy and
