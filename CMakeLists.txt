@@ -26,6 +26,21 @@ if(GP_SANITIZE)
 endif()
 
 find_package(OpenMP REQUIRED)
+# The campaign schema is compiled in (a raw string generated from the .json
+# file), as the results schema is (campaign/CMakeLists.txt), so the binary
+# needs no source tree; editing the .json file re-runs CMake. Generated here,
+# before the fuzz branch, because the fuzz targets compile the campaign loader
+# too (tests/fuzz/CMakeLists.txt).
+set(GP_CAMPAIGN_SCHEMA_FILE ${PROJECT_SOURCE_DIR}/schemas/campaign.schema.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${GP_CAMPAIGN_SCHEMA_FILE})
+file(READ ${GP_CAMPAIGN_SCHEMA_FILE} GP_CAMPAIGN_SCHEMA_JSON)
+string(FIND "${GP_CAMPAIGN_SCHEMA_JSON}" ")gp_json\"" GP_DELIMITER_AT)
+if(NOT GP_DELIMITER_AT EQUAL -1)
+  message(FATAL_ERROR "${GP_CAMPAIGN_SCHEMA_FILE} contains ')gp_json\"', the raw string's delimiter "
+                      "(campaign/spec/campaign_schema.cpp.in): change the delimiter")
+endif()
+set(GP_CAMPAIGN_SCHEMA_SOURCE ${PROJECT_BINARY_DIR}/generated/campaign_schema.cpp)
+configure_file(campaign/spec/campaign_schema.cpp.in ${GP_CAMPAIGN_SCHEMA_SOURCE} @ONLY)
 
 # The fuzz preset builds the fuzz targets and nothing else (tests/fuzz).
 option(GP_FUZZ "Build only the libFuzzer targets (clang; the fuzz preset)" OFF)

@@ -7,6 +7,7 @@ file(GLOB GP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(grainpress_tests ${GP_TEST_SOURCES})
 target_link_libraries(grainpress_tests PRIVATE gp_campaign Catch2::Catch2)
 target_compile_definitions(grainpress_tests PRIVATE GP_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           GP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            GP_BINARY="$<TARGET_FILE:grainpress>")
 add_dependencies(grainpress_tests grainpress)
 catch_discover_tests(grainpress_tests TEST_SPEC "~[long]" TEST_PREFIX "unit: " PROPERTIES LABELS unit)
@@ -28,3 +29,4 @@ add_test(NAME "long: tools/plot on the quick start's database"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_real_db.sh $<TARGET_FILE:grainpress> ${CMAKE_SOURCE_DIR}
                  ${GP_SYSTEM_PYTHON3})
 set_tests_properties("long: tools/plot on the quick start's database" PROPERTIES LABELS long TIMEOUT 900)
+

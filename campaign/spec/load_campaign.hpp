@@ -18,9 +18,9 @@ CampaignSpec load_campaign(const std::string& path);
 // The errors of a campaign file; empty when it is valid.
 std::vector<SpecError> validate_campaign(const std::string& path);
 
-// Where the schema is read from: $GRAINPRESS_SCHEMA if set, else
-// GP_SOURCE_DIR/schemas/campaign.schema.json, else ../../schemas next to the
-// running executable. Throws std::runtime_error if none exists.
+// Where the schema is read from: $GRAINPRESS_SCHEMA if set and not empty, else
+// "" for the built-in copy (compiled in; no source tree is looked up). Throws
+// std::runtime_error if $GRAINPRESS_SCHEMA names no file.
 std::string schema_path();
 
 }  // namespace gp::campaign

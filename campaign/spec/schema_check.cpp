@@ -34,40 +34,58 @@ struct CampaignSchema::Compiled {
   valijson::Schema schema;
 };
 
+// The schema is compiled in (campaign_schema.cpp.in), like the results
+// schema: an installed binary, or one copied to a cluster node, validates and
+// runs campaigns from any directory. GRAINPRESS_SCHEMA overrides it, for
+// trying a changed schema without a rebuild; nothing else is looked up (no
+// source tree, no path relative to the executable).
 std::string schema_path() {
   namespace fs = std::filesystem;
   if (const char* env = std::getenv("GRAINPRESS_SCHEMA"); env && *env) {
-    if (!fs::is_regular_file(env))
+    std::error_code ec;
+    if (!fs::is_regular_file(env, ec))
       throw std::runtime_error(std::string("GRAINPRESS_SCHEMA=") + env + ": no such file");
     return env;
   }
-  std::vector<fs::path> tried;
-#ifdef GP_SOURCE_DIR
-  tried.emplace_back(fs::path(GP_SOURCE_DIR) / "schemas" / "campaign.schema.json");
-#endif
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) tried.emplace_back(exe.parent_path() / ".." / ".." / "schemas" / "campaign.schema.json");
-  for (const fs::path& p : tried)
-    if (fs::is_regular_file(p, ec)) return p.lexically_normal().string();
-  std::string list;
-  for (const fs::path& p : tried) list += " " + p.string();
-  throw std::runtime_error("cannot find the campaign schema (set GRAINPRESS_SCHEMA); tried:" + list);
+  return "";
 }
 
+namespace {
+constexpr const char* kBuiltInName = "built-in campaign schema (schemas/campaign.schema.json)";
+}  // namespace
+
 const CampaignSchema& CampaignSchema::get() {
-  static const CampaignSchema schema(schema_path());
+  static const CampaignSchema schema = [] {
+    const std::string path = schema_path();
+    return path.empty() ? CampaignSchema(campaign_schema_json(), kBuiltInName) : CampaignSchema(path);
+  }();
   return schema;
 }
 
-CampaignSchema::CampaignSchema(const std::string& path) : path_(path), compiled_(std::make_unique<Compiled>()) {
+namespace {
+// Reads a whole schema file; errors name it.
+std::string read_schema_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the campaign schema");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw std::runtime_error(path + ": cannot read the campaign schema");
+  return ss.str();
+}
+}  // namespace
+
+CampaignSchema::CampaignSchema(const std::string& path) : CampaignSchema(read_schema_file(path), path) {}
+
+CampaignSchema::CampaignSchema(std::string_view json, const std::string& name)
+    : path_(name), compiled_(std::make_unique<Compiled>()) {
   try {
-    root_ = YAML::LoadFile(path);
+    root_ = YAML::Load(std::string(json));
+    if (!root_.IsMap()) throw std::runtime_error("not a JSON object");
     valijson::SchemaParser parser(valijson::SchemaParser::kDraft7);
     valijson::adapters::YamlCppAdapter adapter(root_);
     parser.populateSchema(adapter, compiled_->schema);
   } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": cannot load the campaign schema: " + e.what());
+    throw std::runtime_error(name + ": cannot load the campaign schema: " + e.what());
   }
 }
 

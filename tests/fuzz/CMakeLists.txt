@@ -34,7 +34,8 @@ set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/campaign/spec/schema_check.cpp
     ${PROJECT_SOURCE_DIR}/campaign/spec/yaml_path.cpp
     ${PROJECT_SOURCE_DIR}/campaign/run/signals.cpp
-    ${PROJECT_SOURCE_DIR}/campaign/checkpoint/checkpoint.cpp)
+    ${PROJECT_SOURCE_DIR}/campaign/checkpoint/checkpoint.cpp
+    ${GP_CAMPAIGN_SCHEMA_SOURCE})  # the campaign schema, compiled in (top CMakeLists.txt)
 add_library(gp_fuzz_readers STATIC ${GP_FUZZ_SOURCES})
 target_include_directories(gp_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(gp_fuzz_readers PUBLIC GP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
