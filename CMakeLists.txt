@@ -26,6 +26,12 @@ if(GP_SANITIZE)
 endif()
 
 find_package(OpenMP REQUIRED)
+include(GNUInstallDirs)
+# The installed binary keeps the run paths of the libraries it was linked
+# with outside the system's directories (an HDF5 or Open MPI of a cluster's
+# modules, say), so it starts without LD_LIBRARY_PATH, as the built one does.
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON CACHE BOOL "Keep the link path's run paths in installed binaries")
+
 # The campaign schema is compiled in (a raw string generated from the .json
 # file), as the results schema is (campaign/CMakeLists.txt), so the binary
 # needs no source tree; editing the .json file re-runs CMake. Generated here,
@@ -51,6 +57,42 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(campaign)
+
+# Installation (GNUInstallDirs; `cmake --install BUILD --prefix PREFIX`):
+#   bin/grainpress                     the command (needs nothing else installed)
+#   bin/grainpress-{plot,analyse,accuracy}   tools/plot, tools/analyse, tools/accuracy
+#   share/grainpress/python/grainpress_analysis   their package
+#   share/grainpress/schemas/          campaign.schema.json, results.sql, checkpoint.md
+#   share/grainpress/campaigns/        the shipped campaigns, as examples
+#   share/doc/grainpress/              README.md, docs/campaigns.md, tools/PLOTS.md
+# The scripts find their package relative to their own directory: next to
+# them in the source tree (tools/), else the path from BINDIR to the package's
+# directory, written into the installed copies here (GP_PYTHON_FROM_BIN in the
+# scripts). The campaigns sit next to schemas/ as in the source tree, so their
+# `$schema=../schemas/campaign.schema.json` editor hint still resolves.
+install(TARGETS grainpress RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(GP_PYTHON_DIR ${CMAKE_INSTALL_DATADIR}/grainpress/python)
+file(RELATIVE_PATH GP_PYTHON_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/grainpress/python)
+foreach(tool plot analyse accuracy)
+  set(src ${PROJECT_SOURCE_DIR}/tools/${tool})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
+  file(READ ${src} text)
+  set(marker "GP_PYTHON_FROM_BIN = \"../share/grainpress/python\"")
+  string(FIND "${text}" "${marker}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "tools/${tool}: no line '${marker}' to point the installed copy at its package")
+  endif()
+  string(REPLACE "${marker}" "GP_PYTHON_FROM_BIN = \"${GP_PYTHON_FROM_BIN}\"" text "${text}")
+  file(WRITE ${PROJECT_BINARY_DIR}/install/grainpress-${tool} "${text}")
+  install(PROGRAMS ${PROJECT_BINARY_DIR}/install/grainpress-${tool} DESTINATION ${CMAKE_INSTALL_BINDIR})
+endforeach()
+install(DIRECTORY tools/grainpress_analysis DESTINATION ${GP_PYTHON_DIR}
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(FILES schemas/campaign.schema.json schemas/results.sql schemas/checkpoint.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/grainpress/schemas)
+file(GLOB GP_SHIPPED_CAMPAIGNS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/campaigns/*.yaml)
+install(FILES ${GP_SHIPPED_CAMPAIGNS} DESTINATION ${CMAKE_INSTALL_DATADIR}/grainpress/campaigns)
+install(FILES README.md docs/campaigns.md tools/PLOTS.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 include(CTest)
 if(BUILD_TESTING)

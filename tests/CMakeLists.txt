@@ -30,3 +30,15 @@ add_test(NAME "long: tools/plot on the quick start's database"
                  ${GP_SYSTEM_PYTHON3})
 set_tests_properties("long: tools/plot on the quick start's database" PROPERTIES LABELS long TIMEOUT 900)
 
+# An installed grainpress needs no source tree: cmake --install into a
+# temporary prefix, then validate, run and analyse from elsewhere (issue 23).
+# The tiny campaign takes seconds; the real quick start about a minute.
+add_test(NAME "unit: an installed grainpress validates, runs and analyses with no source tree"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_prefix.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${GP_SYSTEM_PYTHON3} tiny)
+set_tests_properties("unit: an installed grainpress validates, runs and analyses with no source tree"
+                     PROPERTIES LABELS unit TIMEOUT 300)
+add_test(NAME "long: the quick start runs from an installed grainpress"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_prefix.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${GP_SYSTEM_PYTHON3} quickstart)
+set_tests_properties("long: the quick start runs from an installed grainpress" PROPERTIES LABELS long TIMEOUT 900)
