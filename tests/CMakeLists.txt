@@ -7,6 +7,7 @@ file(GLOB GP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(grainpress_tests ${GP_TEST_SOURCES})
 target_link_libraries(grainpress_tests PRIVATE gp_campaign Catch2::Catch2)
 target_compile_definitions(grainpress_tests PRIVATE GP_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           GP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            GP_BINARY="$<TARGET_FILE:grainpress>")
 add_dependencies(grainpress_tests grainpress)
 catch_discover_tests(grainpress_tests TEST_SPEC "~[long]" TEST_PREFIX "unit: " PROPERTIES LABELS unit)
@@ -52,3 +53,16 @@ add_test(NAME "unit: standard readers on the binary's files"
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
 set_tests_properties("unit: standard readers on the binary's files" PROPERTIES LABELS unit TIMEOUT 120
                      ENVIRONMENT "GRAINPRESS_BINARY=$<TARGET_FILE:grainpress>")
+
+# An installed grainpress needs no source tree: cmake --install into a
+# temporary prefix, then validate, run and analyse from elsewhere (issue 23).
+# The tiny campaign takes seconds; the real quick start about a minute.
+add_test(NAME "unit: an installed grainpress validates, runs and analyses with no source tree"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_prefix.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${GP_SYSTEM_PYTHON3} tiny)
+set_tests_properties("unit: an installed grainpress validates, runs and analyses with no source tree"
+                     PROPERTIES LABELS unit TIMEOUT 300)
+add_test(NAME "long: the quick start runs from an installed grainpress"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_prefix.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${GP_SYSTEM_PYTHON3} quickstart)
+set_tests_properties("long: the quick start runs from an installed grainpress" PROPERTIES LABELS long TIMEOUT 900)
