@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "campaign/cli/build.hpp"
+#include "campaign/cli/conventions.hpp"
 #include "campaign/cli/export.hpp"
 #include "campaign/cli/md.hpp"
 #include "campaign/cli/measure.hpp"
@@ -15,6 +16,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"grainpress: compaction of elastic-plastic granular matter with a bonded particle model"};
   app.require_subcommand(1);
+  gp::cli::setup_conventions(app);  // before the subcommands: they inherit the defaults shown by --help
   gp::cli::setup_md(app);
   gp::cli::setup_build(app);
   gp::cli::setup_measure(app);
@@ -29,9 +31,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::RuntimeError& e) {
     return e.get_exit_code();  // a subcommand's own status, its message already printed
   } catch (const CLI::ParseError& e) {
-    // --help (status 0) or a usage error: CLI11 prints it; every usage error
-    // exits 2, the status of every other bad input (runner.hpp, validate.cpp)
-    return app.exit(e) == 0 ? 0 : 2;
+    // --help (status 0) or a usage error: every usage error exits 2, the
+    // status of every other bad input (runner.hpp, validate.cpp), naming its cause
+    return gp::cli::exit_usage(app, e);
   }
   return 0;
 }
