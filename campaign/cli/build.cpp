@@ -27,6 +27,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "campaign/cli/json_number.hpp"
 #include "campaign/cli/options.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/grain.hpp"
@@ -52,12 +53,8 @@ struct BulkCmd { BuildCommon c; double side = 10.0; };
 struct GrainCmd { BuildCommon c; double radius = 4.0; double wall_radius = 0.0; };
 struct PackingCmd { BuildCommon c; std::size_t grains = 16; double radius = 4.0; std::size_t templates = 4; double p_target = 1e-4; double wall_radius = 0.0; };
 
-std::string num(double x) {
-  if (!std::isfinite(x)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
+// A number for JSON: the shortest round-trip form, null if not finite.
+std::string num(double x) { return json_number(x); }
 
 // The file the data file is written to before it is renamed to --out.
 std::string temporary_out(const std::string& out) { return out + ".tmp." + std::to_string(::getpid()); }

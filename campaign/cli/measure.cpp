@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "campaign/cli/json_number.hpp"
 #include "campaign/cli/options.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -66,13 +67,8 @@ struct StrainsCmd {
   StrainHistogramOptions h;
 };
 
-// A number for JSON: 17 significant digits (exact round trip), null if not finite.
-std::string num(double x) {
-  if (!std::isfinite(x)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
+// A number for JSON: the shortest round-trip form, null if not finite.
+std::string num(double x) { return json_number(x); }
 
 std::string quoted(const std::string& s) {
   std::string out = "\"";

@@ -555,8 +555,8 @@ std::string json_value(const Cell& c) {
   switch (c.type) {
     case Cell::null: return "null";
     case Cell::integer: return c.value;
-    case Cell::real:  // JSON has no inf or nan
-      return c.value.find_first_of("in") != std::string::npos ? json_string(c.value) : c.value;
+    case Cell::real:  // shortest round-trip text (Store::query); JSON has no inf or nan: null
+      return c.value.find_first_of("in") != std::string::npos ? "null" : c.value;
     default: return json_string(c.value);
   }
 }

@@ -149,7 +149,7 @@ struct QueryResult {
   std::vector<std::vector<Cell>> rows;
 };
 std::string to_csv(const QueryResult& r);   // RFC 4180: header line, quoted where needed, NULL empty
-std::string to_json(const QueryResult& r);  // array of objects, one per row, NULL as null
+std::string to_json(const QueryResult& r);  // array of objects, one per row, NULL and infinities as null
 std::string to_table(const QueryResult& r); // aligned columns for a terminal
 
 class Store {
