@@ -313,7 +313,7 @@ void Compaction::take_row(const ForceTally& tally) {
     finished_ = true;
   progress_.update(s_.step, phi, th.pressure / e_eff(),
                    integ_.deformation.compaction.rate_at(s_.time - integ_.deformation.t_reference), prot_.dt,
-                   next_target_ < targets_.size() ? targets_[next_target_] : nan);
+                   next_target_ < targets_.size() ? targets_[next_target_] : nan, strain, st);
 }
 
 void Compaction::flush() {

@@ -19,6 +19,7 @@
 #include "campaign/run/jobs.hpp"
 #include "campaign/run/log.hpp"
 #include "campaign/run/mpi_link.hpp"
+#include "campaign/run/progress.hpp"
 #include "campaign/run/signals.hpp"
 #include "campaign/spec/load_campaign.hpp"
 #include "campaign/store/run_lock.hpp"
@@ -66,6 +67,7 @@ struct Scheduler {
   std::set<std::string> assigned;   // running now (MPI)
   bool any_failed = false;
   bool interrupted = false;
+  CampaignEta eta{plan, 1};  // remaining time, logged at every start and finish (progress.hpp)
 
   // A waiting branch runs from step 0 when no trunk will release it: none
   // planned (sharing switched off), or its trunk is done or failed in this
@@ -94,7 +96,16 @@ struct Scheduler {
     db.start_job(j.id, hostname(), rank);
     attempted.insert(j.id);
     assigned.insert(j.id);
+    log_remaining();
   }
+  void log_remaining() {
+    std::map<std::string, JobStatus> st;
+    for (const store::JobInfo& j : db.all_jobs()) st[j.row.id] = j.status;
+    std::string line = eta.remaining(st, attempted);
+    if (line != eta_said) logger()->info("{}", line);  // a start right after a finish changes nothing
+    eta_said = std::move(line);
+  }
+  std::string eta_said = {};  // the last remaining-time line logged
   void finished(const std::string& id, JobStatus s, double wall, std::int64_t ps, const std::string& error) {
     db.finish_job(id, s, wall, ps, error);
     assigned.erase(id);
@@ -104,6 +115,8 @@ struct Scheduler {
       logger()->error("job {} failed: {}", id, error);
     }
     if (s == JobStatus::interrupted) interrupted = true;
+    eta.finished(s == JobStatus::done, wall, ps);
+    log_remaining();
   }
   int exit_code() const { return interrupted ? exit_interrupted : any_failed ? 1 : 0; }
 };
@@ -298,6 +311,7 @@ int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, stor
 // Rank 0 of an N > 1 run: hands out jobs, commits what workers send.
 int run_scheduler(const campaign::Plan& plan, store::Store& db, int size) {
   Scheduler sch{plan, db, {}, {}};
+  sch.eta = CampaignEta(plan, size - 1);  // jobs run on the workers at once
   LocalSink sink(db);
   std::deque<int> idle;
   int active = size - 1;  // workers not yet told to stop
