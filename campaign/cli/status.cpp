@@ -5,14 +5,26 @@
 // started). Reads the database read-only, so it works while a run writes
 // (it takes no run lock). Only the jobs of a current plan: a job retired by
 // `run --replace-plan` (in no campaign's plan) is counted, not listed.
+// Jobs are listed in the order `grainpress run` takes them (issue 23, item
+// 8): given the campaign FILE, its plan's order (the scheduler walks
+// plan.jobs: builds, then each compaction, trunk before its branches, and
+// its measurements), then any job of another campaign in the database; with
+// --db only, the order the jobs were first planned in (the jobs table's
+// rowid: a submit inserts them in plan order), which is the run order
+// unless a later edit added jobs (added ones come last). Re-planning needs
+// the file, so status reads it when given rather than storing an order
+// column in the database.
 #include "campaign/cli/status.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <memory>
 #include <string>
 
 #include "campaign/cli/db_option.hpp"
+#include "campaign/plan/plan.hpp"
+#include "campaign/spec/load_campaign.hpp"
 #include "campaign/store/store.hpp"
 
 namespace gp::cli {
@@ -24,15 +36,40 @@ struct StatusOptions {
   bool json = false;
 };
 
+}  // namespace
+
+std::vector<std::string> run_order(store::Store& db, const std::string& campaign_file) {
+  std::vector<std::string> order;
+  std::map<std::string, std::size_t> seen;
+  if (!campaign_file.empty())
+    for (const campaign::PlannedJob& j : campaign::make_plan(campaign::load_campaign(campaign_file)).jobs)
+      if (seen.emplace(j.id, order.size()).second) order.push_back(j.id);
+  for (const auto& r : db.query("SELECT id FROM jobs ORDER BY rowid").rows)
+    if (seen.emplace(r[0].value, order.size()).second) order.push_back(r[0].value);
+  return order;
+}
+
+namespace {
+
 int run_status(const StatusOptions& o) {
   store::Store db = store::Store::open(resolve_db(o.db, o.file), store::OpenMode::read_only);
+  std::map<std::string, std::size_t> rank;
+  for (const std::string& id : run_order(db, o.file)) rank.emplace(id, rank.size());
+  const auto position = [&rank](const std::string& id) {
+    const auto it = rank.find(id);
+    return it == rank.end() ? rank.size() : it->second;
+  };
   if (o.json) {
-    std::printf("%s\n", store::to_json(db.query(
+    store::QueryResult r = db.query(
         "SELECT j.id, j.kind, j.status, j.eps_p, j.seed, j.attempts, j.wall_seconds, j.particle_steps, j.error, "
         "j.branched_from, j.branch_step, "
         "t.step, t.strain, t.phi, t.p_over_eeff FROM jobs j LEFT JOIN timeseries t ON t.job_id = j.id AND t.step = "
         "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) "
-        "WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id) ORDER BY j.kind, j.eps_p, j.id")).c_str());
+        "WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id) ORDER BY j.rowid");
+    std::stable_sort(r.rows.begin(), r.rows.end(), [&](const std::vector<store::Cell>& a, const std::vector<store::Cell>& b) {
+      return position(a[0].value) < position(b[0].value);
+    });
+    std::printf("%s\n", store::to_json(r).c_str());
     return 0;
   }
   // Last row of each compaction.
@@ -48,7 +85,10 @@ int run_status(const StatusOptions& o) {
   }
   std::size_t counts[6] = {};
   std::printf("%-16s %-8s %-11s %8s %5s %4s %9s  %s\n", "id", "kind", "status", "eps_p", "seed", "att", "wall", "progress");
-  const std::vector<store::JobInfo> current = db.current_jobs();
+  std::vector<store::JobInfo> current = db.current_jobs();
+  std::stable_sort(current.begin(), current.end(), [&](const store::JobInfo& a, const store::JobInfo& b) {
+    return position(a.row.id) < position(b.row.id);
+  });
   const std::size_t retired = db.all_jobs().size() - current.size();
   for (const store::JobInfo& j : current) {
     counts[int(j.status)]++;
