@@ -24,3 +24,4 @@ target_link_libraries(gp_campaign PUBLIC gp_core CLI11::CLI11 spdlog::spdlog yam
 add_executable(grainpress cli/main.cpp)
 target_link_libraries(grainpress PRIVATE gp_campaign)
 set_target_properties(grainpress PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+include(${PROJECT_SOURCE_DIR}/cmake/manpage.cmake)  # man page and bash completion, installed
