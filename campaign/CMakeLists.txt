@@ -28,3 +28,4 @@ target_sources(gp_campaign PRIVATE ${GP_CAMPAIGN_SCHEMA_SOURCE})
 add_executable(grainpress cli/main.cpp)
 target_link_libraries(grainpress PRIVATE gp_campaign)
 set_target_properties(grainpress PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+include(${PROJECT_SOURCE_DIR}/cmake/manpage.cmake)  # man page and bash completion, installed
