@@ -129,7 +129,7 @@ TEST_CASE("A misspelt subcommand or option exits 2 and the message names it", "[
   CHECK(extra.err.find("unexpected argument 'b'") != std::string::npos);
 }
 
-TEST_CASE("grainpress md --help shows every default - dt 0.1, eps_p 1, cap r0, skin 0.3 - and none for a required option",
+TEST_CASE("grainpress md --help shows every default (dt 0.1 - eps_p 1 - cap r0 - skin 0.3) and none for a required option",
           "[cli]") {
   const Ran h = run_cli("md --help");
   REQUIRE(h.status == 0);
@@ -142,7 +142,7 @@ TEST_CASE("grainpress md --help shows every default - dt 0.1, eps_p 1, cap r0, s
   CHECK(h.out.find("Usage: grainpress md") != std::string::npos);
 }
 
-TEST_CASE("--help-all shows the help of every subcommand, nested ones too, with their defaults", "[cli]") {
+TEST_CASE("grainpress --help-all shows the help of every subcommand - nested ones too - with their defaults", "[cli]") {
   const Ran h = run_cli("--help-all");
   REQUIRE(h.status == 0);
   for (const char* u : {"Usage: grainpress md", "Usage: grainpress build bulk", "Usage: grainpress measure moduli",
@@ -172,7 +172,7 @@ TEST_CASE("The bash completion script lists every subcommand and each one's opti
 
 // ------------------------------------------------------------ NO_COLOR
 
-TEST_CASE("Colour is allowed on a terminal only, and never when NO_COLOR is set to something", "[cli][run]") {
+TEST_CASE("Colour is allowed on a terminal only - and never when NO_COLOR is set to something", "[cli][run]") {
   int master = -1, slave = -1;
   REQUIRE(openpty(&master, &slave, nullptr, nullptr, nullptr) == 0);
   const char* old = std::getenv("NO_COLOR");
@@ -194,7 +194,7 @@ TEST_CASE("Colour is allowed on a terminal only, and never when NO_COLOR is set 
   if (old) ::setenv("NO_COLOR", saved.c_str(), 1);
 }
 
-TEST_CASE("With NO_COLOR a run on a terminal prints no ANSI escape; without it the log is coloured", "[cli][run]") {
+TEST_CASE("With NO_COLOR a run on a terminal prints no ANSI escape - without it the log is coloured", "[cli][run]") {
   const TinyRun& t = tiny_run();
   REQUIRE(t.status == 0);
   INFO(t.terminal);
@@ -211,7 +211,7 @@ TEST_CASE("With NO_COLOR a run on a terminal prints no ANSI escape; without it t
 
 // ------------------------------------------------------------ JSON numbers
 
-TEST_CASE("A JSON number is the shortest text that reads back to the same bits; NaN and infinity are null", "[cli]") {
+TEST_CASE("A JSON number is the shortest text that reads back to the same bits - NaN and infinity are null", "[cli]") {
   CHECK(gp::cli::json_number(0.408647) == "0.408647");
   CHECK(gp::cli::json_number(0.1) == "0.1");
   CHECK(gp::cli::json_number(1e-300) == "1e-300");
@@ -227,7 +227,7 @@ TEST_CASE("A JSON number is the shortest text that reads back to the same bits; 
   }
 }
 
-TEST_CASE("store::to_json prints every stored double so it reads back to the same bits, and infinity as null",
+TEST_CASE("store::to_json prints every stored double so it reads back to the same bits - and infinity as null",
           "[store]") {
   const fs::path path = scratch_dir("conventions_json") / "db.sqlite";
   { gp::store::Store::open(path.string()); }  // the schema
@@ -326,7 +326,7 @@ TEST_CASE("A run logs the campaign's remaining estimate at each job start and fi
 
 // ------------------------------------------------------------ status
 
-TEST_CASE("grainpress status lists the jobs in the order the run takes them (the plan's), not by id", "[cli][run]") {
+TEST_CASE("grainpress status lists the jobs in the order the run takes them (the plan's) - not by id", "[cli][run]") {
   const TinyRun& t = tiny_run();
   REQUIRE(t.status == 0);
   std::vector<std::string> plan_ids;

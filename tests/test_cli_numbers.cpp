@@ -139,7 +139,7 @@ void refused(const std::string& args, const std::string& option, const std::stri
 
 }  // namespace
 
-TEST_CASE("A NaN numeric option is refused naming the option and the value, exit 2", "[cli]") {
+TEST_CASE("A NaN numeric option is refused naming the option and the value - exit 2", "[cli]") {
   const std::string d = files().good.string();
   refused("md --data " + d + " --steps 5 --dt nan", "--dt", "nan");
   refused("md --data " + d + " --steps 5 --eps-p nan", "--eps-p", "nan");
@@ -156,7 +156,7 @@ TEST_CASE("A NaN numeric option is refused naming the option and the value, exit
   CHECK(!fs::exists(files().dir / "x.data"));
 }
 
-TEST_CASE("An infinite or absurd numeric option is refused naming the option and the value, exit 2", "[cli]") {
+TEST_CASE("An infinite or absurd numeric option is refused naming the option and the value - exit 2", "[cli]") {
   const std::string d = files().good.string();
   refused("md --data " + d + " --steps 5 --dt inf", "--dt", "inf");
   refused("md --data " + d + " --steps 5 --dt -0.1", "--dt", "-0.1");
@@ -167,7 +167,7 @@ TEST_CASE("An infinite or absurd numeric option is refused naming the option and
   refused("build grain --radius 1e9 --out " + (files().dir / "x.data").string(), "--radius", "1e9");
 }
 
-TEST_CASE("A count near 2^64, negative or not whole is refused naming the option and the value, exit 2", "[cli]") {
+TEST_CASE("A count near 2^64 - negative or not whole is refused naming the option and the value - exit 2", "[cli]") {
   const std::string d = files().good.string();
   refused("measure phi --data " + d + " --points 18446744073709551615", "--points", "18446744073709551615");
   refused("measure phi --data " + d + " --points 18446744073709551616", "--points", "18446744073709551616");
@@ -181,7 +181,7 @@ TEST_CASE("A count near 2^64, negative or not whole is refused naming the option
   refused("run x.yaml --threads nan", "--threads", "nan");
 }
 
-TEST_CASE("Every usage error exits 2 - an unknown option, a missing one - and --help exits 0", "[cli]") {
+TEST_CASE("Every usage error exits 2 - an unknown option - a missing one - and --help exits 0", "[cli]") {
   const std::string d = files().good.string();
   CHECK(grainpress(files().dir, "md --data " + d).status == 2);  // --steps missing
   CHECK(grainpress(files().dir, "md --data " + d + " --steps 1 --no-such-option").status == 2);

@@ -107,7 +107,7 @@ std::string run(const std::string& cmd, int& status) {
 
 }  // namespace
 
-TEST_CASE("A checkpoint's H5MD rows are in id order, with positions relative to the box origin", "[checkpoint][h5md]") {
+TEST_CASE("A checkpoint's H5MD rows are in id order - with positions relative to the box origin", "[checkpoint][h5md]") {
   const System s = scene();
   const std::size_t n = s.size();
   bool reordered = false;
@@ -193,7 +193,7 @@ TEST_CASE("The H5MD author is the passwd entry's name when USER is unset", "[che
   H5Fclose(f);
 }
 
-TEST_CASE("A format-1 checkpoint still reads, in the memory order it was written in", "[checkpoint][h5md]") {
+TEST_CASE("A format-1 checkpoint still reads - in the memory order it was written in", "[checkpoint][h5md]") {
   // tests/data/checkpoint_format1.h5: written by the format-1 writer (a step
   // 100 checkpoint of a 79-particle bulk compaction), rows in memory order,
   // positions with the origin included
@@ -221,7 +221,7 @@ TEST_CASE("grainpress --version prints the version the files carry", "[cli][h5md
   CHECK(dump.str().rfind("ITEM: TIMESTEP # grainpress " + version_string() + "\n", 0) == 0);
 }
 
-TEST_CASE("An exported data file holds the checkpoint's particles and bonds exactly, and with r0 and e_p its forces",
+TEST_CASE("An exported data file holds the checkpoint's particles and bonds exactly - and with r0 and e_p its forces",
           "[cli][export][h5md]") {
   const System s = scene();
   const fs::path dir = scratch("export");

@@ -103,7 +103,7 @@ bool any_temporary(const fs::path& dir) {
 
 }  // namespace
 
-TEST_CASE("A checkpoint write to a full disk throws naming the file and the cause, keeps the older file and leaves no temporary",
+TEST_CASE("A checkpoint write to a full disk throws naming the file and the cause - keeps the older file and leaves no temporary",
           "[checkpoint][io]") {
   const fs::path dir = scratch_dir("io_faults_ckpt");
   const fs::path file = dir / "a.h5";
@@ -134,7 +134,7 @@ TEST_CASE("A checkpoint write to a full disk throws naming the file and the caus
   CHECK(read_checkpoint(file).system.step == 7);
 }
 
-TEST_CASE("The ENOSPC, EDQUOT and EFBIG errors are reported as a full disk, a quota and a file-size limit", "[checkpoint][io]") {
+TEST_CASE("The ENOSPC - EDQUOT and EFBIG errors are reported as a full disk - a quota and a file-size limit", "[checkpoint][io]") {
   CHECK(io_error_text(ENOSPC) == "disk full (" + std::string(std::strerror(ENOSPC)) + ")");
   CHECK(io_error_text(EDQUOT).rfind("disk quota exceeded", 0) == 0);
   CHECK(io_error_text(EFBIG).find(std::strerror(EFBIG)) != std::string::npos);
@@ -152,7 +152,7 @@ TEST_CASE("A checkpoint's temporary is named after the host and the process", "[
   CHECK(host.find('.') == std::string::npos);
 }
 
-TEST_CASE("prune removes stale temporaries - old names, dead or own processes, old files - and keeps a live process's",
+TEST_CASE("prune removes stale temporaries - old names - dead or own processes - old files - and keeps a live process's",
           "[checkpoint][io]") {
   const fs::path dir = scratch_dir("io_faults_prune");
   const CheckpointSet set(dir, "job1");

@@ -29,7 +29,7 @@ TEST_CASE("The built-in campaign schema is schemas/campaign.schema.json byte for
   CHECK(gp::campaign::campaign_schema_json() == file);
 }
 
-TEST_CASE("Without GRAINPRESS_SCHEMA the schema is the built-in one; a GRAINPRESS_SCHEMA naming no file is an error", "[spec]") {
+TEST_CASE("Without GRAINPRESS_SCHEMA the schema is the built-in one - a GRAINPRESS_SCHEMA naming no file is an error", "[spec]") {
   const char* env = std::getenv("GRAINPRESS_SCHEMA");
   const std::string saved = env ? env : "";
   unsetenv("GRAINPRESS_SCHEMA");
