@@ -8,6 +8,7 @@
 
 #include <omp.h>
 
+#include "core/cpu/thread_ranges.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/deformation.hpp"
 #include "scenes.hpp"
@@ -74,9 +75,9 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
       for (std::size_t cut : {std::size_t(1), nb / 3, nb / 2, nb - 1}) {
         System split = base;
         for (int call = 0; call < 2; ++call) {
-          split.force_ranges.bounds = {0, cut, nb};
-          split.force_ranges.rate = {1.0, 1.0};
-          split.force_ranges.nblocks = nb;
+          thread_ranges(split).bounds = {0, cut, nb};
+          thread_ranges(split).rate = {1.0, 1.0};
+          thread_ranges(split).nblocks = nb;
           compute_forces(split, false);
         }
         REQUIRE(split.particles.f == rows.particles.f);
@@ -151,7 +152,7 @@ TEST_CASE("The cap r_eq walks rows and keeps the half list's copy of e_p", "[for
 }
 
 TEST_CASE("The threads' particle ranges cover every particle once - planned or stale", "[forces][threads]") {
-  System::ThreadRanges r;
+  ThreadRanges r;
   const std::size_t n = 5 * force_block_size + 17, nb = 6;
   auto covered = [&](std::size_t nt) {
     std::size_t next = 0;
@@ -217,9 +218,9 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
   compute_forces(rows, false, BondPath::rows);
   const std::size_t nb = (base.size() + force_block_size - 1) / force_block_size;
   auto split_at = [&](System& s, std::size_t cut) {
-    s.force_ranges.bounds = {0, cut, nb};
-    s.force_ranges.rate = {1.0, 1.0};
-    s.force_ranges.nblocks = nb;
+    thread_ranges(s).bounds = {0, cut, nb};
+    thread_ranges(s).rate = {1.0, 1.0};
+    thread_ranges(s).nblocks = nb;
     compute_forces(s, false);
   };
   // more cuts than a thread keeps lists for, twice over: made, kept,
@@ -230,8 +231,8 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
       split_at(s, cut);
       REQUIRE(s.particles.f == rows.particles.f);
     }
-  REQUIRE(s.force_ranges.cross.size() == 2);
-  REQUIRE(s.force_ranges.cross[1].size() == System::ThreadRanges::cross_kept);
+  REQUIRE(thread_ranges(s).cross.size() == 2);
+  REQUIRE(thread_ranges(s).cross[1].size() == ThreadRanges::cross_kept);
   // other bonds on the same particles: the kept lists are not theirs
   std::vector<BondPair> fewer;
   for (const BondPair& p : base.bonds.pairs())

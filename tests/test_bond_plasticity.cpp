@@ -6,7 +6,7 @@
 #include <functional>
 
 #include "core/forces/forces.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 

@@ -17,7 +17,7 @@
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/measure/bond_strain.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 #include "scenes.hpp"
 
 using namespace gp;

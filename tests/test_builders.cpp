@@ -26,7 +26,7 @@
 #include "core/build/sphere_packing.hpp"
 #include "core/state/parallel.hpp"
 #include "core/io/lammps_data.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 

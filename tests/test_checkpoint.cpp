@@ -17,7 +17,7 @@
 #include "campaign/checkpoint/checkpoint.hpp"
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "core/integrate/velocity_verlet.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 using namespace gp::checkpoint;
@@ -414,9 +414,10 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // with the padding after forces_current),
   // which the compaction job that switches them on keeps in its checkpoint's
   // job values (campaign/run/jobs.cpp), not in the state.
-  // Exception: System::force_ranges (80 + 72 bytes), how the force call's
-  // threads split the bonds, the cross bonds of their ranges and the
-  // blocks' readers (derived from the bonds and the contact list), which
-  // the result does not depend on.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 200 + 80 + 72);
+  // Exception: System::scratch (24 bytes: a pointer, its deleter and its
+  // type's tag), the opaque handle to the CPU layer's thread ranges (how
+  // the force call's threads split the bonds, the cross bonds of their
+  // ranges and the blocks' readers, derived from the bonds and the contact
+  // list), which the result does not depend on and a copy does not carry.
+  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 200 + 24);
 }

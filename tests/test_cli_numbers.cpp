@@ -21,7 +21,7 @@
 
 #include "campaign_fixture.hpp"
 #include "core/measure/packing_fraction.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace fs = std::filesystem;
 

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <utility>
 
+#include "core/cpu/thread_ranges.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -222,7 +223,7 @@ Integrator compaction_of(const System& s) {
 // The blocks of the last force call's ranges that only their own thread's
 // sweep reads, and the others.
 std::pair<std::size_t, std::size_t> blocks_read_alone(const System& s, int threads) {
-  const System::ThreadRanges& r = s.force_ranges;
+  const ThreadRanges& r = thread_ranges(s);
   REQUIRE(r.bounds.size() == std::size_t(threads) + 1);
   REQUIRE(r.readers.first.size() == r.nblocks);
   std::size_t alone = 0, others = 0;

@@ -30,7 +30,7 @@
 #include "campaign_fixture.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/io/lammps_dump.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 using namespace gp::checkpoint;

@@ -20,7 +20,7 @@
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/measure/excess_strain.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace {
 

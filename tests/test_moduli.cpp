@@ -10,7 +10,7 @@
 
 #include "core/build/bulk_solid.hpp"
 #include "core/measure/moduli.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 

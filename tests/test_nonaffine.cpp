@@ -11,7 +11,7 @@
 
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/nonaffine.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 #include "scenes.hpp"
 
 using namespace gp;

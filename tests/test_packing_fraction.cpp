@@ -13,7 +13,7 @@
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/sobol.hpp"
 #include "core/measure/solid_index.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using gp::PhiOptions;
 using gp::Vec3;

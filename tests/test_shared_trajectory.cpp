@@ -7,7 +7,7 @@
 
 #include "core/forces/forces.hpp"
 #include "core/integrate/velocity_verlet.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 #include "tests/scenes.hpp"
 
 using namespace gp;

@@ -30,7 +30,7 @@
 #include <vector>
 
 #include "core/integrate/deformation.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp::checkpoint {
 

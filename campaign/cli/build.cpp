@@ -34,7 +34,7 @@
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"  // io_error_text
 #include "core/measure/packing_fraction.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp::cli {
 

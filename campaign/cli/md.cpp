@@ -27,7 +27,7 @@
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/measure/thermo.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp::cli {
 

@@ -34,7 +34,7 @@
 #include "core/measure/moduli.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/thermo.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp::cli {
 

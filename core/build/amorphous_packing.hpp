@@ -10,7 +10,7 @@
 #include "core/build/build_report.hpp"
 #include "core/build/fire.hpp"
 #include "core/build/rng.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

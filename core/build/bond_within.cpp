@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/neighbor/contact_list.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "core/forces/forces.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -6,7 +6,7 @@
 
 #include "core/build/amorphous_packing.hpp"
 #include "core/build/rng.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -8,7 +8,7 @@
 
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/state/parallel.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -8,10 +8,12 @@
 #include <cmath>
 #include <cstring>
 #include <optional>
+#include <utility>
 
+#include "core/cpu/thread_ranges.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 
@@ -222,18 +224,19 @@ StartRange start_range(bool remap, bool nonaffine) {
 }
 
 // The same as a pass of its own. Each thread takes the particles of its
-// range in the force call (System::force_ranges, which follows the threads'
+// range in the force call (ThreadRanges, which follows the threads'
 // measured speeds): it integrates the forces it summed and drifts the
 // positions its sweep reads first, and a slower core gets fewer particles
 // here too. Each particle's operations are its own, so the split changes
 // no bit.
 double start_pass(System& s, const StepStart& a, StartRange range) {
   const std::size_t n = s.size();
+  const ThreadRanges& ranges = thread_ranges(std::as_const(s));
   double v2_max = 0.0;
 #pragma omp parallel reduction(max : v2_max) if (n >= parallel_min_particles)
   {
-    const auto [i0, i1] = s.force_ranges.particles(n, std::size_t(omp_get_thread_num()),
-                                                   std::size_t(omp_get_num_threads()));
+    const auto [i0, i1] = ranges.particles(n, std::size_t(omp_get_thread_num()),
+                                           std::size_t(omp_get_num_threads()));
     v2_max = range(a, i0, i1);
   }
   return v2_max;

@@ -28,7 +28,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -22,7 +22,7 @@
 
 #include "core/io/lammps_data.hpp"
 #include "core/measure/excess_strain.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

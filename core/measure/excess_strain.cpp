@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -9,7 +9,7 @@
 #include "core/forces/forces.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -7,7 +7,7 @@
 
 #include "core/forces/forces.hpp"
 #include "core/forces/tally.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

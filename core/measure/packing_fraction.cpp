@@ -7,7 +7,7 @@
 
 #include "core/measure/sobol.hpp"
 #include "core/measure/solid_index.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

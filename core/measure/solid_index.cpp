@@ -15,7 +15,7 @@ extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
 
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/forces/forces.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

@@ -59,7 +59,7 @@ class ContactList {
   }
   // Changes with every build and invalidation (in memory only), so that a
   // bound on the motion since the build, or a plan made from the rows
-  // (System::ThreadRanges::readers), can tell the list it was made for. A
+  // (ThreadRanges::readers, core/cpu/thread_ranges.hpp), can tell the list it was made for. A
   // new number every time in the whole process: two lists share one only as
   // copies of each other.
   std::uint64_t generation = 0;

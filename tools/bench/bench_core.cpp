@@ -40,7 +40,7 @@
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 using clk = std::chrono::steady_clock;

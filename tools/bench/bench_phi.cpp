@@ -14,7 +14,7 @@
 
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/solid_index.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace {
 

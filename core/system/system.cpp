@@ -1,4 +1,4 @@
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,31 +8,8 @@
 #include <string>
 #include <utility>
 
-#include "core/state/parallel.hpp"
 
 namespace gp {
-
-std::pair<std::size_t, std::size_t> System::ThreadRanges::particles(std::size_t n, std::size_t t,
-                                                                   std::size_t nt) const {
-  const std::size_t blocks = (n + force_block_size - 1) / force_block_size;
-  if (bounds.size() == nt + 1 && nblocks == blocks && bounds.front() == 0 && bounds.back() == blocks)
-    return {std::min(n, bounds[t] * force_block_size), std::min(n, bounds[t + 1] * force_block_size)};
-  return {n * t / nt, n * (t + 1) / nt};
-}
-
-const CrossBonds& System::ThreadRanges::cross_bonds(std::size_t t, const Bonds& b, std::size_t lo,
-                                                   std::size_t hi) {
-  std::vector<CrossBonds>& kept = cross.at(t);
-  for (std::size_t k = 0; k < kept.size(); ++k)
-    if (kept[k].lo == lo && kept[k].hi == hi && kept[k].generation == b.half.generation) {
-      // most recently used first
-      std::rotate(kept.begin(), kept.begin() + std::ptrdiff_t(k), kept.begin() + std::ptrdiff_t(k) + 1);
-      return kept.front();
-    }
-  if (kept.size() == cross_kept) kept.pop_back();
-  kept.insert(kept.begin(), b.cross(lo, hi));
-  return kept.front();
-}
 
 void System::sort_spatially() {
   const std::size_t n = size();

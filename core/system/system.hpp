@@ -2,7 +2,6 @@
 // Everything one simulation is: box, particles, bonds, the model and the
 // effects it names, the contact list and the clock.
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 #include "core/effects/effect_table.hpp"
@@ -11,6 +10,7 @@
 #include "core/state/box.hpp"
 #include "core/state/model.hpp"
 #include "core/state/particles.hpp"
+#include "core/system/scratch.hpp"
 
 namespace gp {
 
@@ -46,37 +46,10 @@ struct System {
   bool watch_bond_strain = false;
   double watched_bond_strain = 0.0;
 
-  // Scratch of the force call: how the threads split the bond pass, moved
-  // towards equal times call by call (core/forces/forces.cpp). Not state:
-  // the result does not depend on it.
-  struct ThreadRanges {
-    std::vector<std::size_t> bounds;  // thread t sweeps blocks [bounds[t], bounds[t + 1])
-    std::vector<double> rate;         // bonds per second of each thread, smoothed
-    std::size_t nblocks = 0;
-    // The cross bonds of each thread's range (Bonds::cross), the last few
-    // each thread used: the ranges move between a few bounds as the
-    // threads' speeds change.
-    std::vector<std::vector<CrossBonds>> cross;
-    static constexpr std::size_t cross_kept = 4;
-    // The cross bonds of [lo, hi) for thread t: a kept list made from these
-    // rows, else made now (replacing the one used longest ago). Threads
-    // call it for their own t at once (cross holds a slot for each).
-    const CrossBonds& cross_bonds(std::size_t t, const Bonds& b, std::size_t lo, std::size_t hi);
-    // The particles [first, second) of thread t of nt: its blocks when the
-    // bounds were planned for nt threads and these n particles, else an
-    // equal share.
-    std::pair<std::size_t, std::size_t> particles(std::size_t n, std::size_t t, std::size_t nt) const;
-    // For a step's start folded into the force call (compute_forces'
-    // FoldedStart): for each block c, the lowest and the highest block whose
-    // sweep or contacts read a particle of c or add to its force (c itself
-    // among them), over the bonds of the half list and the contact list
-    // these generations name.
-    struct Readers {
-      std::vector<std::uint32_t> first, last;
-      std::uint64_t bonds = 0, contacts = 0;  // BondHalfList::generation, ContactList::generation (0: none)
-      std::size_t n = 0;
-    } readers;
-  } force_ranges;
+  // Scratch of the layers that compute on this system (the CPU layer's
+  // thread ranges: core/cpu/thread_ranges.hpp), opaque here. Not state:
+  // the result does not depend on it; a copy starts without it.
+  Scratch scratch;
 
   std::size_t size() const { return particles.size(); }
   // Reorders particles cell by cell, cells of 2 d in rows along x, rows in
