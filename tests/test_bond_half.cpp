@@ -9,7 +9,8 @@
 #include <omp.h>
 
 #include "core/cpu/thread_ranges.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
+#include "core/cpu/forces.hpp"
 #include "core/integrate/deformation.hpp"
 #include "scenes.hpp"
 
@@ -55,7 +56,7 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
     // two calls each, the second from the first's plastic strains
     for (int call = 0; call < 2; ++call) {
       compute_forces(once, false);                  // each bond once
-      compute_forces(rows, false, BondPath::rows);  // every row
+      cpu_forces(rows, {false, BondPath::rows});  // every row
     }
     REQUIRE(once.particles.f == rows.particles.f);
     REQUIRE(once.bonds.e_p == rows.bonds.e_p);
@@ -215,7 +216,7 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
   base.effects.bonds = true;
   base.effects.damping = true;
   System rows = base;
-  compute_forces(rows, false, BondPath::rows);
+  cpu_forces(rows, {false, BondPath::rows});
   const std::size_t nb = (base.size() + force_block_size - 1) / force_block_size;
   auto split_at = [&](System& s, std::size_t cut) {
     thread_ranges(s).bounds = {0, cut, nb};
@@ -240,7 +241,7 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
   s.bonds = Bonds::from_pairs(s.size(), fewer);
   s.contacts.build(s.particles, &s.bonds, s.box);
   System fresh_rows = s;
-  compute_forces(fresh_rows, false, BondPath::rows);
+  cpu_forces(fresh_rows, {false, BondPath::rows});
   split_at(s, nb / 2);
   REQUIRE(s.particles.f == fresh_rows.particles.f);
   REQUIRE(s.particles.f != rows.particles.f);

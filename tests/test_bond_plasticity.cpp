@@ -5,7 +5,7 @@
 #include <cmath>
 #include <functional>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/system/system.hpp"
 
 using namespace gp;

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/deformation.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/neighbor/contact_list.hpp"

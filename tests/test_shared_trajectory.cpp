@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/system/system.hpp"
 #include "tests/scenes.hpp"

@@ -21,7 +21,7 @@
 #include <string>
 
 #include "campaign/cli/options.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"

@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "campaign/cli/options.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/measure/bond_strain.hpp"

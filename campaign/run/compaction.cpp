@@ -8,7 +8,7 @@
 
 #include "campaign/run/build_job.hpp"
 #include "campaign/run/state_files.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/thermo.hpp"

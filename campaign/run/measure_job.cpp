@@ -5,7 +5,7 @@
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign/run/compaction.hpp"
 #include "campaign/run/state_files.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/measure/bond_strain.hpp"
 #include "core/measure/moduli.hpp"

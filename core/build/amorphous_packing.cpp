@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
 

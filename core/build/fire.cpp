@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/system/system.hpp"
 
 namespace gp {

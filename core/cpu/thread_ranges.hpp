@@ -1,6 +1,6 @@
 #pragma once
 // How the threads of the CPU layer's force call split the bond pass
-// (core/forces/forces.cpp), moved towards equal times call by call, the
+// (core/cpu/forces.cpp), moved towards equal times call by call, the
 // cross bonds of each thread's range and the readers of each block. Kept
 // with the system (System::scratch); not state: the result does not
 // depend on it.

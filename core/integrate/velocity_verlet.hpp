@@ -5,6 +5,12 @@
 //   and affine remap of positions.
 // Measurements taken after a step see the virial of its force call, the
 // full-step velocities and the volume after its box change.
+//
+// The Integrator holds a step's parameters and what it keeps between steps;
+// setup(), step() and run() ask its backend (core/backend/backend.hpp, which
+// defines them) for the work: the reference's plain steps or the CPU
+// layer's fused ones (core/cpu/run.hpp). The plain step's pieces are here
+// (namespace verlet), for every backend.
 #include <cstddef>
 #include <cstdint>
 
@@ -16,6 +22,7 @@ namespace gp {
 
 struct System;
 class ExplosionGuard;
+class Backend;
 
 struct Integrator {
   double dt = 0.1;           // timestep, units of tau (paper: 0.1)
@@ -31,6 +38,10 @@ struct Integrator {
   // The bytes a step streams that decide beyond_cache.
   static std::size_t step_bytes(const System& s);
 
+  // The backend that setup(), step() and run() ask (null: the CPU layer's,
+  // cpu_backend()). Every backend gives the same bits.
+  const Backend* backend = nullptr;
+
   // Builds the contact list and computes forces if they are not current.
   void setup(System& s);
   // One step; with `tally` the returned tally holds this step's energies and virial.
@@ -43,11 +54,13 @@ struct Integrator {
   // and the first half kick and drift of the next are one pass over the
   // particles instead of three. With fold_starts, that pass itself runs
   // inside the next step's force call, block by block as the sweep reaches
-  // the blocks (FoldedStart, core/forces/forces.hpp), when the contact
+  // the blocks (FoldedStart, core/cpu/forces.hpp), when the contact
   // list's drift bound spares its check for that step (its drift is known
   // from the force call's preview); else on its own, before the check.
   // Without the fold, the pass runs in the force call's own region, each
-  // thread's right after its sweep (NextStart, core/forces/forces.hpp).
+  // thread's right after its sweep (NextStart, core/cpu/forces.hpp). That
+  // is the CPU layer's run (core/cpu/run.hpp); the reference's is step()
+  // after step().
   // Throws InstabilityError as require_stable does, at the step it would.
   ForceTally run(System& s, std::int64_t steps, const ExplosionGuard* guard = nullptr);
 
@@ -86,10 +99,30 @@ struct Integrator {
   std::uint64_t folded_steps = 0;  // steps whose fused start ran inside their force call, likewise
   std::uint64_t made_after_sweep = 0;  // fused starts made by the force call before, after its sweep, likewise
 
- private:
   // The second half kick, the step count and clock, the box change and
   // remap: the end of step().
   void finish_step(System& s, double half);
 };
+
+// A force call of a backend: forces into s.particles.f, with `tally` the
+// energies, virial and counts.
+using ForceCall = ForceTally (*)(System& s, bool tally);
+
+// The plain velocity Verlet step and its pieces, over any force call.
+namespace verlet {
+// Integrator::setup with this force call.
+void setup(System& s, Integrator& integ, ForceCall forces);
+// Integrator::step with this force call: setup, kick_drift, the contact
+// list's check, the force call, Integrator::finish_step.
+ForceTally step(System& s, Integrator& integ, bool tally, ForceCall forces);
+// The first half kick and the drift; returns the largest |v|^2 after the kick.
+double kick_drift(System& s, double half, double dt);
+// The contact list's rebuild decision after a drift in which no particle
+// moved more than `drift` (Integrator::DriftBound): whether the bound spares
+// the exact check (true also without contacts), and the exact check.
+bool check_spared(System& s, Integrator& integ, double drift);
+void exact_check(System& s, Integrator& integ);
+void ensure_contacts_bounded(System& s, Integrator& integ, double drift);
+}  // namespace verlet
 
 }  // namespace gp

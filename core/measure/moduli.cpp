@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/system/system.hpp"

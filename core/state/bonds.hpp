@@ -25,7 +25,7 @@ struct BondPair {
 // row of its lower-index end i ("upper" entry, partner j > i), in row order.
 // The force loop computes each bond's force once from it and adds it to
 // both ends in an order that is every particle's row order, the same bits
-// as computing every entry (see core/forces/bond_half.hpp).
+// as computing every entry (see core/cpu/bond_half.hpp).
 struct BondHalfList {
   // Both ends i < j of bond b as byte offsets into an array of Vec3, i * 24
   // in the low 32 bits and j * 24 in the high: the bond pass loads both
@@ -57,7 +57,7 @@ struct BondHalfList {
 // The entries of the rows of particles [lo, hi) whose partner lies below lo
 // (the head of each such row: rows are sorted by partner), in row order: the
 // bonds that a thread owning [lo, hi) sums into its particles before its
-// sweep (bond_cross_list, core/forces/bond_half.hpp). A flat list, so that
+// sweep (bond_cross_list, core/cpu/bond_half.hpp). A flat list, so that
 // the pass over them gathers like the sweep instead of walking rows.
 struct CrossBonds {
   std::size_t lo = 0, hi = 0;

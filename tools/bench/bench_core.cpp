@@ -35,7 +35,8 @@
 #include <sys/utsname.h>
 
 #include "core/build/bulk_solid.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
+#include "core/cpu/forces.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -121,7 +122,7 @@ std::pair<double, double> paths_ns(System s, const Effects& fx) {
   for (int round = 0; round < 15; ++round)
     for (int path = 0; path < 2; ++path) {
       const auto t0 = clk::now();
-      for (int r = 0; r < 10; ++r) compute_forces(s, false, path == 0 ? BondPath::rows : BondPath::once);
+      for (int r = 0; r < 10; ++r) cpu_forces(s, {false, path == 0 ? BondPath::rows : BondPath::once});
       best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                             (10.0 * double(s.size())));
     }
