@@ -1,4 +1,4 @@
-// Computing each bond once (core/forces/bond_half.hpp, every force call
+// Computing each bond once (core/cpu/bond_half.hpp, every force call
 // that tallies nothing) gives the bits of walking every row with each bond
 // twice (core/forces/bond_loop.hpp, BondPath::rows and the tallied calls): forces, plastic
 // strains, activation flags and the watched strain, on a compressed solid

@@ -1,6 +1,5 @@
 #include "core/backend/backend.hpp"
 
-#include "core/cpu/forces.hpp"
 #include "core/cpu/run.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
@@ -11,14 +10,21 @@ namespace gp {
 
 namespace {
 
-class ReferenceBackend final : public Backend {
+// What both backends share: the plain velocity Verlet step over their own
+// force call (verlet::step).
+template <ForceCall Forces>
+class PlainSteps : public Backend {
+ public:
+  ForceTally forces(System& s, bool tally) const override { return Forces(s, tally); }
+  void setup(System& s, Integrator& integ) const override { verlet::setup(s, integ, Forces); }
+  ForceTally step(System& s, Integrator& integ, bool tally) const override {
+    return verlet::step(s, integ, tally, Forces);
+  }
+};
+
+class ReferenceBackend final : public PlainSteps<&reference_forces> {
  public:
   std::string_view name() const override { return "reference"; }
-  ForceTally forces(System& s, bool tally) const override { return reference_forces(s, tally); }
-  void setup(System& s, Integrator& integ) const override { verlet::setup(s, integ, &reference_forces); }
-  ForceTally step(System& s, Integrator& integ, bool tally) const override {
-    return verlet::step(s, integ, tally, &reference_forces);
-  }
   // step() after step(), the guard's judgement after each
   ForceTally run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) const override {
     ForceTally t;
@@ -30,14 +36,10 @@ class ReferenceBackend final : public Backend {
   }
 };
 
-class CpuBackend final : public Backend {
+class CpuBackend final : public PlainSteps<&cpu_step_forces> {
  public:
   std::string_view name() const override { return "cpu"; }
-  ForceTally forces(System& s, bool tally) const override { return cpu_step_forces(s, tally); }
-  void setup(System& s, Integrator& integ) const override { verlet::setup(s, integ, &cpu_step_forces); }
-  ForceTally step(System& s, Integrator& integ, bool tally) const override {
-    return verlet::step(s, integ, tally, &cpu_step_forces);
-  }
+  // fused and folded where nothing looks between two steps
   ForceTally run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) const override {
     return cpu_run(s, integ, steps, guard);
   }
@@ -46,7 +48,6 @@ class CpuBackend final : public Backend {
 const Backend& backend_of(const Integrator& integ) { return integ.backend ? *integ.backend : cpu_backend(); }
 
 }  // namespace
-
 const Backend& reference_backend() {
   static const ReferenceBackend b;
   return b;
