@@ -50,6 +50,17 @@ endif()
 set(GP_CAMPAIGN_SCHEMA_SOURCE ${PROJECT_BINARY_DIR}/generated/campaign_schema.cpp)
 configure_file(campaign/spec/campaign_schema.cpp.in ${GP_CAMPAIGN_SCHEMA_SOURCE} @ONLY)
 
+# The version string (core/version.hpp): project version and `git describe`
+# of the source tree, taken when CMake configures. Generated here, before the
+# fuzz branch, because the fuzz targets compile the data reader, which writes it.
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE GP_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT GP_GIT_DESCRIBE)
+  set(GP_GIT_DESCRIBE unknown)
+endif()
+set(GP_VERSION_SOURCE ${PROJECT_BINARY_DIR}/generated/version.cpp)
+configure_file(core/version.cpp.in ${GP_VERSION_SOURCE} @ONLY)
+
 # The fuzz preset builds the fuzz targets and nothing else (tests/fuzz).
 option(GP_FUZZ "Build only the libFuzzer targets (clang; the fuzz preset)" OFF)
 if(GP_FUZZ)

@@ -1,4 +1,4 @@
-// Computing each bond once (core/forces/bond_half.hpp, every force call
+// Computing each bond once (core/cpu/bond_half.hpp, every force call
 // that tallies nothing) gives the bits of walking every row with each bond
 // twice (core/forces/bond_loop.hpp, BondPath::rows and the tallied calls): forces, plastic
 // strains, activation flags and the watched strain, on a compressed solid
@@ -8,7 +8,9 @@
 
 #include <omp.h>
 
-#include "core/forces/forces.hpp"
+#include "core/cpu/thread_ranges.hpp"
+#include "core/backend/backend.hpp"
+#include "core/cpu/forces.hpp"
 #include "core/integrate/deformation.hpp"
 #include "scenes.hpp"
 
@@ -54,7 +56,7 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
     // two calls each, the second from the first's plastic strains
     for (int call = 0; call < 2; ++call) {
       compute_forces(once, false);                  // each bond once
-      compute_forces(rows, false, BondPath::rows);  // every row
+      cpu_forces(rows, {false, BondPath::rows});  // every row
     }
     REQUIRE(once.particles.f == rows.particles.f);
     REQUIRE(once.bonds.e_p == rows.bonds.e_p);
@@ -74,9 +76,9 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
       for (std::size_t cut : {std::size_t(1), nb / 3, nb / 2, nb - 1}) {
         System split = base;
         for (int call = 0; call < 2; ++call) {
-          split.force_ranges.bounds = {0, cut, nb};
-          split.force_ranges.rate = {1.0, 1.0};
-          split.force_ranges.nblocks = nb;
+          thread_ranges(split).bounds = {0, cut, nb};
+          thread_ranges(split).rate = {1.0, 1.0};
+          thread_ranges(split).nblocks = nb;
           compute_forces(split, false);
         }
         REQUIRE(split.particles.f == rows.particles.f);
@@ -151,7 +153,7 @@ TEST_CASE("The cap r_eq walks rows and keeps the half list's copy of e_p", "[for
 }
 
 TEST_CASE("The threads' particle ranges cover every particle once - planned or stale", "[forces][threads]") {
-  System::ThreadRanges r;
+  ThreadRanges r;
   const std::size_t n = 5 * force_block_size + 17, nb = 6;
   auto covered = [&](std::size_t nt) {
     std::size_t next = 0;
@@ -214,12 +216,12 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
   base.effects.bonds = true;
   base.effects.damping = true;
   System rows = base;
-  compute_forces(rows, false, BondPath::rows);
+  cpu_forces(rows, {false, BondPath::rows});
   const std::size_t nb = (base.size() + force_block_size - 1) / force_block_size;
   auto split_at = [&](System& s, std::size_t cut) {
-    s.force_ranges.bounds = {0, cut, nb};
-    s.force_ranges.rate = {1.0, 1.0};
-    s.force_ranges.nblocks = nb;
+    thread_ranges(s).bounds = {0, cut, nb};
+    thread_ranges(s).rate = {1.0, 1.0};
+    thread_ranges(s).nblocks = nb;
     compute_forces(s, false);
   };
   // more cuts than a thread keeps lists for, twice over: made, kept,
@@ -230,8 +232,8 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
       split_at(s, cut);
       REQUIRE(s.particles.f == rows.particles.f);
     }
-  REQUIRE(s.force_ranges.cross.size() == 2);
-  REQUIRE(s.force_ranges.cross[1].size() == System::ThreadRanges::cross_kept);
+  REQUIRE(thread_ranges(s).cross.size() == 2);
+  REQUIRE(thread_ranges(s).cross[1].size() == ThreadRanges::cross_kept);
   // other bonds on the same particles: the kept lists are not theirs
   std::vector<BondPair> fewer;
   for (const BondPair& p : base.bonds.pairs())
@@ -239,7 +241,7 @@ TEST_CASE("A thread's kept cross bonds serve only the range and the rows they we
   s.bonds = Bonds::from_pairs(s.size(), fewer);
   s.contacts.build(s.particles, &s.bonds, s.box);
   System fresh_rows = s;
-  compute_forces(fresh_rows, false, BondPath::rows);
+  cpu_forces(fresh_rows, {false, BondPath::rows});
   split_at(s, nb / 2);
   REQUIRE(s.particles.f == fresh_rows.particles.f);
   REQUIRE(s.particles.f != rows.particles.f);

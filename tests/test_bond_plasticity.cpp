@@ -5,8 +5,8 @@
 #include <cmath>
 #include <functional>
 
-#include "core/forces/forces.hpp"
-#include "core/state/system.hpp"
+#include "core/backend/backend.hpp"
+#include "core/system/system.hpp"
 
 using namespace gp;
 

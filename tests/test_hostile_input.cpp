@@ -22,7 +22,7 @@
 #include "campaign/checkpoint/checkpoint.hpp"
 #include "campaign/spec/load_campaign.hpp"
 #include "core/io/lammps_data.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace fs = std::filesystem;
 

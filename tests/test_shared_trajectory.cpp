@@ -5,9 +5,9 @@
 #include <cmath>
 #include <vector>
 
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 #include "tests/scenes.hpp"
 
 using namespace gp;

@@ -21,13 +21,13 @@
 #include <string>
 
 #include "campaign/cli/options.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/measure/thermo.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp::cli {
 

@@ -27,7 +27,7 @@
 
 #include "campaign/cli/json_number.hpp"
 #include "campaign/cli/options.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/measure/bond_strain.hpp"
@@ -35,7 +35,7 @@
 #include "core/measure/moduli.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/thermo.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 
 namespace gp::cli {
 

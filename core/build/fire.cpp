@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/forces/forces.hpp"
-#include "core/state/system.hpp"
+#include "core/backend/backend.hpp"
+#include "core/system/system.hpp"
 
 namespace gp {
 

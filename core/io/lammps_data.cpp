@@ -46,7 +46,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 #include "core/version.hpp"
 
 namespace gp {

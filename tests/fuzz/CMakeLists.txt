@@ -24,7 +24,7 @@ set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/core/state/bonds.cpp
     ${PROJECT_SOURCE_DIR}/core/state/box.cpp
     ${PROJECT_SOURCE_DIR}/core/state/particles.cpp
-    ${PROJECT_SOURCE_DIR}/core/state/system.cpp
+    ${PROJECT_SOURCE_DIR}/core/system/system.cpp
     ${PROJECT_SOURCE_DIR}/core/effects/effect_table.cpp
     ${PROJECT_SOURCE_DIR}/core/neighbor/contact_list.cpp
     ${PROJECT_SOURCE_DIR}/core/integrate/deformation.cpp
@@ -35,7 +35,8 @@ set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/campaign/spec/yaml_path.cpp
     ${PROJECT_SOURCE_DIR}/campaign/run/signals.cpp
     ${PROJECT_SOURCE_DIR}/campaign/checkpoint/checkpoint.cpp
-    ${GP_CAMPAIGN_SCHEMA_SOURCE})  # the campaign schema, compiled in (top CMakeLists.txt)
+    ${GP_CAMPAIGN_SCHEMA_SOURCE}  # the campaign schema, compiled in (top CMakeLists.txt)
+    ${GP_VERSION_SOURCE})         # the version string the data writer prints (top CMakeLists.txt)
 add_library(gp_fuzz_readers STATIC ${GP_FUZZ_SOURCES})
 target_include_directories(gp_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(gp_fuzz_readers PUBLIC GP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -5,7 +5,7 @@
 #include <exception>
 
 #include "core/io/lammps_data.hpp"
-#include "core/state/system.hpp"
+#include "core/system/system.hpp"
 #include "tests/fuzz/fuzz_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
