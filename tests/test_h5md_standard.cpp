@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "campaign/checkpoint/checkpoint.hpp"
-#include "core/forces/forces.hpp"
+#include "core/backend/backend.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/version.hpp"
