@@ -18,11 +18,14 @@
 -- paper_constants and, because a generated column cannot read a table, once
 -- more in timeseries.p_over_eeff and measurements.p_over_eeff.
 
-PRAGMA user_version = 2;  -- schema version; raise it when a table changes
+PRAGMA user_version = 3;  -- schema version; raise it when a table changes
 -- 2: timeseries.phi_err and phi_points; the analysis table (tools/analyse).
 --    A database of version 1 gets the two columns by ALTER TABLE ADD COLUMN
 --    when opened read-write (campaign/store/store.cpp, Store::open): a
 --    CREATE TABLE IF NOT EXISTS never changes a table that exists.
+-- 3: jobs.program_version; the artifacts table (every file a run wrote).
+--    An older database gets the column the same way and the table from
+--    its CREATE TABLE IF NOT EXISTS.
 
 -- The paper's normalising constants, one row.
 CREATE VIEW IF NOT EXISTS paper_constants AS
@@ -61,7 +64,11 @@ CREATE TABLE IF NOT EXISTS jobs (
   particle_steps INTEGER NOT NULL DEFAULT 0,  -- particles x steps computed, summed over attempts
   branched_from TEXT REFERENCES jobs(id) DEFERRABLE INITIALLY DEFERRED,  -- issue 7: job whose checkpoint it started from
   branch_step   INTEGER,                      -- step of that checkpoint
-  created       TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+  created       TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  -- Schema 3, last (see timeseries.phi_err): the build that ran the job's
+  -- last attempt, gp::version_string() ("0.1 (git 445d273)", the string of
+  -- `grainpress --version`), set when it starts and again when it ends.
+  program_version TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status);
 CREATE INDEX IF NOT EXISTS jobs_by_campaign ON jobs(campaign_id);
@@ -147,6 +154,25 @@ CREATE TABLE IF NOT EXISTS checkpoints (
   created    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
   PRIMARY KEY (job_id, step)
 ) WITHOUT ROWID;
+
+-- Every file a run wrote and keeps (schema 3): what tools/plot and
+-- `grainpress export` look files up in, so they find them wherever the
+-- database is. A file written again (a scene rebuilt, a target state
+-- recomputed) replaces its row; a checkpoint pruned loses it. The file is
+-- the truth: size and checksum tell whether it is still the one written.
+CREATE TABLE IF NOT EXISTS artifacts (
+  path       TEXT PRIMARY KEY,                -- relative to the database's directory when the file is below it, else absolute
+  kind       TEXT NOT NULL CHECK (kind IN ('scene', 'checkpoint', 'target', 'snapshot', 'branch', 'ladder')),
+  job_id     TEXT NOT NULL,                   -- the job the file belongs to (whose id names it): a scene its build,
+                                              -- a target state or snapshot its compaction, a ladder state its trunk
+  target_phi REAL,                            -- target and snapshot: the target packing fraction; else NULL
+  step       INTEGER,                         -- step of the saved state, NULL where not known (a LAMMPS dump says it inside)
+  size       INTEGER NOT NULL,                -- bytes
+  checksum   TEXT NOT NULL,                   -- 'fnv1a64:' and 16 hex digits: FNV-1a (64 bit) of the whole file
+  program_version TEXT NOT NULL,              -- gp::version_string() of the build that recorded it
+  created    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+CREATE INDEX IF NOT EXISTS artifacts_by_job ON artifacts(job_id, kind);
 
 -- What happened, for people: warnings (a damaged checkpoint skipped), errors, progress.
 CREATE TABLE IF NOT EXISTS events (

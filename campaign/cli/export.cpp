@@ -6,9 +6,13 @@
 // when it passed the target), or without --target its newest checkpoint
 // that reads back; ID may also be a measurement job (its input state). Or
 // any checkpoint or target-state file named by --checkpoint (no database).
-// The work directory defaults to the database's directory (where
-// `grainpress run` puts it). --target must be a finite phi in (0, 1]
-// (options.hpp).
+// The files are looked up in the database's artifacts table (what the run
+// recorded it wrote, paths relative to the database's directory resolved
+// against it: store.hpp), so they are found wherever the database is; a
+// database without them (older than schema 3) or --workdir DIR falls back to
+// the work directory's layout (campaign/run/jobs.hpp), DIR defaulting to the
+// database's directory (where `grainpress run` puts it when --db is not
+// given). --target must be a finite phi in (0, 1] (options.hpp).
 //
 // --format defaults to `data` when --out ends in ".data" and to `dump`
 // otherwise. The dump: core/io/lammps_dump.hpp (columns id type mol x y z ix
@@ -32,10 +36,12 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign/cli/db_option.hpp"
 #include "campaign/cli/options.hpp"
+#include "campaign/plan/plan.hpp"
 #include "campaign/run/jobs.hpp"
 #include "campaign/store/store.hpp"
 #include "core/io/lammps_data.hpp"
@@ -63,6 +69,36 @@ fs::path state_file(const ExportOptions& o) {
     const auto c = db.checkpoints(o.job);
     if (c.empty()) throw std::runtime_error("measurement " + o.job + " has not run yet");
     return c.front().path;
+  }
+  // The artifacts the run recorded (none with --workdir: the layout there is asked for).
+  const std::vector<store::ArtifactRow> recorded =
+      o.workdir.empty() ? db.artifacts(o.job, std::isfinite(o.target) ? store::ArtifactKind::target
+                                                                      : store::ArtifactKind::checkpoint)
+                        : std::vector<store::ArtifactRow>{};
+  if (std::isfinite(o.target)) {
+    // the target as the file names it (campaign/plan/plan.hpp), as the layout below does
+    for (const store::ArtifactRow& a : recorded)
+      if (campaign::target_file_name(o.job, a.target_phi) == campaign::target_file_name(o.job, o.target)) {
+        const fs::path p = db.resolve_artifact(a.path);
+        if (!fs::exists(p))
+          throw std::runtime_error("the state of " + o.job + " at phi " + std::to_string(o.target) + " is recorded in " +
+                                   dbp + " as " + p.string() + ", which does not exist");
+        return p;
+      }
+  } else if (!recorded.empty()) {
+    // newest first; a damaged file falls back to an older one, as CheckpointSet::latest_good does
+    std::string rejected;
+    for (auto a = recorded.rbegin(); a != recorded.rend(); ++a) {
+      const fs::path p = db.resolve_artifact(a->path);
+      try {
+        (void)checkpoint::read_checkpoint(p);
+        if (!rejected.empty()) std::fprintf(stderr, "grainpress export: skipped %s\n", rejected.c_str());
+        return p;
+      } catch (const checkpoint::CheckpointError& e) {
+        rejected += (rejected.empty() ? "" : "; ") + p.string() + " (" + e.what() + ")";
+      }
+    }
+    throw std::runtime_error("no readable checkpoint of " + o.job + " among those " + dbp + " records: " + rejected);
   }
   if (std::isfinite(o.target)) {
     const fs::path from = run::target_path(workdir, o.job, o.target);

@@ -27,9 +27,12 @@ struct StatusOptions {
 int run_status(const StatusOptions& o) {
   store::Store db = store::Store::open(resolve_db(o.db, o.file), store::OpenMode::read_only);
   if (o.json) {
+    // program_version (schema 3): the build of the job's last attempt; null before it ran or in an older database
+    const std::string version =
+        db.has_column("jobs", "program_version") ? "j.program_version" : "NULL AS program_version";
     std::printf("%s\n", store::to_json(db.query(
         "SELECT j.id, j.kind, j.status, j.eps_p, j.seed, j.attempts, j.wall_seconds, j.particle_steps, j.error, "
-        "j.branched_from, j.branch_step, "
+        "j.branched_from, j.branch_step, " + version + ", "
         "t.step, t.strain, t.phi, t.p_over_eeff FROM jobs j LEFT JOIN timeseries t ON t.job_id = j.id AND t.step = "
         "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) "
         "WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id) ORDER BY j.kind, j.eps_p, j.id")).c_str());

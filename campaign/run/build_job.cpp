@@ -62,6 +62,7 @@ JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
   CheckpointExtra extra;
   extra.job_params = job.canonical;
   write_replacing(ctx, out, s, extra);
+  record_artifact(*ctx.sink, store::ArtifactKind::scene, job.id, out, NAN, 0);
   JobOutcome r;
   r.particle_steps = 0;
   return r;

@@ -298,6 +298,7 @@ void Compaction::take_row(const ForceTally& tally) {
     if (rc_) {
       if (t != rc_->target) continue;
       write_replacing(ctx_, rc_->out, s_, extra_now());
+      record_artifact(*ctx_.sink, store::ArtifactKind::target, job_.id, rc_->out, t, s_.step);
       rc_->written = true;
       finished_ = true;
     } else {
@@ -305,6 +306,7 @@ void Compaction::take_row(const ForceTally& tally) {
       const fs::path tp = target_path(ctx_.workdir, job_.id, t);
       fs::create_directories(tp.parent_path());
       checkpoint::write_checkpoint(tp, s_, extra_now());
+      record_artifact(*ctx_.sink, store::ArtifactKind::target, job_.id, tp, t, s_.step);
     }
   }
   const campaign::StopSpec& st = prot_.stop;
@@ -364,7 +366,10 @@ void Compaction::checkpoint_now() {
   row.max_strain = max_strain_hist_;
   row.path = fs::absolute(p).string();
   ctx_.sink->insert_checkpoint(row);
-  set_.prune(std::size_t(std::max(1, spec_.checkpoint.keep)));
+  record_artifact(*ctx_.sink, store::ArtifactKind::checkpoint, job_.id, p, nan, s_.step);
+  // the files pruned (older checkpoints, stale temporaries) leave the index
+  for (const fs::path& gone : set_.prune(std::size_t(std::max(1, spec_.checkpoint.keep))))
+    ctx_.sink->remove_artifact(fs::absolute(gone).string());
   last_ckpt_ = std::chrono::steady_clock::now();
 }
 

@@ -166,6 +166,7 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
     const fs::path snap = snapshot_path(ctx.workdir, job.parent, job.target_phi);
     fs::create_directories(snap.parent_path());
     write_lammps_dump(s, snap.string());
+    record_artifact(*ctx.sink, store::ArtifactKind::snapshot, job.parent, snap, job.target_phi, s.step);
   }
   ctx.sink->insert_measurement(row);
   store::CheckpointRow cr;  // the measurement's input, so `grainpress export` finds it

@@ -9,7 +9,7 @@ namespace gp::run {
 
 namespace {
 
-enum Op : std::uint8_t { op_ts = 1, op_rewind, op_ckpt, op_bad, op_meas, op_hist, op_log, op_release, op_share };
+enum Op : std::uint8_t { op_ts = 1, op_rewind, op_ckpt, op_bad, op_meas, op_hist, op_log, op_release, op_share, op_artifact, op_unartifact };
 
 struct Writer {
   std::vector<char> b;
@@ -134,6 +134,18 @@ void MpiSink::share_trunk_rows(const std::string& trunk, const std::string& bran
   call(w.pod(op_share).str(trunk).str(branch).pod(step).b);
 }
 
+std::vector<char> encode_insert_artifact(const store::ArtifactRow& a) {
+  Writer w;
+  return w.pod(op_artifact).pod(int(a.kind)).str(a.job_id).pod(a.target_phi).opt(a.step).str(a.path).pod(a.size)
+      .str(a.checksum).b;
+}
+std::vector<char> encode_remove_artifact(const std::string& path) {
+  Writer w;
+  return w.pod(op_unartifact).str(path).b;
+}
+void MpiSink::insert_artifact(const store::ArtifactRow& a) { call(encode_insert_artifact(a)); }
+void MpiSink::remove_artifact(const std::string& path) { call(encode_remove_artifact(path)); }
+
 void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
   Reader r{msg};
   switch (r.pod<std::uint8_t>()) {
@@ -224,6 +236,24 @@ void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
       const std::string trunk = r.str();
       const std::string branch = r.str();
       local.share_trunk_rows(trunk, branch, r.pod<std::int64_t>());
+      return;
+    }
+    case op_artifact: {
+      store::ArtifactRow a;
+      const int kind = r.pod<int>();
+      if (kind < 0 || kind > int(store::ArtifactKind::ladder)) throw std::runtime_error("MPI message: unknown artifact kind");
+      a.kind = store::ArtifactKind(kind);
+      a.job_id = r.str();
+      a.target_phi = r.pod<double>();
+      a.step = r.opt();
+      a.path = r.str();
+      a.size = r.pod<std::int64_t>();
+      a.checksum = r.str();
+      local.insert_artifact(a);
+      return;
+    }
+    case op_unartifact: {
+      local.remove_artifact(r.str());
       return;
     }
   }

@@ -11,7 +11,10 @@
 //
 // A trunk of shared trajectories releases its branches with sink calls
 // (release_branch), so rank 0 learns of a branch point while the trunk
-// still runs and hands the branch to the next idle rank.
+// still runs and hands the branch to the next idle rank. A file a worker
+// writes is recorded the same way (insert_artifact, its path absolute as
+// the worker sees it: rank 0 makes it relative to the database's directory;
+// the ranks share the file system).
 //
 // A sink call is serialised as bytes: an op code, then its fields in order
 // (integers and doubles in the machine's own representation: the ranks of
@@ -42,6 +45,8 @@ class MpiSink final : public ResultSink {
   void log_event(store::Level level, const std::string& message, const std::string& job) override;
   void release_branch(const std::string& branch, const std::string& trunk, std::int64_t step) override;
   void share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) override;
+  void insert_artifact(const store::ArtifactRow& a) override;
+  void remove_artifact(const std::string& path) override;
 
  private:
   void call(const std::vector<char>& msg);
@@ -49,6 +54,10 @@ class MpiSink final : public ResultSink {
 
 // Rank 0: applies one serialised sink call to the store (throws on failure).
 void apply_sink_call(const std::vector<char>& msg, ResultSink& local);
+// The bytes MpiSink sends for insert_artifact / remove_artifact (what
+// apply_sink_call decodes): for tests of the encoding without MPI.
+std::vector<char> encode_insert_artifact(const store::ArtifactRow& a);
+std::vector<char> encode_remove_artifact(const std::string& path);
 
 // Point-to-point helpers (MPI_COMM_WORLD, bytes).
 void mpi_send(int dest, int tag, const std::vector<char>& bytes);

@@ -5,7 +5,15 @@
 // each call to rank 0 and waits for its commit. Every call is synchronous:
 // when it returns the rows are committed, so a checkpoint written after it
 // never runs ahead of the database (the resume protocol of store.hpp).
+//
+// Files (issue 23): a job records each file it writes and keeps through
+// record_artifact right after writing it (size and checksum computed here,
+// on the writer's rank, from the file itself), and forgets the checkpoints
+// it prunes through remove_artifact: the database is the index of what a
+// run wrote (store.hpp, the artifacts).
+#include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <span>
 #include <string>
@@ -28,7 +36,17 @@ class ResultSink {
   // Shared trajectories (store.hpp: release_branch, share_trunk_rows).
   virtual void release_branch(const std::string& branch, const std::string& trunk, std::int64_t step) = 0;
   virtual void share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) = 0;
+  // Files a run wrote (store.hpp: insert_artifact, remove_artifact).
+  virtual void insert_artifact(const store::ArtifactRow& a) = 0;
+  virtual void remove_artifact(const std::string& path) = 0;
 };
+
+// Records the file just written at `p` (store::describe_artifact: its size and checksum).
+inline void record_artifact(ResultSink& sink, store::ArtifactKind kind, const std::string& job_id,
+                            const std::filesystem::path& p, double target_phi = NAN,
+                            std::optional<std::int64_t> step = std::nullopt) {
+  sink.insert_artifact(store::describe_artifact(kind, job_id, p, target_phi, step));
+}
 
 class LocalSink final : public ResultSink {
  public:
@@ -51,6 +69,8 @@ class LocalSink final : public ResultSink {
   void share_trunk_rows(const std::string& trunk, const std::string& branch, std::int64_t step) override {
     s_.share_trunk_rows(trunk, branch, step);
   }
+  void insert_artifact(const store::ArtifactRow& a) override { s_.insert_artifact(a); }
+  void remove_artifact(const std::string& path) override { s_.remove_artifact(path); }
 
  private:
   store::Store& s_;

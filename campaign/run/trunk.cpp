@@ -119,7 +119,9 @@ void share_trunk_targets(const JobContext& ctx, const PlannedJob& branch, const 
     try {
       Checkpoint c = checkpoint::read_checkpoint(src);
       const Checkpoint b = branch_state(std::move(c.system), std::move(c.extra), *ctx.spec, branch);
-      checkpoint::write_checkpoint(target_path(ctx.workdir, branch.id, t), b.system, b.extra);
+      const fs::path out = target_path(ctx.workdir, branch.id, t);
+      checkpoint::write_checkpoint(out, b.system, b.extra);
+      record_artifact(*ctx.sink, store::ArtifactKind::target, branch.id, out, t, b.system.step);
     } catch (const checkpoint::CheckpointError& e) {
       ctx.sink->log_event(store::Level::warn,
                           "trunk target state " + src.string() + " unusable (" + e.what() +
@@ -224,6 +226,7 @@ void Trunk::branch_off(const PlannedJob& b, const System& from, CheckpointExtra 
   const fs::path bp = branch_path(ctx_->workdir, b.id);
   fs::create_directories(bp.parent_path());
   checkpoint::write_checkpoint(bp, c.system, c.extra);
+  record_artifact(*ctx_->sink, store::ArtifactKind::branch, b.id, bp, NAN, c.system.step);  // indexed before the branch may start
   ctx_->sink->release_branch(b.id, job_->id, c.system.step);
 }
 
@@ -236,6 +239,7 @@ void Trunk::keep_for_ladder(double l, const System& from, const CheckpointExtra&
   try {
     fs::create_directories(lp.parent_path());
     checkpoint::write_checkpoint(lp, from, x);  // the trunk's own model, and its watched maximum
+    record_artifact(*ctx_->sink, store::ArtifactKind::ladder, job_->id, lp, NAN, from.step);
   } catch (const std::exception& e) {
     ctx_->sink->log_event(store::Level::warn,
                           "could not keep " + lp.string() + " for branches added later: " + e.what(),

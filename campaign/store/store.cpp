@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
+#include <fstream>
 #include <stdexcept>
 
 #include "campaign/store/results_schema.hpp"
+#include "core/version.hpp"
 
 namespace gp::store {
 
@@ -19,6 +21,7 @@ constexpr std::string_view kind_names[] = {"build", "compact", "measure"};
 constexpr std::string_view status_names[] = {"pending", "running", "interrupted", "done", "failed", "waiting"};
 constexpr std::string_view histogram_names[] = {"compression", "tension", "linear"};
 constexpr std::string_view level_names[] = {"debug", "info", "warn", "error"};
+constexpr std::string_view artifact_names[] = {"scene", "checkpoint", "target", "snapshot", "branch", "ladder"};
 
 template <class E, std::size_t N>
 E from_name(std::string_view s, const std::string_view (&names)[N], const char* what) {
@@ -35,25 +38,29 @@ std::string_view to_string(JobStatus s) { return status_names[int(s)]; }
 std::string_view to_string(HistogramKind k) { return histogram_names[int(k)]; }
 JobKind job_kind_from(std::string_view s) { return from_name<JobKind>(s, kind_names, "job kind"); }
 JobStatus job_status_from(std::string_view s) { return from_name<JobStatus>(s, status_names, "job status"); }
+std::string_view to_string(ArtifactKind k) { return artifact_names[int(k)]; }
+ArtifactKind artifact_kind_from(std::string_view s) { return from_name<ArtifactKind>(s, artifact_names, "artifact kind"); }
 
 // ---------------------------------------------------------------------------
 
 namespace {
-bool has_column(Database& db, std::string_view table, std::string_view column) {
+bool table_has_column(Database& db, std::string_view table, std::string_view column) {
   Statement s = db.prepare("SELECT COUNT(*) FROM pragma_table_info(?1) WHERE name = ?2");
   s.bind(1, table).bind(2, column);
   return s.step() && s.column_int64(0) > 0;
 }
 
-// Schema 1 -> 2 (schemas/results.sql): columns a CREATE TABLE IF NOT EXISTS
-// cannot add to a table that exists. Added at the end of the table, where
-// the schema declares them, before the schema's views are made again.
+// Schema 1 -> 2 -> 3 (schemas/results.sql): columns a CREATE TABLE IF NOT
+// EXISTS cannot add to a table that exists. Added at the end of the table,
+// where the schema declares them, before the schema's views are made again.
 void add_missing_columns(Database& db) {
   struct Added { const char* table; const char* column; const char* type; };
-  static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"}, {"timeseries", "phi_points", "INTEGER"}};
+  static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"},
+                                    {"timeseries", "phi_points", "INTEGER"},
+                                    {"jobs", "program_version", "TEXT"}};
   for (const Added& a : added) {
-    if (!has_column(db, a.table, "job_id")) continue;  // a new database: the schema creates the table whole
-    if (!has_column(db, a.table, a.column))
+    if (!table_has_column(db, a.table, "job_id")) continue;  // a new database: the schema creates the table whole
+    if (!table_has_column(db, a.table, a.column))
       db.exec(std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type);
   }
 }
@@ -250,8 +257,8 @@ void Store::start_job(std::string_view id, std::string_view host, int rank) {
   Transaction t(db_);
   db_.prepare(
          "UPDATE jobs SET status = 'running', attempts = attempts + 1, host = ?2, rank = ?3, error = NULL, "
-         "started = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), finished = NULL WHERE id = ?1")
-      .bind(1, id).bind(2, host).bind(3, rank).run();
+         "started = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), finished = NULL, program_version = ?4 WHERE id = ?1")
+      .bind(1, id).bind(2, host).bind(3, rank).bind(4, gp::version_string()).run();
   require_one(db_, id, "start_job");
   t.commit();
 }
@@ -263,8 +270,8 @@ void Store::finish_job(std::string_view id, JobStatus st, double wall_seconds, s
   Transaction t(db_);
   Statement s = db_.prepare(
       "UPDATE jobs SET status = ?2, error = ?3, finished = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), "
-      "wall_seconds = wall_seconds + ?4, particle_steps = particle_steps + ?5 WHERE id = ?1");
-  s.bind(1, id).bind(2, to_string(st)).bind(4, wall_seconds).bind(5, particle_steps);
+      "wall_seconds = wall_seconds + ?4, particle_steps = particle_steps + ?5, program_version = ?6 WHERE id = ?1");
+  s.bind(1, id).bind(2, to_string(st)).bind(4, wall_seconds).bind(5, particle_steps).bind(6, gp::version_string());
   error.empty() ? s.bind(3, nullptr) : s.bind(3, error);
   s.run();
   require_one(db_, id, "finish_job");
@@ -349,7 +356,7 @@ std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
   std::vector<TimeseriesRow> out;
   // A version-1 database opened read-only has no phi_err and phi_points (a
   // read-write open adds them): read them as not known.
-  const bool v2 = db_.read_only() ? has_column(db_, "timeseries", "phi_err") : true;
+  const bool v2 = db_.read_only() ? table_has_column(db_, "timeseries", "phi_err") : true;
   std::string cols = ts_columns;
   if (!v2) cols.replace(cols.find("phi_err, phi_points"), std::string::npos, "NULL, NULL");
   Statement s = db_.prepare("SELECT " + cols + ", shared_from FROM timeseries WHERE job_id = ?1 ORDER BY step");
@@ -408,6 +415,9 @@ void Store::forget_progress(std::string_view job_id, JobStatus status) {
   Transaction t(db_);
   db_.prepare("DELETE FROM timeseries WHERE job_id = ?1").bind(1, job_id).run();
   db_.prepare("DELETE FROM checkpoints WHERE job_id = ?1").bind(1, job_id).run();
+  // the files of its trajectory, which the runner deletes (runner.cpp, recompute_lost)
+  db_.prepare("DELETE FROM artifacts WHERE job_id = ?1 AND kind IN ('checkpoint', 'target', 'branch', 'ladder')")
+      .bind(1, job_id).run();
   db_.prepare("UPDATE jobs SET status = ?2, branched_from = NULL, branch_step = NULL WHERE id = ?1")
       .bind(1, job_id).bind(2, to_string(status)).run();
   require_one(db_, job_id, "forget_progress");
@@ -473,6 +483,113 @@ std::vector<CheckpointRow> Store::checkpoints(std::string_view job_id) {
     out.push_back({std::string(job_id), s.column_int64(0), s.column_double(1), s.column_double(2), s.column_double(3),
                    s.column_text(4), s.column_int64(5) != 0});
   return out;
+}
+
+// ---------------------------------------------------------------------------
+// Artifacts
+
+FileDigest file_checksum(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error(p.string() + ": cannot open the file to checksum it");
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64 offset basis
+  std::vector<char> buf(std::size_t(1) << 20);
+  std::int64_t size = 0;
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    const std::streamsize n = in.gcount();
+    for (std::streamsize k = 0; k < n; ++k) {
+      h ^= std::uint8_t(buf[std::size_t(k)]);
+      h *= 0x100000001b3ull;  // FNV-1a 64 prime
+    }
+    size += n;
+  }
+  if (in.bad()) throw std::runtime_error(p.string() + ": read error while checksumming it");
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return {size, std::string("fnv1a64:") + hex};
+}
+
+ArtifactRow describe_artifact(ArtifactKind kind, const std::string& job_id, const std::filesystem::path& p,
+                              double target_phi, std::optional<std::int64_t> step) {
+  ArtifactRow a;
+  a.kind = kind;
+  a.job_id = job_id;
+  a.target_phi = target_phi;
+  a.step = step;
+  a.path = std::filesystem::absolute(p).string();
+  const FileDigest d = file_checksum(p);
+  a.size = d.size;
+  a.checksum = d.checksum;
+  return a;
+}
+
+namespace {
+namespace fs = std::filesystem;
+// The database's directory, canonical; empty for an in-memory database.
+fs::path db_dir(const Database& db) {
+  if (db.path().empty() || db.path() == ":memory:") return {};
+  return fs::weakly_canonical(fs::absolute(db.path())).parent_path();
+}
+// How a path is stored: relative to `dir` when below it, else absolute.
+std::string stored_path(const fs::path& dir, const std::string& path) {
+  const fs::path p = fs::weakly_canonical(fs::absolute(path));
+  if (dir.empty()) return p.string();
+  const fs::path rel = p.lexically_relative(dir);
+  if (rel.empty() || *rel.begin() == "..") return p.string();
+  return rel.string();
+}
+}  // namespace
+
+void Store::insert_artifact(const ArtifactRow& a) {
+  Transaction t(db_);
+  db_.prepare(
+         "INSERT OR REPLACE INTO artifacts (path, kind, job_id, target_phi, step, size, checksum, program_version) "
+         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
+      .bind(1, stored_path(db_dir(db_), a.path)).bind(2, to_string(a.kind)).bind(3, a.job_id).bind(4, a.target_phi)
+      .bind(5, a.step).bind(6, a.size).bind(7, a.checksum).bind(8, gp::version_string())
+      .run();
+  t.commit();
+}
+
+void Store::remove_artifact(const std::string& path) {
+  Transaction t(db_);
+  db_.prepare("DELETE FROM artifacts WHERE path = ?1").bind(1, stored_path(db_dir(db_), path)).run();
+  t.commit();
+}
+
+std::vector<ArtifactRow> Store::artifacts(std::string_view job_id, std::optional<ArtifactKind> kind) {
+  std::vector<ArtifactRow> out;
+  if (!has_column("artifacts", "path")) return out;  // schema < 3, opened read-only
+  Statement s = db_.prepare(
+      "SELECT kind, job_id, target_phi, step, path, size, checksum, program_version FROM artifacts "
+      "WHERE (?1 IS NULL OR job_id = ?1) AND (?2 IS NULL OR kind = ?2) ORDER BY kind, step, path");
+  if (!job_id.empty()) s.bind(1, job_id);
+  else s.bind(1, nullptr);
+  if (kind) s.bind(2, to_string(*kind));
+  else s.bind(2, nullptr);
+  while (s.step()) {
+    ArtifactRow a;
+    a.kind = artifact_kind_from(s.column_text(0));
+    a.job_id = s.column_text(1);
+    a.target_phi = s.column_is_null(2) ? NAN : s.column_double(2);
+    a.step = opt_int(s, 3);
+    a.path = s.column_text(4);
+    a.size = s.column_int64(5);
+    a.checksum = s.column_text(6);
+    a.program_version = s.column_text(7);
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+std::filesystem::path Store::resolve_artifact(const std::string& stored) const {
+  const fs::path p(stored);
+  if (p.is_absolute()) return p;
+  return fs::absolute(db_.path()).parent_path() / p;
+}
+
+bool Store::has_column(std::string_view table, std::string_view column) {
+  return gp::store::table_has_column(db_, table, column);
 }
 
 void Store::log_event(Level level, std::string_view message, std::optional<std::string_view> job_id) {

@@ -22,6 +22,16 @@
 // NOT EXISTS cannot add: version 2's timeseries.phi_err and phi_points, by
 // ALTER TABLE ADD COLUMN, NULL in the rows there were). A read-only open
 // changes nothing; timeseries() then reads those columns as not known.
+// Version 3 the same way: jobs.program_version (NULL in older rows) and the
+// artifacts table (artifacts() of a read-only older database: none).
+//
+// The artifacts (issue 23): every file a job writes is recorded through its
+// ResultSink right after it is written (campaign/run/sink.hpp,
+// record_artifact), with its size and checksum; paths below the database's
+// directory are stored relative to it (a database and work directory moved
+// or copied together stay consistent; resolve_artifact), others absolute (a
+// relative path climbing out with ".." would break when the database moves
+// alone). Paths are made relative here, on the rank that owns the database.
 //
 // A vanished file (issue 25): every transaction first checks that the path
 // still names the file opened (Database::check_file), so a database deleted
@@ -29,6 +39,7 @@
 // into an unlinked inode. finish_job folds the WAL into the main file.
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <initializer_list>
 #include <optional>
 #include <span>
@@ -128,6 +139,39 @@ struct CheckpointRow {
   bool checksum_ok = true;
 };
 
+// A file a run wrote (schemas/results.sql, artifacts): the database is the
+// index of them, so the tools find them wherever the database is.
+enum class ArtifactKind { scene, checkpoint, target, snapshot, branch, ladder };
+std::string_view to_string(ArtifactKind k);
+ArtifactKind artifact_kind_from(std::string_view s);  // throws std::invalid_argument
+
+struct ArtifactRow {
+  ArtifactKind kind = ArtifactKind::checkpoint;
+  std::string job_id;                // the job whose id names the file (schemas/results.sql)
+  double target_phi = NAN;           // target and snapshot; NaN (NULL) otherwise
+  std::optional<std::int64_t> step;  // step of the saved state, if known
+  // insert_artifact: the file as the writer names it (absolute, or relative to
+  // the current directory); artifacts(): as stored, relative to the
+  // database's directory when the file is below it, else absolute.
+  std::string path;
+  std::int64_t size = 0;             // bytes
+  std::string checksum;              // file_checksum()
+  std::string program_version;       // read back only (insert_artifact records this build's)
+};
+
+// "fnv1a64:" and 16 hex digits: FNV-1a (64 bit) over the file's bytes, read
+// in 1 MiB blocks, and the size in bytes. Costs one read of the file (just
+// written: from the page cache) at about 1 GB/s, i.e. ~0.1 s for a 100 MB
+// checkpoint. Throws std::runtime_error naming the file if it cannot be read.
+struct FileDigest {
+  std::int64_t size = 0;
+  std::string checksum;
+};
+FileDigest file_checksum(const std::filesystem::path& p);
+// The row for a file just written, with its size and checksum (file_checksum).
+ArtifactRow describe_artifact(ArtifactKind kind, const std::string& job_id, const std::filesystem::path& p,
+                              double target_phi = NAN, std::optional<std::int64_t> step = std::nullopt);
+
 enum class Level { debug, info, warn, error };
 
 struct EventRow {
@@ -198,7 +242,8 @@ class Store {
 
   // Status changes; each throws if the job does not exist.
   void set_job_status(std::string_view id, JobStatus s, std::string_view error = {});
-  // running: attempts + 1, host, rank, started = now, finished and error cleared.
+  // running: attempts + 1, host, rank, started = now, finished and error
+  // cleared, program_version = gp::version_string() (finish_job sets it too).
   void start_job(std::string_view id, std::string_view host, int rank);
   // done / failed / interrupted: finished = now, adds wall seconds and
   // particle-steps; then folds the WAL into the main file (a passive checkpoint).
@@ -227,8 +272,9 @@ class Store {
   // How many of the rows a compaction takes (step 0 and every `every`
   // steps) up to `step` are stored: (step / every) + 1 if none is missing.
   std::int64_t rows_on_grid(std::string_view job_id, std::int64_t step, std::int64_t every);
-  // Recompute from step 0: drops the job's time series, checkpoint rows and
-  // branch record, sets its status to `status` (pending, or waiting for a
+  // Recompute from step 0: drops the job's time series, checkpoint rows,
+  // branch record and the artifacts rows of its checkpoints, target, branch
+  // and ladder states (the runner deletes those files), sets its status to `status` (pending, or waiting for a
   // branch), in one transaction. Attempts and timings are kept.
   void forget_progress(std::string_view job_id, JobStatus status);
 
@@ -240,6 +286,21 @@ class Store {
   void insert_checkpoint(const CheckpointRow& c);
   void mark_checkpoint_bad(std::string_view job_id, std::int64_t step);
   std::vector<CheckpointRow> checkpoints(std::string_view job_id);  // newest first
+
+  // Records (or re-records: the path is the key) a file a run wrote; the
+  // path is stored relative to the database's directory when the file is
+  // below it (so a database moved with its work directory still finds
+  // them), else absolute.
+  void insert_artifact(const ArtifactRow& a);
+  // Forgets a file that was deleted (a pruned checkpoint); path as given to insert_artifact.
+  void remove_artifact(const std::string& path);
+  // Rows of a job (every job if empty), of one kind if given, by kind, then step, then path.
+  // A database without the table (schema < 3, read-only) has none.
+  std::vector<ArtifactRow> artifacts(std::string_view job_id = {}, std::optional<ArtifactKind> kind = std::nullopt);
+  // A stored artifact path as a path to open: relative ones against the database's directory.
+  std::filesystem::path resolve_artifact(const std::string& stored) const;
+  // Whether a table (or view) has a column: readers of an older database opened read-only.
+  bool has_column(std::string_view table, std::string_view column);
 
   void log_event(Level level, std::string_view message, std::optional<std::string_view> job_id = std::nullopt);
   std::vector<EventRow> events(std::optional<std::string_view> job_id = std::nullopt);
