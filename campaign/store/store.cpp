@@ -59,7 +59,9 @@ void add_missing_columns(Database& db) {
                                     {"timeseries", "phi_points", "INTEGER"},
                                     {"jobs", "program_version", "TEXT"}};
   for (const Added& a : added) {
-    if (!table_has_column(db, a.table, "job_id")) continue;  // a new database: the schema creates the table whole
+    Statement exists = db.prepare("SELECT COUNT(*) FROM pragma_table_info(?1)");
+    exists.bind(1, a.table);
+    if (!exists.step() || exists.column_int64(0) == 0) continue;  // a new database: the schema creates the table whole
     if (!table_has_column(db, a.table, a.column))
       db.exec(std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type);
   }

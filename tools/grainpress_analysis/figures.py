@@ -91,6 +91,10 @@ def fig02_packing(ctx: Context):
     for e, t, p in items:
         if not os.path.isfile(p):
             raise Skip(f"snapshot {p} does not exist")
+        rec = None if ctx.snapshots else queries.recorded_artifact(ctx.con, ctx.db_path, p)
+        if rec is not None and os.path.getsize(p) != rec[0]:  # a cheap check; the checksum needs a whole read
+            raise Skip(f"snapshot {p} is not the file the run wrote ({os.path.getsize(p)} bytes, "
+                       f"the database records {rec[0]})")
         try:
             frames.append((e, t, p, read_last_frame(p)))
         except DumpError as err:

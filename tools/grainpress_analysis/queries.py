@@ -65,10 +65,16 @@ FROM bulk_pressure_vs_strain v JOIN jobs j ON j.id = v.job_id
 WHERE v.eps_p IS NOT NULL AND {IS_BULK} AND {IN_CAMPAIGN}
 ORDER BY v.eps_p, v.volumetric_strain"""
 
-# Snapshot files: a `snapshots` table if the runner keeps one; else the
+# Snapshot files: the artifacts table (schema 3: every file a run wrote, its
+# path relative to the database's directory when below it, else absolute;
+# campaign/store/store.hpp), so they are found wherever the database is. A
+# database older than that: a `snapshots` table if it has one; else the
 # runner's layout (campaign/run/jobs.cpp: <workdir>/snapshots/<compaction
 # id>.phi<target %.6g>.dump, the database being <workdir>/results.sqlite);
 # else paths that event messages mention ("snapshot ... FILE.dump").
+SNAPSHOT_ARTIFACTS = f"""
+SELECT j.eps_p, a.target_phi, a.path FROM artifacts a JOIN jobs j ON j.id = a.job_id
+WHERE a.kind = 'snapshot' AND {IN_CAMPAIGN} ORDER BY j.eps_p, a.target_phi, a.path"""
 SNAPSHOT_TABLE = f"""
 SELECT j.eps_p, s.target_phi, s.path FROM snapshots s JOIN jobs j ON j.id = s.job_id
 WHERE {IN_CAMPAIGN} ORDER BY j.eps_p, s.target_phi"""
@@ -159,7 +165,9 @@ def snapshot_paths(con, db_path: str, campaign=None) -> List[Tuple[Optional[floa
     base = os.path.dirname(os.path.abspath(db_path))
     found = []
     tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type IN ('table', 'view')")}
-    if "snapshots" in tables:
+    if "artifacts" in tables:
+        found = [(e, t, p) for e, t, p in _rows(con, SNAPSHOT_ARTIFACTS, campaign)]
+    if not found and "snapshots" in tables:
         try:
             found = [(e, t, p) for e, t, p in _rows(con, SNAPSHOT_TABLE, campaign)]
         except sqlite3.DatabaseError:
@@ -176,3 +184,30 @@ def snapshot_paths(con, db_path: str, campaign=None) -> List[Tuple[Optional[floa
             for p in _PATH.findall(msg):
                 found.append((e, t, p))
     return [(e, t, p if os.path.isabs(p) else os.path.join(base, p)) for e, t, p in found]
+
+
+def file_checksum(path: str) -> str:
+    """The checksum the artifacts table records (campaign/store/store.hpp,
+    file_checksum): 'fnv1a64:' and 16 hex digits of FNV-1a (64 bit) over the
+    file's bytes. Pure Python: about 10 MB/s, for tests and small files."""
+    h = 0xcbf29ce484222325
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            for byte in block:
+                h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return "fnv1a64:%016x" % h
+
+
+def recorded_artifact(con, db_path: str, path: str) -> Optional[Tuple[int, str]]:
+    """(size, checksum) the artifacts table records for the file at `path`
+    (as snapshot_paths resolves it), or None if it records none (or has no table)."""
+    base = os.path.dirname(os.path.abspath(db_path))
+    try:
+        rows = con.execute("SELECT path, size, checksum FROM artifacts").fetchall()
+    except sqlite3.DatabaseError:
+        return None
+    want = os.path.realpath(path)
+    for p, size, checksum in rows:
+        if os.path.realpath(p if os.path.isabs(p) else os.path.join(base, p)) == want:
+            return int(size), checksum
+    return None
