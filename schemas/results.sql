@@ -161,7 +161,7 @@ CREATE TABLE IF NOT EXISTS checkpoints (
 -- recomputed) replaces its row; a checkpoint pruned loses it. The file is
 -- the truth: size and checksum tell whether it is still the one written.
 CREATE TABLE IF NOT EXISTS artifacts (
-  path       TEXT PRIMARY KEY,                -- relative to the database's directory when the file is below it, else absolute
+  path       TEXT NOT NULL,                   -- relative to the database's directory when the file is below it, else absolute
   kind       TEXT NOT NULL CHECK (kind IN ('scene', 'checkpoint', 'target', 'snapshot', 'branch', 'ladder')),
   job_id     TEXT NOT NULL,                   -- the job the file belongs to (whose id names it): a scene its build,
                                               -- a target state or snapshot its compaction, a ladder state its trunk
@@ -170,9 +170,9 @@ CREATE TABLE IF NOT EXISTS artifacts (
   size       INTEGER NOT NULL,                -- bytes
   checksum   TEXT NOT NULL,                   -- 'fnv1a64:' and 16 hex digits: FNV-1a (64 bit) of the whole file
   program_version TEXT NOT NULL,              -- gp::version_string() of the build that recorded it
-  created    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
-);
-CREATE INDEX IF NOT EXISTS artifacts_by_job ON artifacts(job_id, kind);
+  created    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  PRIMARY KEY (path)
+) WITHOUT ROWID;  -- one b-tree, no index by job: a campaign's few hundred rows are read whole
 
 -- What happened, for people: warnings (a damaged checkpoint skipped), errors, progress.
 CREATE TABLE IF NOT EXISTS events (
