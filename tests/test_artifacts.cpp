@@ -46,12 +46,13 @@ std::string output_of(const std::string& cmd) {
   return out;
 }
 
-// Every regular file below `dir` but the run lock, absolute.
+// Every regular file below `dir` but the run lock and the database's own
+// (results.sqlite, its -wal, -shm and .lock), absolute.
 std::set<std::string> files_below(const fs::path& dir) {
   std::set<std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file() && e.path().filename() != "run.lock" && e.path().extension() != ".sqlite" &&
-        e.path().string().find(".sqlite-") == std::string::npos)
+    if (e.is_regular_file() && e.path().filename() != "run.lock" &&
+        e.path().filename().string().rfind("results.sqlite", 0) != 0)
       out.insert(fs::weakly_canonical(e.path()).string());
   return out;
 }
@@ -171,6 +172,20 @@ TEST_CASE("A database inside its work directory records relative paths - moved w
                                    db.string() + " --out " + (dir / "t.data").string());
   INFO(ex);
   CHECK(ex.find("from " + (dir / "moved" / "targets").string()) != std::string::npos);
+}
+
+TEST_CASE("A run killed mid-way and resumed leaves the index equal to the files it keeps", "[run][resume][store]") {
+  const fs::path dir = scratch_dir("artifacts_resume");
+  const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0]"));
+  const fs::path work = dir / "work";
+  const std::string run = "run " + file.string() + " --workdir " + work.string() + " --threads 1";
+  REQUIRE(grainpress(run, "GRAINPRESS_TEST_KILL_AT=step:900") == -1);  // killed: no exit status
+  REQUIRE(grainpress(run) == 0);
+  std::set<std::string> recorded;
+  for (const ArtifactRow& a : artifacts_of(work / "results.sqlite"))
+    recorded.insert(fs::weakly_canonical(work / a.path).string());
+  CHECK(recorded == files_below(work));
+  require_recorded_files_intact(work / "results.sqlite");
 }
 
 TEST_CASE("The artifact sink calls cross the MPI encoding unchanged - the path stored relative to the database",

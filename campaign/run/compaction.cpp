@@ -191,6 +191,8 @@ Compaction::Start Compaction::start() {
                                                    " from the checkpoint at step " + std::to_string(s_.step), job_.id);
     } else {
       ctx_.sink->rewind_job(job_.id, s_.step);
+      // recorded again: a kill between its write and its record left it out of the index
+      record_artifact(*ctx_.sink, store::ArtifactKind::checkpoint, job_.id, latest.path, nan, s_.step);
       ctx_.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s_.step) +
                                                    (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
                            job_.id);
