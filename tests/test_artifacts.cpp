@@ -153,7 +153,7 @@ TEST_CASE("A run whose database is outside its work directory records every file
   }
 }
 
-TEST_CASE("A database inside its work directory records relative paths - moved with it, export still finds the files",
+TEST_CASE("A database inside its work directory records relative paths - moved with it - export still finds the files",
           "[run][store]") {
   const fs::path dir = scratch_dir("artifacts_inside");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0]"));
