@@ -29,6 +29,7 @@
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign_fixture.hpp"
 #include "core/build/bulk_solid.hpp"
+#include "core/io/io_error.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/system/system.hpp"
 

@@ -15,7 +15,7 @@
 #include <numeric>
 #include <unordered_map>
 
-#include "core/io/lammps_dump.hpp"  // io_error_text
+#include "core/io/io_error.hpp"
 #include "core/version.hpp"
 
 namespace gp::checkpoint {

@@ -33,7 +33,7 @@
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
 #include "core/io/lammps_data.hpp"
-#include "core/io/lammps_dump.hpp"  // io_error_text
+#include "core/io/io_error.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/system/system.hpp"
 

@@ -24,6 +24,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/io/io_error.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/measure/excess_strain.hpp"
 #include "core/system/system.hpp"
@@ -85,16 +86,6 @@ void write_lammps_dump(const System& s, std::ostream& out) {
     t += '\n';
   }
   out << t;
-}
-
-std::string io_error_text(int err) {
-  const std::string what = std::strerror(err);
-  switch (err) {
-    case ENOSPC: return "disk full (" + what + ")";
-    case EDQUOT: return "disk quota exceeded (" + what + ")";
-    case EFBIG: return "file larger than allowed, e.g. by ulimit -f (" + what + ")";
-    default: return what;
-  }
 }
 
 namespace {

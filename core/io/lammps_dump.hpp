@@ -18,8 +18,4 @@ struct System;
 void write_lammps_dump(const System& s, std::ostream& out);
 void write_lammps_dump(const System& s, const std::string& path, bool append = false);
 
-// strerror(err), saying first what it means for a file being written for a
-// full disk, a quota and a file-size limit: "disk full (No space left on device)".
-std::string io_error_text(int err);
-
 }  // namespace gp

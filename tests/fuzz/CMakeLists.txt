@@ -29,6 +29,7 @@ set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/core/neighbor/contact_list.cpp
     ${PROJECT_SOURCE_DIR}/core/integrate/deformation.cpp
     ${PROJECT_SOURCE_DIR}/core/io/lammps_data.cpp
+    ${PROJECT_SOURCE_DIR}/core/io/io_error.cpp  # the cause of a failed write, which the checkpoint writer reports
     ${PROJECT_SOURCE_DIR}/campaign/spec/canonical.cpp
     ${PROJECT_SOURCE_DIR}/campaign/spec/load_campaign.cpp
     ${PROJECT_SOURCE_DIR}/campaign/spec/schema_check.cpp
