@@ -330,6 +330,8 @@ TEST_CASE("Truncated or corrupted checkpoints are rejected with an exception - n
     std::ofstream(bad) << "not a checkpoint\n";
     CHECK_THROWS_AS(read_checkpoint(bad), CheckpointError);
   }
+  // a rejected file leaves no HDF5 object open (the handles are closed on every error path)
+  CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
   read_checkpoint(good);  // the original is untouched and still reads
 }
 
