@@ -15,14 +15,18 @@ catch_discover_tests(grainpress_tests TEST_SPEC "[long]" TEST_PREFIX "long: " PR
 # The sanitizer pass of tools/test (the `sanitize` preset: ASan and UBSan):
 # the fault, resume, input and I/O tests, whose subjects are where memory
 # errors hide, and the force, integrator and neighbour tests of the core.
-# Not MPI (Open MPI's own allocations are reported at exit) and not [long].
+# Not MPI (Open MPI's own allocations are reported at exit), not [long], and
+# not the thread-count bit tests ([threads]: tens of thousands of particles,
+# a minute each under ASan, and a data race is ThreadSanitizer's to find) nor
+# the shared-trajectory runs ([shared]: the resume and fault tests run the
+# trunk and branch code already).
 # HDF5's known leaks inside its own calls are suppressed by name
 # (sanitize/lsan.supp), nothing of the project's.
 set(GP_SANITIZE_TAGS faults resume hostile checkpoint io cli store spec forces integrate guard neighbor plasticity
-    strain nonaffine shared)
+    strain nonaffine)
 set(GP_SANITIZE_SPEC "")
 foreach(tag IN LISTS GP_SANITIZE_TAGS)
-  string(APPEND GP_SANITIZE_SPEC "[${tag}]~[mpi]~[long],")
+  string(APPEND GP_SANITIZE_SPEC "[${tag}]~[mpi]~[long]~[threads]~[shared],")
 endforeach()
 string(REGEX REPLACE ",$" "" GP_SANITIZE_SPEC "${GP_SANITIZE_SPEC}")
 catch_discover_tests(grainpress_tests TEST_SPEC "${GP_SANITIZE_SPEC}" TEST_PREFIX "sanitize: "
