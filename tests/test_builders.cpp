@@ -23,6 +23,7 @@
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
 #include "core/build/rng.hpp"
+#include "core/build/replicate.hpp"
 #include "core/build/sphere_packing.hpp"
 #include "core/state/parallel.hpp"
 #include "core/io/lammps_data.hpp"
@@ -362,4 +363,21 @@ TEST_CASE("grainpress build writes the scene and reports it as JSON", "[build]")
   es << e.rdbuf();
   REQUIRE(es.str().find("nonexistent-dir") != std::string::npos);
   for (const char* ext : {".data", ".json", ".err"}) std::remove((out + ext).c_str());
+}
+
+TEST_CASE("A solid repeated 2 x 2 x 2 has 8 times its particles and bonds - every bond as long as its original", "[build]") {
+  const System one = bulk_solid(5.0, 1);
+  const System big = replicated(one, 2);
+  REQUIRE(big.size() == 8 * one.size());
+  REQUIRE(big.bonds.count() == 8 * one.bonds.count());
+  CHECK(big.box.lx == 2 * one.box.lx);
+  // each bond joins the copy of j at x_i + (minimum image of x_j - x_i): its
+  // length in the big box is the original's, to round-off of the shifted
+  // coordinates (positions up to 10 d, so 1e-12 d is thousands of ulps)
+  double worst = 0.0;
+  for (const gp::BondPair& b : big.bonds.pairs()) {
+    const double r = gp::norm(big.box.minimum_image(big.particles.x[b.j] - big.particles.x[b.i]));
+    worst = std::max(worst, std::abs(r - b.r0));
+  }
+  CHECK(worst < 1e-12);
 }
