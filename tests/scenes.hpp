@@ -84,6 +84,20 @@ inline System jiggled_fcc(int n, double a, double amp, double cutoff, std::uint6
   return s;
 }
 
+// A bonded gas for the step-path tests: n random particles in a cube of
+// edge `side`, every pair within 1.2 d bonded, the paper's effects with
+// eps_p 0.05, sorted as jobs sort it, small random velocities (seeds
+// `seed` and seed + 1).
+inline System bonded_gas(std::size_t n, double side, std::uint64_t seed) {
+  System s = random_gas(n, Box::cube(side), seed);
+  bond_all_within(s, 1.2);
+  s.effects = Effects::paper();
+  s.model.eps_p = 0.05;
+  s.sort_spatially();
+  random_velocities(s, 0.05, seed + 1);
+  return s;
+}
+
 inline double total_energy_tally(const System& s, double e_bond, double e_contact, double e_wall) {
   double ke = 0;
   for (const Vec3& v : s.particles.v) ke += 0.5 * s.model.mass * norm2(v);

@@ -27,15 +27,7 @@ std::vector<const Backend*> backends() { return {&reference_backend(), &cpu_back
 // A bonded gas compacted at 2e-3 per tau, above parallel_min_particles and
 // sorted as jobs sort it: contacts form and the list is rebuilt, bonds
 // yield. With shear the box tilts (the CPU layer fuses no step there).
-System compacted_gas() {
-  System s = random_gas(6000, Box::cube(17.5), 71);
-  bond_all_within(s, 1.2);
-  s.effects = Effects::paper();
-  s.model.eps_p = 0.05;
-  s.sort_spatially();
-  random_velocities(s, 0.05, 72);
-  return s;
-}
+System compacted_gas() { return bonded_gas(6000, 17.5, 71); }
 
 struct Outcome {
   System s;

@@ -204,15 +204,7 @@ void require_same_state(const System& a, const System& b) {
 // large enough that each of two threads has blocks that no other thread
 // reads as well as blocks at the threads' boundaries and across the
 // periodic faces. Compacted at 2e-3 per tau, so the contact list is rebuilt.
-System gas_of_blocks() {
-  System s = random_gas(24000, Box::cube(27.8), 63);
-  bond_all_within(s, 1.2);
-  s.effects = Effects::paper();
-  s.model.eps_p = 0.05;
-  s.sort_spatially();
-  random_velocities(s, 0.05, 64);
-  return s;
-}
+System gas_of_blocks() { return bonded_gas(24000, 27.8, 63); }
 Integrator compaction_of(const System& s) {
   Integrator integ;
   integ.deformation.reference = s.box;
