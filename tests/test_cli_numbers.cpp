@@ -102,12 +102,12 @@ const Files& files() {
       std::istringstream in(slurp(f.good));
       for (std::string l; std::getline(in, l);) lines.push_back(l);
     }
-    // bonds: id type i j
+    // bonds: id type i j # r0 e_p activated
     std::vector<std::pair<std::string, std::string>> bonds;
     for (std::size_t k = 0; k < lines.size(); ++k)
       if (lines[k].rfind("Bonds", 0) == 0)
         for (std::size_t j = k + 1; j < lines.size(); ++j) {
-          const auto c = words(lines[j]);
+          const auto c = words(lines[j].substr(0, lines[j].find('#')));
           if (c.size() == 4) bonds.emplace_back(c[2], c[3]);
         }
     REQUIRE(!bonds.empty());

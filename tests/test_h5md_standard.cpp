@@ -18,11 +18,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "campaign/checkpoint/checkpoint.hpp"
 #include "core/backend/backend.hpp"
+#include "core/effects/bond_plastic.hpp"
 #include "core/io/lammps_data.hpp"
 #include "core/io/lammps_dump.hpp"
 #include "core/version.hpp"
@@ -221,7 +223,7 @@ TEST_CASE("grainpress --version prints the version the files carry", "[cli][h5md
   CHECK(dump.str().rfind("ITEM: TIMESTEP # grainpress " + version_string() + "\n", 0) == 0);
 }
 
-TEST_CASE("An exported data file holds the checkpoint's particles and bonds exactly - and with r0 and e_p its forces",
+TEST_CASE("An exported data file holds the checkpoint's particles and bonds and their r0 and e_p exactly",
           "[cli][export][h5md]") {
   const System s = scene();
   const fs::path dir = scratch("export");
@@ -230,7 +232,9 @@ TEST_CASE("An exported data file holds the checkpoint's particles and bonds exac
   int status = -1;
   run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + data.string() + " >/dev/null", status);
   REQUIRE(status == 0);
-  System d = read_lammps_data(data.string());
+  DataFileInfo info;
+  const System d = read_lammps_data(data.string(), &info);
+  CHECK(info.bond_history);
   REQUIRE(d.size() == s.size());
   std::map<std::int64_t, std::size_t> at;  // id -> index in d (the file's order, by id)
   for (std::size_t k = 0; k < d.size(); ++k) at[d.particles.id[k]] = k;
@@ -242,40 +246,146 @@ TEST_CASE("An exported data file holds the checkpoint's particles and bonds exac
     CHECK(d.particles.type[k] == s.particles.type[i]);
     CHECK(d.particles.grain[k] == s.particles.grain[i]);
   }
+  // the box, edges included (each axis line's "# lx L")
   CHECK(same_bits(d.box.lo, s.box.lo));
-  // edges come back as (lo + L) - lo: within an ulp of lo + L
-  CHECK(std::abs(d.box.lx - s.box.lx) <= 4e-16 * (std::abs(s.box.lo.x) + s.box.lx));
-  // the same bonds (by id pair); r0 and e_p are not in the format: a reader
-  // builds them stress-free, so the checkpoint's go back in by id pair
+  CHECK(same_bits({d.box.lx, d.box.ly, d.box.lz}, {s.box.lx, s.box.ly, s.box.lz}));
+  CHECK(same_bits({d.box.xy, d.box.xz, d.box.yz}, {s.box.xy, s.box.xz, s.box.yz}));
+  // the same bonds by id pair, each with its own r0, e_p and activation flag
   std::map<std::pair<std::int64_t, std::int64_t>, BondPair> bonds;
-  for (const BondPair& b : s.bonds.pairs())
-    bonds[std::minmax(s.particles.id[b.i], s.particles.id[b.j])] = b;
+  for (const BondPair& b : s.bonds.pairs()) bonds[std::minmax(s.particles.id[b.i], s.particles.id[b.j])] = b;
   const std::vector<BondPair> loaded = d.bonds.pairs();
   REQUIRE(loaded.size() == bonds.size());
-  std::vector<BondPair> with_history;
   for (const BondPair& b : loaded) {
     const auto it = bonds.find(std::minmax(d.particles.id[b.i], d.particles.id[b.j]));
     REQUIRE(it != bonds.end());
-    with_history.push_back({b.i, b.j, it->second.r0, it->second.e_p, it->second.activated});
+    CHECK(std::memcmp(&b.r0, &it->second.r0, 8) == 0);
+    CHECK(std::memcmp(&b.e_p, &it->second.e_p, 8) == 0);
+    CHECK(b.activated == it->second.activated);
   }
-  d.bonds = Bonds::from_pairs(d.size(), with_history);
-  d.model = s.model;
-  d.effects = s.effects;
-  d.contacts.skin = s.contacts.skin;
-  Integrator fresh;  // d's contact list: built at load, as `grainpress md` does
-  fresh.dt = 0.1;
-  fresh.setup(d);
-  System c = s;
-  compute_forces(c, false);
-  compute_forces(d, false);
-  // same positions and bonds: the forces differ by the order of summation
-  // only (memory order and contact-list order): round-off, 1e-12 of the
-  // largest force
-  double fmax = 0;
-  for (const Vec3& f : c.particles.f) fmax = std::max(fmax, norm(f));
-  REQUIRE(fmax > 0);
-  for (std::size_t i = 0; i < s.size(); ++i)
-    CHECK(norm(d.particles.f[at.at(s.particles.id[i])] - c.particles.f[i]) <= 1e-12 * fmax);
+}
+
+TEST_CASE("grainpress md on an export of a yielded checkpoint has its forces and continues it bit for bit",
+          "[cli][export][h5md]") {
+  const System s = scene();
+  // the test means something only if the bonds carry a history: yielded
+  // (e_p != 0) and stretched off their rest length, so that bonds rebuilt
+  // stress-free at their length at load would give other forces
+  REQUIRE(s.bonds.count_activated() > 0);
+  double strain = 0;
+  for (const BondPair& b : s.bonds.pairs()) {
+    const double r = norm(s.box.minimum_image(s.particles.x[b.j] - s.particles.x[b.i]));
+    strain = std::max(strain, std::abs(r / BondPlastic::r_eq(b.r0, b.e_p) - 1));
+  }
+  REQUIRE(strain > 1e-3);
+  const fs::path dir = scratch("continue");
+  const fs::path ck = dir / "c.h5", data = dir / "c.data";
+  write_checkpoint(ck, s, {});
+  int status = -1;
+  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + data.string() + " >/dev/null", status);
+  REQUIRE(status == 0);
+
+  // md's model: the paper's effects, --eps-p as the scene's, --dt 0.1 and
+  // the default cap and skin, which are the scene's too; --rate compacts
+  // at the scene's rate, so bonds go on yielding
+  const std::string md =
+      std::string(GP_BINARY) + " md --data " + data.string() + " --eps-p 0.005 --dt 0.1 --rate 5e-3";
+  // The checkpoint continued by the path md runs (campaign/cli/md.cpp):
+  // paper effects, eps_p, sort_spatially, compaction from the current box
+  // and time, setup, forces, run. md's clock starts at step 0, time 0 (a data
+  // file has neither), and so does this one: the box at time t is computed
+  // from t - t_reference, which is not bit for bit the same from 3.0 as
+  // from 0.
+  auto from_checkpoint = [&](std::int64_t steps) {
+    System c = read_checkpoint(ck).system;
+    c.step = 0;
+    c.time = 0;
+    c.effects = Effects::paper();
+    c.model.eps_p = 0.005;
+    c.model.cap = PlasticCap::r0;
+    c.contacts.skin = 0.3;
+    c.check();
+    c.sort_spatially();
+    Integrator integ;
+    integ.dt = 0.1;
+    integ.deformation.reference = c.box;
+    integ.deformation.t_reference = c.time;
+    integ.deformation.compaction = StrainSchedule::constant(5e-3);
+    integ.setup(c);
+    (void)compute_forces(c, true);
+    if (steps > 0) integ.run(c, steps);
+    return c;
+  };
+  // Dumps compared line by line. A dump's rows are by id, so this compares
+  // each particle's position, image flags, velocity, force and excess
+  // strain per id, and the box. Bit for bit is what to expect:
+  // sort_spatially orders by (cell, id), a function of the positions and
+  // ids alone, so the export (rows by id) and the checkpoint (the run's
+  // memory order) land in the same memory order, and with it the same bond
+  // rows, contact list and order of every force sum.
+  auto md_dump = [&](std::int64_t steps) {
+    const fs::path out = dir / ("md" + std::to_string(steps) + ".dump");
+    run(md + " --steps " + std::to_string(steps) + " --dump " + out.string() + " >/dev/null 2>&1", status);
+    REQUIRE(status == 0);
+    std::ifstream in(out);
+    std::stringstream t;
+    t << in.rdbuf();
+    return t.str();
+  };
+  auto dump_of = [&](const System& c) {
+    std::ostringstream t;
+    write_lammps_dump(c, t);
+    return t.str();
+  };
+
+  SECTION("at step 0: the checkpoint's forces") {
+    const System c = from_checkpoint(0);
+    CHECK(md_dump(0) == dump_of(c));
+    // and the forces of the checkpoint's state in the run's own memory
+    // order (a contact list built for it, as a resumed job builds one): the
+    // same terms summed in another order, round-off, 1e-12 of the largest
+    System r = read_checkpoint(ck).system;
+    Integrator own;
+    own.dt = 0.1;
+    own.setup(r);
+    (void)compute_forces(r, false);
+    std::map<std::int64_t, std::size_t> at;
+    for (std::size_t k = 0; k < c.size(); ++k) at[c.particles.id[k]] = k;
+    double fmax = 0;
+    for (const Vec3& f : r.particles.f) fmax = std::max(fmax, norm(f));
+    REQUIRE(fmax > 0);
+    for (std::size_t i = 0; i < r.size(); ++i)
+      CHECK(norm(c.particles.f[at.at(r.particles.id[i])] - r.particles.f[i]) <= 1e-12 * fmax);
+  }
+  SECTION("after 60 steps of compaction: the same state as continuing the checkpoint") {
+    const System c = from_checkpoint(60);
+    // yielding went on in those steps: e_p moved on some bonds
+    std::map<std::pair<std::int64_t, std::int64_t>, double> before;
+    for (const BondPair& b : s.bonds.pairs()) before[std::minmax(s.particles.id[b.i], s.particles.id[b.j])] = b.e_p;
+    std::size_t moved = 0;
+    for (const BondPair& b : c.bonds.pairs())
+      moved += before.at(std::minmax(c.particles.id[b.i], c.particles.id[b.j])) != b.e_p;
+    CHECK(moved > 0);
+    CHECK(md_dump(60) == dump_of(c));
+  }
+  SECTION("without the bonds' comments md starts from other forces (what the comments are for)") {
+    // the Bonds lines cut at their '#': r0 = length at load, e_p = 0
+    std::ifstream in(data);
+    std::string text;
+    bool bonds = false;
+    for (std::string l; std::getline(in, l);) {
+      bonds = bonds || l.rfind("Bonds", 0) == 0;
+      text += (bonds && !l.empty() && l[0] != 'B' ? l.substr(0, l.find(" # ")) : l) + "\n";
+    }
+    in.close();
+    {
+      std::ofstream out(data);
+      out << text;
+    }
+    DataFileInfo info;
+    (void)read_lammps_data(data.string(), &info);
+    REQUIRE_FALSE(info.bond_history);
+    CHECK(md_dump(0) != dump_of(from_checkpoint(0)));
+  }
 }
 
 TEST_CASE("export picks the format from --out and refuses a state named twice", "[cli][export][h5md]") {

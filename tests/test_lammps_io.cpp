@@ -538,14 +538,13 @@ TEST_CASE("A system built in memory is written and read back to the bit when its
     const System t = round_trip(Box{{0, 0, 0}, 3.9, 3.7, 4.3});
     require_same_system(s, t);
   }
-  SECTION("any other lo: the edge within one rounding, and stable from then on") {
-    // 0.3 + 3.9 - 0.3 != 3.9 in doubles: the format (bounds, not edges) cannot hold 3.9 exactly.
+  SECTION("any other lo: the edge from its axis line's comment") {
+    // 0.3 + 3.9 - 0.3 != 3.9 in doubles: the bounds alone cannot hold 3.9
+    // exactly, the "# lx L" comment does
     const Box box{{0.3, 0.7, -1.3}, 3.9, 3.9, 3.9};
+    REQUIRE((0.3 + 3.9) - 0.3 != 3.9);
     const System t = round_trip(box);
-    // One rounding of lo + L, then an exact-or-rounded subtraction: 1 ulp of hi (~4.2) each.
-    for (double l : {t.box.lx, t.box.ly, t.box.lz}) REQUIRE(std::abs(l - 3.9) <= 2 * 8.9e-16);
-    gp::write_lammps_data(t, dir + "/again.data");
-    require_same_system(t, gp::read_lammps_data(dir + "/again.data"));
+    require_same_system(s, t);
   }
   std::filesystem::remove_all(dir);
 }

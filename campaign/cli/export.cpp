@@ -20,11 +20,11 @@
 // core/io/lammps_data.hpp's write_lammps_data (atom_style bond: id mol type
 // x y z ix iy iz, the project's reader's and LAMMPS's column order; Masses,
 // Velocities, Bonds; %.17g, so positions, velocities, image flags, ids,
-// types, grains and the bond list read back exactly). A data file has no
-// place for a bond's rest length r0 or plastic strain e_p: a reader
-// (`grainpress md`, LAMMPS) builds the bonds stress-free at their current
-// length, so a state with stretched or yielded bonds does not continue with
-// its own forces from a data file; the checkpoint is the exact record.
+// types, grains and the bond list read back exactly). Each bond's r0, e_p
+// and activation flag are its line's comment and each edge its axis line's
+// (lammps_data.hpp), so `grainpress md --data` continues a stretched or
+// yielded state with its own forces, bit for bit; readers that skip
+// comments (LAMMPS, MDAnalysis, ASE) see a plain atom_style bond file.
 // Both files are written beside --out and renamed, so --out is never left
 // partial.
 #include "campaign/cli/export.hpp"

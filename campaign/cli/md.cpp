@@ -1,6 +1,9 @@
 // grainpress md --data FILE.data --steps N [--dt 0.1] [--eps-p X] [--rate R]
 //               [--threads T] [--thermo M] [--dump OUT.dump]
-// Loads a LAMMPS data file, runs N steps of the full model (bonds,
+// Loads a LAMMPS data file (each bond with the r0 and e_p the file records,
+// as `grainpress export` writes them, else stress-free at its length:
+// core/io/lammps_data.hpp; the clock starts at step 0, time 0), runs N
+// steps of the full model (bonds,
 // plasticity, contacts with the cubic term, damping; --rate compacts
 // isotropically at that per-edge true strain rate), prints a thermo table
 // and writes the final state as a LAMMPS dump. Every step is checked by the

@@ -5,10 +5,13 @@
 //   phi      packing fraction by Monte Carlo (random or Sobol points)
 //   moduli   K_P, G_P, nu_P from small extra deformations of a copy
 //   strains  bond-strain statistics of e = (r - r0)/r0 and histograms
-// A data file carries no bond history: on reading, every bond's r0 is its
-// length in the file and e_p = 0. `strains` therefore takes the built lengths
-// from --reference (the scene as built, matched by atom ids); without it
-// every strain is 0 by construction (said on stderr).
+// A data file written by grainpress (build, export) records each bond's r0
+// and e_p (core/io/lammps_data.hpp); one without that record (LAMMPS's
+// write_data, a hand-written file) reads with r0 = each bond's length in the
+// file and e_p = 0. `strains` takes r0 from the file's record, or from
+// --reference (the scene as built, matched by atom ids: r0 = the bond
+// lengths there) when given; with neither every strain is 0 by
+// construction (said on stderr).
 // Every numeric option is checked (options.hpp: exit 2 for a bad one), and a
 // result that is not finite (a broken state: overlapping particles, a bond
 // of zero length) fails with the quantity named and exit 2; nothing is
@@ -100,9 +103,9 @@ void print_histogram(const char* what, const StrainHistogram& h) {
     std::printf("%14.6g %14.6g %12llu\n", h.edges[k], h.edges[k + 1], static_cast<unsigned long long>(h.counts[k]));
 }
 
-System load(const MeasureCommon& c) {
+System load(const MeasureCommon& c, DataFileInfo* info = nullptr) {
   if (c.threads > 0) omp_set_num_threads(c.threads);
-  System s = read_lammps_data(c.data);
+  System s = read_lammps_data(c.data, info);
   return s;
 }
 
@@ -194,10 +197,12 @@ void take_r0_from(System& s, const std::string& path) {
 }
 
 int run_strains(const StrainsCmd& o) {
-  System s = load(o.c);
+  DataFileInfo info;
+  System s = load(o.c, &info);
   if (!o.reference.empty()) take_r0_from(s, o.reference);
-  else
-    std::fprintf(stderr, "grainpress measure strains: no --reference: r0 is each bond's length in %s, so every strain is 0\n",
+  else if (!info.bond_history)
+    std::fprintf(stderr, "grainpress measure strains: no --reference and no recorded r0 in %s: r0 is each bond's length there, so "
+                 "every strain is 0\n",
                  o.c.data.c_str());
   s.model.eps_p = o.eps_p;
   const BondStrainStats st = bond_strain_stats(s, o.h);

@@ -10,7 +10,10 @@
 // that the entries are contiguous and that the count matches, so a miscount
 // is reported where it happens instead of shifting every later section.
 // Sections this program has no use for (Angles, Pair Coeffs, ...) are
-// skipped with their declared counts.
+// skipped with their declared counts. Comments carry what the format has no
+// column for (what write_lammps_data writes, lammps_data.hpp): an axis
+// line's "# lx L" is its edge to the bit, a Bonds line's "# r0 e_p
+// activated" its bond's history; LAMMPS, MDAnalysis and ASE skip them.
 //
 // Every malformed input throws DataFileError "FILE:LINE: expected ..., got ...".
 //
@@ -27,15 +30,18 @@
 // indices are 32-bit). Counts that do not fit 64 bits are not integers to
 // from_chars and are refused as such. What is kept in memory is then
 // proportional to the file: each line's text and words (a few times its
-// length).
+// length); a comment is split into at most 4 words.
 #include "core/io/lammps_data.hpp"
 
 #include <algorithm>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <map>
 #include <numbers>
@@ -46,6 +52,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/io/io_error.hpp"
 #include "core/system/system.hpp"
 #include "core/version.hpp"
 
@@ -93,6 +100,23 @@ bool split(std::size_t number, std::string raw, Line& l) {
     l.words.emplace_back(body.substr(b, k - b));
   }
   return true;
+}
+
+// The first `most` + 1 words of a line's comment (at most that many strings
+// for any comment, so a caller sees "more than `most`" without splitting a
+// 64 KiB comment into thousands of words).
+std::vector<std::string> comment_words(const Line& l, std::size_t most) {
+  std::vector<std::string> w;
+  std::string_view c = l.comment;
+  std::size_t k = 0;
+  while (k < c.size() && w.size() <= most) {
+    while (k < c.size() && is_space(c[k])) ++k;
+    if (k == c.size()) break;
+    const std::size_t b = k;
+    while (k < c.size() && !is_space(c[k])) ++k;
+    w.emplace_back(c.substr(b, k - b));
+  }
+  return w;
 }
 
 // A line as quoted in a message: at most 100 characters of it.
@@ -201,6 +225,7 @@ class Reader {
   explicit Reader(std::string path) : path_(std::move(path)) {}
 
   System read();
+  bool bond_history() const { return bond_history_; }
 
  private:
   [[noreturn]] void fail(std::size_t line, const std::string& what) const {
@@ -238,6 +263,7 @@ class Reader {
   std::map<std::string, std::int64_t> counts_;
   std::map<std::string, std::size_t> count_line_;
   std::optional<std::array<double, 2>> bounds_[3];
+  std::optional<double> edge_[3];  // "# lx L" on the axis line: the edge to the bit
   std::optional<std::array<double, 3>> tilt_;
   std::size_t tilt_line_ = 0;
   std::set<std::string> seen_;
@@ -245,6 +271,7 @@ class Reader {
   std::vector<AtomRecord> atoms_;
   const AtomLayout* layout_ = nullptr;
   std::vector<Line> velocities_, masses_, bonds_;
+  bool bond_history_ = false;
 };
 
 void Reader::read_header() {
@@ -284,6 +311,22 @@ void Reader::read_header() {
         const double hi = real(l, 1, std::string("for ") + name.substr(4, 3));
         if (!(hi > lo)) fail(l.number, "expected " + name.substr(4, 3) + " > " + name.substr(0, 3) + ", got " + quoted(l.text));
         bounds_[a] = std::array<double, 2>{lo, hi};
+        // "# lx L": the edge itself (hi - lo may differ from it in the last
+        // bit); any other comment is the reader's to ignore, as LAMMPS does
+        const std::string edge_name = std::string("l") + "xyz"[a];
+        const std::vector<std::string> c = comment_words(l, 2);
+        if (!c.empty() && c[0] == edge_name) {
+          double L = 0;
+          if (c.size() != 2 || !parse_double(c[1], L) || !(L > 0))
+            fail(l.number, "expected the comment '# " + edge_name + " L' with L the finite positive edge, got '# " +
+                               l.comment.substr(0, 100) + "'");
+          // hi = lo + L rounded once, then hi - lo: within 2 ulps of |lo| + |hi|
+          const double slack = 2 * std::numeric_limits<double>::epsilon() * (std::abs(lo) + std::abs(hi));
+          if (!(std::abs((hi - lo) - L) <= slack))
+            fail(l.number, "expected the edge " + edge_name + " in the comment to be " + name.substr(4, 3) + " - " +
+                               name.substr(0, 3) + " = " + g17(hi - lo) + " up to round-off, got " + c[1]);
+          edge_[a] = L;
+        }
       }
     if (name == "xy xz yz") {
       tilt_ = std::array<double, 3>{real(l, 0, "xy"), real(l, 1, "xz"), real(l, 2, "yz")};
@@ -421,6 +464,9 @@ void Reader::build(System& s) {
   box.lx = (*bounds_[0])[1] - (*bounds_[0])[0];
   box.ly = (*bounds_[1])[1] - (*bounds_[1])[0];
   box.lz = (*bounds_[2])[1] - (*bounds_[2])[0];
+  if (edge_[0]) box.lx = *edge_[0];
+  if (edge_[1]) box.ly = *edge_[1];
+  if (edge_[2]) box.lz = *edge_[2];
   if (tilt_) {
     box.xy = (*tilt_)[0];
     box.xz = (*tilt_)[1];
@@ -519,8 +565,11 @@ void Reader::build(System& s) {
     }
   }
 
-  // Bonds: r0 = current length through the minimum image, e_p = 0.
+  // Bonds: r0, e_p and the activation flag from each line's comment
+  // "# r0 e_p [activated]" when the file records them (on every line, or on
+  // none); otherwise r0 = current length through the minimum image, e_p = 0.
   std::vector<BondPair> pairs;
+  std::size_t history_line = 0;  // the first Bonds line, if it holds a comment
   pairs.reserve(bonds_.size());
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> bond_line;
   std::unordered_map<std::int64_t, std::size_t> bond_ids;
@@ -545,9 +594,39 @@ void Reader::build(System& s) {
     if (auto [it, fresh] = bond_line.emplace(key, l.number); !fresh)
       fail(l.number, "expected each pair bonded once, got atoms " + l.words[2] + " and " + l.words[3] +
                          " again (first at line " + std::to_string(it->second) + ")");
-    const double r0 = norm(box.minimum_image(p.x[ends[1]] - p.x[ends[0]]));
-    if (!(r0 > 0)) fail(l.number, "expected a bond of positive length, got atoms " + l.words[2] + " and " + l.words[3] + " at the same place");
-    pairs.push_back({ends[0], ends[1], r0, 0.0, false});
+    const double r = norm(box.minimum_image(p.x[ends[1]] - p.x[ends[0]]));
+    if (!(r > 0)) fail(l.number, "expected a bond of positive length, got atoms " + l.words[2] + " and " + l.words[3] + " at the same place");
+    if (&l == &bonds_.front()) {
+      bond_history_ = !l.comment.empty();
+      history_line = l.number;
+    }
+    if (l.comment.empty() == bond_history_)
+      fail(l.number, bond_history_ ? "expected the comment '# r0 e_p' on every Bonds line, as on line " +
+                                         std::to_string(history_line) + ", got none"
+                                   : "expected no comment on any Bonds line, as on line " + std::to_string(history_line) +
+                                         " (r0 and e_p are recorded on every line or on none), got '# " +
+                                         l.comment.substr(0, 100) + "'");
+    if (!bond_history_) {
+      pairs.push_back({ends[0], ends[1], r, 0.0, false});
+      continue;
+    }
+    const std::vector<std::string> c = comment_words(l, 3);
+    if (c.size() != 2 && c.size() != 3)
+      fail(l.number, "expected the comment '# r0 e_p' or '# r0 e_p activated' on a Bonds line, got '# " +
+                         l.comment.substr(0, 100) + "'");
+    double r0 = 0, e_p = 0;
+    if (!parse_double(c[0], r0) || !(r0 > 0))
+      fail(l.number, "expected a finite positive r0 as the comment's first field, got '" + c[0] + "'");
+    // r_eq = (1 + e_p) r0 must be a positive length
+    if (!parse_double(c[1], e_p) || !(e_p > -1) || !std::isfinite((1 + e_p) * r0))
+      fail(l.number, "expected a finite e_p > -1 (r_eq = (1 + e_p) r0 > 0) as the comment's second field, got '" + c[1] + "'");
+    bool activated = e_p != 0;  // without the flag: a bond whose e_p has moved
+    if (c.size() == 3) {
+      if (c[2] != "0" && c[2] != "1")
+        fail(l.number, "expected the activation flag 0 or 1 as the comment's third field, got '" + c[2] + "'");
+      activated = c[2] == "1";
+    }
+    pairs.push_back({ends[0], ends[1], r0, e_p, activated});
   }
   s.bonds = Bonds::from_pairs(n, pairs);
 }
@@ -608,16 +687,38 @@ System Reader::read() {
   return s;
 }
 
-// Shortest-path formatting that reads back to the same bits.
-void put(std::FILE* f, double v) { std::fprintf(f, "%.17g", v); }
+// A FILE that remembers the cause of its first failed write (errno then:
+// stdio's error flag keeps no cause, and a later call may change errno).
+struct Out {
+  std::FILE* f;
+  int err = 0;
+  void check(bool ok) {
+    if (!ok && err == 0) err = errno != 0 ? errno : EIO;
+  }
+  void printf(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
+    std::va_list a;
+    va_start(a, fmt);
+    errno = 0;
+    check(std::vfprintf(f, fmt, a) >= 0);
+    va_end(a);
+  }
+  // %.17g: reads back to the same bits
+  void put(double v) { printf("%.17g", v); }
+};
 
 }  // namespace
 
-System read_lammps_data(const std::string& path) { return Reader(path).read(); }
+System read_lammps_data(const std::string& path, DataFileInfo* info) {
+  Reader r(path);
+  System s = r.read();
+  if (info) info->bond_history = r.bond_history();
+  return s;
+}
 
 void write_lammps_data(const System& s, const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw DataFileError(path + ": cannot open the data file for writing");
+  errno = 0;
+  Out o{std::fopen(path.c_str(), "w")};
+  if (!o.f) throw DataFileError(path + ": cannot open the data file for writing: " + io_error_text(errno ? errno : EIO));
   const Particles& p = s.particles;
   const std::size_t n = p.size();
   std::vector<std::size_t> order(n);
@@ -632,54 +733,65 @@ void write_lammps_data(const System& s, const std::string& path) {
     return std::make_pair(p.id[a.i], p.id[a.j]) < std::make_pair(p.id[b.i], p.id[b.j]);
   });
 
-  // The format stores bounds, not edges: an edge comes back as (lo + L) - lo,
-  // which is L itself when lo = 0 or lo = -L/2 (what the builders use) and
-  // when the box was read from a data file, and otherwise may differ from L
-  // in its last bit. Checkpoints, not data files, are the exact record.
+  // The format stores bounds, not edges, and an edge comes back as
+  // (lo + L) - lo, which may differ from L in its last bit (unless lo = 0 or
+  // lo = -L/2): each axis line carries the edge itself as "# lx L".
   const Box& box = s.box;
-  std::fprintf(f, "LAMMPS data file written by grainpress %s, timestep = %lld, units = lj\n\n",
-               version_string().c_str(), static_cast<long long>(s.step));
-  std::fprintf(f, "%zu atoms\n%zu bonds\n%d atom types\n1 bond types\n\n", n, bonds.size(), types);
+  o.printf("LAMMPS data file written by grainpress %s, timestep = %lld, units = lj\n\n", version_string().c_str(),
+           static_cast<long long>(s.step));
+  o.printf("%zu atoms\n%zu bonds\n%d atom types\n1 bond types\n\n", n, bonds.size(), types);
   const double lo[3] = {box.lo.x, box.lo.y, box.lo.z};
   const double len[3] = {box.lx, box.ly, box.lz};
   static const char* axes[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
   for (int a = 0; a < 3; ++a) {
-    put(f, lo[a]);
-    std::fputc(' ', f);
-    put(f, lo[a] + len[a]);
-    std::fprintf(f, " %s\n", axes[a]);
+    o.put(lo[a]);
+    o.printf(" ");
+    o.put(lo[a] + len[a]);
+    o.printf(" %s # l%c ", axes[a], "xyz"[a]);
+    o.put(len[a]);
+    o.printf("\n");
   }
   if (!box.orthogonal()) {
-    put(f, box.xy); std::fputc(' ', f); put(f, box.xz); std::fputc(' ', f); put(f, box.yz);
-    std::fprintf(f, " xy xz yz\n");
+    o.put(box.xy); o.printf(" "); o.put(box.xz); o.printf(" "); o.put(box.yz);
+    o.printf(" xy xz yz\n");
   }
   // The model has one particle mass: every type gets it.
-  std::fprintf(f, "\nMasses\n\n");
+  o.printf("\nMasses\n\n");
   for (std::int32_t t = 1; t <= types; ++t) {
-    std::fprintf(f, "%d ", t);
-    put(f, s.model.mass);
-    std::fputc('\n', f);
+    o.printf("%d ", t);
+    o.put(s.model.mass);
+    o.printf("\n");
   }
-  std::fprintf(f, "\nAtoms # bond\n\n");
+  o.printf("\nAtoms # bond\n\n");
   for (std::size_t i : order) {
-    std::fprintf(f, "%lld %d %d ", static_cast<long long>(p.id[i]), p.grain[i], p.type[i]);
-    put(f, p.x[i].x); std::fputc(' ', f); put(f, p.x[i].y); std::fputc(' ', f); put(f, p.x[i].z);
-    std::fprintf(f, " %d %d %d\n", p.image[i][0], p.image[i][1], p.image[i][2]);
+    o.printf("%lld %d %d ", static_cast<long long>(p.id[i]), p.grain[i], p.type[i]);
+    o.put(p.x[i].x); o.printf(" "); o.put(p.x[i].y); o.printf(" "); o.put(p.x[i].z);
+    o.printf(" %d %d %d\n", p.image[i][0], p.image[i][1], p.image[i][2]);
   }
-  std::fprintf(f, "\nVelocities\n\n");
+  o.printf("\nVelocities\n\n");
   for (std::size_t i : order) {
-    std::fprintf(f, "%lld ", static_cast<long long>(p.id[i]));
-    put(f, p.v[i].x); std::fputc(' ', f); put(f, p.v[i].y); std::fputc(' ', f); put(f, p.v[i].z);
-    std::fputc('\n', f);
+    o.printf("%lld ", static_cast<long long>(p.id[i]));
+    o.put(p.v[i].x); o.printf(" "); o.put(p.v[i].y); o.printf(" "); o.put(p.v[i].z);
+    o.printf("\n");
   }
   if (!bonds.empty()) {
-    std::fprintf(f, "\nBonds\n\n");
+    // each bond's history after its comment sign, which LAMMPS, MDAnalysis and ASE skip
+    o.printf("\nBonds # id type atom1 atom2 # r0 e_p activated\n\n");
     std::size_t k = 0;
-    for (const BondPair& b : bonds)
-      std::fprintf(f, "%zu 1 %lld %lld\n", ++k, static_cast<long long>(p.id[b.i]), static_cast<long long>(p.id[b.j]));
+    for (const BondPair& b : bonds) {
+      o.printf("%zu 1 %lld %lld # ", ++k, static_cast<long long>(p.id[b.i]), static_cast<long long>(p.id[b.j]));
+      o.put(b.r0);
+      o.printf(" ");
+      o.put(b.e_p);
+      o.printf(" %d\n", b.activated ? 1 : 0);
+    }
   }
-  const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok) throw DataFileError(path + ": writing the data file failed");
+  errno = 0;
+  o.check(std::fflush(o.f) == 0);
+  errno = 0;
+  const bool closed = std::fclose(o.f) == 0;
+  o.check(closed);
+  if (o.err != 0) throw DataFileError(path + ": writing the data file failed: " + io_error_text(o.err));
 }
 
 }  // namespace gp

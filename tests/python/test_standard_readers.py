@@ -177,6 +177,14 @@ class StandardReaders(unittest.TestCase):
         f = self.h5()
         ids = f["/particles/all/id"][:]
         bonds = {tuple(sorted(map(int, b))) for b in f["/connectivity/all_bonds"][:]}
+        # each Bonds line carries its bond's r0, e_p and flag after a '#',
+        # which the readers must skip
+        with open(self.data) as fd:
+            lines = fd.read().splitlines()
+        start = next(k for k, l in enumerate(lines) if l.startswith("Bonds"))
+        entries = [l for l in lines[start + 1:] if l.strip()]
+        self.assertEqual(len(entries), len(bonds))
+        self.assertTrue(all(len(l.split("#")[1].split()) == 3 for l in entries))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             u = mda.Universe(self.data, atom_style="id resid type x y z")
