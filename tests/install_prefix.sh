@@ -114,6 +114,8 @@ rows=$("$py" -c "import sqlite3, sys; print(sqlite3.connect(sys.argv[1]).execute
 # The installed tools import the installed package, also through a symlink.
 "$py" "$prefix/bin/grainpress-analyse" "$db" >"$w/analyse.log" 2>&1 || { cat "$w/analyse.log"; fail "grainpress-analyse"; }
 cat "$w/analyse.log"
+# each tool speaks under the name it was started by
+grep -q "^grainpress-analyse: " "$w/analyse.log" || fail "grainpress-analyse's messages do not carry its name"
 [[ -d "$prefix/share/grainpress/python/grainpress_analysis/__pycache__" ]] ||
   fail "grainpress-analyse did not import the installed package"
 # A figure from the run's rows, through a symlink to the installed script:
@@ -123,6 +125,9 @@ ln -s "$prefix/bin/grainpress-plot" "$run/plot-link"
 fig=$([[ $mode == quickstart ]] && echo fig03_pressure || echo fig10_bulk)
 "$py" "$run/plot-link" "$db" "$run/figs" --only "$fig" --dpi 40 >"$w/plot.log" 2>&1 || { cat "$w/plot.log"; fail "grainpress-plot"; }
 [[ -s "$run/figs/$fig.png" ]] || { cat "$w/plot.log"; fail "grainpress-plot wrote no $fig.png"; }
+grep -q "^plot-link: wrote " "$w/plot.log" || { cat "$w/plot.log"; fail "grainpress-plot's messages do not carry the name it was started by"; }
 # The third tool, started through its #! line.
 "$prefix/bin/grainpress-accuracy" --help >"$w/help.log" 2>&1 || { cat "$w/help.log"; fail "grainpress-accuracy --help"; }
+grep -q "^usage: grainpress-accuracy " "$w/help.log" || { cat "$w/help.log"; fail "grainpress-accuracy --help names another program"; }
+grep -q "tools/" "$w/help.log" && { cat "$w/help.log"; fail "grainpress-accuracy --help speaks of tools/"; }
 echo "installed into $prefix: ok"
