@@ -34,10 +34,12 @@ void setup_conventions(CLI::App& app) {
   app.option_defaults()->always_capture_default();
   // Once every subcommand is added (before the arguments are read): a
   // required option's captured value is no default, so --help shows none.
+  // Nor does an option whose description says its own default ("(default:
+  // all cores)"): its captured value (0) is a placeholder, not the default.
   app.preparse_callback([&app](std::size_t) {
     const std::function<void(CLI::App&)> walk = [&walk](CLI::App& a) {
       for (CLI::Option* o : a.get_options())
-        if (o->get_required()) o->default_str("");
+        if (o->get_required() || o->get_description().find("(default") != std::string::npos) o->default_str("");
       for (CLI::App* s : a.get_subcommands([](CLI::App*) { return true; })) walk(*s);
     };
     walk(app);
@@ -62,7 +64,14 @@ void setup_conventions(CLI::App& app) {
       ->group("");  // hidden: for the build, not for users
 }
 
+// A command that needs a subcommand was given none.
+bool no_subcommand(CLI::App& app) {
+  const CLI::App* sub = chosen(app);
+  return app.remaining(true).empty() && sub->get_require_subcommand_min() > 0 && !visible_subcommands(*sub).empty();
+}
+
 std::string usage_cause(CLI::App& app) {
+  if (no_subcommand(app)) return "no subcommand given (expected one of " + names_of(visible_subcommands(*chosen(app))) + ")";
   const std::vector<std::string> extras = app.remaining(true);
   if (extras.empty()) return {};
   const CLI::App* sub = chosen(app);
@@ -82,6 +91,13 @@ int exit_usage(CLI::App& app, const CLI::ParseError& e) {
   } else {
     std::string who = "grainpress";
     for (const CLI::App* a = chosen(app); a != &app; a = a->get_parent()) who.insert(10, " " + a->get_name());
+    // with no subcommand, what there is to choose from: the command's usage and subcommands
+    if (no_subcommand(app)) {
+      const CLI::App* sub = chosen(app);
+      const std::string parent = sub == &app ? std::string() : who.substr(0, who.rfind(' '));  // "grainpress" for build
+      std::fprintf(stderr, "%s: %s\n\n%s", who.c_str(), cause.c_str(), sub->help(parent).c_str());
+      return 2;
+    }
     std::fprintf(stderr, "%s: %s\nRun with --help for more information.\n", who.c_str(), cause.c_str());
   }
   return 2;

@@ -3,11 +3,14 @@
 //  - `--help` shows every option's default (CLI11 captures each option's
 //    initial value when it is added: set before the subcommands are added,
 //    they inherit it). An option whose default is computed at run time
-//    (threads: 0 = all cores) says so in its description.
+//    (threads: 0 = all cores) says so in its description, "(default: ...)",
+//    and shows no captured value beside it.
 //  - A usage error exits 2 and names its cause: an unknown subcommand or
 //    option, or an unexpected argument, before CLI11's own message (which
 //    for a misspelt subcommand says only "A subcommand is required" and for
-//    a misspelt option names a required one instead).
+//    a misspelt option names a required one instead). A command that needs
+//    a subcommand and got none (`grainpress`, `grainpress build`) says so
+//    and prints its usage and subcommands, on stderr.
 //  - `--help-all` prints the help of the command and of every subcommand,
 //    nested ones too (the man page is made from it by help2man at build
 //    time: cmake/manpage.cmake); `--completion bash` prints a bash
