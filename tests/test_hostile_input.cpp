@@ -84,6 +84,13 @@ struct Run {
   double seconds;
 };
 
+// A backstop against a hang, not a measure of speed. Each test below
+// checks the work it guards where the code shows it (the nodes walked, the
+// memory held, where a stop came) and says at its bound what the failure
+// cost: up to 35 s or for ever, against milliseconds to a tenth of a second
+// now, so 10 s stays clear of both on a slow or loaded machine.
+constexpr double hang_seconds = 10.0;
+
 Run run_binary(const std::string& args) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string cmd = std::string(GP_BINARY) + " " + args + " 2>&1";
@@ -125,9 +132,9 @@ TEST_CASE("A data file with a 64 MiB line is refused at that line within 16 MiB 
   INFO(shown);
   CHECK(shown == p.string() + ":3: line longer than 65536 bytes (no line of a data file is longer than a few "
                             "hundred; is this a data file?)");
-  // 0.5 s: the reader stops after the first 64 KiB of the line; reading
-  // them takes microseconds, the margin is for a loaded machine.
-  CHECK(seconds < 0.5);
+  // The work is the memory held, checked below (reading the whole line cost
+  // 2.4 GB, a 1 GiB one ended in std::bad_alloc); the clock guards a hang.
+  CHECK(seconds < hang_seconds);
   if (can_measure && before > 0 && peak > 0) {
     INFO("peak RSS above the start: " << (peak - before) / 1024 << " KiB");
     // 16 MiB: the reader holds one 64 KiB read buffer and one line of at most
@@ -187,10 +194,10 @@ TEST_CASE("A 500-byte YAML alias bomb is refused by validate and plan in well un
     INFO(cmd << ": " << r.out);
     CHECK(r.status == 2);
     CHECK(r.out.rfind(bomb.string() + ":8:12: (top level): ", 0) == 0);
+    // the work counted: the walk stopped at the budget of 20000 nodes (of
+    // 9^9); before the budget it expanded them all and ran for ever
     CHECK(r.out.find("20000 nodes") != std::string::npos);
-    // 1 s, process start included: the budget stops the count after 20000
-    // nodes, which takes about a millisecond.
-    CHECK(r.seconds < 1.0);
+    CHECK(r.seconds < hang_seconds);
   }
 }
 
@@ -243,13 +250,19 @@ TEST_CASE("Campaign counts near 2^64 are refused naming their field - never wrap
     }
     INFO(c.name);
     CHECK(named);
-    CHECK(seconds < 1.0);  // nothing is generated from the count before it is checked
+    // nothing is generated from the count before it is checked: a count of
+    // 2^64 used first runs for ever (or out of memory)
+    CHECK(seconds < hang_seconds);
   }
 }
 
-TEST_CASE("A long list of seeds is checked for repeats in under two seconds", "[spec][hostile]") {
-  // 19000 distinct seeds (just under the node budget): the repeat check
-  // compared every pair.
+TEST_CASE("A long list of seeds is checked for repeats - the repeat at its end named with its first place", "[spec][hostile]") {
+  // 19000 distinct seeds (just under the node budget), then the same with a
+  // repeat of the first at the end. The repeat check once compared every
+  // pair: 1.8e8 comparisons of integers at this size, about 0.2 s (an
+  // estimate), so no clock tells it from the map that replaced it; the node
+  // budget keeps every list below 20000 items, which bounds that cost. What
+  // is asserted is the answer, and no hang.
   std::string seeds = "[";
   for (int k = 0; k < 19000; ++k) seeds += std::string(k ? "," : "") + std::to_string(k);
   seeds += "]";
@@ -261,11 +274,18 @@ TEST_CASE("A long list of seeds is checked for repeats in under two seconds", "[
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& e : errors) UNSCOPED_INFO(e.str());
   CHECK(errors.empty());
-  // 2 s: about 0.15 s here on an idle machine; the margin is for a loaded one.
-  CHECK(seconds < 2.0);
+  CHECK(seconds < hang_seconds);
+  const fs::path q = scratch("repeated_seed.yaml", "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                                                   "  eps_p: [1.0]\n  seeds: " + seeds.substr(0, seeds.size() - 1) +
+                                                       ",0]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
+                                                       "    phi: 0.9\n");
+  const auto repeated = gp::campaign::validate_campaign(q.string());
+  REQUIRE(repeated.size() == 1);
+  CHECK(repeated.front().path == "sweep.seeds[19000]");
+  CHECK(repeated.front().str().find("expected distinct seeds, got 0 again (as in [0])") != std::string::npos);
 }
 
-TEST_CASE("A swept parameter with 400 values is checked in under two seconds", "[spec][hostile]") {
+TEST_CASE("A swept parameter with 400 values is checked without the cubic cost", "[spec][hostile]") {
   // Each value is checked on a copy of the document; the copies were clones
   // of the whole document (values included) merged into its node store, so
   // the time grew with the cube of the count (400 values: 35 s).
@@ -280,9 +300,9 @@ TEST_CASE("A swept parameter with 400 values is checked in under two seconds", "
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& e : errors) UNSCOPED_INFO(e.str());
   CHECK(errors.empty());
-  // 2 s: about 0.1 s here on an idle machine, 35 s before; the margin is
-  // for a loaded machine (the tests run in parallel with each other).
-  CHECK(seconds < 2.0);
+  // The cubic form took 35 s here (0.1 s now); nothing counts the copies, so
+  // the clock is the check, with the bound far from both.
+  CHECK(seconds < hang_seconds);
 }
 
 TEST_CASE("Every crash input the fuzz targets found is refused with located errors", "[spec][io][hostile]") {
@@ -373,7 +393,8 @@ TEST_CASE("grainpress run stops at a SIGTERM while it loads a large sweep and ru
   REQUIRE(WIFEXITED(st));
   CHECK(WEXITSTATUS(st) == 2);
   CHECK(text.find(p.string() + ":1:1: (top level): interrupted while loading") != std::string::npos);
-  // 1 s: one combination's check (0.4 ms) and the exit; the margin is for a loaded machine.
-  CHECK(seconds < 1.0);
+  // The stop came mid-load (the message above says so), not after the 4 s
+  // of checks; the clock only guards against a hang.
+  CHECK(seconds < hang_seconds);
   CHECK(!fs::exists(workdir));
 }
