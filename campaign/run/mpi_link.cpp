@@ -1,7 +1,9 @@
 #include "campaign/run/mpi_link.hpp"
 
 #include <mpi.h>
+#include <time.h>
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
@@ -62,9 +64,34 @@ void mpi_send(int dest, int tag, const std::vector<char>& bytes) {
 }
 void mpi_send(int dest, int tag, const std::string& s) { mpi_send(dest, tag, std::vector<char>(s.begin(), s.end())); }
 
-std::vector<char> mpi_recv(int source, int tag, int* from, int* got_tag) {
+namespace {
+
+// MPI_Probe without spinning a core. Open MPI's blocking calls poll the
+// network in a loop (yielding at most, under --oversubscribe), so rank 0,
+// which waits for messages for the whole run, and an idle worker each kept
+// a core busy doing nothing. Here: MPI_Iprobe, then a sleep that doubles
+// from 10 us up to 2 ms while nothing comes, so a reply that arrives at once
+// is seen within microseconds and a long wait costs a few hundred wake-ups
+// a second. A signal cuts a sleep short (EINTR): nothing else to do, since
+// the run's stop is carried by the messages (signals.hpp, runner.cpp).
+MPI_Status wait_for_message(int source, int tag) {
+  constexpr long first_ns = 10'000, longest_ns = 2'000'000;
   MPI_Status st;
-  MPI_Probe(source < 0 ? MPI_ANY_SOURCE : source, tag < 0 ? MPI_ANY_TAG : tag, MPI_COMM_WORLD, &st);
+  long pause_ns = first_ns;
+  for (;;) {
+    int flag = 0;
+    MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &st);
+    if (flag) return st;
+    const timespec ts{0, pause_ns};
+    ::nanosleep(&ts, nullptr);
+    pause_ns = std::min(2 * pause_ns, longest_ns);
+  }
+}
+
+}  // namespace
+
+std::vector<char> mpi_recv(int source, int tag, int* from, int* got_tag) {
+  const MPI_Status st = wait_for_message(source < 0 ? MPI_ANY_SOURCE : source, tag < 0 ? MPI_ANY_TAG : tag);
   int n = 0;
   MPI_Get_count(&st, MPI_BYTE, &n);
   std::vector<char> b(static_cast<std::size_t>(n));

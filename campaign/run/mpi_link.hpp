@@ -63,6 +63,8 @@ std::vector<char> encode_remove_artifact(const std::string& path);
 void mpi_send(int dest, int tag, const std::vector<char>& bytes);
 void mpi_send(int dest, int tag, const std::string& s);
 // Receives one message of `tag` (any tag if < 0) from `source` (any if < 0).
+// Waits without spinning a core: probes, then sleeps up to 2 ms between
+// probes (mpi_link.cpp), since Open MPI's blocking receive busy-polls.
 std::vector<char> mpi_recv(int source, int tag, int* from = nullptr, int* got_tag = nullptr);
 
 // Job completion report.
