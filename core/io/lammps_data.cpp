@@ -569,7 +569,7 @@ void Reader::build(System& s) {
   // "# r0 e_p [activated]" when the file records them (on every line, or on
   // none); otherwise r0 = current length through the minimum image, e_p = 0.
   std::vector<BondPair> pairs;
-  std::size_t history_line = 0;  // the first Bonds line, if it holds a comment
+  std::size_t history_line = 0;  // the first Bonds line: with a comment or without, every line follows it
   pairs.reserve(bonds_.size());
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> bond_line;
   std::unordered_map<std::int64_t, std::size_t> bond_ids;
