@@ -53,8 +53,7 @@ struct BondHalfArgs {
   Vec3* f;                     // particle forces: bond forces are added here as they are computed
   std::size_t own_lo, own_hi;  // this thread's particles
   bool all_own;                // the range ends at the last particle: every upper end is this thread's
-  BondHarmonic spring;
-  BondPlastic plastic;
+  const Model* model;          // the bond law's parameters
   PairDamping damping;
   bool zero_f = true;  // bond_cross_list starts the range's forces from zero (else they are zero already)
 };
@@ -78,12 +77,16 @@ struct BondChunk {
 // The vector pass over the m gathered bonds of ch (pad lanes from m on hold
 // a unit bond at rest, which neither yields nor pulls), with r0 and e_p read
 // from r0s and eps (ch's own arrays, or the bonds' contiguous ones for a full
-// chunk): the formulas of bond_rows, fx, fy, fz = s e (minus the force on i);
-// the yield rule's new e_p and flags in ch; returns the number yielded.
-template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
+// chunk): the formulas of bond_rows (the law's), fx, fy, fz = s e (minus the
+// force on i); the yield rule's new e_p and flags in ch; returns the number
+// yielded.
+template <BondLaw Law, bool Damped, bool Triclinic, bool Watch>
 std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, const double* eps,
-                               const PeriodicImage<Triclinic>& image, const BondHalfArgs& a, double& watched) {
+                               const PeriodicImage<Triclinic>& image, const Law& law, const PairDamping& damping,
+                               double& watched) {
   constexpr std::size_t chunk = BondChunk::size;
+  constexpr PlasticRule Rule = Law::rule;
+  static_assert(Rule != PlasticRule::screened, "a screened law runs in bond_rows");
   if (m < chunk) {
     for (std::size_t q = 0; q < m; ++q) { ch.r0[q] = r0s[q]; ch.e_p[q] = eps[q]; }
     for (std::size_t q = m; q < chunk; ++q) {
@@ -100,20 +103,21 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
     const Vec3 d = image(Vec3{ch.dxy[2 * q], ch.dxy[2 * q + 1], ch.dz[q]});
     const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
     const double r0 = r0s[q];
-    double r_eq = r0;
+    double ep_now = 0.0;  // a law without a yield rule reads no e_p
     if constexpr (Watch) watched = std::max(watched, std::fabs(r - r0) / r0);
     if constexpr (Rule == PlasticRule::clamp) {
       const double e_p = eps[q];
-      const double moved = a.plastic.clamp_r0(r, r0, e_p);
+      const double moved = law.clamp(r, r0, e_p);
       const std::int64_t yielded = moved != e_p;
       ch.e_p_new[q] = moved;
       ch.flag[q] = yielded;
       any_flag += yielded;
-      r_eq = BondPlastic::r_eq(r0, moved);
+      ep_now = moved;
     }
+    const double r_eq = law.r_eq(r0, ep_now);
     double ddv = 0.0;
     if constexpr (Damped) ddv = d.x * ch.dvxy[2 * q] + d.y * ch.dvxy[2 * q + 1] + d.z * ch.dvz[q];
-    const double s = detail::bond_force_over_r<Damped>(a.spring, a.damping, r, r_eq, ddv);
+    const double s = detail::bond_force_over_r<Damped>(law, damping, r, r_eq, ddv);
     ch.fxy[2 * q] = s * d.x; ch.fxy[2 * q + 1] = s * d.y; ch.fz[q] = s * d.z;
   }
   return any_flag;
@@ -178,10 +182,12 @@ template <class Gather, class Forces, class Scatter, class Yielded>
 }
 }  // namespace detail
 
-template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
+template <BondLaw Law, bool Damped, bool Triclinic, bool Watch>
 void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
-  static_assert(Rule != PlasticRule::screened, "the cap r_eq runs in bond_rows");
+  constexpr PlasticRule Rule = Law::rule;
+  static_assert(Rule != PlasticRule::screened, "a screened law runs in bond_rows");
   using detail::at_offset;
+  const Law law(*a.model);
   const PeriodicImage<Triclinic> image(box);
   const Vec3* const x = a.x;
   const Vec3* const v = a.v;
@@ -195,7 +201,8 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
     detail::gather_ends<Damped>(g, q, ends[b], x, v);
   };
   auto forces = [&](BondChunk& ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
-    return bond_chunk_forces<Rule, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, a, watched);
+    return bond_chunk_forces<Law, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, law, a.damping,
+                                                           watched);
   };
   // the scatter in bond order, which is row order for every particle: bond
   // (p, j) adds to p after all bonds (p', p) with p' < p, and to j after
@@ -240,8 +247,10 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
 // blocks first). The list is flat, in row order, so the pass gathers and scatters
 // like the sweep (measured against walking the rows of the range:
 // docs/performance.md).
-template <PlasticRule Rule, bool Damped, bool Triclinic>
+template <BondLaw Law, bool Damped, bool Triclinic>
 void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box) {
+  constexpr PlasticRule Rule = Law::rule;
+  const Law law(*a.model);
   Vec3* const f = a.f;
   if (a.zero_f)
     for (std::size_t i = a.own_lo; i < a.own_hi; ++i) f[i] = {0, 0, 0};
@@ -260,7 +269,8 @@ void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box
   };
   double watched = 0.0;  // not watched here: the lower end's thread watches the bond
   auto forces = [&](BondChunk& ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
-    return bond_chunk_forces<Rule, Damped, Triclinic, false>(ch, m, cb.r0.data() + c, ch.e_p, image, a, watched);
+    return bond_chunk_forces<Law, Damped, Triclinic, false>(ch, m, cb.r0.data() + c, ch.e_p, image, law, a.damping,
+                                                           watched);
   };
   // the row term is s d = -(s e), and f - (s e) = f + (s d) to the bit
   auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {

@@ -19,20 +19,32 @@ namespace gp {
 namespace {
 
 using HalfKernel = void (*)(const BondHalfArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
-// Index bits: clamp (else elastic), damped, triclinic, watch.
+// Index: the bond law (bond_laws.hpp) times 8, plus bits damped, triclinic,
+// watch; null for a screened law, which walks full rows.
+template <std::size_t I>
+constexpr HalfKernel half_kernel_at() {
+  using Law = BondLawAt<I / 8>;
+  if constexpr (Law::rule == PlasticRule::screened) return nullptr;
+  else return &bond_half_forces<Law, bool(I & 1), bool(I & 2), bool(I & 4)>;
+}
 template <std::size_t... I>
 constexpr std::array<HalfKernel, sizeof...(I)> make_half_table(std::index_sequence<I...>) {
-  return {&bond_half_forces<(I & 1) ? PlasticRule::clamp : PlasticRule::none, bool(I & 2), bool(I & 4),
-                            bool(I & 8)>...};
+  return {half_kernel_at<I>()...};
 }
-constexpr auto half_table = make_half_table(std::make_index_sequence<16>{});
+constexpr auto half_table = make_half_table(std::make_index_sequence<8 * bond_law_count>{});
 using CrossKernel = void (*)(const BondHalfArgs&, const CrossBonds&, const Box&);
-// Index bits: clamp (else elastic), damped, triclinic.
+// Index: the bond law times 4, plus bits damped, triclinic.
+template <std::size_t I>
+constexpr CrossKernel cross_kernel_at() {
+  using Law = BondLawAt<I / 4>;
+  if constexpr (Law::rule == PlasticRule::screened) return nullptr;
+  else return &bond_cross_list<Law, bool(I & 1), bool(I & 2)>;
+}
 template <std::size_t... I>
 constexpr std::array<CrossKernel, sizeof...(I)> make_cross_table(std::index_sequence<I...>) {
-  return {&bond_cross_list<(I & 1) ? PlasticRule::clamp : PlasticRule::none, bool(I & 2), bool(I & 4)>...};
+  return {cross_kernel_at<I>()...};
 }
-constexpr auto cross_table = make_cross_table(std::make_index_sequence<8>{});
+constexpr auto cross_table = make_cross_table(std::make_index_sequence<4 * bond_law_count>{});
 
 }  // namespace
 
@@ -51,19 +63,19 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
   const RowPass rows(s, tally);
   const bool watch = rows.watch;
   // Force calls that tally nothing compute each bond once (bond_half.hpp,
-  // the same bits); the tallied ones, and the cap r_eq, walk full rows.
+  // the same bits); the tallied ones, and a screened law (the cap r_eq),
+  // walk full rows.
   HalfKernel half_kernel = nullptr;
   CrossKernel cross_kernel = nullptr;
   BondHalfArgs ha{};
   const BondHalfList& hl = s.bonds.half;
-  if (rows.bond_kernel && !tally && path == BondPath::once && (!fx.plasticity || m.cap == PlasticCap::r0) &&
-      s.bonds.half_valid()) {
-    half_kernel = half_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4) |
-                             (watch ? 8 : 0)];
-    cross_kernel = cross_table[(fx.plasticity ? 1 : 0) | (fx.damping ? 2 : 0) | (s.box.orthogonal() ? 0 : 4)];
+  if (rows.bond_kernel && !tally && path == BondPath::once && s.bonds.half_valid()) {
+    const std::size_t law = bond_law_index(fx, m);
+    half_kernel = half_table[8 * law | (fx.damping ? 1 : 0) | (s.box.orthogonal() ? 0 : 2) | (watch ? 4 : 0)];
+    cross_kernel = cross_table[4 * law | (fx.damping ? 1 : 0) | (s.box.orthogonal() ? 0 : 2)];
     ha = {p.x.data(), p.v.data(), hl.first.data(), hl.ends.data(), hl.upper.data(), hl.lower.data(),
           hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), 0, 0, false,
-          BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
+          &s.model, PairDamping{m.gamma}};
   }
   const bool per_block = tally || watch;
   std::vector<ForceTally> blocks(per_block ? nblocks : 0);

@@ -6,8 +6,13 @@
 //   cap r_eq (the paper's wording): |(r - r_eq)/r_eq| <= eps_p with r_eq = (1 + e_p) r0.
 // r_eq = (1 + e_p) r0 either way; with e_p = 0 that is r0 exactly, so an
 // unyielded bond computes the same bits as an elastic one.
+// BondHarmonicPlastic is the bond law (bond_law.hpp) of harmonic bonds that
+// yield so: the cap r0 as the loops' vectorised clamp, the cap r_eq screened.
 #include <algorithm>
+#include <cstdint>
 
+#include "core/effects/bond_harmonic.hpp"
+#include "core/effects/bond_law.hpp"
 #include "core/state/model.hpp"
 
 namespace gp {
@@ -53,6 +58,23 @@ struct BondPlastic {
     return lo + screen_margin * r0;
   }
   static constexpr double screen_margin = 1e-12;
+};
+
+template <PlasticCap Cap>
+struct BondHarmonicPlastic {
+  static constexpr PlasticRule rule = Cap == PlasticCap::r0 ? PlasticRule::clamp : PlasticRule::screened;
+  static bool chosen(const Effects& fx, const Model& m) { return fx.plasticity && m.cap == Cap; }
+  BondHarmonic spring;
+  BondPlastic plastic;
+  explicit BondHarmonicPlastic(const Model& m) : spring{m.k}, plastic{m.eps_p, Cap} {}
+  double clamp(double r, double r0, double e_p) const { return plastic.clamp_r0(r, r0, e_p); }
+  std::int64_t screen(double r, double r0, double e_p) const {
+    return (r > plastic.upper(r0, e_p)) | (r < plastic.lower(r0, e_p));
+  }
+  bool update(double r, double r0, double& e_p) const { return plastic.update(r, r0, e_p); }
+  static double r_eq(double r0, double e_p) { return BondPlastic::r_eq(r0, e_p); }
+  double force(double r, double r_eq) const { return spring.force(r, r_eq); }
+  double energy(double r, double r_eq) const { return spring.energy(r, r_eq); }
 };
 
 }  // namespace gp

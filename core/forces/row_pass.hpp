@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/effects/bond_laws.hpp"
 #include "core/effects/viscous_drag.hpp"
 #include "core/effects/wall_spherical.hpp"
 #include "core/forces/bond_loop.hpp"
@@ -22,21 +23,18 @@ namespace row_tables {
 using BondKernel = void (*)(const BondLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
 using ContactKernel = void (*)(const ContactLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
 
-// Index bits: plastic rule (two: none, clamp, screened; 3 is unused and
-// maps to screened), damped, tally, triclinic, watch.
-constexpr PlasticRule rule_of(std::size_t i) {
-  return (i & 3) == 0 ? PlasticRule::none : (i & 3) == 1 ? PlasticRule::clamp : PlasticRule::screened;
-}
+// Index: the bond law (bond_laws.hpp) times 16, plus bits damped, tally,
+// triclinic, watch.
 template <std::size_t... I>
 constexpr std::array<BondKernel, sizeof...(I)> make_bond_table(std::index_sequence<I...>) {
-  return {&bond_rows<rule_of(I), bool(I & 4), bool(I & 8), bool(I & 16), bool(I & 32)>...};
+  return {&bond_rows<BondLawAt<I / 16>, bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
 }
 // Index bits: cubic, damped, weighted, tally.
 template <std::size_t... I>
 constexpr std::array<ContactKernel, sizeof...(I)> make_contact_table(std::index_sequence<I...>) {
   return {&contact_rows<bool(I & 1), bool(I & 2), bool(I & 4), bool(I & 8)>...};
 }
-inline constexpr auto bond_table = make_bond_table(std::make_index_sequence<64>{});
+inline constexpr auto bond_table = make_bond_table(std::make_index_sequence<16 * bond_law_count>{});
 inline constexpr auto contact_table = make_contact_table(std::make_index_sequence<16>{});
 }  // namespace row_tables
 
@@ -63,13 +61,12 @@ struct RowPass {
     const Effects& fx = s.effects;
     watch = s.watch_bond_strain && fx.bonds && !s.bonds.empty();
     if (fx.bonds && !s.bonds.empty()) {
-      const std::size_t rule = !fx.plasticity ? 0 : m.cap == PlasticCap::r0 ? 1 : 2;
-      bond_kernel = row_tables::bond_table[rule | (fx.damping ? 4 : 0) | (tally ? 8 : 0) |
-                                           (s.box.orthogonal() ? 0 : 16) | (watch ? 32 : 0)];
+      bond_kernel = row_tables::bond_table[16 * bond_law_index(fx, m) | (fx.damping ? 1 : 0) | (tally ? 2 : 0) |
+                                           (s.box.orthogonal() ? 0 : 4) | (watch ? 8 : 0)];
       ba = {p.x.data(), p.v.data(), p.f.data(), s.bonds.offset.data(), s.bonds.partner.data(),
             s.bonds.r0.data(), s.bonds.e_p.data(), s.bonds.activated.data(),
             s.bonds.half_valid() ? s.bonds.half.e_p.data() : nullptr, s.bonds.half.slot.data(),
-            BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
+            &s.model, PairDamping{m.gamma}};
     }
     if (fx.contacts) {
       if (!s.contacts.valid()) throw std::logic_error("compute_forces: contact list not built");
