@@ -16,6 +16,7 @@
 #include <unordered_map>
 
 #include "core/io/io_error.hpp"
+#include "core/state/model_params.hpp"
 #include "core/version.hpp"
 
 namespace gp::checkpoint {
@@ -441,17 +442,6 @@ Box box_from(const std::vector<double>& v) {
   return b;
 }
 
-// Every field of gp::Model: (attribute name, member).
-struct ModelDouble {
-  const char* name;
-  double Model::*field;
-};
-constexpr ModelDouble model_doubles[] = {
-    {"k", &Model::k},         {"k_contact", &Model::k_contact}, {"k_cubic", &Model::k_cubic},
-    {"gamma", &Model::gamma}, {"d", &Model::d},                 {"mass", &Model::mass},
-    {"eps_p", &Model::eps_p}, {"drag", &Model::drag},           {"wall_radius", &Model::wall_radius},
-    {"k_wall", &Model::k_wall},
-};
 
 std::string join(const std::vector<std::string>& v) {
   std::string s;
@@ -633,11 +623,21 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   w.dataset("/grainpress/bonds/e_p", e_p, {nb});
   w.dataset("/grainpress/bonds/activated", activated, {nb});
 
+  // Every row of model_params (core/state/model_params.hpp), an attribute
+  // named as the row: a double, an int32 0/1 flag, the cap as a string, a
+  // point as 3 doubles.
   w.group("/grainpress/model");
-  for (const ModelDouble& f : model_doubles) w.attr("/grainpress/model", f.name, s.model.*f.field);
-  w.attr<std::int32_t>("/grainpress/model", "damping_weight", s.model.damping_weight ? 1 : 0);
-  w.attr_strings("/grainpress/model", "cap", {s.model.cap == PlasticCap::r0 ? "r0" : "r_eq"});
-  w.attr_array("/grainpress/model", "wall_centre", &s.model.wall_centre.x, 3);
+  for (const ModelParam& f : model_params) {
+    const std::string name(f.name);
+    switch (f.kind) {
+      case ParamKind::number: w.attr("/grainpress/model", name.c_str(), s.model.*f.number); break;
+      case ParamKind::flag: w.attr<std::int32_t>("/grainpress/model", name.c_str(), s.model.*f.flag ? 1 : 0); break;
+      case ParamKind::cap:
+        w.attr_strings("/grainpress/model", name.c_str(), {s.model.*f.cap == PlasticCap::r0 ? "r0" : "r_eq"});
+        break;
+      case ParamKind::point: w.attr_array("/grainpress/model", name.c_str(), &(s.model.*f.point).x, 3); break;
+    }
+  }
   w.group("/grainpress/effects");
   w.attr_strings("/grainpress/effects", "names", {join(effect_names(s.effects))});
 
@@ -797,13 +797,25 @@ Checkpoint read_file(Reader& r) {
   }
 
   Model& md = s.model;
-  for (const ModelDouble& f : model_doubles) md.*f.field = r.attr<double>("/grainpress/model", f.name);
-  md.damping_weight = r.attr<std::int32_t>("/grainpress/model", "damping_weight") != 0;
-  const auto cap = r.attr_strings("/grainpress/model", "cap");
-  if (cap.size() != 1 || (cap[0] != "r0" && cap[0] != "r_eq")) r.fail("/grainpress/model@cap must be 'r0' or 'r_eq'");
-  md.cap = cap[0] == "r0" ? PlasticCap::r0 : PlasticCap::r_eq;
-  const auto wc = r.attr_array<double>("/grainpress/model", "wall_centre", 3);
-  md.wall_centre = {wc[0], wc[1], wc[2]};
+  for (const ModelParam& f : model_params) {
+    const std::string name(f.name);
+    switch (f.kind) {
+      case ParamKind::number: md.*f.number = r.attr<double>("/grainpress/model", name.c_str()); break;
+      case ParamKind::flag: md.*f.flag = r.attr<std::int32_t>("/grainpress/model", name.c_str()) != 0; break;
+      case ParamKind::cap: {
+        const auto cap = r.attr_strings("/grainpress/model", name.c_str());
+        if (cap.size() != 1 || (cap[0] != "r0" && cap[0] != "r_eq"))
+          r.fail("/grainpress/model@" + name + " must be 'r0' or 'r_eq'");
+        md.*f.cap = cap[0] == "r0" ? PlasticCap::r0 : PlasticCap::r_eq;
+        break;
+      }
+      case ParamKind::point: {
+        const auto v = r.attr_array<double>("/grainpress/model", name.c_str(), 3);
+        md.*f.point = {v[0], v[1], v[2]};
+        break;
+      }
+    }
+  }
   const auto names = r.attr_strings("/grainpress/effects", "names");
   if (names.size() != 1) r.fail("/grainpress/effects@names must be one string");
   try {

@@ -157,6 +157,9 @@ CompactionJob compaction_job(const CampaignSpec& c, std::size_t variant, std::ui
 std::string canonical(const SceneSpec& scene, std::uint64_t seed);
 // A compaction job (includes its scene's string):
 std::string canonical(const CompactionJob& job);
+// Its model part, "model{k=...;...}", from the rows of model_params that are
+// in the job string (core/state/model_params.hpp):
+std::string canonical_model(const Model& model);
 // The measurement at one target phi (the planner combines it with the
 // compaction job's id):
 std::string canonical(const MeasureSpec& measure, double phi_target);

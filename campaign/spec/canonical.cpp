@@ -12,6 +12,7 @@
 #include <string>
 
 #include "campaign/spec/campaign_spec.hpp"
+#include "core/state/model_params.hpp"
 
 namespace gp::campaign {
 
@@ -58,6 +59,39 @@ std::string hex64(std::uint64_t h) {
 
 }  // namespace
 
+// The rows of model_params that are in the job string, in the table's order
+// (that of the first job format: k, k_contact, k_cubic, gamma,
+// damping_weight, d, mass, eps_p, cap); a row `unless_default` only when it
+// differs from its default.
+std::string canonical_model(const Model& m) {
+  Canon c("model");
+  for (const ModelParam& p : model_params) {
+    if (p.in_job_id == InJobId::never) continue;
+    const bool is_default = [&] {
+      switch (p.kind) {
+        case ParamKind::number: return m.*p.number == p.value;
+        case ParamKind::flag: return (m.*p.flag ? 1.0 : 0.0) == p.value;
+        case ParamKind::cap: return double(m.*p.cap == PlasticCap::r0 ? 0 : 1) == p.value;
+        case ParamKind::point: return m.*p.point == Vec3{p.value, p.value, p.value};
+      }
+      return false;
+    }();
+    if (p.in_job_id == InJobId::unless_default && is_default) continue;
+    const std::string key(p.name);
+    switch (p.kind) {
+      case ParamKind::number: c.num(key.c_str(), m.*p.number); break;
+      case ParamKind::flag: c.boolean(key.c_str(), m.*p.flag); break;
+      case ParamKind::cap: c.word(key.c_str(), m.*p.cap == PlasticCap::r_eq ? "r_eq" : "r0"); break;
+      case ParamKind::point: {
+        const Vec3 v = m.*p.point;
+        c.raw(key.c_str(), Canon("vec").num("x", v.x).num("y", v.y).num("z", v.z).str());
+        break;
+      }
+    }
+  }
+  return c.str();
+}
+
 std::string canonical(const SceneSpec& scene, std::uint64_t seed) {
   switch (scene.kind) {
     case SceneKind::grains: {
@@ -90,18 +124,7 @@ std::string canonical(const SceneSpec& scene, std::uint64_t seed) {
 std::string canonical(const CompactionJob& job) {
   std::string effects;
   for (const std::string& n : effect_names(job.effects)) effects += (effects.empty() ? "" : ",") + n;
-  const Model& m = job.model;
-  const std::string model = Canon("model")
-                                .num("k", m.k)
-                                .num("k_contact", m.k_contact)
-                                .num("k_cubic", m.k_cubic)
-                                .num("gamma", m.gamma)
-                                .boolean("damping_weight", m.damping_weight)
-                                .num("d", m.d)
-                                .num("mass", m.mass)
-                                .num("eps_p", m.eps_p)
-                                .word("cap", m.cap == PlasticCap::r_eq ? "r_eq" : "r0")
-                                .str();
+  const std::string model = canonical_model(job.model);
   std::string schedule = "[";
   for (std::size_t i = 0; i < job.protocol.schedule.size(); ++i) {
     const RateStep& r = job.protocol.schedule[i];

@@ -49,6 +49,7 @@
 #include "campaign/run/signals.hpp"
 #include "campaign/spec/schema_check.hpp"
 #include "campaign/spec/yaml_path.hpp"
+#include "core/state/model_params.hpp"
 
 namespace gp::campaign {
 
@@ -448,18 +449,25 @@ Effects Reader::effects() {
   return e;
 }
 
+// The rows of model_params in a campaign's model section (defaults from the
+// schema, which a test holds to the table; eps_p comes from the sweep).
 Model Reader::model() {
   Model m;
-  m.k = number(P({"model", "k"}));
-  m.k_contact = number(P({"model", "k_contact"}));
-  m.k_cubic = number(P({"model", "k_cubic"}));
-  m.gamma = number(P({"model", "gamma"}));
-  m.damping_weight = boolean(P({"model", "damping_weight"}), true);
-  m.d = number(P({"model", "d"}));
-  m.mass = number(P({"model", "mass"}));
-  m.cap = string(P({"model", "cap"}), "r0") == "r_eq" ? PlasticCap::r_eq : PlasticCap::r0;
+  for (const ModelParam& row : model_params) {
+    if (!row.in_campaign) continue;
+    const Path p = child(P({"model"}), std::string(row.name));
+    switch (row.kind) {
+      case ParamKind::number: m.*row.number = number(p); break;
+      case ParamKind::flag: m.*row.flag = boolean(p, row.value != 0.0); break;
+      case ParamKind::cap: m.*row.cap = string(p, "r0") == "r_eq" ? PlasticCap::r_eq : PlasticCap::r0; break;
+      case ParamKind::point: break;  // none (the static_assert below)
+    }
+  }
   return m;
 }
+static_assert(std::none_of(model_params.begin(), model_params.end(),
+                           [](const ModelParam& p) { return p.in_campaign && p.kind == ParamKind::point; }),
+              "the campaign reader reads no point from the model section yet");
 
 ProtocolSpec Reader::protocol() {
   ProtocolSpec pr;
