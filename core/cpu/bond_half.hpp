@@ -4,9 +4,10 @@
 // thermo rows).
 //
 // bond_half_forces: for each bond b = (i, j), i < j, of a block of
-// particles i: the force on i, s d with d = image(x_j - x_i), and the cap r0
-// yield rule applied to all copies of its e_p. The bonds are gathered, in
-// bond order, into chunks of `chunk` bonds that run across rows (pad lanes
+// particles i: the force on i, s d with d = image(x_j - x_i), and the bond
+// law's yield rule (a template parameter, core/effects/bond_law.hpp; none or
+// the clamp, the cap r0) applied to all copies of its e_p. The bonds are
+// gathered, in bond order, into chunks of `chunk` bonds that run across rows (pad lanes
 // of the last hold a unit bond at rest, which neither yields nor pulls), so
 // the vector pass runs full width with no remainder loop. Then, in bond
 // order, +s d is added to f_i and -s d to f_j, interleaved with the gather
