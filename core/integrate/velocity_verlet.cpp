@@ -84,22 +84,24 @@ bool verlet::check_spared(System& s, Integrator& integ, double drift) {
 }
 
 void verlet::exact_check(System& s, Integrator& integ) {
-  Integrator::DriftBound& b = integ.drift_bound;
   ContactList& c = s.contacts;
-  const double x_max = largest_coordinate(s.box, c.cutoff + c.skin);
   ++integ.exact_checks;
   if (!c.valid() || c.s_ref.size() != s.size()) {
     build_contacts(s);
-    b.moved = 0.0;
+    checked(s, integ, 0.0, true);
   } else {
     const double moved = c.max_displacement(s.particles, s.box);
-    if (c.rebuild_due(moved, s.box)) {
-      build_contacts(s);
-      b.moved = 0.0;
-    } else {
-      b.moved = moved + check_round_off * x_max;
-    }
+    const bool rebuild = c.rebuild_due(moved, s.box);
+    if (rebuild) build_contacts(s);
+    checked(s, integ, moved, rebuild);
   }
+}
+
+void verlet::checked(System& s, Integrator& integ, double moved, bool rebuilt) {
+  Integrator::DriftBound& b = integ.drift_bound;
+  const ContactList& c = s.contacts;
+  const double x_max = largest_coordinate(s.box, c.cutoff + c.skin);
+  b.moved = rebuilt ? 0.0 : moved + check_round_off * x_max;
   b.system = &s;
   b.positions = s.particles.x.data();
   b.generation = c.generation;

@@ -122,6 +122,10 @@ double kick_drift(System& s, double half, double dt);
 // the exact check (true also without contacts), and the exact check.
 bool check_spared(System& s, Integrator& integ, double drift);
 void exact_check(System& s, Integrator& integ);
+// What an exact check leaves in the drift bound: the largest displacement
+// since the build it measured, or that it rebuilt the list (a decomposed
+// system measures and builds across its ranks, then records it here).
+void checked(System& s, Integrator& integ, double moved, bool rebuilt);
 void ensure_contacts_bounded(System& s, Integrator& integ, double drift);
 }  // namespace verlet
 

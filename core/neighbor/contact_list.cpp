@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/neighbor/cell_grid.hpp"
 #include "core/state/bonds.hpp"
 #include "core/state/particles.hpp"
 
@@ -19,26 +20,6 @@ std::uint64_t ContactList::next_generation() {
 }
 
 namespace {
-
-// Cell grid in fractional coordinates and the stencil that reaches every
-// image within `reach` of a point.
-struct Grid {
-  int n[3];
-  int range[3];
-  explicit Grid(const Box& box, double reach) {
-    const auto w = box.perpendicular_widths();
-    for (int k = 0; k < 3; ++k) {
-      n[k] = std::max(1, static_cast<int>(std::floor(w[k] / reach)));
-      // a sphere of radius `reach` spans reach / w[k] in fractional units
-      range[k] = static_cast<int>(std::ceil(reach / (w[k] / n[k]) - 1e-12));
-      if (range[k] > 127) throw std::runtime_error("contact list: box too flat for the contact range (width " + std::to_string(w[k]) + ")");
-    }
-  }
-  int cell_of(double s, int k) const {
-    const int c = static_cast<int>(std::floor(s * n[k]));
-    return std::clamp(c, 0, n[k] - 1);  // round-off just outside a face
-  }
-};
 
 struct Binned {
   std::vector<std::uint32_t> start;  // cell c holds order[start[c], start[c+1])
@@ -54,8 +35,8 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
     for (std::size_t i = 0; i < n; ++i) box.wrap(p.x[i], p.image[i]);
   const double reach = cutoff + skin;
   const double reach2 = reach * reach;
-  const Grid g(box, reach);
-  const std::size_t ncells = std::size_t(g.n[0]) * g.n[1] * g.n[2];
+  const CellGrid g(box, reach);
+  const std::size_t ncells = g.cells();
 
   s_ref.resize(n);
   std::vector<std::uint32_t> cell(n);
@@ -63,8 +44,7 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
   bins.start.assign(ncells + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     s_ref[i] = box.to_fractional(p.x[i]);
-    const std::size_t c = (std::size_t(g.cell_of(s_ref[i].z, 2)) * g.n[1] + g.cell_of(s_ref[i].y, 1)) * g.n[0] +
-                          g.cell_of(s_ref[i].x, 0);
+    const std::size_t c = g.index_of(s_ref[i]);
     cell[i] = std::uint32_t(c);
     ++bins.start[c + 1];
   }
