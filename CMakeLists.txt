@@ -69,6 +69,7 @@ if(GP_FUZZ)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(domain)
 add_subdirectory(campaign)
 
 # Installation (GNUInstallDirs; `cmake --install BUILD --prefix PREFIX`):

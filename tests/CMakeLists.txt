@@ -10,6 +10,13 @@ target_compile_definitions(grainpress_tests PRIVATE GP_TEST_DIR="${CMAKE_CURRENT
                            GP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            GP_BINARY="$<TARGET_FILE:grainpress>")
 add_dependencies(grainpress_tests grainpress)
+# The program tests/test_domain.cpp runs under mpirun: a scene of
+# tests/domain_scenes.hpp on the domain decomposition.
+add_executable(domain_probe mpi/domain_probe.cpp)
+target_include_directories(domain_probe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(domain_probe PRIVATE gp_domain)
+target_compile_definitions(grainpress_tests PRIVATE GP_DOMAIN_PROBE="$<TARGET_FILE:domain_probe>")
+add_dependencies(grainpress_tests domain_probe)
 catch_discover_tests(grainpress_tests TEST_SPEC "~[long]" TEST_PREFIX "unit: " PROPERTIES LABELS unit)
 catch_discover_tests(grainpress_tests TEST_SPEC "[long]" TEST_PREFIX "long: " PROPERTIES LABELS long)
 # The sanitizer pass of tools/test (the `sanitize` preset: ASan and UBSan):

@@ -1,0 +1,95 @@
+#pragma once
+// One system over the ranks of an MPI communicator: spatial domain
+// decomposition behind the backend seam (core/backend/backend.hpp), with
+// the bits of one process for positions, velocities, forces and e_p
+// whatever the number of ranks.
+//
+// Ownership. The box is cut into a processor grid of sub-boxes along its
+// fractional coordinates (domain/grid.hpp); a rank owns the particles whose
+// fractional position (modulo the periods) lies in its sub-box, so a
+// sub-box follows the box through any affine deformation. Each rank holds
+// its owned particles first, in increasing key, then its ghosts: copies of
+// the particles within the communication distance of its faces, at most
+// one copy of each (a particle seen through several periodic images is
+// still one ghost).
+//
+// Images. A ghost carries its owner's position as it is, never shifted by
+// a period: a bond's displacement is then the minimum image of x_j - x_i
+// and a contact's (x_j - x_i) + h n with the entry's image n, computed from
+// the very doubles the one-process code uses, so every term has its bits.
+//
+// Order. A particle's key is its index in the one-process system handed to
+// the backend (after System::sort_spatially, what jobs run); bond rows keep
+// their entries in that system's order (sorted by partner key) and a
+// contact row is sorted by (partner key, image) as ContactList sorts it by
+// (partner index, image). Each owned particle so sums the same terms in the
+// same order as in one process (reference kernels, core/forces: each bond
+// in both its particles' rows, no reverse communication).
+//
+// Communication. Every step, after the first half kick and drift, each
+// rank sends its neighbours the positions and velocities of the particles
+// they hold as ghosts (forward communication; the damping reads the
+// half-step velocities). At every contact-list build (the rebuild decision
+// is the one-process one: the largest displacement over all ranks, a max,
+// exact), positions are wrapped, particles that left their sub-box migrate
+// to their new owner with their bond rows (r0, e_p, activated), the ghosts
+// are chosen afresh and the contact rows built from the same cell grid as
+// one process (core/neighbor/cell_grid.hpp). A box flip invalidates the
+// list and so migrates. A bond whose partner is no longer within the
+// communication distance at a build is an error naming the bond.
+//
+// Each call begins from the whole system (every rank holds it) and ends by
+// gathering it back to every rank, so a caller sees one ordinary System
+// between calls; within a call only ghosts move between ranks. Errors are
+// agreed on by all ranks (each throws the same message), never a hang.
+//
+// Tallies (energies, virial) are summed per rank, then over ranks in rank
+// order: the same bits for the same rank count, not across rank counts;
+// contact and yield counts and the largest bond strain are exact.
+#include <mpi.h>
+
+#include <cstdint>
+#include <optional>
+
+#include "core/backend/backend.hpp"
+#include "domain/grid.hpp"
+
+namespace gp {
+
+// What the last call on a system did, for tests and benchmarks.
+struct DomainStats {
+  ProcessorGrid grid;
+  double r_comm = 0.0;           // communication distance, d
+  std::size_t owned = 0;         // this rank's particles at the end of the call
+  std::size_t ghosts = 0;        // this rank's ghosts at the end of the call
+  std::uint64_t builds = 0;      // contact-list builds (each with migration) in the call
+  std::uint64_t arrived = 0;     // particles this rank received by migration in the call
+  std::uint64_t forward_bytes = 0;  // bytes this rank sent by forward communication in the call
+};
+
+class DomainBackend final : public Backend {
+ public:
+  // The grid: as given (checked to fit), else chosen for each call from the
+  // box and the communicator's size (choose_grid).
+  explicit DomainBackend(MPI_Comm comm, std::optional<ProcessorGrid> grid = std::nullopt);
+
+  std::string_view name() const override { return "domain"; }
+  ForceTally forces(System& s, bool tally) const override;
+  void setup(System& s, Integrator& integ) const override;
+  ForceTally step(System& s, Integrator& integ, bool tally) const override;
+  ForceTally run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) const override;
+
+  // The grid a call on `s` would use; throws std::runtime_error when it does
+  // not fit (grid_misfit) or is not of the communicator's size.
+  ProcessorGrid grid_for(const System& s) const;
+  MPI_Comm comm() const { return comm_; }
+
+ private:
+  MPI_Comm comm_;
+  std::optional<ProcessorGrid> grid_;
+};
+
+// The statistics of the last call of a DomainBackend on `s` (null if none).
+const DomainStats* domain_stats(const System& s);
+
+}  // namespace gp

@@ -1,0 +1,101 @@
+#include "domain/grid.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/system/system.hpp"
+
+namespace gp {
+
+std::string ProcessorGrid::text() const {
+  return std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" + std::to_string(n[2]);
+}
+
+ProcessorGrid parse_grid(const std::string& text) {
+  ProcessorGrid g;
+  std::size_t at = 0;
+  for (int k = 0; k < 3; ++k) {
+    std::size_t end = k < 2 ? text.find('x', at) : text.size();
+    if (end == std::string::npos) end = text.size();
+    const std::string part = text.substr(at, end - at);
+    const bool digits = !part.empty() && part.size() <= 6 && part.find_first_not_of("0123456789") == std::string::npos;
+    if (!digits || std::stoi(part) < 1 || (k < 2 && end == text.size()))
+      throw std::invalid_argument("grid '" + text + "': expected PxQxR with positive integers, e.g. 2x2x1");
+    g.n[k] = std::stoi(part);
+    at = end + 1;
+  }
+  return g;
+}
+
+double communication_distance(const System& s) {
+  double longest = 0.0;
+  const Particles& p = s.particles;
+  for (std::size_t i = 0; i < p.size() && !s.bonds.empty(); ++i)
+    for (std::size_t k = s.bonds.row_begin(i); k < s.bonds.row_end(i); ++k)
+      longest = std::max(longest, norm(s.box.minimum_image(p.x[s.bonds.partner[k]] - p.x[i])));
+  const double contact = s.effects.contacts ? s.model.d : 0.0;
+  return std::max(longest, contact) + 2.0 * s.contacts.skin;
+}
+
+namespace {
+bool fits(const std::array<double, 3>& w, double r_comm, int n, int k) { return n == 1 || w[k] / n >= r_comm; }
+}  // namespace
+
+std::string grid_misfit(const Box& box, double r_comm, const ProcessorGrid& grid) {
+  const auto w = box.perpendicular_widths();
+  for (int k = 0; k < 3; ++k)
+    if (!fits(w, r_comm, grid.n[k], k)) {
+      std::ostringstream o;
+      o << "grid " << grid.text() << " is too fine for this scene: its sub-boxes are " << w[k] / grid.n[k]
+        << " d thick along " << "abc"[k] << ", thinner than the communication distance " << r_comm
+        << " d (box widths " << w[0] << " x " << w[1] << " x " << w[2] << " d); at most "
+        << largest_rank_count(box, r_comm) << " ranks fit this scene";
+      return o.str();
+    }
+  return {};
+}
+
+int largest_rank_count(const Box& box, double r_comm) {
+  const auto w = box.perpendicular_widths();
+  long long total = 1;
+  for (int k = 0; k < 3; ++k) {
+    int n = std::max(1, int(std::min(1e6, std::floor(w[k] / r_comm))));
+    while (n > 1 && !fits(w, r_comm, n, k)) --n;  // round-off of the floor
+    total *= n;
+  }
+  return int(std::min<long long>(total, std::numeric_limits<int>::max()));
+}
+
+ProcessorGrid choose_grid(const Box& box, double r_comm, int ranks) {
+  if (ranks < 1) throw std::invalid_argument("choose_grid: the rank count must be positive");
+  const auto w = box.perpendicular_widths();
+  ProcessorGrid best;
+  double best_surface = std::numeric_limits<double>::infinity();
+  for (int px = 1; px <= ranks; ++px) {
+    if (ranks % px) continue;
+    for (int py = 1; py <= ranks / px; ++py) {
+      if ((ranks / px) % py) continue;
+      const int pz = ranks / px / py;
+      if (!fits(w, r_comm, px, 0) || !fits(w, r_comm, py, 1) || !fits(w, r_comm, pz, 2)) continue;
+      // the faces of one sub-box (the surface its ghosts cross)
+      const double a = w[0] / px, b = w[1] / py, c = w[2] / pz;
+      const double surface = a * b + a * c + b * c;
+      if (surface < best_surface * (1 - 1e-12)) {
+        best_surface = surface;
+        best.n = {px, py, pz};
+      }
+    }
+  }
+  if (!std::isfinite(best_surface)) {
+    std::ostringstream o;
+    o << "no grid of " << ranks << " ranks fits this scene: sub-boxes must be at least the communication distance "
+      << r_comm << " d thick (box widths " << w[0] << " x " << w[1] << " x " << w[2] << " d); at most "
+      << largest_rank_count(box, r_comm) << " ranks fit";
+    throw std::runtime_error(o.str());
+  }
+  return best;
+}
+
+}  // namespace gp

@@ -1,0 +1,244 @@
+// The domain decomposition (domain/): the scenes of domain_scenes.hpp run
+// under mpirun by tests/mpi/domain_probe.cpp on 1 to 8 ranks give the bits
+// of one process (the CPU backend, in this process) for positions,
+// velocities, forces and every bond entry's e_p; and the processor grid's
+// choice and refusals. Tallies are left out (summed per rank: the same bits
+// for the same rank count only, domain/decomposition.hpp).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "campaign_fixture.hpp"
+#include "core/system/system.hpp"
+#include "domain/grid.hpp"
+#include "domain_scenes.hpp"
+
+using namespace gp_test;
+
+namespace {
+
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// x, v, f, then e_p: the probe's layout
+std::string state_bytes(const gp::System& s) {
+  std::string b;
+  const auto put = [&](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
+  put(s.particles.x.data(), s.size() * sizeof(gp::Vec3));
+  put(s.particles.v.data(), s.size() * sizeof(gp::Vec3));
+  put(s.particles.f.data(), s.size() * sizeof(gp::Vec3));
+  put(s.bonds.e_p.data(), s.bonds.e_p.size() * sizeof(double));
+  return b;
+}
+
+// "" when a and b are the same bits, else where they first differ (which
+// array, which particle or entry)
+std::string difference(const std::string& a, const std::string& b, std::size_t n) {
+  if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+  const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
+  if (at == a.size()) return "";
+  const std::size_t vec = at / sizeof(gp::Vec3);
+  const char* what[3] = {"x", "v", "f"};
+  if (vec < 3 * n) return std::string(what[vec / n]) + " of particle " + std::to_string(vec % n);
+  return "e_p of bond entry " + std::to_string((at - 3 * n * sizeof(gp::Vec3)) / sizeof(double));
+}
+
+struct Serial {
+  gp::System s;
+  std::string bytes;
+};
+
+// The scene run in this process by the CPU backend, in stretches as the probe runs it.
+Serial serial(const std::string& scene, std::int64_t steps, std::int64_t stretch) {
+  gp::test::DomainScene d = gp::test::domain_scene(scene);
+  d.integ.setup(d.system);
+  for (std::int64_t k = 0; k < steps; k += stretch) d.integ.run(d.system, std::min(stretch, steps - k));
+  std::string bytes = state_bytes(d.system);
+  return {std::move(d.system), std::move(bytes)};
+}
+
+struct Probe {
+  int status = -1;
+  std::string bytes, stats, log;
+};
+
+Probe probe(int np, const std::string& scene, std::int64_t steps, std::int64_t stretch, const std::string& grid = "") {
+  const fs::path dir = scratch_dir("domain_" + scene + "_" + std::to_string(np) + "_" + grid);
+  const fs::path out = dir / "state.bin";
+  // as root, Open MPI needs to be told; --oversubscribe: more ranks than the machine's cores
+  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x OMP_NUM_THREADS -np " +
+                          std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
+                          std::to_string(stretch) + " " + out.string() + " " + grid + " >" + (dir / "log").string() +
+                          " 2>&1";
+  Probe p;
+  p.status = std::system(cmd.c_str());
+  p.bytes = read_bytes(out);
+  p.stats = read_bytes(out.string() + ".stats");
+  p.log = read_bytes(dir / "log");
+  return p;
+}
+
+// A number after `word` in the probe's counts, for every line that has it.
+std::vector<double> counts_of(const std::string& stats, const std::string& word) {
+  std::vector<double> out;
+  std::istringstream in(stats);
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream l(line);
+    for (std::string w; l >> w;)
+      if (w == word) {
+        double x;
+        l >> x;
+        out.push_back(x);
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Domain decomposition gives one process's bits - compaction of a yielding solid on 1 2 3 4 and 8 ranks",
+          "[mpi][domain]") {
+  const std::int64_t steps = 300, stretch = 50;
+  const Serial one = serial("solid", steps, stretch);
+  // the run yields bonds and rebuilds the contact list (it migrates)
+  REQUIRE(one.s.bonds.count_activated() > 100);
+  REQUIRE(one.s.contacts.builds > 2);
+  std::string one_rank;
+  for (int np : {1, 2, 3, 4, 8}) {
+    INFO("np = " << np);
+    const Probe p = probe(np, "solid", steps, stretch);
+    INFO(p.log);
+    REQUIRE(p.status == 0);
+    CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    if (np == 1) one_rank = p.bytes;
+    CHECK(difference(p.bytes, one_rank, one.s.size()) == "");
+    // the same contact-list builds as one process
+    CHECK(counts_of(p.stats, "builds_total") == std::vector<double>{double(one.s.contacts.builds)});
+  }
+}
+
+TEST_CASE("Domain decomposition gives one process's bits - a sheared tilted box that flips on 1 2 3 and 4 ranks",
+          "[mpi][domain]") {
+  const std::int64_t steps = 300, stretch = 60;
+  const gp::test::DomainScene start = gp::test::domain_scene("tilted");
+  const Serial one = serial("tilted", steps, stretch);
+  // the tilt went past half an edge and flipped
+  REQUIRE(start.system.box.xy > 0.4 * start.system.box.lx);
+  REQUIRE(one.s.box.xy < 0.0);
+  REQUIRE(one.s.bonds.count_activated() > 0);
+  for (int np : {1, 2, 3, 4}) {
+    INFO("np = " << np);
+    const Probe p = probe(np, "tilted", steps, stretch);
+    INFO(p.log);
+    REQUIRE(p.status == 0);
+    CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+  }
+}
+
+TEST_CASE("Domain decomposition gives one process's bits - particles crossing several sub-boxes in one stretch",
+          "[mpi][domain]") {
+  const std::int64_t steps = 300;
+  const gp::test::DomainScene start = gp::test::domain_scene("drifting");
+  const Serial one = serial("drifting", steps, steps);
+  // on grid 4x1x1 a sub-box is 3 d along a: some particle moved across at
+  // least two of them (unwrapped displacement along a beyond 6 d)
+  double longest = 0.0;
+  for (std::size_t i = 0; i < one.s.size(); ++i) {
+    const gp::Vec3 u = one.s.box.unwrap(one.s.particles.x[i], one.s.particles.image[i]);
+    longest = std::max(longest, u.x - start.system.particles.x[i].x);
+  }
+  REQUIRE(longest > 6.0);
+  for (auto [np, grid] : {std::pair{4, std::string("4x1x1")}, std::pair{2, std::string("")}, std::pair{3, std::string("1x3x1")}}) {
+    INFO("np = " << np << " grid " << grid);
+    const Probe p = probe(np, "drifting", steps, steps, grid);
+    INFO(p.log);
+    REQUIRE(p.status == 0);
+    CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    // particles migrated within the one call
+    double arrived = 0;
+    for (double a : counts_of(p.stats, "arrived")) arrived += a;
+    CHECK(arrived > double(one.s.size()));
+  }
+}
+
+TEST_CASE("Domain decomposition gives one process's bits - bonds across a periodic face that is a sub-box face",
+          "[mpi][domain]") {
+  const std::int64_t steps = 100, stretch = 50;
+  // grid 2x1x1: the periodic face at fractional a = 0 parts the two sub-boxes
+  const gp::test::DomainScene start = gp::test::domain_scene("solid");
+  const gp::System& s = start.system;
+  int across = 0;
+  for (const gp::BondPair& b : s.bonds.pairs()) {
+    const double ai = s.box.to_fractional(s.particles.x[b.i]).x, aj = s.box.to_fractional(s.particles.x[b.j]).x;
+    const bool periodic = std::fabs(ai - aj) > 0.5;            // the bond's minimum image crosses a = 0
+    const bool two_ranks = (ai < 0.5) != (aj < 0.5);           // its ends on different sub-boxes
+    across += periodic && two_ranks;
+  }
+  REQUIRE(across > 50);
+  const Serial one = serial("solid", steps, stretch);
+  const Probe p = probe(2, "solid", steps, stretch, "2x1x1");
+  INFO(p.log);
+  REQUIRE(p.status == 0);
+  CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+}
+
+TEST_CASE("Domain decomposition gives one process's bits - sub-boxes with no particles", "[mpi][domain]") {
+  const std::int64_t steps = 200, stretch = 50;
+  const Serial one = serial("half_empty", steps, stretch);
+  const Probe p = probe(4, "half_empty", steps, stretch, "4x1x1");
+  INFO(p.log);
+  REQUIRE(p.status == 0);
+  CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+  // ranks 2 and 3 held nothing (owned 0 at some call)
+  const std::vector<double> owned_min = counts_of(p.stats, "owned_min");
+  REQUIRE(owned_min.size() == 4);
+  CHECK(owned_min[2] == 0);
+  CHECK(owned_min[3] == 0);
+}
+
+TEST_CASE("Domain decomposition refuses a grid thinner than the communication distance before the run",
+          "[mpi][domain]") {
+  // 7 sub-boxes along a of 11.3 d: 1.6 d each, below the 1.8 d the scene needs
+  const Probe p = probe(7, "solid", 10, 10, "7x1x1");
+  CHECK(p.status != 0);
+  CHECK(p.bytes.empty());
+  CHECK_THAT(p.log, Catch::Contains("grid 7x1x1 is too fine for this scene") && Catch::Contains("at most 216 ranks fit"));
+  // a grid of another size than the communicator
+  const Probe q = probe(2, "solid", 10, 10, "2x2x1");
+  CHECK(q.status != 0);
+  CHECK_THAT(q.log, Catch::Contains("grid 2x2x1 has 4 sub-boxes for 2 ranks"));
+}
+
+TEST_CASE("The processor grid has the least surface among those that fit", "[domain]") {
+  const gp::Box cube = gp::Box::cube(12.0);
+  CHECK(gp::choose_grid(cube, 2.0, 8) == gp::ProcessorGrid{{2, 2, 2}});
+  CHECK(gp::choose_grid(cube, 2.0, 1) == gp::ProcessorGrid{{1, 1, 1}});
+  // a box long along a is cut along a
+  gp::Box slab{{0, 0, 0}, 40.0, 10.0, 10.0};
+  CHECK(gp::choose_grid(slab, 2.0, 4) == gp::ProcessorGrid{{4, 1, 1}});
+  // 7 ranks in a cube of 12 d with 2 d to keep: 7x1x1 leaves 1.7 d, refused,
+  // naming the most ranks that fit (6 per edge)
+  CHECK_THROWS_WITH(gp::choose_grid(cube, 2.0, 7), Catch::Contains("at most 216 ranks fit"));
+  CHECK(gp::largest_rank_count(cube, 2.0) == 216);
+  CHECK(gp::grid_misfit(cube, 2.0, gp::ProcessorGrid{{6, 1, 1}}).empty());
+  CHECK_THAT(gp::grid_misfit(cube, 2.0, gp::ProcessorGrid{{7, 1, 1}}), Catch::Contains("too fine"));
+  // a tilted box's sub-boxes are measured normal to their faces
+  gp::Box tilted = cube;
+  tilted.xy = 6.0;
+  CHECK_THAT(gp::grid_misfit(tilted, 2.0, gp::ProcessorGrid{{6, 1, 1}}), Catch::Contains("too fine"));
+}
+
+TEST_CASE("A processor grid is read from PxQxR", "[domain]") {
+  CHECK(gp::parse_grid("2x3x1") == gp::ProcessorGrid{{2, 3, 1}});
+  for (const char* bad : {"", "2x3", "2x3x", "0x1x1", "2x-1x1", "axbxc", "2x2x2x2", "2 x2x2"})
+    CHECK_THROWS_WITH(gp::parse_grid(bad), Catch::Contains("expected PxQxR"));
+}
