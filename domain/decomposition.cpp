@@ -195,7 +195,7 @@ class Decomposed {
     std::string msg(std::size_t(len), ' ');
     if (rank_ == first) msg = error;
     MPI_Bcast(msg.data(), len, MPI_CHAR, first, comm_);
-    throw std::runtime_error(msg);
+    throw DomainError(msg);
   }
 
   // out[r] to rank r, for every r; returns what arrived, rank by rank, and
@@ -363,7 +363,7 @@ class Decomposed {
     double delta[3];
     for (int k = 0; k < 3; ++k) delta[k] = r_comm_ * grid_.n[k] / w[k] * (1 + 1e-9) + 1e-12;
     if (!grid_misfit(l.box, r_comm_, grid_).empty())
-      throw std::runtime_error("domain decomposition at step " + std::to_string(l.step) + ": " +
+      throw DomainError("domain decomposition at step " + std::to_string(l.step) + ": " +
                                grid_misfit(l.box, r_comm_, grid_));
     std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
     d_.send_list.assign(std::size_t(size_), {});
@@ -707,12 +707,18 @@ ProcessorGrid DomainBackend::grid_for(const System& s) const {
   int size = 1;
   MPI_Comm_size(comm_, &size);
   const double r_comm = communication_distance(s);
-  if (!grid_) return choose_grid(s.box, r_comm, size);
+  if (!grid_) {
+    try {
+      return choose_grid(s.box, r_comm, size);
+    } catch (const std::runtime_error& e) {
+      throw DomainError(e.what());
+    }
+  }
   if (grid_->ranks() != size)
-    throw std::runtime_error("grid " + grid_->text() + " has " + std::to_string(grid_->ranks()) + " sub-boxes for " +
+    throw DomainError("grid " + grid_->text() + " has " + std::to_string(grid_->ranks()) + " sub-boxes for " +
                              std::to_string(size) + " ranks");
   const std::string misfit = grid_misfit(s.box, r_comm, *grid_);
-  if (!misfit.empty()) throw std::runtime_error(misfit);
+  if (!misfit.empty()) throw DomainError(misfit);
   return *grid_;
 }
 

@@ -50,11 +50,20 @@
 
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 
 #include "core/backend/backend.hpp"
 #include "domain/grid.hpp"
 
 namespace gp {
+
+// An error every rank of the decomposition meets alike and reports with
+// the same message (a refused grid, a bond that outgrew the communication
+// distance): a caller may stop all ranks cleanly instead of aborting.
+class DomainError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 // What the last call on a system did, for tests and benchmarks.
 struct DomainStats {
@@ -79,7 +88,7 @@ class DomainBackend final : public Backend {
   ForceTally step(System& s, Integrator& integ, bool tally) const override;
   ForceTally run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) const override;
 
-  // The grid a call on `s` would use; throws std::runtime_error when it does
+  // The grid a call on `s` would use; throws DomainError when it does
   // not fit (grid_misfit) or is not of the communicator's size.
   ProcessorGrid grid_for(const System& s) const;
   MPI_Comm comm() const { return comm_; }

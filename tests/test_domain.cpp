@@ -242,3 +242,35 @@ TEST_CASE("A processor grid is read from PxQxR", "[domain]") {
   for (const char* bad : {"", "2x3", "2x3x", "0x1x1", "2x-1x1", "axbxc", "2x2x2x2", "2 x2x2"})
     CHECK_THROWS_WITH(gp::parse_grid(bad), Catch::Contains("expected PxQxR"));
 }
+
+TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks and refuses a grid too fine",
+          "[mpi][domain][cli]") {
+  const fs::path dir = scratch_dir("domain_md");
+  const std::string data = (dir / "bulk.data").string();
+  REQUIRE(grainpress("build bulk --side 8 --seed 3 --phi-points 0 --threads 1 --out " + data) == 0);
+  const std::string md = std::string(GP_BINARY) + " md --data " + data +
+                         " --steps 300 --thermo 100 --eps-p 0.01 --rate 1e-3 --threads 1 --dump ";
+  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  REQUIRE(std::system((md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>&1").c_str()) == 0);
+  const std::string one = read_bytes(dir / "one.dump");
+  REQUIRE(one.size() > 10000);
+  for (int np : {2, 3}) {
+    INFO("np = " << np);
+    const fs::path dump = dir / ("np" + std::to_string(np) + ".dump"), log = dir / ("np" + std::to_string(np) + ".txt");
+    const int rc = std::system((mpirun + std::to_string(np) + " " + md + dump.string() + " >" + log.string() + " 2>&1").c_str());
+    INFO(read_bytes(log));
+    REQUIRE(rc == 0);
+    // the dump holds x, v, f to the bit (%.17g): one process's
+    CHECK(read_bytes(dump) == one);
+    // the table is printed once, by rank 0
+    // (and its line naming the grid)
+    const std::string out = read_bytes(log), serial_out = read_bytes(dir / "one.txt");
+    CHECK(std::count(out.begin(), out.end(), '\n') == std::count(serial_out.begin(), serial_out.end(), '\n') + 1);
+  }
+  // 4 sub-boxes of 2 d along a: thinner than the 2.1 d the scene needs (bonds of up to 1.5 d plus two skins)
+  const fs::path log = dir / "refused.txt";
+  const int rc = std::system((mpirun + "4 " + md + (dir / "refused.dump").string() + " --grid 4x1x1 >" + log.string() + " 2>&1").c_str());
+  CHECK(rc != 0);
+  CHECK_THAT(read_bytes(log), Catch::Contains("grid 4x1x1 is too fine for this scene") && Catch::Contains("ranks fit this scene"));
+  CHECK(!fs::exists(dir / "refused.dump"));
+}

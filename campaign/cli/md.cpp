@@ -10,14 +10,24 @@
 // earlier run is left as it was); so does a state that is non-finite from
 // the start (two particles at the same place), before its first row. Every
 // numeric option is checked (options.hpp): a bad one exits 2.
+//
+// Under mpirun (or with --grid) the system is decomposed over the ranks
+// (domain/decomposition.hpp): the same positions, velocities, forces and
+// e_p as one process; rank 0 prints and writes the dump. A grid too fine
+// for the scene is refused before the first step (exit 2, naming the most
+// ranks that fit); any other error on one rank stops every rank
+// (MPI_Abort) with its message.
 #include "campaign/cli/md.hpp"
 
+#include <mpi.h>
 #include <omp.h>
 
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <cstdlib>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "campaign/cli/options.hpp"
@@ -28,6 +38,7 @@
 #include "core/io/lammps_dump.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/system/system.hpp"
+#include "domain/decomposition.hpp"
 
 namespace gp::cli {
 
@@ -40,6 +51,17 @@ struct MdOptions {
   int threads = 0;
   std::int64_t thermo = 0;
   std::string cap = "r0";
+  std::string grid;  // PxQxR, empty: chosen when decomposed
+};
+
+bool launched_by_mpi() {
+  return std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
+}
+
+// This process's rank and the world's size (0 and 1 without MPI).
+struct World {
+  bool mpi = false;
+  int rank = 0, size = 1;
 };
 
 void print_header() {
@@ -65,8 +87,9 @@ bool finite(const Thermo& t) {
   return true;
 }
 
-int run_md(const MdOptions& o) {
+int run_md(const MdOptions& o, const World& w) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
+  const bool root = w.rank == 0;
   System s = read_lammps_data(o.data);
   s.effects = Effects::paper();
   s.model.eps_p = o.eps_p;
@@ -77,6 +100,20 @@ int run_md(const MdOptions& o) {
 
   Integrator integ;
   integ.dt = o.dt;
+  // decomposed over the ranks when there are several or a grid is asked for
+  std::unique_ptr<DomainBackend> domain;
+  if (w.size > 1 || !o.grid.empty()) {
+    if (!w.mpi) throw DomainError("--grid needs MPI: run under mpirun");
+    std::optional<ProcessorGrid> grid;
+    if (!o.grid.empty()) grid = parse_grid(o.grid);
+    domain = std::make_unique<DomainBackend>(MPI_COMM_WORLD, grid);
+    const ProcessorGrid g = domain->grid_for(s);  // refused here, before the run
+    if (root)
+      std::fprintf(stderr, "grainpress md: %d ranks, grid %s, communication distance %g d\n", w.size,
+                   g.text().c_str(), communication_distance(s));
+    integ.backend = domain.get();
+  }
+  const Backend& backend = domain ? static_cast<const Backend&>(*domain) : cpu_backend();
   if (o.rate != 0.0) {
     integ.deformation.reference = s.box;
     integ.deformation.t_reference = s.time;
@@ -84,14 +121,15 @@ int run_md(const MdOptions& o) {
   }
   integ.setup(s);
   const ExplosionGuard guard(s);
-  print_header();
+  if (root) print_header();
   const std::int64_t every = o.thermo > 0 ? o.thermo : std::max<std::int64_t>(1, o.steps);
   // a row is judged before it is printed: the table holds finite rows only
   const auto print_if_finite = [&](const Thermo& th) {
     if (finite(th)) {
-      print_row(th);
+      if (root) print_row(th);
       return true;
     }
+    if (!root) return false;
     if (s.step == 0)
       std::fprintf(stderr,
                    "grainpress md: the state read from %s is non-finite at step 0 (pressure %g, bond energy %g, contact "
@@ -104,7 +142,7 @@ int run_md(const MdOptions& o) {
                    static_cast<long long>(s.step), o.dt);
     return false;
   };
-  if (!print_if_finite(measure_thermo(s, compute_forces(s, true)))) return 3;
+  if (!print_if_finite(measure_thermo(s, backend.forces(s, true)))) return 3;
   // stretches of steps up to each thermo row (Integrator::run: the guard
   // judges every step)
   for (std::int64_t k = 0; k < o.steps;) {
@@ -115,13 +153,14 @@ int run_md(const MdOptions& o) {
     try {
       t = integ.run(s, stretch, &guard);
     } catch (const InstabilityError& e) {
-      std::fprintf(stderr, "grainpress md: %s; no dump written\n", e.info().message().c_str());
+      // judged on the whole state, alike on every rank
+      if (root) std::fprintf(stderr, "grainpress md: %s; no dump written\n", e.info().message().c_str());
       return 3;
     }
     if (want && !print_if_finite(measure_thermo(s, t))) return 3;
   }
-  if (!o.dump.empty()) write_lammps_dump(s, o.dump);
-  std::fprintf(stderr, "grainpress md: %lld steps, %llu contact list builds\n", static_cast<long long>(o.steps),
+  if (!o.dump.empty() && root) write_lammps_dump(s, o.dump);
+  if (root) std::fprintf(stderr, "grainpress md: %lld steps, %llu contact list builds\n", static_cast<long long>(o.steps),
                static_cast<unsigned long long>(s.contacts.builds));
   return 0;
 }
@@ -147,14 +186,43 @@ void setup_md(CLI::App& app) {
   sub->add_option("--thermo", o->thermo, "print thermo every M steps (default: first and last)")
       ->check(count(0, max_steps));
   sub->add_option("--dump", o->dump, "write the final state as a LAMMPS dump");
+  sub->add_option("--grid", o->grid, "processor grid PxQxR under mpirun (default: the least surface that fits)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            try {
+              parse_grid(text);
+              return std::string();
+            } catch (const std::exception& e) {
+              return std::string(e.what());
+            }
+          },
+          "PxQxR", "grid"));
   sub->callback([o]() {
+    World w;
+    if (launched_by_mpi()) {
+      MPI_Init(nullptr, nullptr);
+      w.mpi = true;
+      MPI_Comm_rank(MPI_COMM_WORLD, &w.rank);
+      MPI_Comm_size(MPI_COMM_WORLD, &w.size);
+    }
     int rc = 0;
     try {
-      rc = run_md(*o);
+      rc = run_md(*o, w);
+    } catch (const DomainError& e) {
+      // every rank has it, with the same message
+      if (w.rank == 0) std::fprintf(stderr, "grainpress md: %s\n", e.what());
+      rc = 2;
     } catch (const std::exception& e) {
+      if (w.size > 1) {
+        std::fprintf(stderr, "grainpress md (rank %d of %d): %s\n", w.rank, w.size, e.what());
+        // perhaps this rank's alone: stop the others rather than leave them waiting
+        std::fflush(stderr);
+        MPI_Abort(MPI_COMM_WORLD, 2);
+      }
       std::fprintf(stderr, "grainpress md: %s\n", e.what());
       rc = 2;
     }
+    if (w.mpi) MPI_Finalize();
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }
