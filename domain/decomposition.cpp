@@ -420,8 +420,9 @@ class Decomposed {
           std::ostringstream o;
           o << "domain decomposition at step " << l.step << ": the bond between particles " << p.id[i] << " and "
             << s_.particles.id[std::size_t(d_.partner_key[k])] << " has outgrown the communication distance "
-            << r_comm_ << " d (the longest bond at the start of the run plus a skin; its partner is not within it "
-            << "of the sub-box of rank " << rank_ << " of grid " << grid_.text() << "); a larger skin raises it";
+            << r_comm_ << " d (the longest bond or the contact range at the start of this stretch of steps, plus "
+            << "two skins: its partner is no longer within it of the sub-box of rank " << rank_ << " of grid "
+            << grid_.text() << "); a larger --skin raises it";
           error = o.str();
         }
         bo.partner[k] = std::uint32_t(std::max<std::int64_t>(j, 0));

@@ -85,6 +85,24 @@ inline DomainScene domain_scene(const std::string& name) {
     d.integ = compaction(d.system, 2e-3);
     return d;
   }
+  if (name == "tearing") {
+    // one bond across the middle of a 12 d box, its ends flying apart at
+    // 1 d / tau, undamped, yielding at once (eps_p = 1e-3): it outgrows the
+    // communication distance (1 d + two skins) within a few tens of steps
+    System s;
+    s.box = Box::cube(12.0);
+    s.particles.add(1, {5.5, 6.0, 6.0});
+    s.particles.add(2, {6.5, 6.0, 6.0});
+    s.particles.v[0] = {-0.5, 0, 0};
+    s.particles.v[1] = {0.5, 0, 0};
+    s.bonds = Bonds::from_pairs(2, {BondPair{0, 1, 1.0}});
+    s.effects = Effects::paper();
+    s.model.eps_p = 1e-3;
+    s.model.gamma = 0.0;
+    Integrator integ;
+    integ.dt = 0.1;
+    return {std::move(s), integ};
+  }
   throw std::invalid_argument("no domain scene '" + name + "'");
 }
 

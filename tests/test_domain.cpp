@@ -218,6 +218,15 @@ TEST_CASE("Domain decomposition refuses a grid thinner than the communication di
   CHECK_THAT(q.log, Catch::Contains("grid 2x2x1 has 4 sub-boxes for 2 ranks"));
 }
 
+TEST_CASE("Domain decomposition stops with the bond that outgrew the communication distance", "[mpi][domain]") {
+  // one process runs it (its bond is 1 d + 2 skins long well before the end)
+  const Serial one = serial("tearing", 100, 100);
+  REQUIRE(norm(one.s.particles.x[1] - one.s.particles.x[0]) > 3.0);
+  const Probe p = probe(2, "tearing", 100, 100, "2x1x1");
+  CHECK(p.status != 0);
+  CHECK_THAT(p.log, Catch::Contains("the bond between particles 1 and 2 has outgrown the communication distance 1.6 d"));
+}
+
 TEST_CASE("The processor grid has the least surface among those that fit", "[domain]") {
   const gp::Box cube = gp::Box::cube(12.0);
   CHECK(gp::choose_grid(cube, 2.0, 8) == gp::ProcessorGrid{{2, 2, 2}});
