@@ -119,11 +119,10 @@ class Decomposed {
 
   // The explosion guard's verdict on the last step, over all ranks.
   bool sound(const ExplosionGuard& guard, const Integrator& integ) {
-    double v2 = integ.end_speed.v2_max;
-    int bad = integ.end_speed.non_finite ? 1 : 0;
-    MPI_Allreduce(MPI_IN_PLACE, &v2, 1, MPI_DOUBLE, MPI_MAX, comm_);
-    MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT, MPI_LOR, comm_);
-    return guard.sound(v2, bad != 0, integ.dt);
+    // one reduction: the largest |v|^2 and whether any rank saw a non-finite one
+    double w[2] = {integ.end_speed.v2_max, integ.end_speed.non_finite ? 1.0 : 0.0};
+    MPI_Allreduce(MPI_IN_PLACE, w, 2, MPI_DOUBLE, MPI_MAX, comm_);
+    return guard.sound(w[0], w[1] != 0.0, integ.dt);
   }
 
   // The force call on the owned particles, its tally over the ranks.

@@ -6,9 +6,11 @@
 //     each bond twice) and the plain velocity Verlet step, step after step;
 //   cpu_backend(): the CPU layer (core/cpu: each bond once over measured
 //     thread ranges, steps fused and folded into the force call).
-// A domain decomposition over MPI or a GPU backend would be a third and a
-// fourth implementation (tests/test_backends.cpp runs one body against
-// each). A backend is called once per force call or per stretch of steps,
+// The domain decomposition over MPI is a third (DomainBackend, in the
+// layer that links MPI, domain/decomposition.hpp; core/ stays MPI-free);
+// a GPU backend would be a fourth (tests/test_backends.cpp runs one body
+// against each in one process, tests/test_domain.cpp the decomposition
+// under mpirun). A backend is called once per force call or per stretch of steps,
 // never per particle or bond; it holds no state of its own (what it keeps
 // between calls lives with the system, System::scratch, or the integrator).
 #include <cstdint>

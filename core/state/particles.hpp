@@ -1,8 +1,9 @@
 #pragma once
 // Particles as structure of arrays: one contiguous array per attribute.
 //
-// Local particles come first, [0, n_local); ghosts (for a later MPI domain
-// decomposition) would follow at the tail. Every particle has a global id
+// Local particles come first, [0, n_local); ghosts (a rank's copies of its
+// neighbours' particles under the MPI domain decomposition, domain/)
+// follow at the tail. Every particle has a global id
 // that survives reordering and is what files and checkpoints speak of.
 #include <array>
 #include <cstdint>
@@ -22,7 +23,7 @@ struct Particles {
   std::vector<std::array<int, 3>> image; // periods removed by wrapping (unwrapped = x + h image)
 
   std::size_t n_local = 0;
-  std::size_t n_ghost = 0;  // always 0 until domain decomposition exists
+  std::size_t n_ghost = 0;  // ghosts after the locals: a rank's part of a decomposed system only (domain/)
 
   std::size_t size() const { return n_local; }
 
