@@ -30,7 +30,7 @@ catch_discover_tests(grainpress_tests TEST_SPEC "[long]" TEST_PREFIX "long: " PR
 # HDF5's known leaks inside its own calls are suppressed by name
 # (sanitize/lsan.supp), nothing of the project's.
 set(GP_SANITIZE_TAGS faults resume hostile checkpoint io cli store spec forces integrate guard neighbor plasticity
-    strain nonaffine)
+    strain nonaffine domain)
 set(GP_SANITIZE_SPEC "")
 foreach(tag IN LISTS GP_SANITIZE_TAGS)
   string(APPEND GP_SANITIZE_SPEC "[${tag}]~[mpi]~[long]~[threads]~[shared],")

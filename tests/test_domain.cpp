@@ -120,6 +120,8 @@ TEST_CASE("Domain decomposition gives one process's bits - compaction of a yield
     REQUIRE(p.status == 0);
     CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
     if (np == 1) one_rank = p.bytes;
+    // 8 ranks cut all three edges (the least surface in a cube)
+    if (np == 8) CHECK(p.stats.find("grid 2 2 2\n") == 0);
     CHECK(difference(p.bytes, one_rank, one.s.size()) == "");
     // the same contact-list builds as one process
     CHECK(counts_of(p.stats, "builds_total") == std::vector<double>{double(one.s.contacts.builds)});
