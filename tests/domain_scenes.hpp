@@ -55,9 +55,10 @@ inline DomainScene domain_scene(const std::string& name) {
   if (name == "drifting") {
     // a bonded gas moving as a whole at (0.3, 0.2, 0.25) d / tau: in 300
     // steps each particle travels 9 x 6 x 7.5 d of the 12 d box, across
-    // several sub-boxes
+    // several sub-boxes; its non-affine displacements tracked
     System s = bonded_gas(700, 12.0, 11);
     for (Vec3& v : s.particles.v) v += Vec3{0.3, 0.2, 0.25};
+    s.nonaffine.assign(s.size(), Vec3{});  // tracked: it migrates with its particle
     Integrator integ;
     integ.dt = 0.1;
     return {std::move(s), integ};

@@ -1,8 +1,9 @@
 // The domain decomposition (domain/): the scenes of domain_scenes.hpp run
 // under mpirun by tests/mpi/domain_probe.cpp on 1 to 8 ranks give the bits
 // of one process (the CPU backend, in this process) for positions,
-// velocities, forces and every bond entry's e_p; and the processor grid's
-// choice and refusals. Tallies are left out (summed per rank: the same bits
+// velocities, forces, every bond entry's e_p and the tracked non-affine
+// displacements; the processor grid's choice and refusals; and `grainpress
+// md` under mpirun (its dump, a refused grid, an unstable run). Tallies are left out (summed per rank: the same bits
 // for the same rank count only, domain/decomposition.hpp).
 #include <catch2/catch.hpp>
 
@@ -29,7 +30,7 @@ std::string read_bytes(const fs::path& p) {
   return s.str();
 }
 
-// x, v, f, then e_p: the probe's layout
+// x, v, f, then e_p, then the tracked non-affine displacements: the probe's layout
 std::string state_bytes(const gp::System& s) {
   std::string b;
   const auto put = [&](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
@@ -37,6 +38,7 @@ std::string state_bytes(const gp::System& s) {
   put(s.particles.v.data(), s.size() * sizeof(gp::Vec3));
   put(s.particles.f.data(), s.size() * sizeof(gp::Vec3));
   put(s.bonds.e_p.data(), s.bonds.e_p.size() * sizeof(double));
+  put(s.nonaffine.data(), s.nonaffine.size() * sizeof(gp::Vec3));
   return b;
 }
 
@@ -49,7 +51,7 @@ std::string difference(const std::string& a, const std::string& b, std::size_t n
   const std::size_t vec = at / sizeof(gp::Vec3);
   const char* what[3] = {"x", "v", "f"};
   if (vec < 3 * n) return std::string(what[vec / n]) + " of particle " + std::to_string(vec % n);
-  return "e_p of bond entry " + std::to_string((at - 3 * n * sizeof(gp::Vec3)) / sizeof(double));
+  return "e_p of bond entry or non-affine displacement at byte " + std::to_string(at - 3 * n * sizeof(gp::Vec3));
 }
 
 struct Serial {
@@ -254,7 +256,7 @@ TEST_CASE("A processor grid is read from PxQxR", "[domain]") {
     CHECK_THROWS_WITH(gp::parse_grid(bad), Catch::Contains("expected PxQxR"));
 }
 
-TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks and refuses a grid too fine",
+TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks and refuses a grid too fine and stops an unstable run as one process does",
           "[mpi][domain][cli]") {
   const fs::path dir = scratch_dir("domain_md");
   const std::string data = (dir / "bulk.data").string();
@@ -284,4 +286,19 @@ TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks
   CHECK(rc != 0);
   CHECK_THAT(read_bytes(log), Catch::Contains("grid 4x1x1 is too fine for this scene") && Catch::Contains("ranks fit this scene"));
   CHECK(!fs::exists(dir / "refused.dump"));
+  // a run that blows up (dt 0.5 tau, beyond the bonds' limit of about 0.18)
+  // stops at one process's step with its diagnosis, printed once, exit 3
+  const std::string unstable = std::string(GP_BINARY) + " md --data " + data + " --steps 300 --dt 0.5 --rate 1e-2 --threads 1";
+  const fs::path u1 = dir / "unstable1.txt", u2 = dir / "unstable2.txt";
+  const int rc1 = std::system((unstable + " >" + u1.string() + " 2>&1").c_str());
+  const int rc2 = std::system((mpirun + "2 " + unstable + " >" + u2.string() + " 2>&1").c_str());
+  REQUIRE(WIFEXITED(rc1));
+  CHECK(WEXITSTATUS(rc1) == 3);
+  CHECK(rc2 != 0);
+  const std::string one_text = read_bytes(u1), two_text = read_bytes(u2);
+  const std::size_t at = one_text.find("unstable at step");
+  REQUIRE(at != std::string::npos);
+  const std::string diagnosis = one_text.substr(at, one_text.find('\n', at) - at);
+  CHECK_THAT(two_text, Catch::Contains(diagnosis));
+  CHECK(two_text.find("unstable at step") == two_text.rfind("unstable at step"));
 }

@@ -1,8 +1,8 @@
 // Runs a scene of tests/domain_scenes.hpp under the domain decomposition
 // (mpirun -np N domain_probe SCENE STEPS STRETCH OUT [PxQxR]) and writes
 // the final state as raw doubles for tests/test_domain.cpp to compare to
-// the bit: x, v, f of every particle, then every bond entry's e_p, in the
-// whole system's order. OUT.stats gets each rank's counts. A refused grid
+// the bit: x, v, f of every particle, every bond entry's e_p and the
+// tracked non-affine displacements, in the whole system's order. OUT.stats gets each rank's counts. A refused grid
 // or any error: the message on stderr, MPI_Abort with status 2.
 #include <mpi.h>
 
@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
       f.write(reinterpret_cast<const char*>(p.v.data()), std::streamsize(p.v.size() * sizeof(gp::Vec3)));
       f.write(reinterpret_cast<const char*>(p.f.data()), std::streamsize(p.f.size() * sizeof(gp::Vec3)));
       f.write(reinterpret_cast<const char*>(s.bonds.e_p.data()), std::streamsize(s.bonds.e_p.size() * sizeof(double)));
+      f.write(reinterpret_cast<const char*>(s.nonaffine.data()), std::streamsize(s.nonaffine.size() * sizeof(gp::Vec3)));
       std::ofstream t(out + ".stats");
       t << "grid " << st.grid.n[0] << " " << st.grid.n[1] << " " << st.grid.n[2] << "\n";
       t << "builds_total " << s.contacts.builds << "\n";
