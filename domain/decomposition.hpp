@@ -46,6 +46,23 @@
 // Tallies (energies, virial) are summed per rank, then over ranks in rank
 // order: the same bits for the same rank count, not across rank counts;
 // contact and yield counts and the largest bond strain are exact.
+//
+// The grid: a given one is checked at every call and contact-list build
+// (a box compacted until its sub-boxes are thinner than the communication
+// distance stops with DomainError); a chosen one is chosen afresh at every
+// call, so it may change between calls as the box deforms.
+//
+// Not yet (issue 22's later items): tallies independent of the rank count
+// (an order-independent exact sum of the per-particle terms); the whole
+// system is still held by every rank between calls and gathered at the end
+// of each (measurements, dumps and checkpoints read it as one process's),
+// so memory and the per-call cost are O(N) per rank; phi, moduli and the
+// other measurements computed across ranks; checkpoints written and read
+// in parallel (parallel HDF5) and resumed on another rank count; campaigns
+// on groups of ranks (--ranks-per-job); the CPU layer's fast path (half
+// bond list, fused and folded steps) under decomposition: a rank runs the
+// reference kernels; messages to neighbours only at migration (it uses
+// MPI_Alltoallv over all ranks; forward communication is neighbour-only).
 #include <mpi.h>
 
 #include <cstdint>
