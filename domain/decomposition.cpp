@@ -93,11 +93,14 @@ class Decomposed {
     System& l = d_.sys;
     setup(integ);
     const double half = 0.5 * integ.dt / l.model.mass;
-    const double v2_max = global_max(verlet::kick_drift(l, half, integ.dt));
+    // one reduction: the largest |v|^2 after the kick and whether the drift
+    // bound fails to hold on some rank (then every rank runs the exact
+    // check; where it holds on all, its state and so the decision are alike
+    // on all, being made of these reductions)
+    double w[2] = {verlet::kick_drift(l, half, integ.dt), verlet::bound_holds(l, integ) ? 0.0 : 1.0};
+    MPI_Allreduce(MPI_IN_PLACE, w, 2, MPI_DOUBLE, MPI_MAX, comm_);
     bool rebuilt = false;
-    // every rank decides alike: one whose bound does not hold checks for all
-    int spared = verlet::check_spared(l, integ, integ.dt * std::sqrt(v2_max)) ? 1 : 0;
-    MPI_Allreduce(MPI_IN_PLACE, &spared, 1, MPI_INT, MPI_LAND, comm_);
+    const bool spared = !l.effects.contacts || (w[1] == 0.0 && verlet::check_spared(l, integ, integ.dt * std::sqrt(w[0])));
     if (!spared) {
       ContactList& c = l.contacts;
       ++integ.exact_checks;

@@ -68,15 +68,19 @@ bool same_box(const Box& a, const Box& b) { return std::memcmp(&a, &b, sizeof(Bo
 // In two parts: whether the bound spares the check (true also without
 // contacts: nothing to check), which needs only the drift, not the moved
 // positions, and the exact check.
+bool verlet::bound_holds(const System& s, const Integrator& integ) {
+  const Integrator::DriftBound& b = integ.drift_bound;
+  const ContactList& c = s.contacts;
+  return b.system == &s && b.positions == s.particles.x.data() && b.step == s.step && b.generation == c.generation &&
+         same_box(b.box, s.box) && c.valid() && c.s_ref.size() == s.size();
+}
+
 bool verlet::check_spared(System& s, Integrator& integ, double drift) {
   if (!s.effects.contacts) return true;
   Integrator::DriftBound& b = integ.drift_bound;
   ContactList& c = s.contacts;
   const double x_max = largest_coordinate(s.box, c.cutoff + c.skin);
-  const bool holds = b.system == &s && b.positions == s.particles.x.data() && b.step == s.step &&
-                     b.generation == c.generation && same_box(b.box, s.box) && c.valid() &&
-                     c.s_ref.size() == s.size();
-  if (!holds) return false;
+  if (!bound_holds(s, integ)) return false;
   // the drift, in box s.box, measured in b.ref: |h_ref h^-1 dx| <= ||h_ref h^-1|| |dx|
   b.moved += stretch_bound(b.ref, s.box) * (drift * (1.0 + 1e-12) + step_round_off * x_max);
   const double bound = stretch_bound(s.box, b.ref) * b.moved + check_round_off * x_max;

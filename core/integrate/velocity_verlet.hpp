@@ -121,6 +121,9 @@ double kick_drift(System& s, double half, double dt);
 // moved more than `drift` (Integrator::DriftBound): whether the bound spares
 // the exact check (true also without contacts), and the exact check.
 bool check_spared(System& s, Integrator& integ, double drift);
+// Whether the integrator's drift bound holds for this system, step, list
+// and box (else check_spared is false whatever the drift).
+bool bound_holds(const System& s, const Integrator& integ);
 void exact_check(System& s, Integrator& integ);
 // What an exact check leaves in the drift bound: the largest displacement
 // since the build it measured, or that it rebuilt the list (a decomposed
