@@ -475,6 +475,7 @@ class Decomposed {
   void rebuild() {
     System& l = d_.sys;
     Particles& p = l.particles;
+    l.contacts.cutoff = l.model.d;  // as the one-process build sets it
     for (std::size_t i = 0; i < d_.owned; ++i) l.box.wrap(p.x[i], p.image[i]);
     std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
     std::vector<double> stay;
@@ -686,6 +687,7 @@ void Decomposed::gather() {
       }
     }
     c.box_ref = l.contacts.box_ref;
+    c.cutoff = l.contacts.cutoff;
     c.generation = ContactList::next_generation();
   } else if (s.effects.contacts) {
     c.invalidate();
