@@ -3,7 +3,8 @@
 // of one process (the CPU backend, in this process) for positions,
 // velocities, forces, every bond entry's e_p and the tracked non-affine
 // displacements; the processor grid's choice and refusals; and `grainpress
-// md` under mpirun (its dump, a refused grid, an unstable run). Tallies are left out (summed per rank: the same bits
+// md` under mpirun (its dump, a refused grid, an unstable run, a killed
+// rank: Open MPI's mpirun ends the job, asserted here). Tallies are left out (summed per rank: the same bits
 // for the same rank count only, domain/decomposition.hpp).
 #include <catch2/catch.hpp>
 
@@ -301,4 +302,87 @@ TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks
   const std::string diagnosis = one_text.substr(at, one_text.find('\n', at) - at);
   CHECK_THAT(two_text, Catch::Contains(diagnosis));
   CHECK(two_text.find("unstable at step") == two_text.rfind("unstable at step"));
+}
+
+namespace {
+
+// The processes whose parent is `parent` (from /proc).
+std::vector<pid_t> children_of(pid_t parent) {
+  std::vector<pid_t> out;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // pid (comm) state ppid ...: comm may hold spaces, so read after the last ')'
+    const std::size_t close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 1));
+    std::string state;
+    pid_t ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == parent) out.push_back(pid_t(std::stol(name)));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("A killed rank of grainpress md under mpirun stops the other instead of leaving it waiting",
+          "[mpi][domain][cli][faults]") {
+  const fs::path dir = scratch_dir("domain_kill");
+  const std::string data = (dir / "bulk.data").string();
+  REQUIRE(grainpress("build bulk --side 8 --seed 3 --phi-points 0 --threads 1 --out " + data) == 0);
+  const fs::path log = dir / "log";
+  const pid_t mpirun = fork();
+  if (mpirun == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    const std::string bin = GP_BINARY;
+    execlp("mpirun", "mpirun", "--allow-run-as-root", "--oversubscribe", "-np", "2", bin.c_str(), "md", "--data",
+           data.c_str(), "--steps", "100000000", "--thermo", "1000", "--threads", "1", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // wait for the table's first row (both ranks are stepping), then kill rank 1's process
+  bool running = false;
+  for (int k = 0; k < 600 && !running; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    running = read_bytes(log).find("\n         0 ") != std::string::npos;
+  }
+  std::vector<pid_t> ranks = children_of(mpirun);
+  INFO(read_bytes(log));
+  REQUIRE(running);
+  REQUIRE(ranks.size() == 2);
+  std::sort(ranks.begin(), ranks.end());
+  REQUIRE(kill(ranks[1], SIGKILL) == 0);
+  // mpirun and the other rank end within a minute (seconds in practice)
+  int status = 0;
+  bool ended = false;
+  for (int k = 0; k < 600 && !ended; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ended = waitpid(mpirun, &status, WNOHANG) == mpirun;
+  }
+  if (!ended) {
+    kill(mpirun, SIGKILL);
+    waitpid(mpirun, &status, 0);
+  }
+  CHECK(ended);
+  CHECK(!(WIFEXITED(status) && WEXITSTATUS(status) == 0));
+  // the other rank is gone too (or a zombie awaiting its reaper), within seconds
+  const auto alive = [](pid_t pid) {
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    std::string line;
+    if (!std::getline(stat, line)) return false;
+    const std::size_t close = line.rfind(')');
+    return close != std::string::npos && line.substr(close + 2, 1) != "Z";
+  };
+  bool gone = false;
+  for (int k = 0; k < 200 && !gone; ++k) {
+    gone = !alive(ranks[0]);
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  CHECK(gone);
+  CHECK_THAT(read_bytes(log), Catch::Contains("exited on signal 9"));
 }
