@@ -4,8 +4,9 @@
 // velocities, forces, every bond entry's e_p and the tracked non-affine
 // displacements; the processor grid's choice and refusals; and `grainpress
 // md` under mpirun (its dump, a refused grid, an unstable run, a killed
-// rank: Open MPI's mpirun ends the job, asserted here). Tallies are left out (summed per rank: the same bits
-// for the same rank count only, domain/decomposition.hpp).
+// rank: Open MPI's mpirun ends the job, asserted here). Tallies are left
+// out (summed per rank: the same bits for the same rank count only,
+// domain/decomposition.hpp).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
