@@ -76,10 +76,9 @@ class Decomposed {
   System& local() { return d_.sys; }
 
   // Integrator::setup (verlet::setup, its contact check across the ranks)
-  void setup(Integrator& integ) {
+  void setup() {
     System& l = d_.sys;
     if (l.forces_current && (!l.effects.contacts || l.contacts.valid())) return;
-    (void)integ;
     if (l.effects.contacts) {
       if (!l.contacts.valid() || l.contacts.s_ref.size() != d_.owned) rebuild();
       else if (l.contacts.rebuild_due(global_max(l.contacts.max_displacement(l.particles, l.box)), l.box)) rebuild();
@@ -91,7 +90,7 @@ class Decomposed {
   // verlet::step with the contact check, ghosts and force call across the ranks
   ForceTally step(Integrator& integ, bool tally) {
     System& l = d_.sys;
-    setup(integ);
+    setup();
     const double half = 0.5 * integ.dt / l.model.mass;
     // one reduction: the largest |v|^2 after the kick and whether the drift
     // bound fails to hold on some rank (then every rank runs the exact
@@ -750,7 +749,7 @@ void DomainBackend::setup(System& s, Integrator& integ) const {
   set_clock(s, integ);
   if (s.forces_current && (!s.effects.contacts || s.contacts.valid())) return;
   Decomposed d(*this, s);
-  d.setup(integ);
+  d.setup();
   d.gather();
 }
 
