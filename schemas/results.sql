@@ -18,7 +18,7 @@
 -- paper_constants and, because a generated column cannot read a table, once
 -- more in timeseries.p_over_eeff and measurements.p_over_eeff.
 
-PRAGMA user_version = 3;  -- schema version; raise it when a table changes
+PRAGMA user_version = 5;  -- schema version; raise it when a table changes
 -- 2: timeseries.phi_err and phi_points; the analysis table (tools/analyse).
 --    A database of version 1 gets the two columns by ALTER TABLE ADD COLUMN
 --    when opened read-write (campaign/store/store.cpp, Store::open): a
@@ -26,6 +26,8 @@ PRAGMA user_version = 3;  -- schema version; raise it when a table changes
 -- 3: jobs.program_version; the artifacts table (every file a run wrote).
 --    An older database gets the column the same way and the table from
 --    its CREATE TABLE IF NOT EXISTS.
+-- 5: timeseries.rate (the adaptive rate schedule); an older database gets
+--    the column the same way (campaign/store/store.cpp, migrate_to_5).
 
 -- The paper's normalising constants, one row.
 CREATE VIEW IF NOT EXISTS paper_constants AS
@@ -104,6 +106,8 @@ CREATE TABLE IF NOT EXISTS timeseries (
   -- ADD COLUMN has the same columns in the same order:
   phi_err     REAL,                           -- standard error of phi, NULL where not known
   phi_points  INTEGER,                        -- Monte Carlo points behind phi, NULL where not known
+  -- Schema 5, last for the same reason:
+  rate        REAL,                           -- per-edge true strain rate of the step after the row, 1/tau; NULL where not known
   PRIMARY KEY (job_id, step)
 ) WITHOUT ROWID;
 

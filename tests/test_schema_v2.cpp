@@ -22,10 +22,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The schema as version 1 had it: today's without the two columns of version 2.
+// The schema as version 1 had it: today's without the two columns of version 2
+// (and the one of version 5).
 std::string schema_v1() {
   std::string s(store::results_schema_sql());
-  for (const char* line : {"  phi_err     REAL,", "  phi_points  INTEGER,"}) {
+  for (const char* line : {"  phi_err     REAL,", "  phi_points  INTEGER,", "  rate        REAL,"}) {
     const std::size_t at = s.find(line);
     REQUIRE(at != std::string::npos);
     s.erase(at, s.find('\n', at) + 1 - at);

@@ -87,7 +87,7 @@ TEST_CASE("The results database runs in WAL mode with foreign keys on - and reop
     Store st = Store::open(path);
     CHECK(st.database().journal_mode() == "wal");
     CHECK(count(st, "PRAGMA foreign_keys") == 1);
-    CHECK(count(st, "PRAGMA user_version") == 3);  // schema version 3 (schemas/results.sql)
+    CHECK(count(st, "PRAGMA user_version") == 5);  // schema version 5 (schemas/results.sql)
     CHECK(count(st, "PRAGMA busy_timeout") == Database::busy_timeout_ms);
     st.upsert_campaign({"c", "c.yaml", "spec"});
   }

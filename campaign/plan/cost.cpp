@@ -104,7 +104,11 @@ Cost probe_cost(const CampaignSpec& c, const Plan& plan, const ProbeOptions& o) 
   integ.dt = prot.dt;
   integ.deformation.reference = s.box;
   integ.deformation.t_reference = s.time;
-  const double rate = prot.schedule.empty() ? 1e-4 : prot.schedule.front().rate;
+  double rate = 1e-4;
+  if (!prot.schedule.empty()) {
+    const RateStep& first = prot.schedule.front();  // adaptive: as the plan's estimate takes it (plan.cpp)
+    rate = first.adaptive ? std::sqrt(first.adaptive->rate_min * first.adaptive->rate_max) : first.rate;
+  }
   integ.deformation.compaction = StrainSchedule::constant(rate);
   integ.setup(s);
   integ.run(s, 20);  // warm-up, untimed

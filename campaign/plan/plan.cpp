@@ -121,8 +121,12 @@ std::pair<double, double> estimate_compaction(const SceneSpec& scene, const Prot
     if (r.has_until_strain()) end = std::min(end, r.until_strain);
     if (r.has_until_phi()) end = std::min(end, strain_to_phi(phi0, r.until_phi));
     if (r.has_for_strain()) end = std::min(end, r.end_strain(eps));  // from where the previous segments end
-    if (end > eps && r.rate > 0) {
-      steps += (end - eps) / (r.rate * p.dt);
+    // An adaptive segment's rate is known only when it runs: the estimate
+    // takes the geometric mean of its bounds, the middle of the range it
+    // moves in on a log scale (a run reports what it took: jobs.particle_steps).
+    const double rate = r.adaptive ? std::sqrt(r.adaptive->rate_min * r.adaptive->rate_max) : r.rate;
+    if (end > eps && rate > 0) {
+      steps += (end - eps) / (rate * p.dt);
       eps = end;
     }
     if (eps >= stop) break;

@@ -28,15 +28,29 @@ int checkpoints_written = 0;  // by this process, for the kill hook
 // The schedule as the Deformation runs it, from spec segment `from` on,
 // which starts at per-edge strain `strain`: until_strain segments as they are
 // (skipped if `strain` is past them), for_strain segments ending at their
-// start + for_strain, up to the first until_phi segment, open-ended until its
-// row crosses it. Returns the index of that pending segment, or -1.
-int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& segs, std::size_t from, double strain) {
+// start + for_strain, up to the first segment whose end the rows judge (an
+// until_phi segment, or an adaptive one), open-ended until a row ends it.
+// Returns the index of that pending segment, or -1; *end is the strain at
+// which an adaptive pending segment ends (infinity: at its until_phi or the
+// stop). An adaptive segment starts at the rate before it within its bounds
+// (rate_min when it is the first).
+int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& segs, std::size_t from, double strain,
+                    double* end) {
+  *end = INFINITY;
   for (std::size_t i = from; i < p.schedule.size(); ++i) {
     const campaign::RateStep& r = p.schedule[i];
+    if (r.adaptive) {
+      const double e = r.end_strain(strain);
+      if (!(e > strain)) continue;  // until_strain already passed
+      const AdaptiveRate& a = *r.adaptive;
+      segs.push_back({segs.empty() ? a.rate_min : std::clamp(segs.back().rate, a.rate_min, a.rate_max)});
+      *end = e;
+      return int(i);
+    }
     if (r.has_until_strain() || r.has_for_strain()) {
-      const double end = r.end_strain(strain);
-      if (end > strain) segs.push_back({r.rate, end});
-      strain = end;
+      const double e = r.end_strain(strain);
+      if (e > strain) segs.push_back({r.rate, e});
+      strain = e;
     } else if (r.has_until_phi()) {
       segs.push_back({r.rate});
       return int(i);
@@ -45,7 +59,11 @@ int extend_schedule(const campaign::ProtocolSpec& p, std::vector<RateSegment>& s
       return -1;
     }
   }
-  if (segs.empty() || std::isfinite(segs.back().until_strain)) segs.push_back({p.schedule.back().rate});
+  // past the last segment: its rate goes on (an adaptive one's as it was last set)
+  if (segs.empty() || std::isfinite(segs.back().until_strain)) {
+    const campaign::RateStep& last = p.schedule.back();
+    segs.push_back({!last.adaptive ? last.rate : segs.empty() ? last.adaptive->rate_min : segs.back().rate});
+  }
   return -1;
 }
 
@@ -225,7 +243,7 @@ Compaction::Start Compaction::start() {
   integ_.deformation.reference = s_.box;
   integ_.deformation.t_reference = s_.time;
   std::vector<RateSegment> segs;
-  phi_segment_ = extend_schedule(prot_, segs, 0, 0.0);
+  phi_segment_ = extend_schedule(prot_, segs, 0, 0.0, &pending_end_);
   integ_.deformation.compaction = StrainSchedule(segs);
   if (!rc_) ctx_.sink->rewind_job(job_.id, -1);
   else
@@ -238,6 +256,7 @@ void Compaction::restore(Checkpoint& c) {
   s_ = std::move(c.system);
   integ_.deformation = c.extra.deformation;
   phi_segment_ = int(extra_value(c.extra, "phi_segment", -1));
+  pending_end_ = extra_value(c.extra, "pending_end_strain", INFINITY);  // absent before adaptive segments: none
   next_strain_ckpt_ = extra_value(c.extra, "next_strain_checkpoint", next_strain_ckpt_);
   finished_ = extra_value(c.extra, "finished", 0) != 0;
   last_phi_ = extra_value(c.extra, "phi", nan);
@@ -280,19 +299,44 @@ void Compaction::take_row(const ForceTally& tally) {
   PhiOptions po;
   po.points = tracking_points;
   po.seed = tracking_seed(job_.trajectory.empty() ? job_.id : job_.trajectory, s_.step);
-  const PhiResult tracked = measure_phi(s_, po);
+  PhiResult tracked = measure_phi(s_, po);
+  // Near a phi this row judges, the row's phi is the one of many more points
+  // (an unbiased crossing: jobs.cpp, "phi near a threshold").
+  const auto near = [&](double threshold) {
+    return threshold == threshold && tracked.phi >= threshold - near_sigmas * tracked.phi_err;
+  };
+  if ((next_target_ < targets_.size() && near(targets_[next_target_])) ||
+      (phi_segment_ >= 0 && near(prot_.schedule[std::size_t(phi_segment_)].until_phi)) ||
+      (prot_.stop.has_phi() && near(prot_.stop.phi))) {
+    po.points = near_threshold_points;
+    po.seed = near_threshold_seed(po.seed);
+    tracked = measure_phi(s_, po);
+  }
   const double phi = tracked.phi;
   last_phi_ = phi;
   const double strain = integ_.deformation.strain_at(s_.time);
   max_strain_hist_ = std::max(max_strain_hist_, th.max_strain);
   phi_max_ = std::max(phi_max_, phi);
   rows_.push_back(make_row(th, strain, tracked));
-  if (phi_segment_ >= 0 && phi >= prot_.schedule[std::size_t(phi_segment_)].until_phi) {
-    std::vector<RateSegment> segs = integ_.deformation.compaction.segments();
-    segs.back().until_strain = strain;
-    phi_segment_ = extend_schedule(prot_, segs, std::size_t(phi_segment_) + 1, strain);
-    integ_.deformation.compaction = StrainSchedule(segs);
+  // The pending segment: ends at this row (its until_phi, or an adaptive
+  // segment's end strain), or, adaptive, sets the rate of the steps ahead
+  // from this row's pressure and density.
+  if (phi_segment_ >= 0) {
+    const campaign::RateStep& r = prot_.schedule[std::size_t(phi_segment_)];
+    if ((r.has_until_phi() && phi >= r.until_phi) || strain >= pending_end_) {
+      std::vector<RateSegment> segs = integ_.deformation.compaction.segments();
+      segs.back().until_strain = strain;
+      phi_segment_ = extend_schedule(prot_, segs, std::size_t(phi_segment_) + 1, strain, &pending_end_);
+      integ_.deformation.compaction = StrainSchedule(segs);
+    }
+    if (phi_segment_ >= 0 && prot_.schedule[std::size_t(phi_segment_)].adaptive) {
+      const AdaptiveRate& a = *prot_.schedule[std::size_t(phi_segment_)].adaptive;
+      const double now = integ_.deformation.compaction.segments().back().rate;
+      integ_.deformation.change_rate(s_.time, a.next(now, th.pressure, mass_density(s_), s_.model.d));
+    }
   }
+  // the rate of the step after this row
+  rows_.back().rate = integ_.deformation.rate_at(s_.time + 0.5 * prot_.dt);
   while (next_target_ < targets_.size() && phi >= targets_[next_target_]) {
     const double t = targets_[next_target_];
     written_[t] = s_.step;
@@ -333,6 +377,7 @@ CheckpointExtra Compaction::extra_now() const {
   x.rng_state = "none: phi samples are seeded from (job, step)";
   x.max_bond_strain = max_strain_hist_;
   x.values["phi_segment"] = phi_segment_;
+  x.values["pending_end_strain"] = pending_end_;
   x.values["next_strain_checkpoint"] = next_strain_ckpt_;
   x.values["finished"] = finished_ ? 1 : 0;
   x.values["phi"] = last_phi_;

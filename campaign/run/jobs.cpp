@@ -20,7 +20,21 @@
 //    step 0) a row: thermo, and phi from tracking_points random points seeded
 //    from (job, step). The stop conditions, until_phi segment ends and the
 //    targets are judged on those rows (never between them), so they fall on
-//    the same steps in any run. A segment ending at until_phi is turned into
+//    the same steps in any run. Phi near a threshold (issue 24): judged on
+//    the tracked phi alone, the first row above a target is the first whose
+//    noise (+-0.0035) put it there, so targets were met 0.004 early on
+//    average. When the tracked phi of a row is within near_sigmas of its
+//    error below a phi the row judges (the next target, a pending until_phi,
+//    the stop phi), the row's phi is measured again with
+//    near_threshold_points points (seeded from the same (job, step), another
+//    stream) and that phi, with its error and points, is the row's. A
+//    crossing is then judged to within that error (~5e-4), and lands at most
+//    one row's change of phi above the threshold. The exact volume relation
+//    (phi V constant between rows) was not taken: phi here is the volume of
+//    the union of the particles' spheres and the grains' hulls, and the
+//    overlaps of bonded spheres grow as the grains are compressed, so phi V
+//    falls with strain (on the tests' bulk cube phi goes from 0.650 to 0.700
+//    where V falls by 9%). A segment ending at until_phi is turned into
 //    an until_strain segment at the strain of the row that crossed it, the
 //    for_strain segments after it (up to the next until_phi) into until_strain
 //    segments ending at that strain plus their lengths, and the schedule so

@@ -44,5 +44,13 @@ std::filesystem::path snapshot_path(const std::filesystem::path& workdir, const 
 // a resumed run and every branch of a shared trajectory sample the same points.
 std::uint64_t tracking_seed(const std::string& job_id, std::int64_t step);
 inline constexpr std::size_t tracking_points = 20000;  // phi error ~ sqrt(phi(1-phi)/2e4) ~ 3.5e-3
+// Near a phi that a row judges (a target, an until_phi, the stop phi) the
+// row's phi is measured again with this many points (error ~4.6e-4 at
+// phi 0.7), so that the crossing is judged on it (top of jobs.cpp, "phi near
+// a threshold"); `near_sigmas` tracked errors below the threshold is near.
+inline constexpr std::size_t near_threshold_points = 1000000;
+inline constexpr double near_sigmas = 5.0;
+// Its seed: another stream than the tracked phi's at the same step.
+inline std::uint64_t near_threshold_seed(std::uint64_t tracking) { return tracking ^ 0xD1B54A32D192ED03ull; }
 
 }  // namespace gp::run

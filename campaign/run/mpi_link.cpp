@@ -88,7 +88,7 @@ void MpiSink::append_timeseries(const std::string& job, std::span<const store::T
     w.pod(r.step).pod(r.time).pod(r.strain).pod(r.phi).pod(r.pressure);
     for (double p : r.p) w.pod(p);
     w.pod(r.e_kinetic).pod(r.e_bond).pod(r.e_contact).pod(r.contacts).pod(r.frac_plastic).pod(r.max_strain);
-    w.pod(r.phi_err).pod(r.phi_points);
+    w.pod(r.phi_err).pod(r.phi_points).pod(r.rate);
   }
   call(w.b);
 }
@@ -167,6 +167,7 @@ void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
         t.max_strain = r.pod<double>();
         t.phi_err = r.pod<double>();
         t.phi_points = r.pod<std::int64_t>();
+        t.rate = r.pod<double>();
       }
       local.append_timeseries(job, rows);
       return;

@@ -7,11 +7,13 @@
 // Units: d = 1, m = 1, k = 1, tau = sqrt(m/k).
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/effects/effect_table.hpp"
+#include "core/integrate/deformation.hpp"
 #include "core/state/model.hpp"
 
 namespace gp::campaign {
@@ -58,9 +60,12 @@ struct SceneSpec {
 // strain it ends at (a segment that starts beyond it is skipped), for_strain
 // the strain it lasts from its start: known when the file is read unless an
 // until_phi segment comes before it, then known when compaction crosses that
-// phi (campaign/run/jobs.cpp resolves it).
+// phi (campaign/run/jobs.cpp resolves it). An adaptive segment has no fixed
+// rate (rate is NaN) but the bounds and target of `adaptive`; its ends are
+// judged at the rows.
 struct RateStep {
-  double rate = 0.0;  // true per-edge strain rate, 1/tau, rate_scale already applied
+  double rate = 0.0;  // true per-edge strain rate, 1/tau, rate_scale already applied (NaN: adaptive)
+  std::optional<AdaptiveRate> adaptive;  // rate_scale already applied to its target and bounds
   double until_strain = std::numeric_limits<double>::infinity();  // accumulated per-edge true strain
   double until_phi = std::numeric_limits<double>::quiet_NaN();    // packing fraction (NaN: not used)
   double for_strain = std::numeric_limits<double>::quiet_NaN();   // per-edge true strain from its start (NaN: not used)

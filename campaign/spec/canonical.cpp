@@ -109,6 +109,12 @@ std::string canonical(const CompactionJob& job) {
     seg.num("rate", r.rate).num("until_strain", r.until_strain).num("until_phi", r.until_phi);
     // Only when used: the strings (and ids) of schedules without it are those from before it existed.
     if (r.has_for_strain()) seg.num("for_strain", r.for_strain);
+    // Likewise: an adaptive segment (its rate is "none").
+    if (r.adaptive)
+      seg.num("inertial_number", r.adaptive->inertial_number)
+          .num("rate_min", r.adaptive->rate_min)
+          .num("rate_max", r.adaptive->rate_max)
+          .num("max_factor", r.adaptive->max_factor);
     if (i) schedule += ",";
     schedule += seg.str();
   }

@@ -344,6 +344,7 @@ class Reader {
   Effects effects();
   Model model();
   ProtocolSpec protocol();
+  AdaptiveRate adaptive_rate(const Path& a, double scale);
   MeasureSpec measure(const ProtocolSpec& protocol);
 
   YAML::Node root_;
@@ -461,6 +462,25 @@ Model Reader::model() {
   return m;
 }
 
+AdaptiveRate Reader::adaptive_rate(const Path& a, double scale) {
+  AdaptiveRate r;
+  r.inertial_number = number(child(a, "inertial_number")) * scale;
+  r.rate_min = number(child(a, "rate_min")) * scale;
+  r.rate_max = number(child(a, "rate_max")) * scale;
+  r.max_factor = number(child(a, "max_factor"));
+  if (!(r.inertial_number > 0))
+    error(child(a, "inertial_number"), "expected a positive inertial number, got " + fmt_num(r.inertial_number));
+  if (!(r.rate_min > 0)) error(child(a, "rate_min"), "expected a positive rate, got " + fmt_num(r.rate_min));
+  if (!(r.rate_max >= r.rate_min))
+    error(child(a, "rate_max"), "expected rate_max at least rate_min = " + fmt_num(r.rate_min) + ", got " +
+                                    fmt_num(r.rate_max) + " (the bounds are reversed)");
+  if (r.rate_max > 0.1)
+    error(child(a, "rate_max"), "rate_max x protocol.rate_scale = " + fmt_num(r.rate_max) +
+                                    " per tau: expected at most 0.1 (that is no longer a compaction, it is an impact)");
+  if (!(r.max_factor > 1)) error(child(a, "max_factor"), "expected a factor above 1, got " + fmt_num(r.max_factor));
+  return r;
+}
+
 ProtocolSpec Reader::protocol() {
   ProtocolSpec pr;
   pr.dt = number(P({"protocol", "dt"}));
@@ -483,10 +503,19 @@ ProtocolSpec Reader::protocol() {
   for (std::size_t i = 0; i < n; ++i) {
     const Path seg = child(sched, static_cast<long>(i));
     RateStep r;
-    r.rate = number(child(seg, "rate")) * scale;
-    if (r.rate > 0.1)
-      error(child(seg, "rate"), "rate x protocol.rate_scale = " + fmt_num(r.rate) +
-                                    " per tau: expected at most 0.1 (that is no longer a compaction, it is an impact)");
+    const bool fixed = has(child(seg, "rate")), adaptive = has(child(seg, "adaptive"));
+    if (fixed == adaptive)
+      error(fixed ? child(seg, "adaptive") : seg,
+            fixed ? "give either rate or adaptive, not both" : "expected a rate or an adaptive rate (give rate or adaptive)");
+    if (fixed) {
+      r.rate = number(child(seg, "rate")) * scale;
+      if (r.rate > 0.1)
+        error(child(seg, "rate"), "rate x protocol.rate_scale = " + fmt_num(r.rate) +
+                                      " per tau: expected at most 0.1 (that is no longer a compaction, it is an impact)");
+    } else if (adaptive) {
+      r.rate = std::nan("");
+      r.adaptive = adaptive_rate(child(seg, "adaptive"), scale);
+    }
     const bool us = has(child(seg, "until_strain")), up = has(child(seg, "until_phi")),
                fo = has(child(seg, "for_strain"));
     if (int(us) + int(up) + int(fo) > 1) {

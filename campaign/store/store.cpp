@@ -50,6 +50,20 @@ bool table_has_column(Database& db, std::string_view table, std::string_view col
   return s.step() && s.column_int64(0) > 0;
 }
 
+// Adds a column at the end of a table that exists and lacks it (a new
+// database: the schema creates the table whole).
+void add_column(Database& db, const char* table, const char* column, const char* type) {
+  Statement exists = db.prepare("SELECT COUNT(*) FROM pragma_table_info(?1)");
+  exists.bind(1, table);
+  if (!exists.step() || exists.column_int64(0) == 0) return;
+  if (!table_has_column(db, table, column))
+    db.exec(std::string("ALTER TABLE ") + table + " ADD COLUMN " + column + " " + type);
+}
+
+// ---- schema 5: timeseries.rate (the adaptive rate schedule), one step of its own.
+void migrate_to_5(Database& db) { add_column(db, "timeseries", "rate", "REAL"); }
+// ---- end of schema 5
+
 // Schema 1 -> 2 -> 3 (schemas/results.sql): columns a CREATE TABLE IF NOT
 // EXISTS cannot add to a table that exists. Added at the end of the table,
 // where the schema declares them, before the schema's views are made again.
@@ -58,13 +72,8 @@ void add_missing_columns(Database& db) {
   static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"},
                                     {"timeseries", "phi_points", "INTEGER"},
                                     {"jobs", "program_version", "TEXT"}};
-  for (const Added& a : added) {
-    Statement exists = db.prepare("SELECT COUNT(*) FROM pragma_table_info(?1)");
-    exists.bind(1, a.table);
-    if (!exists.step() || exists.column_int64(0) == 0) continue;  // a new database: the schema creates the table whole
-    if (!table_has_column(db, a.table, a.column))
-      db.exec(std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type);
-  }
+  for (const Added& a : added) add_column(db, a.table, a.column, a.type);
+  migrate_to_5(db);
 }
 }  // namespace
 
@@ -308,14 +317,14 @@ bool Store::release_branch(std::string_view id, std::string_view trunk, std::int
 namespace {
 constexpr const char* ts_columns =
     "step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, e_kinetic, e_bond, e_contact, "
-    "contacts, frac_plastic, max_strain, phi_err, phi_points";
+    "contacts, frac_plastic, max_strain, phi_err, phi_points, rate";
 }
 
 void Store::append_timeseries(std::string_view job_id, std::span<const TimeseriesRow> rows) {
   Transaction t(db_);
   Statement s = db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns +
                             ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, "
-                            "?19, ?20)");
+                            "?19, ?20, ?21)");
   s.bind(1, job_id);
   for (const TimeseriesRow& r : rows) {
     s.bind(2, r.step).bind(3, r.time).bind(4, r.strain).bind(5, r.phi).bind(6, r.pressure);
@@ -325,6 +334,7 @@ void Store::append_timeseries(std::string_view job_id, std::span<const Timeserie
     s.bind(19, r.phi_err);  // NaN: NULL
     if (r.phi_points > 0) s.bind(20, r.phi_points);
     else s.bind(20, nullptr);
+    s.bind(21, r.rate);  // NaN: NULL
     s.run();
   }
   t.commit();
@@ -360,7 +370,10 @@ std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
   // read-write open adds them): read them as not known.
   const bool v2 = db_.read_only() ? table_has_column(db_, "timeseries", "phi_err") : true;
   std::string cols = ts_columns;
-  if (!v2) cols.replace(cols.find("phi_err, phi_points"), std::string::npos, "NULL, NULL");
+  // Likewise a version-3 or older one has no rate (schema 5).
+  const bool v5 = db_.read_only() ? table_has_column(db_, "timeseries", "rate") : true;
+  if (!v5) cols.replace(cols.find(", rate"), std::string::npos, ", NULL");
+  if (!v2) cols.replace(cols.find("phi_err, phi_points"), std::string("phi_err, phi_points").size(), "NULL, NULL");
   Statement s = db_.prepare("SELECT " + cols + ", shared_from FROM timeseries WHERE job_id = ?1 ORDER BY step");
   s.bind(1, job_id);
   while (s.step()) {
@@ -379,7 +392,8 @@ std::vector<TimeseriesRow> Store::timeseries(std::string_view job_id) {
     r.max_strain = s.column_double(16);
     r.phi_err = s.column_double(17);
     r.phi_points = s.column_is_null(18) ? 0 : s.column_int64(18);
-    r.shared_from = s.column_optional_text(19);
+    r.rate = s.column_double(19);
+    r.shared_from = s.column_optional_text(20);
     out.push_back(std::move(r));
   }
   return out;

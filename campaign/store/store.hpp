@@ -24,6 +24,8 @@
 // changes nothing; timeseries() then reads those columns as not known.
 // Version 3 the same way: jobs.program_version (NULL in older rows) and the
 // artifacts table (artifacts() of a read-only older database: none).
+// Version 5 (the adaptive rate schedule) the same way: timeseries.rate (NULL
+// in older rows; timeseries() of a read-only older database: not known).
 //
 // The artifacts (issue 23): every file a job writes is recorded through its
 // ResultSink right after it is written (campaign/run/sink.hpp,
@@ -103,6 +105,7 @@ struct TimeseriesRow {
   double max_strain = 0;  // largest |bond strain| at this step
   double phi_err = NAN;         // standard error of phi (NaN: not known, NULL)
   std::int64_t phi_points = 0;  // Monte Carlo points behind phi (0: not known, NULL)
+  double rate = NAN;            // per-edge true strain rate of the step after the row, 1/tau (NaN: not known, NULL)
   // NULL unless copied from another job by copy_timeseries (read back only)
   std::optional<std::string> shared_from;
 };

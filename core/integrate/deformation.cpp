@@ -1,6 +1,7 @@
 #include "core/state/parallel.hpp"
 #include "core/integrate/deformation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -36,6 +37,39 @@ double StrainSchedule::rate_at(double t) const {
   std::size_t k = segs_.size() - 1;
   while (k > 0 && t < t_start_[k]) --k;
   return segs_[k].rate;
+}
+
+void StrainSchedule::change_rate(double t, double rate) {
+  if (segs_.empty() || std::isfinite(segs_.back().until_strain))
+    throw std::logic_error("change_rate: the schedule has no open last segment");
+  if (!(rate > 0.0) || !std::isfinite(rate)) throw std::invalid_argument("change_rate: the rate must be positive and finite");
+  if (rate == segs_.back().rate) return;
+  std::vector<RateSegment> segs = segs_;
+  if (t <= t_start_.back()) {
+    // the last segment has not begun at t (it was begun at this t, its start
+    // computed from its strain to within rounding): it takes the rate instead
+    segs.back().rate = rate;
+  } else {
+    segs.back().until_strain = strain_at(t);
+    segs.push_back({rate});
+  }
+  *this = StrainSchedule(std::move(segs));
+}
+
+double AdaptiveRate::target(double pressure, double density, double d) const {
+  // I = rate d sqrt(rho / P)  =>  rate = I sqrt(P / rho) / d
+  if (!(pressure > 0.0) || !(density > 0.0)) return rate_min;
+  return std::clamp(inertial_number * std::sqrt(pressure / density) / d, rate_min, rate_max);
+}
+
+double AdaptiveRate::next(double current, double pressure, double density, double d) const {
+  const double want = target(pressure, density, d);
+  return std::clamp(std::clamp(want, current / max_factor, current * max_factor), rate_min, rate_max);
+}
+
+double mass_density(const System& s) {
+  const double m = s.model.mass * double(s.size());
+  return m / s.box.volume();
 }
 
 Box Deformation::box_at(double t) const {

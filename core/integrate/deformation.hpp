@@ -26,6 +26,37 @@ struct RateSegment {
   double until_strain = std::numeric_limits<double>::infinity();
 };
 
+// A rate chosen from the state at each row (the campaign's `adaptive`
+// segment): the inertial number I = rate d sqrt(rho / P) (GDR MiDi 2004, da
+// Cruz et al. 2005; small I: quasi-static) is held at or below its target,
+// within [rate_min, rate_max]. d is the particle diameter (Model::d) and rho
+// the mass density of the box (mass_density); for grains of radius R the
+// grain-scale I is (2R/d) times this one. Near zero or negative pressure the
+// criterion asks for no particular rate and the rate sits at rate_min.
+//
+// Smoothing: from one row to the next the rate changes by at most the factor
+// max_factor (up or down). A homogeneous change of rate in a periodic box
+// launches no wave from any boundary; what it excites is a homogeneous
+// transient of the dynamic part of the stress, which is proportional to the
+// rate (viscous and inertial terms), so a change by a factor f excites at most
+// (f - 1) times the dynamic stress already present, and the I target keeps
+// that small. A first-order relaxation toward the target would need a time
+// constant and a second piece of state; the factor needs neither: the current
+// rate (the schedule's last segment) is all the state there is.
+struct AdaptiveRate {
+  double inertial_number = 1e-4;  // target I, dimensionless
+  double rate_min = 1e-9;         // 1/tau
+  double rate_max = 1e-4;         // 1/tau
+  double max_factor = 1.25;       // largest change of the rate from one row to the next, > 1
+
+  // The rate that gives I = inertial_number, clamped to the bounds: pressure
+  // in k/d, density in m/d^3, d in d; rate_min where pressure <= 0.
+  double target(double pressure, double density, double d) const;
+  // The rate for the steps after a row: the target, changed from `current`
+  // by at most max_factor, within the bounds.
+  double next(double current, double pressure, double density, double d) const;
+};
+
 class StrainSchedule {
  public:
   StrainSchedule() = default;
@@ -34,6 +65,11 @@ class StrainSchedule {
 
   double strain_at(double t) const;  // per-edge true strain after time t
   double rate_at(double t) const;
+  // Ends the open last segment at time t (>= its start, and with no
+  // until_strain) and continues at `rate` from there; nothing changes when
+  // `rate` is the last segment's rate. The adaptive rate changes by this,
+  // at rows only, so the schedule is a function of the states at rows.
+  void change_rate(double t, double rate);
   bool empty() const { return segs_.empty(); }
   const std::vector<RateSegment>& segments() const { return segs_; }
 
@@ -63,7 +99,13 @@ struct Deformation {
   // records it; true if it flipped (positions stay, contacts must be rebuilt).
   bool flip(Box& box);
   double strain_at(double t) const { return compaction.empty() ? 0.0 : compaction.strain_at(t - t_reference); }
+  double rate_at(double t) const { return compaction.empty() ? 0.0 : compaction.rate_at(t - t_reference); }
+  // StrainSchedule::change_rate at the system's time t.
+  void change_rate(double t, double rate) { compaction.change_rate(t - t_reference, rate); }
 };
+
+// Mass density of the box: total particle mass over its volume, m/d^3.
+double mass_density(const System& s);
 
 // Maps positions affinely from box `from` to box `to` (same fractional coordinates).
 void remap_affine(System& s, const Box& from, const Box& to);
