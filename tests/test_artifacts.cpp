@@ -248,7 +248,7 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
     REQUIRE(t0 != std::string::npos);
     REQUIRE(t1 > t0);
     v2.erase(t0, t1 - t0);
-    v2.replace(v2.find("PRAGMA user_version = 3"), 23, "PRAGMA user_version = 2");
+    v2.replace(v2.find("PRAGMA user_version = 5"), 23, "PRAGMA user_version = 2");
     gp::store::Database d(db.string());
     d.exec(v2);
     d.exec("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
@@ -265,7 +265,7 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
   gp::store::Store s = gp::store::Store::open(db.string());
   CHECK(s.has_column("jobs", "program_version"));
   CHECK(s.has_column("artifacts", "checksum"));
-  CHECK(s.query("PRAGMA user_version").rows.at(0).at(0).value == "3");
+  CHECK(s.query("PRAGMA user_version").rows.at(0).at(0).value == "5");  // the version of schemas/results.sql
   s.start_job("j", "host", 0);
   CHECK(s.query("SELECT program_version FROM jobs WHERE id = 'j'").rows.at(0).at(0).value == gp::version_string());
 }

@@ -38,11 +38,9 @@ TEST_CASE("A campaign run to completion runs nothing again", "[run]") {
   // 1 build + 2 compactions + 4 measurements, all done; 2 x (1500/50 + 1) rows.
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'") == 7);
   CHECK(count(db, "SELECT COUNT(*) FROM timeseries") == 2 * 31);
-  // every row's tracked phi with its binomial error sqrt(phi (1 - phi) / N), N = tracking_points, or
-  // near_threshold_points near a target (to round-off)
-  CHECK(count(db, "SELECT COUNT(*) FROM timeseries WHERE phi_points IN (" + std::to_string(gp::run::tracking_points) +
-                      ", " + std::to_string(gp::run::near_threshold_points) +
-                      ") AND abs(phi_err * phi_err * phi_points - phi * (1 - phi)) < 1e-12 * phi * (1 - phi)") == 2 * 31);
+  // every row's tracked phi with its binomial error sqrt(phi (1 - phi) / N), N = tracking_points (to round-off)
+  CHECK(count(db, "SELECT COUNT(*) FROM timeseries WHERE phi_points = " + std::to_string(gp::run::tracking_points) +
+                      " AND abs(phi_err * phi_err * phi_points - phi * (1 - phi)) < 1e-12 * phi * (1 - phi)") == 2 * 31);
   CHECK(count(db, "SELECT COUNT(*) FROM measurements WHERE K_P > 0 AND G_P > 0") == 4);
   const std::int64_t attempts = count(db, "SELECT SUM(attempts) FROM jobs");
   CHECK(attempts == 7);

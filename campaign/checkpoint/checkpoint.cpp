@@ -626,6 +626,12 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   // non-affine displacement, tracked only while non-empty (length 0 or n)
   if (!s.nonaffine.empty() && s.nonaffine.size() != n) w.fail("non-affine displacements of unequal length");
   w.dataset("/grainpress/nonaffine", doubles(s.nonaffine), {s.nonaffine.size(), 3});
+  // and its compensation (issue 24), so that a resumed sum goes on with the same bits
+  if (!s.nonaffine.empty()) {
+    std::vector<Vec3> comp = s.nonaffine_comp;
+    comp.resize(s.nonaffine.size());  // none kept (a caller that set only the sum): zero
+    w.dataset("/grainpress/nonaffine_compensation", doubles(comp), {comp.size(), 3});
+  }
 
   w.group("/grainpress/bonds");
   w.attr<std::int64_t>("/grainpress/bonds", "rows", std::int64_t(s.bonds.offset.size()));
@@ -769,6 +775,14 @@ Checkpoint read_file(Reader& r) {
   if (nna != 0 && nna != n) r.fail("/grainpress/nonaffine has " + std::to_string(nna) + " rows, expected 0 or " + std::to_string(n));
   s.nonaffine.resize(nna);
   vec3s(r.dataset<double>("/grainpress/nonaffine", {nna, 3}), s.nonaffine);
+  // absent before issue 24 (and when not tracked): zero
+  s.nonaffine_comp.assign(nna, Vec3{0, 0, 0});
+  if (nna != 0 && r.exists("/grainpress/nonaffine_compensation")) {
+    if (r.length("/grainpress/nonaffine_compensation") != nna)
+      r.fail("/grainpress/nonaffine_compensation has " + std::to_string(r.length("/grainpress/nonaffine_compensation")) +
+             " rows, expected " + std::to_string(nna));
+    vec3s(r.dataset<double>("/grainpress/nonaffine_compensation", {nna, 3}), s.nonaffine_comp);
+  }
 
   // bonds: global ids back to local indices, rows rebuilt by from_pairs
   const hsize_t nb = r.length("/connectivity/all_bonds");

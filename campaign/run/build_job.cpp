@@ -56,6 +56,7 @@ JobOutcome run_build(const JobContext& ctx, const PlannedJob& job) {
   s.time_origin = 0;
   s.clock_dt = 0;
   s.nonaffine.clear();
+  s.nonaffine_comp.clear();
   s.forces_current = false;
   s.particles.v.assign(s.size(), Vec3{0, 0, 0});
   s.contacts.invalidate();

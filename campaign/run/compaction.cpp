@@ -299,21 +299,23 @@ void Compaction::take_row(const ForceTally& tally) {
   PhiOptions po;
   po.points = tracking_points;
   po.seed = tracking_seed(job_.trajectory.empty() ? job_.id : job_.trajectory, s_.step);
-  PhiResult tracked = measure_phi(s_, po);
-  // Near a phi this row judges, the row's phi is the one of many more points
-  // (an unbiased crossing: jobs.cpp, "phi near a threshold").
+  const PhiResult tracked = measure_phi(s_, po);
+  // Near a phi this row judges, the thresholds are judged on a phi of many
+  // more points (an unbiased crossing: jobs.cpp, "phi near a threshold");
+  // the row keeps the tracked phi, so the rows never depend on the targets.
   const auto near = [&](double threshold) {
     return threshold == threshold && tracked.phi >= threshold - near_sigmas * tracked.phi_err;
   };
+  PhiResult judged = tracked;
   if ((next_target_ < targets_.size() && near(targets_[next_target_])) ||
       (phi_segment_ >= 0 && near(prot_.schedule[std::size_t(phi_segment_)].until_phi)) ||
       (prot_.stop.has_phi() && near(prot_.stop.phi))) {
     po.points = near_threshold_points;
     po.seed = near_threshold_seed(po.seed);
-    tracked = measure_phi(s_, po);
+    judged = measure_phi(s_, po);
   }
-  const double phi = tracked.phi;
-  last_phi_ = phi;
+  const double phi = judged.phi;
+  last_phi_ = tracked.phi;
   const double strain = integ_.deformation.strain_at(s_.time);
   max_strain_hist_ = std::max(max_strain_hist_, th.max_strain);
   phi_max_ = std::max(phi_max_, phi);
@@ -340,6 +342,12 @@ void Compaction::take_row(const ForceTally& tally) {
   while (next_target_ < targets_.size() && phi >= targets_[next_target_]) {
     const double t = targets_[next_target_];
     written_[t] = s_.step;
+    if (!rc_)
+      ctx_.sink->log_event(store::Level::info,
+                           "target phi " + std::to_string(t) + " crossed at step " + std::to_string(s_.step) + ": phi " +
+                               std::to_string(judged.phi) + " +- " + std::to_string(judged.phi_err) + " from " +
+                               std::to_string(judged.points) + " points (tracked " + std::to_string(tracked.phi) + ")",
+                           job_.id);
     ++next_target_;
     if (rc_) {
       if (t != rc_->target) continue;
@@ -359,7 +367,7 @@ void Compaction::take_row(const ForceTally& tally) {
   if ((st.has_phi() && phi >= st.phi) || (st.has_pressure() && th.pressure / e_eff() >= st.pressure) ||
       (st.has_volumetric_strain() && 3.0 * strain >= st.volumetric_strain))
     finished_ = true;
-  progress_.update(s_.step, phi, th.pressure / e_eff(),
+  progress_.update(s_.step, tracked.phi, th.pressure / e_eff(),
                    integ_.deformation.compaction.rate_at(s_.time - integ_.deformation.t_reference), prot_.dt,
                    next_target_ < targets_.size() ? targets_[next_target_] : nan, strain, st);
 }

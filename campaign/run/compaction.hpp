@@ -83,7 +83,7 @@ class Compaction {
   int phi_segment_ = -1;  // spec index of the pending segment whose end the rows judge (until_phi or adaptive)
   double pending_end_ = INFINITY;  // the strain at which a pending adaptive segment ends (infinity: none)
   // Targets by value, never by index (the list may change between runs):
-  // the largest tracked phi of any row so far decides which targets are
+  // the largest phi judged at any row so far (jobs.cpp, "phi near a threshold") decides which targets are
   // behind (next_target_ = how many are <= it), and `written_` which of those
   // have a state (target value -> the step of the row that crossed it).
   std::size_t next_target_ = 0;

@@ -27,9 +27,11 @@
 //    error below a phi the row judges (the next target, a pending until_phi,
 //    the stop phi), the row's phi is measured again with
 //    near_threshold_points points (seeded from the same (job, step), another
-//    stream) and that phi, with its error and points, is the row's. A
-//    crossing is then judged to within that error (~5e-4), and lands at most
-//    one row's change of phi above the threshold. The exact volume relation
+//    stream) and the thresholds are judged on that phi (an info event gives
+//    it at each target); the row keeps the tracked phi, so the rows are the
+//    same whatever the target list. A crossing is then judged to within
+//    that error (~5e-4), and lands at most one row's change of phi above the
+//    threshold. phi_max (which targets are behind) is the largest phi judged. The exact volume relation
 //    (phi V constant between rows) was not taken: phi here is the volume of
 //    the union of the particles' spheres and the grains' hulls, and the
 //    overlaps of bonded spheres grow as the grains are compressed, so phi V

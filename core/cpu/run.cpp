@@ -13,6 +13,7 @@
 #include "core/cpu/thread_ranges.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
+#include "core/measure/nonaffine.hpp"
 #include "core/state/parallel.hpp"
 #include "core/system/system.hpp"
 
@@ -31,13 +32,15 @@ struct StepStart {
   Vec3* v;
   const Vec3* f;
   Vec3* nonaffine;  // or null
+  Vec3* nonaffine_comp;  // its compensation (null with it)
   double half, dt;
   // the map's constants, copied out of OrthogonalRemap so that the loop
   // need not reload them after each store to x and v
   double c0x, c0y, c0z, c1x, c1y, c1z, mx, my, mz;
   StepStart(System& s, double half_, double dt_, const OrthogonalRemap& map)
       : x(s.particles.x.data()), v(s.particles.v.data()), f(s.particles.f.data()),
-        nonaffine(s.nonaffine.empty() ? nullptr : s.nonaffine.data()), half(half_), dt(dt_),
+        nonaffine(s.nonaffine.empty() ? nullptr : s.nonaffine.data()),
+        nonaffine_comp(s.nonaffine.empty() ? nullptr : s.nonaffine_comp.data()), half(half_), dt(dt_),
         c0x(map.c0.x), c0y(map.c0.y), c0z(map.c0.z), c1x(map.c1.x), c1y(map.c1.y), c1z(map.c1.z),
         mx(map.fx), my(map.fy), mz(map.fz) {}
 };
@@ -54,6 +57,7 @@ double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1)
   Vec3* const v = a.v;
   const Vec3* const f = a.f;
   Vec3* const na = a.nonaffine;
+  Vec3* const nc = a.nonaffine_comp;
   double v2_max = 0.0;
   for (std::size_t i = i0; i < i1; ++i) {
     // x and v are read and then written: fetched for writing, ahead of the
@@ -77,7 +81,7 @@ double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1)
     x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
     v[i].x = vx; v[i].y = vy; v[i].z = vz;
     if constexpr (Nonaffine) {
-      na[i].x += dx; na[i].y += dy; na[i].z += dz;
+      add_compensated(na[i], nc[i], dx, dy, dz);
     }
     v2_max = std::max(v2_max, vx * vx + vy * vy + vz * vz);  // norm2
   }
@@ -133,6 +137,7 @@ FoldedStart folded(const StepStart& a, bool remap) {
 }  // namespace
 
 ForceTally cpu_run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) {
+  ensure_nonaffine_comp(s);
   // the integrator's members, by the names the steps below use
   const double dt = integ.dt;
   const Deformation& deformation = integ.deformation;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/measure/nonaffine.hpp"
 #include "core/state/parallel.hpp"
 #include "core/system/system.hpp"
 
@@ -134,12 +135,13 @@ double verlet::kick_drift(System& s, double half, double dt) {
       v2_max = std::max(v2_max, norm2(p.v[i]));
     }
   } else {
+    ensure_nonaffine_comp(s);
 #pragma omp parallel for simd schedule(static) reduction(max : v2_max) if (n >= parallel_min_particles)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += half * p.f[i];
       const Vec3 dx = dt * p.v[i];
       p.x[i] += dx;
-      s.nonaffine[i] += dx;
+      add_compensated(s.nonaffine[i], s.nonaffine_comp[i], dx.x, dx.y, dx.z);
       v2_max = std::max(v2_max, norm2(p.v[i]));
     }
   }

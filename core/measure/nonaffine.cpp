@@ -11,9 +11,23 @@
 
 namespace gp {
 
-void start_nonaffine_tracking(System& s) { s.nonaffine.assign(s.size(), Vec3{0, 0, 0}); }
+void start_nonaffine_tracking(System& s) {
+  s.nonaffine.assign(s.size(), Vec3{0, 0, 0});
+  s.nonaffine_comp.assign(s.size(), Vec3{0, 0, 0});
+}
 
-void stop_nonaffine_tracking(System& s) { s.nonaffine = {}; }
+void stop_nonaffine_tracking(System& s) {
+  s.nonaffine = {};
+  s.nonaffine_comp = {};
+}
+
+void ensure_nonaffine_comp(System& s) {
+  if (s.nonaffine_comp.size() != s.nonaffine.size()) s.nonaffine_comp.assign(s.nonaffine.size(), Vec3{0, 0, 0});
+}
+
+Vec3 nonaffine_displacement(const System& s, std::size_t i) {
+  return s.nonaffine_comp.size() == s.nonaffine.size() ? s.nonaffine[i] + s.nonaffine_comp[i] : s.nonaffine[i];
+}
 
 NonaffineStats nonaffine_stats(const System& s) {
   const std::size_t n = s.size();
@@ -31,7 +45,7 @@ NonaffineStats nonaffine_stats(const System& s) {
   for (std::size_t b = 0; b < nblocks; ++b) {
     const std::size_t i1 = std::min(n, (b + 1) * force_block_size);
     for (std::size_t i = b * force_block_size; i < i1; ++i) {
-      const double u2 = norm2(s.nonaffine[i]);
+      const double u2 = norm2(nonaffine_displacement(s, i));
       const double u = std::sqrt(u2);
       blocks[b].u.add(u); blocks[b].u2.add(u2);
       blocks[b].max = std::max(blocks[b].max, u);

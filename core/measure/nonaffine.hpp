@@ -8,11 +8,34 @@
 // The integral itself is kept by Integrator::step in System::nonaffine while
 // that vector is non-empty; it survives System::sort_spatially (permuted
 // with the particles).
+#include <cmath>
 #include <cstddef>
+
+#include "core/state/vec3.hpp"
 
 namespace gp {
 
 struct System;
+
+// One step's drift added to a particle's displacement with Neumaier's
+// compensation, per component (as CompensatedSum, core/forces/tally.hpp): a
+// displacement of 1e5 d summed from steps of 1e-2 d keeps its digits
+// instead of losing ~1 ulp of the sum per step.
+inline void add_compensated(double& sum, double& comp, double x) {
+  const double t = sum + x;
+  comp += std::fabs(sum) >= std::fabs(x) ? (sum - t) + x : (x - t) + sum;
+  sum = t;
+}
+inline void add_compensated(Vec3& sum, Vec3& comp, double dx, double dy, double dz) {
+  add_compensated(sum.x, comp.x, dx);
+  add_compensated(sum.y, comp.y, dy);
+  add_compensated(sum.z, comp.z, dz);
+}
+
+// Gives the compensation its length where only the sum was set (zero).
+void ensure_nonaffine_comp(System& s);
+// Particle i's tracked displacement: the sum with its compensation, d.
+Vec3 nonaffine_displacement(const System& s, std::size_t i);
 
 struct NonaffineStats {
   double mean = 0.0;  // mean of |u| over particles, d

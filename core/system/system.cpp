@@ -40,6 +40,11 @@ void System::sort_spatially() {
     std::vector<Vec3> moved(n);
     for (std::size_t k = 0; k < n; ++k) moved[k] = nonaffine[order[k]];
     nonaffine = std::move(moved);
+    if (nonaffine_comp.size() == n) {
+      std::vector<Vec3> comp(n);
+      for (std::size_t k = 0; k < n; ++k) comp[k] = nonaffine_comp[order[k]];
+      nonaffine_comp = std::move(comp);
+    }
   }
   contacts.invalidate();
 }

@@ -35,6 +35,9 @@ struct System {
   // leaves out the affine remap of the box deformation. Tracked only while
   // non-empty (resize to n to start; the paper's appendix, Fig. 10).
   std::vector<Vec3> nonaffine;
+  // Its compensation (Neumaier, core/measure/nonaffine.hpp): the low-order
+  // part the running sum has lost, per component; the same length.
+  std::vector<Vec3> nonaffine_comp;
 
   bool forces_current = false;  // particles.f belongs to the current state (checkpointed)
 
