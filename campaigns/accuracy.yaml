@@ -34,6 +34,10 @@
 #    where phi is 0.5395 +- 0.0001 (mean of the 1,000 rows of the 1e-9
 #    stage): the slow stages ran at phi 0.540-0.542, before grains press on
 #    each other.
+#  - The adaptive rate (issue 24): after the same approach, the rate from
+#    the inertial number I = rate d sqrt(rho / P) at each row, at I = 1e-3
+#    and 1e-4, within 1e-7 and 1e-4 per tau. Not run yet on this machine
+#    (docs/studies/accuracy.md says what the comparison still needs).
 #  - dt 0.0999 is the base within 0.1% in dt (its dt^2 error differs by
 #    0.2%) on a trajectory that is not the same bits: its difference from the
 #    base is the scatter between equivalent runs, the noise floor every other
@@ -77,6 +81,13 @@ sweep:
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_phi: 0.545},
          {rate: 1.0e-9, for_strain: 1.0e-5}, {rate: 1.0e-8, for_strain: 1.0e-4},
          {rate: 1.0e-7, for_strain: 1.0e-3}, {rate: 1.0e-6}]
+      # the adaptive rate after the approach (issue 24) at two inertial
+      # numbers: at 1e-7 while the grains do not press on each other (P ~ 0),
+      # up to 1e-4 as P builds; I = 1e-4 is about 1e-5 per tau at phi 0.8
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
+         {adaptive: {inertial_number: 1.0e-3, rate_min: 1.0e-7, rate_max: 1.0e-4}}]
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
+         {adaptive: {inertial_number: 1.0e-4, rate_min: 1.0e-7, rate_max: 1.0e-4}}]
     measure.phi.points: [1.0e+4, 1.0e+5, 1.0e+7]  # base 1e6
     measure.phi.sampler: [sobol]                # base random
     protocol.skin: [0.1, 0.5, 1.0]              # d (base 0.3)

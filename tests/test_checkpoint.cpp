@@ -421,5 +421,5 @@ TEST_CASE("The checkpoint covers every field of the state", "[checkpoint]") {
   // the force call's threads split the bonds, the cross bonds of their
   // ranges and the blocks' readers, derived from the bonds and the contact
   // list), which the result does not depend on and a copy does not carry.
-  CHECK(sizeof(System) == 744 + 8 + build_seconds + 8 + 200 + 24);
+  CHECK(sizeof(System) == 768 + 8 + build_seconds + 8 + 200 + 24);  // 768: with nonaffine_comp (24)
 }

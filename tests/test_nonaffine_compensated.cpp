@@ -4,9 +4,14 @@
 // plain running sum is off by microns of d, the compensated one by an ulp.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
 #include <cfloat>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 
+#include "campaign/checkpoint/checkpoint.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/nonaffine.hpp"
 #include "core/system/system.hpp"
@@ -74,4 +79,36 @@ TEST_CASE("The plain step path sums the non-affine displacement with compensatio
                                             << ")");
   CHECK(e.compensated <= e.bound);
   CHECK(e.plain > 10 * e.bound);
+}
+
+TEST_CASE("A checkpoint keeps the non-affine compensation - a resumed sum goes on with the same bits", "[nonaffine][checkpoint]") {
+  System s = gp::test::cubic_lattice(2, 2.0);
+  s.effects = Effects{};
+  for (std::size_t i = 0; i < s.size(); ++i) s.particles.v[i] = {0.1 * double(i) + 1.0 / 3, -0.7, 1.0 / 7};
+  start_nonaffine_tracking(s);
+  Integrator integ;
+  integ.dt = 0.1;
+  integ.run(s, 5000);
+  bool any = false;
+  for (const Vec3& c : s.nonaffine_comp) any |= c.x != 0 || c.y != 0 || c.z != 0;
+  REQUIRE(any);  // there is something to keep
+  const std::filesystem::path p = std::filesystem::temp_directory_path() / ("gp_nonaffine_comp_" + std::to_string(::getpid()) + ".h5");
+  gp::checkpoint::CheckpointExtra x;
+  x.job_params = "test";
+  gp::checkpoint::write_checkpoint(p, s, x);
+  System r = gp::checkpoint::read_checkpoint(p).system;
+  std::filesystem::remove(p);
+  REQUIRE(r.nonaffine_comp.size() == s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    CHECK(std::memcmp(&r.nonaffine[i], &s.nonaffine[i], sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(&r.nonaffine_comp[i], &s.nonaffine_comp[i], sizeof(Vec3)) == 0);
+  }
+  Integrator again;
+  again.dt = 0.1;
+  integ.run(s, 3000);
+  again.run(r, 3000);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3 a = nonaffine_displacement(s, i), b = nonaffine_displacement(r, i);
+    CHECK(std::memcmp(&a, &b, sizeof(Vec3)) == 0);
+  }
 }

@@ -352,6 +352,12 @@ class Canonical(unittest.TestCase):
         self.assertEqual(accuracy.schedule_label(s1), "1e-4>e0.03 1e-5")
         self.assertEqual(accuracy.value_label("protocol.schedule", s2, [s1, s2]), "...1e-6>phi0.56")
 
+    def test_adaptive_segments_are_labelled_by_their_inertial_number_and_bounds(self):
+        s = accuracy.flatten(accuracy.parse_canonical(
+            "p{schedule=[seg{rate=0.0001;until_strain=0.03;until_phi=none},seg{rate=none;until_strain=inf;"
+            "until_phi=none;inertial_number=0.0001;rate_min=1e-07;rate_max=0.0001;max_factor=1.25}]}"))["schedule"]
+        self.assertEqual(accuracy.schedule_label(s), "1e-4>e0.03 I1e-4[1e-7,1e-4]")
+
     def test_ramps_are_told_apart_in_the_figure_by_their_first_rate(self):
         def run(label):
             return accuracy.Run("c", None, None, {}, None, 0.0, knob="protocol.schedule", label=label)

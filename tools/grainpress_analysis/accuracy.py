@@ -209,11 +209,15 @@ def flatten(d: dict, prefix: str = "", into: Optional[dict] = None) -> dict:
 
 def schedule_label(sched) -> str:
     """A schedule (tuple of frozen seg dicts) as '1e-4>e0.03 1e-5>phi0.545 1e-9+e1e-05 1e-3'
-    (>: until a strain or phi; +: for a strain from where the segment starts)."""
+    (>: until a strain or phi; +: for a strain from where the segment starts; an
+    adaptive segment as 'I1e-4[1e-7,1e-4]': its inertial number and rate bounds)."""
     parts = []
     for seg in sched:
         s = dict(seg)
-        txt = f"{s.get('rate'):.0e}".replace("e-0", "e-")
+        if s.get("inertial_number") is not None:   # adaptive: I[rate_min,rate_max]
+            txt = (f"I{s['inertial_number']:.0e}[{s['rate_min']:.0e},{s['rate_max']:.0e}]").replace("e-0", "e-")
+        else:
+            txt = f"{s.get('rate'):.0e}".replace("e-0", "e-")
         if s.get("until_strain") is not None and math.isfinite(s["until_strain"]):
             txt += f">e{s['until_strain']:g}"
         if s.get("until_phi") is not None and math.isfinite(s["until_phi"]):
