@@ -197,8 +197,14 @@ TEST_CASE("A for_strain segment after an until_phi one lasts its strain from the
   REQUIRE(grainpress("run " + file.string() + " --workdir " + ref.string() + " --threads 1") == 0);
   gp::store::Store db = gp::store::Store::open((ref / "results.sqlite").string(), gp::store::OpenMode::read_only);
   const std::string id = db.query("SELECT id FROM jobs WHERE kind = 'compact'").rows.at(0).at(0).value;
-  const auto crossing = db.query("SELECT step, strain FROM timeseries WHERE phi >= 0.665 ORDER BY step LIMIT 1").rows;
+  // The crossing row: judged on the phi of near_threshold_points points (its event), not the row's tracked phi.
+  const auto ended = db.query("SELECT message FROM events WHERE message LIKE 'schedule segment 0 ends at step %'").rows;
+  REQUIRE(ended.size() == 1);
+  const std::string msg = ended[0][0].value;
+  const std::string at = msg.substr(std::string("schedule segment 0 ends at step ").size());
+  const auto crossing = db.query("SELECT step, strain FROM timeseries WHERE step = " + at.substr(0, at.find(':'))).rows;
   REQUIRE(crossing.size() == 1);
+  CHECK(msg.find("from " + std::to_string(gp::run::near_threshold_points) + " points") != std::string::npos);
   const std::int64_t step_c = std::stoll(crossing[0][0].value);
   const double strain_c = std::stod(crossing[0][1].value);  // shortest round-trip text: the row's strain to the bit
 

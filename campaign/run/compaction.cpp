@@ -326,6 +326,13 @@ void Compaction::take_row(const ForceTally& tally) {
   if (phi_segment_ >= 0) {
     const campaign::RateStep& r = prot_.schedule[std::size_t(phi_segment_)];
     if ((r.has_until_phi() && phi >= r.until_phi) || strain >= pending_end_) {
+      if (!rc_)
+        ctx_.sink->log_event(store::Level::info,
+                             "schedule segment " + std::to_string(phi_segment_) + " ends at step " +
+                                 std::to_string(s_.step) + ": phi " + std::to_string(judged.phi) + " +- " +
+                                 std::to_string(judged.phi_err) + " from " + std::to_string(judged.points) +
+                                 " points, strain " + std::to_string(strain),
+                             job_.id);
       std::vector<RateSegment> segs = integ_.deformation.compaction.segments();
       segs.back().until_strain = strain;
       phi_segment_ = extend_schedule(prot_, segs, std::size_t(phi_segment_) + 1, strain, &pending_end_);

@@ -28,7 +28,7 @@
 //    the stop phi), the row's phi is measured again with
 //    near_threshold_points points (seeded from the same (job, step), another
 //    stream) and the thresholds are judged on that phi (an info event gives
-//    it at each target); the row keeps the tracked phi, so the rows are the
+//    it at each target and segment end); the row keeps the tracked phi, so the rows are the
 //    same whatever the target list. A crossing is then judged to within
 //    that error (~5e-4), and lands at most one row's change of phi above the
 //    threshold. phi_max (which targets are behind) is the largest phi judged. The exact volume relation
