@@ -20,28 +20,35 @@
 //    step 0) a row: thermo, and phi from tracking_points random points seeded
 //    from (job, step). The stop conditions, until_phi segment ends and the
 //    targets are judged on those rows (never between them), so they fall on
-//    the same steps in any run. Phi near a threshold (issue 24): judged on
-//    the tracked phi alone, the first row above a target is the first whose
-//    noise (+-0.0035) put it there, so targets were met 0.004 early on
-//    average. When the tracked phi of a row is within near_sigmas of its
-//    error below a phi the row judges (the next target, a pending until_phi,
-//    the stop phi), the row's phi is measured again with
-//    near_threshold_points points (seeded from the same (job, step), another
-//    stream) and the thresholds are judged on that phi (an info event gives
-//    it at each target and segment end); the row keeps the tracked phi, so the rows are the
-//    same whatever the target list. A crossing is then judged to within
-//    that error (~5e-4), and lands at most one row's change of phi above the
-//    threshold. phi_max (which targets are behind) is the largest phi judged. The exact volume relation
-//    (phi V constant between rows) was not taken: phi here is the volume of
-//    the union of the particles' spheres and the grains' hulls, and the
-//    overlaps of bonded spheres grow as the grains are compressed, so phi V
-//    falls with strain (on the tests' bulk cube phi goes from 0.650 to 0.700
-//    where V falls by 9%). A segment ending at until_phi is turned into
-//    an until_strain segment at the strain of the row that crossed it, the
-//    for_strain segments after it (up to the next until_phi) into until_strain
-//    segments ending at that strain plus their lengths, and the schedule so
-//    resolved is part of the checkpointed Deformation (a resume never
-//    resolves a segment again).
+//    the same steps in any run. Phi near a threshold (issue 24): judged on the
+//    tracked phi alone, the first row above a target is the first whose noise
+//    (+-0.0035) put it there, so targets were met 0.004 early on average. When
+//    the tracked phi of a row is within near_sigmas of its error below a phi
+//    the row judges (the next target, a pending until_phi, the stop phi), the
+//    row's phi is measured again with near_threshold_points points (seeded from
+//    the same (job, step), another stream) and the thresholds are judged on
+//    that phi (an info event gives it at each target and segment end); the row
+//    keeps the tracked phi, so the rows are the same whatever the target list.
+//    A crossing is then judged to within that error (~5e-4), and lands at most
+//    one row's change of phi above the threshold. phi_max (which targets are
+//    behind) is the largest phi judged. The exact volume relation (phi V
+//    constant between rows) was not taken: phi here is the volume of the union
+//    of the particles' spheres and the grains' hulls, and the overlaps of
+//    bonded spheres grow as the grains are compressed, so phi V falls with
+//    strain (on the tests' bulk cube phi goes from 0.650 to 0.700 where V falls
+//    by 9%). A segment ending at until_phi is turned into an until_strain
+//    segment at the strain of the row that crossed it, the for_strain segments
+//    after it (up to the next until_phi) into until_strain segments ending at
+//    that strain plus their lengths, and the schedule so resolved is part of
+//    the checkpointed Deformation (a resume never resolves a segment again). An
+//    adaptive segment (issue 24) is pending like an until_phi one: each row
+//    sets the rate of the steps up to the next row from its pressure and
+//    density (AdaptiveRate::next, a new schedule segment when the rate
+//    changes), and ends it at its until_phi, or at the first row at or past its
+//    end strain (until_strain, or for_strain from where it began:
+//    "pending_end_strain" in the checkpoint values, absent before: none). The
+//    rate so set is the schedule's last segment, so the checkpointed
+//    Deformation is all the state it needs.
 //  - checkpoints: on policy (every_seconds of wall time since the last one in
 //    this attempt, and each time the strain passes a multiple of every_strain),
 //    on a signal, and at the end; a checkpoint is a snapshot and never
