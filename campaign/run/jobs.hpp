@@ -47,9 +47,13 @@ inline constexpr std::size_t tracking_points = 20000;  // phi error ~ sqrt(phi(1
 // Near a phi that a row judges (a target, an until_phi, the stop phi) the
 // row's phi is measured again with this many points (error ~4.6e-4 at
 // phi 0.7), so that the crossing is judged on it (top of jobs.cpp, "phi near
-// a threshold"); `near_sigmas` tracked errors below the threshold is near.
+// a threshold"); `near_sigmas` tracked errors below the threshold is near
+// (a row whose tracked phi is further below, 0.13% of them at the crossing,
+// does not cross: the crossing comes a row later, on many points). The
+// window holds ~0.0105 / (phi's change per row) rows per threshold; on 8
+// grains of R = 3 d 1e6 points take ~0.1 s more than 2e4.
 inline constexpr std::size_t near_threshold_points = 1000000;
-inline constexpr double near_sigmas = 5.0;
+inline constexpr double near_sigmas = 3.0;
 // Its seed: another stream than the tracked phi's at the same step.
 inline std::uint64_t near_threshold_seed(std::uint64_t tracking) { return tracking ^ 0xD1B54A32D192ED03ull; }
 
