@@ -50,8 +50,8 @@ inline constexpr std::size_t tracking_points = 20000;  // phi error ~ sqrt(phi(1
 // a threshold"); `near_sigmas` tracked errors below the threshold is near
 // (a row whose tracked phi is further below, 0.13% of them at the crossing,
 // does not cross: the crossing comes a row later, on many points). The
-// window holds ~0.0105 / (phi's change per row) rows per threshold; on 8
-// grains of R = 3 d 1e6 points take ~0.1 s more than 2e4.
+// window holds ~0.0105 / (phi's change per row) rows per threshold (its cost:
+// docs/campaigns.md, "Targets and switches near their phi").
 inline constexpr std::size_t near_threshold_points = 1000000;
 inline constexpr double near_sigmas = 3.0;
 // Its seed: another stream than the tracked phi's at the same step.
