@@ -564,6 +564,11 @@ ProtocolSpec Reader::protocol() {
       last_exact = false;
       last_end = "the least strain at which the previous segment ends";
     }
+    if (r.adaptive && (us || fo)) {
+      // its end is judged at the rows: at or past the strain written
+      last_exact = false;
+      last_end = "the least strain at which the previous segment ends";
+    }
     pr.schedule.push_back(r);
   }
   return pr;
