@@ -179,7 +179,7 @@ template <class Gather, class Forces, class Scatter, class Yielded>
 }  // namespace detail
 
 template <PlasticRule Rule, bool Damped, bool Triclinic, bool Watch>
-void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
+void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, TallySums& t) {
   static_assert(Rule != PlasticRule::screened, "the cap r_eq runs in bond_rows");
   using detail::at_offset;
   const PeriodicImage<Triclinic> image(box);

@@ -18,7 +18,7 @@ namespace gp {
 
 namespace {
 
-using HalfKernel = void (*)(const BondHalfArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
+using HalfKernel = void (*)(const BondHalfArgs&, const Box&, std::size_t, std::size_t, TallySums&);
 // Index bits: clamp (else elastic), damped, triclinic, watch.
 template <std::size_t... I>
 constexpr std::array<HalfKernel, sizeof...(I)> make_half_table(std::index_sequence<I...>) {
@@ -65,9 +65,10 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
           hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), 0, 0, false,
           BondHarmonic{m.k}, BondPlastic{m.eps_p, m.cap}, PairDamping{m.gamma}};
   }
-  const bool per_block = tally || watch;
-  std::vector<ForceTally> blocks(per_block ? nblocks : 0);
-  auto finish_range = [&](std::size_t i0, std::size_t i1, ForceTally& t) { rows.finish(i0, i1, t); };
+  const bool summed = tally || watch;
+  // one exact sum per thread: merged in any order, the same totals
+  std::vector<TallySums> sums(summed ? std::size_t(omp_get_max_threads()) : 0);
+  auto finish_range = [&](std::size_t i0, std::size_t i1, TallySums& t) { rows.finish(i0, i1, t); };
   // The preview of the second half kick over particles [i0, i1), whose
   // forces are complete: `over` set when some |w|^2, w = v + half f, is
   // not within the limit (or not finite). First from the components alone,
@@ -138,7 +139,8 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
 #pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_next, next_v2) \
     reduction(| : preview_over, next_made)
   {
-    ForceTally scratch;
+    static thread_local TallySums scratch;  // untallied and unwatched: nothing is added to it
+    TallySums& tb = summed ? sums[std::size_t(omp_get_thread_num())] : scratch;
     if (half_kernel) {
       // Each thread sweeps a contiguous range of blocks, adding each bond's
       // force to both ends as it goes (bond_half.hpp), after the bonds to
@@ -186,7 +188,6 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
         for (; pending < later.size() && later[pending].first == b; ++pending) move_block(later[pending].second);
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
-        ForceTally& tb = per_block ? blocks[b] : scratch;
         half_kernel(my, s.box, i0, i1, tb);
         finish_range(i0, i1, tb);
         if (preview) preview_range(i0, i1, preview_over, preview_next);
@@ -231,9 +232,8 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
       for (std::size_t b = 0; b < nblocks; ++b) {
         const std::size_t i0 = b * force_block_size;
         const std::size_t i1 = std::min(n, i0 + force_block_size);
-        ForceTally& t = per_block ? blocks[b] : scratch;
-        rows.bonds(i0, i1, t);  // bonds assign the force, everything after adds to it
-        finish_range(i0, i1, t);
+        rows.bonds(i0, i1, tb);  // bonds assign the force, everything after adds to it
+        finish_range(i0, i1, tb);
         if (preview) preview_range(i0, i1, preview_over, preview_next);
       }
     }
@@ -247,8 +247,9 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
     next->made = next_made != 0;
     next->v2_max = next_v2;
   }
-  if (!per_block) return ForceTally{};
-  const ForceTally sum = sum_tallies(blocks.data(), nblocks);
+  if (!summed) return ForceTally{};
+  for (std::size_t k = 1; k < sums.size(); ++k) sums[0].merge(sums[k]);
+  const ForceTally sum = sums[0].value();
   if (watch) s.watched_bond_strain = std::max(s.watched_bond_strain, sum.max_bond_strain);
   return tally ? sum : ForceTally{};
 }

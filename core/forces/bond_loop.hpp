@@ -73,7 +73,7 @@ inline double bond_force_over_r(const BondHarmonic& spring, const PairDamping& d
 }  // namespace detail
 
 template <PlasticRule Rule, bool Damped, bool Tally, bool Triclinic, bool Watch>
-void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
+void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, TallySums& t) {
   constexpr std::uint32_t chunk = 32;
   constexpr bool Screened = Rule == PlasticRule::screened;
   const PeriodicImage<Triclinic> image(box);

@@ -25,7 +25,7 @@ struct ContactLoopArgs {
 };
 
 template <bool Cubic, bool Damped, bool Weighted, bool Tally>
-void contact_rows(const ContactLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
+void contact_rows(const ContactLoopArgs& a, const Box& box, std::size_t i0, std::size_t i1, TallySums& t) {
   const double d2 = a.d * a.d;
   for (std::size_t i = i0; i < i1; ++i) {
     const Vec3 xi = a.x[i];

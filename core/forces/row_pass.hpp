@@ -19,8 +19,8 @@
 namespace gp {
 
 namespace row_tables {
-using BondKernel = void (*)(const BondLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
-using ContactKernel = void (*)(const ContactLoopArgs&, const Box&, std::size_t, std::size_t, ForceTally&);
+using BondKernel = void (*)(const BondLoopArgs&, const Box&, std::size_t, std::size_t, TallySums&);
+using ContactKernel = void (*)(const ContactLoopArgs&, const Box&, std::size_t, std::size_t, TallySums&);
 
 // Index bits: plastic rule (two: none, clamp, screened; 3 is unused and
 // maps to screened), damped, tally, triclinic, watch.
@@ -53,14 +53,16 @@ struct RowPass {
   WallSpherical wall;
   ViscousDrag drag;
   bool watch = false;  // the call raises System::watched_bond_strain
+  bool tally = false;  // the call adds its terms to a TallySums
 
-  RowPass(System& system, bool tally)
+  RowPass(System& system, bool tally_terms)
       : s(system),
         wall{system.model.wall_centre, system.model.wall_radius, system.model.k_wall, system.model.d},
         drag{system.model.drag} {
     Particles& p = s.particles;
     const Model& m = s.model;
     const Effects& fx = s.effects;
+    tally = tally_terms;
     watch = s.watch_bond_strain && fx.bonds && !s.bonds.empty();
     if (fx.bonds && !s.bonds.empty()) {
       const std::size_t rule = !fx.plasticity ? 0 : m.cap == PlasticCap::r0 ? 1 : 2;
@@ -82,17 +84,21 @@ struct RowPass {
 
   // The bond forces of particles [i0, i1): bonds assign the force (zero
   // without bonds), everything after adds to it.
-  void bonds(std::size_t i0, std::size_t i1, ForceTally& t) const {
+  void bonds(std::size_t i0, std::size_t i1, TallySums& t) const {
     if (bond_kernel) bond_kernel(ba, s.box, i0, i1, t);
     else zero_rows(s.particles.f.data(), i0, i1);
   }
   // Everything particles [i0, i1) add once their bond forces are in f:
   // contacts, wall, drag.
-  void finish(std::size_t i0, std::size_t i1, ForceTally& t) const {
+  void finish(std::size_t i0, std::size_t i1, TallySums& t) const {
     Particles& p = s.particles;
     if (contact_kernel) contact_kernel(ca, s.box, i0, i1, t);
-    if (s.effects.wall)
-      for (std::size_t i = i0; i < i1; ++i) t.e_wall += wall.apply(p.x[i], p.f[i]);
+    if (s.effects.wall) {
+      if (tally)
+        for (std::size_t i = i0; i < i1; ++i) t.e_wall += wall.apply(p.x[i], p.f[i]);
+      else
+        for (std::size_t i = i0; i < i1; ++i) wall.apply(p.x[i], p.f[i]);
+    }
     if (s.effects.drag)
       for (std::size_t i = i0; i < i1; ++i) drag.apply(p.v[i], p.f[i]);
   }

@@ -1,11 +1,14 @@
 #include "core/integrate/explosion_guard.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <vector>
 
+#include "core/forces/exact_sum.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/state/parallel.hpp"
 #include "core/system/system.hpp"
@@ -71,15 +74,23 @@ ExplosionGuard::ExplosionGuard(const System& s, ExplosionGuardOptions o) : opt_(
   for (Vec3& x : u) x = {next(), next(), next()};
   double mu = 0.0;
   for (int it = 0; it < std::max(1, o.power_iterations); ++it) {
-    double uu = 0.0, uw = 0.0, ww = 0.0;
-#pragma omp parallel for reduction(+ : uu, uw, ww) schedule(static) if (n >= parallel_min_particles)
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec3 acc{0, 0, 0};
-      for (std::size_t k = b.row_begin(i); k < b.row_end(i); ++k)
-        acc += dot(dir[k], u[i] - u[b.partner[k]]) * dir[k];
-      w[i] = acc;
-      uu += norm2(u[i]); uw += dot(u[i], acc); ww += norm2(acc);
+    // exact sums per thread: the same estimate for any thread count,
+    // memory order or split of the particles
+    std::vector<ExactSum> sums(3 * std::size_t(omp_get_max_threads()));
+#pragma omp parallel if (n >= parallel_min_particles)
+    {
+      ExactSum* c = sums.data() + 3 * std::size_t(omp_get_thread_num());
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        Vec3 acc{0, 0, 0};
+        for (std::size_t k = b.row_begin(i); k < b.row_end(i); ++k)
+          acc += dot(dir[k], u[i] - u[b.partner[k]]) * dir[k];
+        w[i] = acc;
+        c[0].add(norm2(u[i])); c[1].add(dot(u[i], acc)); c[2].add(norm2(acc));
+      }
     }
+    for (std::size_t k = 3; k < sums.size(); ++k) sums[k % 3].merge(sums[k]);
+    const double uu = sums[0].value(), uw = sums[1].value(), ww = sums[2].value();
     if (!(ww > 0)) break;
     mu = uw / uu;
     const double scale = 1.0 / std::sqrt(ww);

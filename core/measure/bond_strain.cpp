@@ -6,7 +6,7 @@
 #include <string>
 
 #include "core/forces/forces.hpp"
-#include "core/forces/tally.hpp"
+#include "core/forces/exact_sum.hpp"
 #include "core/system/system.hpp"
 
 namespace gp {
@@ -67,8 +67,9 @@ void merge(StrainHistogram& into, const StrainHistogram& from) {
 }
 
 // What one block of particles contributes.
+// (exact sums: the same totals for any thread count, memory order or split)
 struct BlockSums {
-  CompensatedSum e, abs_e, e2;
+  ExactSum e, abs_e, e2;
   double max = 0.0;
   std::uint64_t bonds = 0, compression = 0, plastic = 0;
   StrainHistogram comp, tens, lin;
@@ -111,10 +112,10 @@ BondStrainStats bond_strain_stats(const System& s, const StrainHistogramOptions&
         count(t.lin, e);
       }
   }
-  // blocks in order: the same sums for any thread count
-  CompensatedSum e, abs_e, e2;
+  // exact sums and integer counts: the same totals in any order of the blocks
+  ExactSum e, abs_e, e2;
   for (const BlockSums& t : blocks) {
-    e.add(t.e.value()); abs_e.add(t.abs_e.value()); e2.add(t.e2.value());
+    e.merge(t.e); abs_e.merge(t.abs_e); e2.merge(t.e2);
     out.max = std::max(out.max, t.max);
     out.bonds += t.bonds; out.compression_bonds += t.compression; out.plastic_bonds += t.plastic;
     merge(out.compression, t.comp); merge(out.tension, t.tens); merge(out.linear, t.lin);

@@ -1,12 +1,14 @@
 #include "core/measure/nonaffine.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
 #include "core/forces/forces.hpp"
-#include "core/forces/tally.hpp"
+#include "core/forces/exact_sum.hpp"
 #include "core/system/system.hpp"
 
 namespace gp {
@@ -24,21 +26,23 @@ NonaffineStats nonaffine_stats(const System& s) {
                            " tracked displacements for " + std::to_string(n) + " particles");
   NonaffineStats out;
   if (n == 0) return out;
-  struct Block { CompensatedSum u, u2; double max = 0.0; };
-  const std::size_t nblocks = (n + force_block_size - 1) / force_block_size;
-  std::vector<Block> blocks(nblocks);
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nblocks; ++b) {
-    const std::size_t i1 = std::min(n, (b + 1) * force_block_size);
-    for (std::size_t i = b * force_block_size; i < i1; ++i) {
+  // each particle's |u| and |u|^2 into exact sums per thread: the same
+  // totals for any thread count, memory order or split of the particles
+  struct Sums { ExactSum u, u2; double max = 0.0; };
+  std::vector<Sums> sums(static_cast<std::size_t>(omp_get_max_threads()));
+#pragma omp parallel
+  {
+    Sums& c = sums[std::size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
       const double u2 = norm2(s.nonaffine[i]);
       const double u = std::sqrt(u2);
-      blocks[b].u.add(u); blocks[b].u2.add(u2);
-      blocks[b].max = std::max(blocks[b].max, u);
+      c.u.add(u); c.u2.add(u2);
+      c.max = std::max(c.max, u);
     }
   }
-  CompensatedSum u, u2;
-  for (const Block& b : blocks) { u.add(b.u.value()); u2.add(b.u2.value()); out.max = std::max(out.max, b.max); }
+  ExactSum u, u2;
+  for (const Sums& c : sums) { u.merge(c.u); u2.merge(c.u2); out.max = std::max(out.max, c.max); }
   out.mean = u.value() / double(n);
   out.rms = std::sqrt(u2.value() / double(n));
   return out;

@@ -1,29 +1,31 @@
-#include "core/state/parallel.hpp"
 #include "core/measure/thermo.hpp"
+
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "core/forces/exact_sum.hpp"
 #include "core/forces/forces.hpp"
+#include "core/state/parallel.hpp"
 #include "core/system/system.hpp"
 
 namespace gp {
 
 Sym6 kinetic_tensor(const System& s) {
   const std::size_t n = s.size();
-  const std::size_t nb = (n + force_block_size - 1) / force_block_size;
-  std::vector<Sym6> blocks(nb);
-#pragma omp parallel for schedule(static) if (n >= parallel_min_particles)
-  for (std::size_t b = 0; b < nb; ++b)
-    for (std::size_t i = b * force_block_size; i < std::min(n, (b + 1) * force_block_size); ++i)
-      blocks[b].add_outer(s.particles.v[i], s.particles.v[i], s.model.mass);
-  CompensatedSum c[6];
-  for (const Sym6& b : blocks)
-    for (int k = 0; k < 6; ++k) c[k].add(b.v[k]);
-  Sym6 out;
-  for (int k = 0; k < 6; ++k) out.v[k] = c[k].value();
-  return out;
+  // each particle's m v (x) v into an exact sum per thread: the same total
+  // for any thread count, memory order or split of the particles
+  std::vector<ExactSym6> sums(static_cast<std::size_t>(omp_get_max_threads()));
+#pragma omp parallel if (n >= parallel_min_particles)
+  {
+    ExactSym6& c = sums[std::size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) c.add_outer(s.particles.v[i], s.particles.v[i], s.model.mass);
+  }
+  for (std::size_t k = 1; k < sums.size(); ++k) sums[0].merge(sums[k]);
+  return sums[0].value();
 }
 
 double max_bond_strain(const System& s) {

@@ -1,0 +1,281 @@
+// The exact sum (core/forces/exact_sum.hpp) and the tallies built on it: the
+// correctly rounded sum of the terms whatever their order and however they
+// are split into partial sums, and force tallies, kinetic tensor and bond
+// strain statistics that do not depend on the thread count or on the order
+// the particles are stored in.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <bit>
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "core/backend/backend.hpp"
+#include "core/build/fire.hpp"
+#include "core/forces/exact_sum.hpp"
+#include "core/measure/bond_strain.hpp"
+#include "core/measure/thermo.hpp"
+#include "core/state/parallel.hpp"
+#include "scenes.hpp"
+
+using namespace gp;
+using namespace gp::test;
+
+namespace {
+
+std::uint64_t bits_of(double x) { return std::bit_cast<std::uint64_t>(x); }
+
+double exact_sum(const std::vector<double>& terms) {
+  ExactSum s;
+  for (double x : terms) s.add(x);
+  return s.value();
+}
+
+// Terms of both signs spread over the whole exponent range, subnormals and
+// signed zeros included: cancellation at every scale.
+std::vector<double> wild_terms(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::vector<double> t;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = 1.0 + uniform(g);
+    const int e = int(g() % 2080) - 1075;  // 2^-1075 (underflows to 0 or the least subnormal) to 2^1004
+    double x = std::ldexp(m, e);
+    if (g() & 1) x = -x;
+    t.push_back(x);
+    if (i % 7 == 0) t.push_back(-x);  // exact cancellation
+    if (i % 101 == 0) t.push_back((g() & 1) ? 0.0 : -0.0);
+  }
+  return t;
+}
+
+// The sum of the terms split into `parts` partial sums (of shuffled terms),
+// merged in a shuffled order.
+double split_sum(std::vector<double> terms, int parts, std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::shuffle(terms.begin(), terms.end(), g);
+  std::vector<ExactSum> partial(static_cast<std::size_t>(parts));
+  for (double x : terms) partial[g() % std::size_t(parts)].add(x);
+  std::shuffle(partial.begin(), partial.end(), g);
+  ExactSum total;
+  for (const ExactSum& p : partial) total.merge(p);
+  return total.value();
+}
+
+// The same through the flat form: each part's flat array, summed element-wise
+// as MPI_Allreduce with MPI_SUM does, read back.
+double flat_sum(const std::vector<double>& terms, int parts) {
+  std::vector<ExactSum> partial(static_cast<std::size_t>(parts));
+  for (std::size_t i = 0; i < terms.size(); ++i) partial[i % std::size_t(parts)].add(terms[i]);
+  std::vector<std::int64_t> sum(ExactSum::flat_words, 0), one(ExactSum::flat_words);
+  for (const ExactSum& p : partial) {
+    p.to_flat(one.data());
+    for (std::size_t k = 0; k < one.size(); ++k) sum[k] += one[k];
+  }
+  return ExactSum::from_flat(sum.data()).value();
+}
+
+}  // namespace
+
+TEST_CASE("An exact sum has the same bits for any order of the terms and any split into merged parts",
+          "[forces][exact]") {
+  const std::vector<double> terms = wild_terms(20000, 5);
+  const double ref = exact_sum(terms);
+  REQUIRE(std::isfinite(ref));
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    for (int parts : {1, 2, 3, 8, 61}) {
+      INFO("seed " << seed << " parts " << parts);
+      REQUIRE(bits_of(split_sum(terms, parts, seed)) == bits_of(ref));
+    }
+  }
+  for (int parts : {1, 2, 5, 1024}) REQUIRE(bits_of(flat_sum(terms, parts)) == bits_of(ref));
+  // and the reverse order, which a compensated sum would round differently
+  std::vector<double> rev(terms.rbegin(), terms.rend());
+  REQUIRE(bits_of(exact_sum(rev)) == bits_of(ref));
+}
+
+TEST_CASE("An exact sum is the correctly rounded sum of the terms", "[forces][exact]") {
+  SECTION("cancellation keeps the small terms") {
+    CHECK(exact_sum({1e300, 1.0, -1e300}) == 1.0);
+    CHECK(exact_sum({1e300, 1.0, -1e300, 1e-300}) == 1.0 + 0.0);  // 1 + 1e-300 rounds to 1
+    CHECK(exact_sum({DBL_MAX, 1e-300, -DBL_MAX}) == 1e-300);
+    CHECK(exact_sum({0x1p1000, 0x1p-1000, -0x1p1000, 0x1p-1000}) == 0x1p-999);
+  }
+  SECTION("round to nearest even, with the bits below the last kept one") {
+    CHECK(exact_sum({1.0, 0x1p-53}) == 1.0);                              // a tie: to even
+    CHECK(exact_sum({1.0, 0x1p-53, 0x1p-200}) == 1.0 + 0x1p-52);          // above the tie
+    CHECK(exact_sum({1.0 + 0x1p-52, 0x1p-53}) == 1.0 + 0x1p-51);          // a tie to the even above
+    CHECK(exact_sum({1.0, 0x1p-53, -0x1p-1074}) == 1.0);                  // below the tie
+    CHECK(exact_sum({-1.0, -0x1p-53, -0x1p-200}) == -(1.0 + 0x1p-52));    // negative totals alike
+    CHECK(exact_sum({0x1p53 - 1.0, 0.5}) == 0x1p53);                      // the carry of the rounding
+  }
+  SECTION("subnormals and the least subnormal") {
+    const double tiny = std::numeric_limits<double>::denorm_min();
+    CHECK(exact_sum({tiny, tiny, tiny}) == 3 * tiny);
+    CHECK(exact_sum({DBL_MIN, -tiny}) == std::nextafter(DBL_MIN, 0.0));
+    CHECK(exact_sum({0x1p-1022, 0x1p-1022, -0x1p-1023}) == 0x1.8p-1022);
+    std::vector<double> many(3000, tiny);  // past the carry interval
+    CHECK(exact_sum(many) == 3000 * tiny);
+  }
+  SECTION("totals beyond the double round to infinity, exact totals within it stay finite") {
+    CHECK(exact_sum({DBL_MAX, DBL_MAX}) == std::numeric_limits<double>::infinity());
+    CHECK(exact_sum({-DBL_MAX, -DBL_MAX}) == -std::numeric_limits<double>::infinity());
+    // the largest double and half an ulp above it rounds to infinity (a tie, to even)
+    CHECK(exact_sum({DBL_MAX, 0x1p970}) == std::numeric_limits<double>::infinity());
+    CHECK(exact_sum({DBL_MAX, 0x1p969}) == DBL_MAX);
+    std::vector<double> up(5000, DBL_MAX), down(4999, -DBL_MAX);  // 2^1036 on the way, many carry passes
+    up.insert(up.end(), down.begin(), down.end());
+    CHECK(exact_sum(up) == DBL_MAX);
+  }
+  SECTION("against a binary128 reference where that is exact") {
+    // 4000 terms of 53 bits between 2^-30 and 2^30: every partial sum needs
+    // at most 60 + 53 + 12 bits, within binary128's 113, so its sum is exact
+    // and its conversion to double the single correct rounding
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      std::mt19937_64 g(seed);
+      std::vector<double> t;
+      __float128 q = 0;
+      for (int i = 0; i < 4000; ++i) {
+        double x = std::ldexp(1.0 + uniform(g), int(g() % 48) - 30);
+        if (g() & 1) x = -x;
+        t.push_back(x);
+        q += x;
+      }
+      INFO("seed " << seed);
+      REQUIRE(bits_of(exact_sum(t)) == bits_of(double(q)));
+    }
+  }
+}
+
+TEST_CASE("An exact sum propagates NaN and infinities and signs zero as the plain sum does", "[forces][exact]") {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  CHECK(std::isnan(exact_sum({1.0, nan, 2.0})));
+  CHECK(std::isnan(exact_sum({inf, -inf})));
+  CHECK(std::isnan(exact_sum({inf, 1.0, nan})));
+  CHECK(exact_sum({1.0, inf, -1e308}) == inf);
+  CHECK(exact_sum({-inf, 1e308}) == -inf);
+  // NaN from a part survives the merge and the flat form
+  ExactSum a, b;
+  a.add(1.0);
+  b.add(nan);
+  a.merge(b);
+  CHECK(std::isnan(a.value()));
+  std::vector<std::int64_t> f(ExactSum::flat_words);
+  a.to_flat(f.data());
+  CHECK(std::isnan(ExactSum::from_flat(f.data()).value()));
+  // zeros: -0 only when every term is -0, as x_1 + ... + x_n in any order
+  CHECK(!std::signbit(ExactSum{}.value()));
+  CHECK(std::signbit(exact_sum({-0.0})));
+  CHECK(std::signbit(exact_sum({-0.0, -0.0})));
+  CHECK(!std::signbit(exact_sum({-0.0, 0.0})));
+  CHECK(!std::signbit(exact_sum({1.0, -1.0})));
+  CHECK(!std::signbit(exact_sum({-0.0, -1.0, 1.0})));
+  ExactSum z1, z2;
+  z1.add(-0.0);
+  z2.add(-0.0);
+  z1.merge(z2);
+  CHECK(std::signbit(z1.value()));
+  z1.merge(ExactSum{});  // an empty part adds no term
+  CHECK(std::signbit(z1.value()));
+}
+
+namespace {
+
+// A compacted bonded gas with contacts and yielded bonds, above
+// parallel_min_particles: what a thermo row tallies. Its contact list is
+// rebuilt at the end, which wraps the positions into the box as a rebuild
+// after a renumbering does (a wrapped x differs from x in its last bits,
+// and so would the terms).
+System tallied_scene() {
+  System s = bonded_gas(6000, 17.5, 71);
+  Integrator integ = compaction(s, 2e-3);
+  integ.run(s, 150);
+  s.contacts.invalidate();
+  refresh_contacts(s);
+  return s;
+}
+
+void require_same_bits(const ForceTally& a, const ForceTally& b) {
+  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(a.virial.v[c]) == bits_of(b.virial.v[c]));
+  REQUIRE(bits_of(a.e_bond) == bits_of(b.e_bond));
+  REQUIRE(bits_of(a.e_contact) == bits_of(b.e_contact));
+  REQUIRE(bits_of(a.e_wall) == bits_of(b.e_wall));
+  REQUIRE(a.contact_entries == b.contact_entries);
+  REQUIRE(a.yield_entries == b.yield_entries);
+}
+
+// The same particles stored in a shuffled order (bond rows and contact list
+// renumbered with them).
+System permuted(const System& s, std::uint64_t seed) {
+  System p = s;
+  std::vector<std::size_t> order(s.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 g(seed);
+  std::shuffle(order.begin(), order.end(), g);
+  p.particles.permute(order);
+  p.bonds.permute(order);
+  p.contacts.invalidate();
+  refresh_contacts(p);
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("The force tally kinetic tensor and bond strain sums have the same bits for 1 and 2 threads",
+          "[forces][exact][threads]") {
+  const System base = tallied_scene();
+  REQUIRE(base.size() >= parallel_min_particles);
+  const int saved = omp_get_max_threads();
+  std::vector<ForceTally> tallies;
+  std::vector<Sym6> kinetic;
+  std::vector<BondStrainStats> strains;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    System s = base;
+    tallies.push_back(compute_forces(s, true));
+    kinetic.push_back(kinetic_tensor(s));
+    strains.push_back(bond_strain_stats(s, {}));
+  }
+  omp_set_num_threads(saved);
+  REQUIRE(tallies[0].contact_entries > 0);
+  REQUIRE(tallies[0].yield_entries > 0);
+  require_same_bits(tallies[0], tallies[1]);
+  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(kinetic[0].v[c]) == bits_of(kinetic[1].v[c]));
+  REQUIRE(bits_of(strains[0].mean) == bits_of(strains[1].mean));
+  REQUIRE(bits_of(strains[0].rms) == bits_of(strains[1].rms));
+}
+
+TEST_CASE("The force tally kinetic tensor and bond strain sums have the same bits in any memory order",
+          "[forces][exact]") {
+  const System base = tallied_scene();
+  System a = base;
+  const ForceTally ta = compute_forces(a, true);
+  REQUIRE(ta.contact_entries > 0);
+  const Sym6 ka = kinetic_tensor(a);
+  const BondStrainStats sa = bond_strain_stats(a, {});
+  for (std::uint64_t seed : {3, 4}) {
+    INFO("permutation seed " << seed);
+    System b = permuted(base, seed);
+    REQUIRE(b.particles.id != base.particles.id);  // really another order
+    const ForceTally tb = compute_forces(b, true);
+    require_same_bits(ta, tb);
+    const Sym6 kb = kinetic_tensor(b);
+    for (int c = 0; c < 6; ++c) REQUIRE(bits_of(ka.v[c]) == bits_of(kb.v[c]));
+    const BondStrainStats sb = bond_strain_stats(b, {});
+    REQUIRE(bits_of(sa.mean) == bits_of(sb.mean));
+    REQUIRE(bits_of(sa.mean_abs) == bits_of(sb.mean_abs));
+    REQUIRE(bits_of(sa.rms) == bits_of(sb.rms));
+  }
+  // the jobs' own renumbering too
+  System c = base;
+  c.sort_spatially();
+  refresh_contacts(c);
+  require_same_bits(ta, compute_forces(c, true));
+}
+
