@@ -5,14 +5,14 @@
 // particle-step for elastic bonds only, bonds + plasticity and the full
 // model, on 1 and 2 threads, and the share of contact-list rebuilds; then
 // the cost of the thread-count-independent bond rows against a half list.
-//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths|scaling|fusion] [threads=1,2]
+//   bench_core [side=32] [steps=2000] [model=all|elastic|plastic|full|paths|scaling|fusion|tally] [threads=1,2]
 // With a model named, only that model runs (at the given thread count, or 1
 // and 2), without the force-call comparisons: the form to profile. "paths"
 // runs only the force-call comparisons, "scaling" only the in-process
 // comparison of 1 and 2 threads, "fusion" only that of
 // stepping one step at a time against Integrator::run (and, with the
 // explosion guard, its fused starts as passes against folded into the
-// force call). GP_BENCH_REPLICATE=r repeats the solid
+// force call), "tally" only the cost of a tallied force call (a thermo row). GP_BENCH_REPLICATE=r repeats the solid
 // r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size).
 // GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15) and of "fusion" (15).
 // "scaling" also pins one thread to each of the first two CPUs in every
@@ -350,14 +350,36 @@ void print_clocks(const char* when) {
 
 }  // namespace
 
+// A thermo row's force call (tallied: energies and virial, walking every
+// row) against the untallied calls of the other steps, by each bond once and
+// by every row, full model, alternating, best of 15 rounds of 10 calls:
+// what a row costs beyond a step's force call.
+struct TallyCost {
+  double once, rows, tallied;  // ns per particle
+};
+TallyCost tally_ns(System s) {
+  s.effects = Effects::paper();
+  s.model.eps_p = 0.05;
+  s.contacts.build(s.particles, &s.bonds, s.box);
+  double best[3] = {1e30, 1e30, 1e30};
+  for (int round = 0; round < 15; ++round)
+    for (int k = 0; k < 3; ++k) {
+      const auto t0 = clk::now();
+      for (int r = 0; r < 10; ++r) cpu_forces(s, {k == 2, k == 0 ? BondPath::once : BondPath::rows});
+      best[k] = std::min(best[k], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
+                                      (10.0 * double(s.size())));
+    }
+  return {best[0], best[1], best[2]};
+}
+
 int main(int argc, char** argv) {
   const double side = argc > 1 ? std::atof(argv[1]) : 32.0;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const std::string only = argc > 3 ? argv[3] : "all";
   const int only_threads = argc > 4 ? std::atoi(argv[4]) : 0;
   if (only != "all" && only != "elastic" && only != "plastic" && only != "full" && only != "paths" &&
-      only != "scaling" && only != "fusion") {
-    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full, paths, scaling or fusion, not '%s'\n",
+      only != "scaling" && only != "fusion" && only != "tally") {
+    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full, paths, scaling, fusion or tally, not '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -450,6 +472,17 @@ int main(int argc, char** argv) {
                   "runs fold above %.1f)\n",
                   t, t == 1 ? "" : "s", rounds, r.stepped, r.fused, r.stepped / r.fused, r.guarded,
                   r.stepped / r.guarded, r.folded, r.stepped / r.folded, double(r.step_bytes) / 1e6, double(fold_beyond_bytes) / 1e6);
+    }
+  if (only == "tally" || only == "all" || only == "paths")
+    for (int t : {1, 2}) {
+      if (only_threads > 0 && t != only_threads) continue;
+      omp_set_num_threads(t);
+      const TallyCost c = tally_ns(s);
+      std::printf("# tallied force call (a thermo row), full model, %d thread%s, best of 15 alternating rounds: "
+                  "%.2f ns/particle, against untallied %.2f by every row (+%.1f%%) and %.2f by each bond once "
+                  "(+%.1f%%)\n",
+                  t, t == 1 ? "" : "s", c.tallied, c.rows, 100 * (c.tallied / c.rows - 1), c.once,
+                  100 * (c.tallied / c.once - 1));
     }
   if (only != "all" && only != "paths") {
     print_clocks("after");

@@ -1,0 +1,129 @@
+#include "core/forces/exact_sum.hpp"
+
+#include <bit>
+#include <cmath>
+#include <limits>
+
+namespace gp {
+
+// The term's 53 bits go into two limbs; NaN, infinities and -0 only set flags.
+void ExactSum::add(double x) {
+  const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
+  const std::uint32_t e = std::uint32_t(bits >> 52) & 0x7FF;
+  if (e == 0x7FF || bits == sign_bit) [[unlikely]] {
+    add_rare(bits);
+    return;
+  }
+  std::uint64_t m = bits & ((std::uint64_t(1) << 52) - 1);
+  if (e) m |= std::uint64_t(1) << 52;
+  // x = +-m 2^(pos - 1074): the term's lowest bit is bit `low` of digit k
+  const std::uint32_t pos = e ? e - 1 : 0;
+  const std::uint32_t k = pos >> 5, low = pos & 31;
+  const std::int64_t neg = -std::int64_t(bits >> 63);  // 0 or -1
+  std::int64_t lo = std::int64_t((m << low) & 0xFFFFFFFFu);
+  std::int64_t hi = std::int64_t(m >> (32 - low));
+  lo = (lo ^ neg) - neg;
+  hi = (hi ^ neg) - neg;
+  limb_[k] += lo;
+  limb_[k + 1] += hi;
+  if (--room_ == 0) [[unlikely]] normalise();
+}
+
+void ExactSum::merge(const ExactSum& o) {
+  normalise();
+  ExactSum c = o;
+  c.normalise();
+  for (int k = 0; k < limbs; ++k) limb_[k] += c.limb_[k];
+  nan_ |= c.nan_; pos_inf_ |= c.pos_inf_; neg_inf_ |= c.neg_inf_;
+  neg_zero_ |= c.neg_zero_; other_ |= c.other_;
+  // both normalised: every limb but the top below 2^33 now, room for
+  // carry_interval more terms before the next carry pass
+}
+
+void ExactSum::add_rare(std::uint64_t bits) {
+  if (bits == sign_bit) {
+    neg_zero_ = 1;
+    return;
+  }
+  other_ = 1;
+  if (bits & ((std::uint64_t(1) << 52) - 1)) nan_ = 1;
+  else if (bits >> 63) neg_inf_ = 1;
+  else pos_inf_ = 1;
+}
+
+void ExactSum::normalise() {
+  if (room_ != carry_interval) other_ = 1;  // finite terms other than -0 were added
+  for (int k = 0; k + 1 < limbs; ++k) {
+    const std::int64_t c = limb_[k] >> digit_bits;  // floor division (arithmetic shift)
+    limb_[k] -= c * (std::int64_t(1) << digit_bits);
+    limb_[k + 1] += c;
+  }
+  room_ = carry_interval;
+}
+
+void ExactSym6::add_outer(const Vec3& a, const Vec3& b, double s) {
+  v[0].add(s * a.x * b.x); v[1].add(s * a.y * b.y); v[2].add(s * a.z * b.z);
+  v[3].add(s * a.x * b.y); v[4].add(s * a.x * b.z); v[5].add(s * a.y * b.z);
+}
+
+double ExactSum::value() const {
+  if (nan_ || (pos_inf_ && neg_inf_)) return std::numeric_limits<double>::quiet_NaN();
+  if (pos_inf_) return std::numeric_limits<double>::infinity();
+  if (neg_inf_) return -std::numeric_limits<double>::infinity();
+  ExactSum c = *this;
+  c.normalise();
+  const bool negative = c.limb_[limbs - 1] < 0;
+  if (negative) {
+    for (std::int64_t& l : c.limb_) l = -l;
+    c.normalise();
+  }
+  const std::int64_t* d = c.limb_;
+  const double sign = negative ? -1.0 : 1.0;
+  // the top digit may exceed 32 bits only beyond 2^1070
+  if (d[limbs - 1] >= (std::int64_t(1) << digit_bits)) return sign * std::numeric_limits<double>::infinity();
+  int t = limbs - 1;
+  while (t >= 0 && d[t] == 0) --t;
+  if (t < 0) return c.neg_zero_ && !c.other_ ? -0.0 : 0.0;
+  const int lead = std::countl_zero(std::uint32_t(d[t]));
+  int P = digit_bits * t + 31 - lead;  // the highest set bit, worth 2^(P - 1074)
+  if (P < 53) {  // at most 53 bits from 2^-1074 up: exactly a double
+    const std::uint64_t m = (t >= 1 ? std::uint64_t(d[1]) << 32 : 0) | std::uint64_t(d[0]);
+    return sign * std::ldexp(double(m), -1074);
+  }
+  // the 64 bits from bit P down, and whether any bit below them is set
+  unsigned __int128 w = 0;
+  for (int k = t; k > t - 4; --k) w = (w << 32) | (k >= 0 ? std::uint64_t(d[k]) : 0);
+  w <<= lead;
+  const std::uint64_t top = std::uint64_t(w >> 64);
+  bool sticky = std::uint64_t(w) != 0;
+  for (int k = t - 4; k >= 0 && !sticky; --k) sticky = d[k] != 0;
+  std::uint64_t mant = top >> 11;
+  const std::uint64_t rest = top & 0x7FF, half = 0x400;
+  if (rest > half || (rest == half && (sticky || (mant & 1)))) ++mant;
+  if (mant == (std::uint64_t(1) << 53)) {
+    mant >>= 1;
+    ++P;
+  }
+  // mant 2^(P - 52 - 1074): a normal double (P >= 53), or beyond DBL_MAX
+  if (P - 1074 > 1023) return sign * std::numeric_limits<double>::infinity();
+  return sign * std::ldexp(double(mant), P - 52 - 1074);
+}
+
+void ExactSum::to_flat(std::int64_t* out) const {
+  ExactSum c = *this;
+  c.normalise();
+  for (int k = 0; k < limbs; ++k) out[k] = c.limb_[k];
+  out[limbs] = c.nan_; out[limbs + 1] = c.pos_inf_; out[limbs + 2] = c.neg_inf_;
+  out[limbs + 3] = c.neg_zero_; out[limbs + 4] = c.other_;
+}
+
+ExactSum ExactSum::from_flat(const std::int64_t* in) {
+  ExactSum s;
+  for (int k = 0; k < limbs; ++k) s.limb_[k] = in[k];
+  s.nan_ = in[limbs] != 0; s.pos_inf_ = in[limbs + 1] != 0; s.neg_inf_ = in[limbs + 2] != 0;
+  s.neg_zero_ = in[limbs + 3] != 0; s.other_ = in[limbs + 4] != 0;
+  s.normalise();
+  return s;
+}
+
+}  // namespace gp
