@@ -279,3 +279,34 @@ TEST_CASE("The force tally kinetic tensor and bond strain sums have the same bit
   require_same_bits(ta, compute_forces(c, true));
 }
 
+
+TEST_CASE("A tally's flat form summed element-wise over parts gives the merged tally", "[forces][exact]") {
+  // as the MPI layer reduces it: MPI_Allreduce of TallySums::to_flat with
+  // MPI_INT64_T and MPI_SUM, max_bond_strain apart with MPI_MAX
+  std::mt19937_64 g(9);
+  std::vector<TallySums> parts(3);
+  for (TallySums& p : parts) {
+    for (int k = 0; k < 500; ++k) {
+      const Vec3 d{uniform(g) - 0.5, uniform(g) - 0.5, uniform(g) - 0.5};
+      p.e_bond += uniform(g);
+      p.e_contact += 1e-9 * uniform(g);
+      p.virial.add_outer(d, d, uniform(g) - 0.5);
+    }
+    p.contact_entries = g() % 100;
+    p.yield_entries = g() % 100;
+  }
+  TallySums merged;
+  std::vector<std::int64_t> sum(TallySums::flat_words, 0), one(TallySums::flat_words);
+  for (const TallySums& p : parts) {
+    merged.merge(p);
+    p.to_flat(one.data());
+    for (std::size_t k = 0; k < one.size(); ++k) sum[k] += one[k];
+  }
+  const ForceTally a = merged.value(), b = TallySums::from_flat(sum.data()).value();
+  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(a.virial.v[c]) == bits_of(b.virial.v[c]));
+  REQUIRE(bits_of(a.e_bond) == bits_of(b.e_bond));
+  REQUIRE(bits_of(a.e_contact) == bits_of(b.e_contact));
+  REQUIRE(bits_of(a.e_wall) == bits_of(b.e_wall));
+  REQUIRE(a.contact_entries == b.contact_entries);
+  REQUIRE(a.yield_entries == b.yield_entries);
+}

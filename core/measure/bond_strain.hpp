@@ -9,8 +9,8 @@
 // so its counts always add up to the number of bonds it was given. Bins are
 // half-open, [edge[k], edge[k+1]).
 //
-// Deterministic for any thread count: counts are integers, and the sums are
-// taken per fixed block of particles and then over blocks in order.
+// The same for any thread count and memory order: counts are integers, and
+// the sums are exact sums of each bond's terms (core/forces/exact_sum.hpp).
 #include <cstddef>
 #include <cstdint>
 #include <vector>
