@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/forces/exact_sum.hpp"
 #include "core/forces/forces.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -581,7 +582,7 @@ class Decomposed {
     for (int k = 0; k < 6; ++k) mine[3 + k] = t.virial.v[k];
     std::vector<double> all(9 * std::size_t(size_));
     MPI_Allgather(mine, 9, MPI_DOUBLE, all.data(), 9, MPI_DOUBLE, comm_);
-    CompensatedSum sum[9];
+    ExactSum sum[9];
     for (int r = 0; r < size_; ++r)
       for (int k = 0; k < 9; ++k) sum[k].add(all[9 * std::size_t(r) + k]);
     ForceTally out;

@@ -184,7 +184,7 @@ template <class Gather, class Forces, class Scatter, class Yielded>
 }  // namespace detail
 
 template <BondLaw Law, bool Damped, bool Triclinic, bool Watch>
-void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, ForceTally& t) {
+void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std::size_t i1, TallySums& t) {
   constexpr PlasticRule Rule = Law::rule;
   static_assert(Rule != PlasticRule::screened, "a screened law runs in bond_rows");
   using detail::at_offset;

@@ -18,7 +18,7 @@ namespace gp {
 struct System;
 
 // One step's drift added to a particle's displacement with Neumaier's
-// compensation, per component (as CompensatedSum, core/forces/tally.hpp): a
+// compensation, per component (one running sum and its error term): a
 // displacement of 1e5 d summed from steps of 1e-2 d keeps its digits
 // instead of losing ~1 ulp of the sum per step.
 inline void add_compensated(double& sum, double& comp, double x) {
