@@ -73,6 +73,7 @@ inline int grainpress(const std::string& args, const std::string& env = "") {
 #include <cstring>
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
+#include "campaign/cli/format.hpp"
 #include "campaign/store/store.hpp"
 
 namespace gp_test {
@@ -86,15 +87,15 @@ namespace gp_test {
 inline std::string results_of(const fs::path& db, bool sharing = true) {
   gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
   std::string out;
-  out += gp::store::to_csv(s.query(
+  out += gp::cli::to_csv(s.query(
       std::string("SELECT job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, e_kinetic, e_bond, "
                   "e_contact, contacts, frac_plastic, max_strain, phi_err, phi_points") +
       (sharing ? ", shared_from" : "") + " FROM timeseries ORDER BY job_id, step"));
-  out += gp::store::to_csv(s.query(
+  out += gp::cli::to_csv(s.query(
       "SELECT job_id, target_phi, step, strain, phi, phi_err, phi_points, pressure, K_P, K_P_err, G_P, G_P_err, nu_P, "
       "nu_P_err, frac_plastic, mean_strain, rms_strain, max_strain FROM measurements ORDER BY job_id, target_phi"));
-  out += gp::store::to_csv(s.query("SELECT * FROM histograms ORDER BY job_id, target_phi, kind, bin_lo"));
-  out += gp::store::to_csv(s.query("SELECT id, kind, status, eps_p, seed, parent_id FROM jobs ORDER BY id"));
+  out += gp::cli::to_csv(s.query("SELECT * FROM histograms ORDER BY job_id, target_phi, kind, bin_lo"));
+  out += gp::cli::to_csv(s.query("SELECT id, kind, status, eps_p, seed, parent_id FROM jobs ORDER BY id"));
   return out;
 }
 

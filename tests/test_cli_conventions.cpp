@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "campaign/cli/format.hpp"
 #include "campaign/cli/json_number.hpp"
 #include "campaign/cli/status.hpp"
 #include "campaign/plan/plan.hpp"
@@ -250,8 +251,8 @@ TEST_CASE("store::to_json prints every stored double so it reads back to the sam
     sqlite3_close(db);
   }
   gp::store::Store db = gp::store::Store::open(path.string(), gp::store::OpenMode::read_only);
-  const std::string json = gp::store::to_json(db.query("SELECT x FROM t ORDER BY k"));
-  CHECK(gp::store::to_json(db.query("SELECT 0.408647 AS x")).find("\"x\": 0.408647}") != std::string::npos);
+  const std::string json = gp::cli::to_json(db.query("SELECT x FROM t ORDER BY k"));
+  CHECK(gp::cli::to_json(db.query("SELECT 0.408647 AS x")).find("\"x\": 0.408647}") != std::string::npos);
   std::vector<std::string> values;
   for (std::size_t at = json.find("\"x\": "); at != std::string::npos; at = json.find("\"x\": ", at + 1)) {
     const std::size_t b = at + 5;

@@ -121,11 +121,11 @@ TEST_CASE("A target inserted below where the compaction is fails its measurement
   const fs::path db = work / "results.sqlite";
   auto rows = [](const fs::path& d) {
     gp::store::Store s = gp::store::Store::open(d.string(), gp::store::OpenMode::read_only);
-    return gp::store::to_csv(s.query("SELECT * FROM timeseries ORDER BY job_id, step")) +
-           gp::store::to_csv(s.query("SELECT job_id, target_phi, step, strain, phi, phi_err, pressure, K_P, G_P, nu_P, "
+    return gp::cli::to_csv(s.query("SELECT * FROM timeseries ORDER BY job_id, step")) +
+           gp::cli::to_csv(s.query("SELECT job_id, target_phi, step, strain, phi, phi_err, pressure, K_P, G_P, nu_P, "
                                      "frac_plastic, mean_strain, rms_strain, max_strain FROM measurements "
                                      "WHERE target_phi <> 0.68 ORDER BY job_id, target_phi")) +
-           gp::store::to_csv(s.query("SELECT * FROM histograms WHERE target_phi <> 0.68 ORDER BY job_id, target_phi, kind, bin_lo"));
+           gp::cli::to_csv(s.query("SELECT * FROM histograms WHERE target_phi <> 0.68 ORDER BY job_id, target_phi, kind, bin_lo"));
   };
   CHECK(rows(db) == rows(rdb));
   CHECK(count(db, "SELECT COUNT(*) FROM measurements WHERE target_phi = 0.68") == 0);

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "campaign/cli/format.hpp"
 #include "campaign/store/database.hpp"
 #include "campaign/store/results_schema.hpp"
 #include "campaign/store/store.hpp"
@@ -298,10 +299,10 @@ TEST_CASE("Query results format as CSV and JSON with quoting and exact reals", "
   Store st = Store::open(fresh_db("query"));
   const QueryResult r = st.query("SELECT 1 AS n, 0.1 AS x, 'a,\"b\"' AS s, NULL AS z, 'line\nbreak' AS t");
   REQUIRE(r.rows.size() == 1);
-  CHECK(to_csv(r) == "n,x,s,z,t\n1,0.1,\"a,\"\"b\"\"\",,\"line\nbreak\"\n");
-  CHECK(to_json(r) == "[\n {\"n\": 1, \"x\": 0.1, \"s\": \"a,\\\"b\\\"\", \"z\": null, \"t\": \"line\\nbreak\"}\n]\n");
+  CHECK(gp::cli::to_csv(r) == "n,x,s,z,t\n1,0.1,\"a,\"\"b\"\"\",,\"line\nbreak\"\n");
+  CHECK(gp::cli::to_json(r) == "[\n {\"n\": 1, \"x\": 0.1, \"s\": \"a,\\\"b\\\"\", \"z\": null, \"t\": \"line\\nbreak\"}\n]\n");
   // reals are printed so that they read back to the same double
   const QueryResult third = st.query("SELECT 1.0 / 3.0");
   CHECK(std::stod(third.rows[0][0].value) == 1.0 / 3.0);
-  CHECK(to_table(r).find("NULL") != std::string::npos);
+  CHECK(gp::cli::to_table(r).find("NULL") != std::string::npos);
 }

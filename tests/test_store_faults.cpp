@@ -61,7 +61,7 @@ std::vector<std::string> compactions_in_order() {
 
 std::string view_of(const fs::path& db, const std::string& view) {
   gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
-  return gp::store::to_csv(s.query("SELECT * FROM " + view + " ORDER BY 2, 5"));
+  return gp::cli::to_csv(s.query("SELECT * FROM " + view + " ORDER BY 2, 5"));
 }
 
 std::set<std::string> column_set(const fs::path& db, const std::string& sql) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "campaign/cli/db_option.hpp"
+#include "campaign/cli/format.hpp"
 #include "campaign/store/store.hpp"
 
 namespace gp::cli {
@@ -31,7 +32,7 @@ void setup_query(CLI::App& app) {
     try {
       store::Store db = store::Store::open(resolve_db(o->db, o->file), store::OpenMode::read_only);
       const store::QueryResult r = db.query(o->sql);
-      const std::string text = o->csv ? store::to_csv(r) : o->json ? store::to_json(r) : store::to_table(r);
+      const std::string text = o->csv ? to_csv(r) : o->json ? to_json(r) : to_table(r);
       std::fwrite(text.data(), 1, text.size(), stdout);
       if (!text.empty() && text.back() != '\n') std::fputc('\n', stdout);
     } catch (const std::exception& e) {

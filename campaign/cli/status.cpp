@@ -23,6 +23,7 @@
 #include <string>
 
 #include "campaign/cli/db_option.hpp"
+#include "campaign/cli/format.hpp"
 #include "campaign/plan/plan.hpp"
 #include "campaign/spec/load_campaign.hpp"
 #include "campaign/store/store.hpp"
@@ -72,7 +73,7 @@ int run_status(const StatusOptions& o) {
     std::stable_sort(r.rows.begin(), r.rows.end(), [&](const std::vector<store::Cell>& a, const std::vector<store::Cell>& b) {
       return position(a[0].value) < position(b[0].value);
     });
-    std::printf("%s\n", store::to_json(r).c_str());
+    std::printf("%s\n", to_json(r).c_str());
     return 0;
   }
   // Last row of each compaction.

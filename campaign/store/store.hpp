@@ -183,7 +183,8 @@ struct EventRow {
 };
 
 // Result of a free-form query: column names and rows of cells; a cell keeps
-// SQLite's type so that JSON can tell numbers from text.
+// SQLite's type so that JSON can tell numbers from text (campaign/cli/format.hpp
+// prints it as CSV, JSON or a table).
 struct Cell {
   enum Type { null, integer, real, text, blob } type = null;
   std::string value;  // integers in decimal, reals in the shortest form that reads back to the same bits
@@ -192,9 +193,6 @@ struct QueryResult {
   std::vector<std::string> columns;
   std::vector<std::vector<Cell>> rows;
 };
-std::string to_csv(const QueryResult& r);   // RFC 4180: header line, quoted where needed, NULL empty
-std::string to_json(const QueryResult& r);  // array of objects, one per row, NULL and infinities as null
-std::string to_table(const QueryResult& r); // aligned columns for a terminal
 
 class Store {
  public:
