@@ -18,7 +18,7 @@
 -- paper_constants and, because a generated column cannot read a table, once
 -- more in timeseries.p_over_eeff and measurements.p_over_eeff.
 
-PRAGMA user_version = 3;  -- schema version; raise it when a table changes
+PRAGMA user_version = 4;  -- schema version; raise it when a table changes
 -- 2: timeseries.phi_err and phi_points; the analysis table (tools/analyse).
 --    A database of version 1 gets the two columns by ALTER TABLE ADD COLUMN
 --    when opened read-write (campaign/store/store.cpp, Store::open): a
@@ -26,6 +26,10 @@ PRAGMA user_version = 3;  -- schema version; raise it when a table changes
 -- 3: jobs.program_version; the artifacts table (every file a run wrote).
 --    An older database gets the column the same way and the table from
 --    its CREATE TABLE IF NOT EXISTS.
+-- 4: jobs.canonical (the canonical string, until 3 in params as
+--    "canonical") and jobs.params as nested JSON. An older database gets the
+--    column the same way and each job's params rewritten from its canonical
+--    string (campaign/store/store.cpp, move_canonical_out).
 
 -- The paper's normalising constants, one row.
 CREATE VIEW IF NOT EXISTS paper_constants AS
@@ -49,7 +53,13 @@ CREATE TABLE IF NOT EXISTS jobs (
   campaign_id   INTEGER NOT NULL REFERENCES campaigns(id),  -- campaign that first planned it
   kind          TEXT NOT NULL CHECK (kind IN ('build', 'compact', 'measure')),
   parent_id     TEXT REFERENCES jobs(id) DEFERRABLE INITIALLY DEFERRED,  -- job whose output it starts from
-  params        TEXT NOT NULL,                -- canonical parameters (JSON), what the id hashes
+  -- The parameters as JSON, nested as the canonical string is
+  -- (campaign/store/params_json.hpp): json_extract(params, '$.protocol.dt'),
+  -- '$.model.eps_p', '$.scene.kind'; infinities are 1e999 and -1e999, a
+  -- parameter not used null. Beside them "variant" (the position of the job's
+  -- variant in its campaign's list, as first planned) and for a measurement
+  -- "target_phi" and "parent" (the id of its compaction).
+  params        TEXT NOT NULL,
   eps_p         REAL,                         -- plastic yield strain (dimensionless), NULL for build jobs
   seed          INTEGER,                      -- scene seed / replica
   status        TEXT NOT NULL DEFAULT 'pending'  -- a job no campaign_jobs row links is retired (see the views)
@@ -68,7 +78,11 @@ CREATE TABLE IF NOT EXISTS jobs (
   -- Schema 3, last (see timeseries.phi_err): the build that ran the job's
   -- last attempt, gp::version_string() ("0.1 (git 445d273)", the string of
   -- `grainpress --version`), set when it starts and again when it ends.
-  program_version TEXT
+  program_version TEXT,
+  -- Schema 4, last: the canonical parameter string, what the id hashes
+  -- (campaign/spec/canonical.cpp; not JSON: a format tag, then the fields in
+  -- a fixed order, numbers as %.17g). Until schema 3 it was params' "canonical".
+  canonical     TEXT NOT NULL DEFAULT ''
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status);
 CREATE INDEX IF NOT EXISTS jobs_by_campaign ON jobs(campaign_id);

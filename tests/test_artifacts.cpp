@@ -235,8 +235,11 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
   const fs::path dir = scratch_dir("artifacts_v2");
   const fs::path db = dir / "v2.sqlite";
   {
-    // Today's schema without what version 3 added.
+    // Today's schema without what versions 4 and 3 added.
     std::string v2(gp::store::results_schema_sql());
+    const std::size_t s4 = v2.find(",\n  -- Schema 4, last");
+    REQUIRE(s4 != std::string::npos);
+    v2.erase(s4, v2.find("\n);", s4) - s4);
     const std::size_t from = v2.find("\n  -- Schema 3, last");
     const std::size_t to = v2.find("  program_version TEXT\n);");
     REQUIRE(from != std::string::npos);
@@ -248,7 +251,7 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
     REQUIRE(t0 != std::string::npos);
     REQUIRE(t1 > t0);
     v2.erase(t0, t1 - t0);
-    v2.replace(v2.find("PRAGMA user_version = 3"), 23, "PRAGMA user_version = 2");
+    v2.replace(v2.find("PRAGMA user_version = 4"), 23, "PRAGMA user_version = 2");
     gp::store::Database d(db.string());
     d.exec(v2);
     d.exec("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
@@ -265,7 +268,7 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
   gp::store::Store s = gp::store::Store::open(db.string());
   CHECK(s.has_column("jobs", "program_version"));
   CHECK(s.has_column("artifacts", "checksum"));
-  CHECK(s.query("PRAGMA user_version").rows.at(0).at(0).value == "3");
+  CHECK(s.query("PRAGMA user_version").rows.at(0).at(0).value == "4");
   s.start_job("j", "host", 0);
   CHECK(s.query("SELECT program_version FROM jobs WHERE id = 'j'").rows.at(0).at(0).value == gp::version_string());
 }

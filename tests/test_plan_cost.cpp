@@ -88,7 +88,7 @@ TEST_CASE("The plan's cost comes from the campaign's finished compactions in the
     other.name = "other";
     campaign::PlannedJob foreign = *compacts[0];
     foreign.id = "00000000000000ff";
-    foreign.canonical = "another compaction";
+    foreign.canonical = "gp-compaction-v1{campaign=other}";  // of the canonical grammar: params are its JSON
     foreign.parent.clear();
     s.insert_job_if_absent(campaign::job_row(foreign, s.upsert_campaign({"other", "other.yaml", "spec"})));
     s.start_job(foreign.id, "h", 0);

@@ -97,7 +97,7 @@ TEST_CASE("A database of schema version 1 gains timeseries.phi_err and phi_point
   REQUIRE(q.step());
   CHECK(q.column_int64(0) == 2);
   // Copies (shared trajectories) carry them.
-  s.insert_job_if_absent({"k", 1, store::JobKind::compact, std::nullopt, "{\"canonical\": \"k\"}", 0.1, 1});
+  s.insert_job_if_absent({"k", 1, store::JobKind::compact, std::nullopt, "{}", 0.1, 1, store::JobStatus::pending, "k"});
   CHECK(s.copy_timeseries("j", "k", 100) == 3);
   const auto copied = s.timeseries("k");
   REQUIRE(copied.size() == 3);

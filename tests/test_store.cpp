@@ -52,7 +52,8 @@ JobRow compact_job(std::int64_t campaign, const std::string& id, double eps_p, s
   j.campaign_id = campaign;
   j.kind = JobKind::compact;
   // the planner's form: the canonical string the id hashes, and where the job's variant stood
-  j.params = "{\"canonical\": \"eps_p=" + std::to_string(eps_p) + "\", \"variant\": 0}";
+  j.canonical = "eps_p=" + std::to_string(eps_p);
+  j.params = "{\"eps_p\": " + std::to_string(eps_p) + ", \"variant\": 0}";
   j.eps_p = eps_p;
   j.seed = seed;
   return j;
@@ -88,7 +89,7 @@ TEST_CASE("The results database runs in WAL mode with foreign keys on - and reop
     Store st = Store::open(path);
     CHECK(st.database().journal_mode() == "wal");
     CHECK(count(st, "PRAGMA foreign_keys") == 1);
-    CHECK(count(st, "PRAGMA user_version") == 3);  // schema version 3 (schemas/results.sql)
+    CHECK(count(st, "PRAGMA user_version") == 4);  // schema version 4 (schemas/results.sql)
     CHECK(count(st, "PRAGMA busy_timeout") == Database::busy_timeout_ms);
     st.upsert_campaign({"c", "c.yaml", "spec"});
   }
@@ -154,7 +155,7 @@ TEST_CASE("Submitting a job whose id exists reuses it: one row - status kept", "
   // The same canonical parameters with the variant elsewhere in the list (a
   // sweep value added before it): the same job, its first params kept.
   JobRow moved = compact_job(c1, "abc123", 0.1, 7);
-  moved.params = "{\"canonical\": \"eps_p=" + std::to_string(0.1) + "\", \"variant\": 4}";
+  moved.params = "{\"eps_p\": " + std::to_string(0.1) + ", \"variant\": 4}";
   CHECK_FALSE(st.insert_job_if_absent(moved));
   CHECK(count(st, "SELECT count(*) FROM jobs WHERE id = 'abc123' AND json_extract(params, '$.variant') = 0") == 1);
   CHECK(count(st, "SELECT count(*) FROM campaign_jobs") == 2);

@@ -10,6 +10,8 @@
 #include <ostream>
 #include <sstream>
 
+#include "campaign/store/params_json.hpp"
+
 namespace gp::campaign {
 
 std::uint64_t fnv1a64(const std::string& s) {
@@ -280,10 +282,9 @@ Plan make_plan(const CampaignSpec& c) {
 }
 
 std::string params_json(const PlannedJob& j) {
-  std::string s = "{\"canonical\": \"" + j.canonical + "\"";
-  if (j.kind == store::JobKind::measure) s += ", \"target_phi\": " + num(j.target_phi);
-  s += ", \"variant\": " + std::to_string(j.variant) + "}";
-  return s;
+  std::string s = store::canonical_json(j.canonical);
+  if (j.kind == store::JobKind::measure) s = store::json_with(std::move(s), "target_phi", num(j.target_phi));
+  return store::json_with(std::move(s), "variant", std::to_string(j.variant));
 }
 
 store::JobRow job_row(const PlannedJob& j, std::int64_t campaign_id) {
@@ -293,6 +294,7 @@ store::JobRow job_row(const PlannedJob& j, std::int64_t campaign_id) {
   r.kind = j.kind;
   if (!j.parent.empty()) r.parent_id = j.parent;
   r.params = params_json(j);
+  r.canonical = j.canonical;
   if (j.kind != store::JobKind::build) r.eps_p = j.eps_p;
   r.seed = std::int64_t(j.seed);
   r.status = j.trunk.empty() ? store::JobStatus::pending : store::JobStatus::waiting;

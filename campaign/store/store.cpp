@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "campaign/store/params_json.hpp"
 #include "campaign/store/results_schema.hpp"
 #include "core/version.hpp"
 
@@ -50,20 +51,45 @@ bool table_has_column(Database& db, std::string_view table, std::string_view col
   return s.step() && s.column_int64(0) > 0;
 }
 
-// Schema 1 -> 2 -> 3 (schemas/results.sql): columns a CREATE TABLE IF NOT
+// Schema 1 -> 2 -> 3 -> 4 (schemas/results.sql): columns a CREATE TABLE IF NOT
 // EXISTS cannot add to a table that exists. Added at the end of the table,
 // where the schema declares them, before the schema's views are made again.
 void add_missing_columns(Database& db) {
   struct Added { const char* table; const char* column; const char* type; };
   static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"},
                                     {"timeseries", "phi_points", "INTEGER"},
-                                    {"jobs", "program_version", "TEXT"}};
+                                    {"jobs", "program_version", "TEXT"},
+                                    {"jobs", "canonical", "TEXT NOT NULL DEFAULT ''"}};
   for (const Added& a : added) {
     Statement exists = db.prepare("SELECT COUNT(*) FROM pragma_table_info(?1)");
     exists.bind(1, a.table);
     if (!exists.step() || exists.column_int64(0) == 0) continue;  // a new database: the schema creates the table whole
     if (!table_has_column(db, a.table, a.column))
       db.exec(std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type);
+  }
+}
+
+// Schema 3 -> 4: params' "canonical" to jobs.canonical, params rewritten as
+// the nested JSON of it with the rest of the old params (variant,
+// target_phi) kept. Rows already moved (canonical not empty) are left alone.
+void move_canonical_out(Database& db) {
+  if (!table_has_column(db, "jobs", "canonical")) return;
+  Statement old = db.prepare(
+      "SELECT id, json_extract(params, '$.canonical'), json_remove(params, '$.canonical') FROM jobs "
+      "WHERE canonical = '' AND json_valid(params) AND json_type(params, '$.canonical') = 'text'");
+  struct Row { std::string id, canonical, rest; };
+  std::vector<Row> rows;  // read whole before the updates change what the query selects
+  while (old.step()) rows.push_back({old.column_text(0), old.column_text(1), old.column_text(2)});
+  Statement set = db.prepare("UPDATE jobs SET canonical = ?2, params = json_patch(?3, ?4) WHERE id = ?1");
+  for (const Row& r : rows) {
+    std::string nested = "{}";
+    try {
+      nested = canonical_json(r.canonical);
+    } catch (const std::invalid_argument&) {
+      // not of the canonical grammar (hand-made rows): the rest of params alone
+    }
+    set.bind(1, r.id).bind(2, r.canonical).bind(3, nested).bind(4, r.rest);
+    set.run();
   }
 }
 }  // namespace
@@ -73,6 +99,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
   if (mode != OpenMode::read_only) {
     Transaction t(db);
     add_missing_columns(db);
+    move_canonical_out(db);
     db.exec(results_schema_sql());
     t.commit();
   }
@@ -103,24 +130,22 @@ std::optional<std::int64_t> Store::campaign_id(std::string_view name) {
 bool Store::insert_job_if_absent(const JobRow& r) {
   Transaction t(db_);
   Statement ins = db_.prepare(
-      "INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed, status) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) ON CONFLICT (id) DO NOTHING");
+      "INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed, status, canonical) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9) ON CONFLICT (id) DO NOTHING");
   ins.bind(1, r.id).bind(2, r.campaign_id).bind(3, to_string(r.kind)).bind(4, r.parent_id).bind(5, r.params);
-  ins.bind(6, r.eps_p).bind(7, r.seed).bind(8, to_string(r.status));
+  ins.bind(6, r.eps_p).bind(7, r.seed).bind(8, to_string(r.status)).bind(9, r.canonical);
   ins.run();
   const bool inserted = db_.changes() == 1;
   if (!inserted) {
     // The id is a hash of the canonical parameters: the same id with another
-    // canonical string is a planner bug. The rest of params (the variant's
+    // canonical string is a planner bug. Params (with the variant's
     // position in its campaign's list) stays as first planned: a campaign
     // that gains a sweep value in the middle of a list keeps its jobs.
-    Statement q = db_.prepare(
-        "SELECT params, kind, json_extract(params, '$.canonical') IS json_extract(?2, '$.canonical') "
-        "FROM jobs WHERE id = ?1");
-    q.bind(1, r.id).bind(2, r.params);
+    Statement q = db_.prepare("SELECT canonical, kind, canonical IS ?2 FROM jobs WHERE id = ?1");
+    q.bind(1, r.id).bind(2, r.canonical);
     if (q.step() && (q.column_int64(2) != 1 || q.column_text(1) != to_string(r.kind)))
       throw std::logic_error("insert_job_if_absent: job '" + r.id + "' exists with other parameters (" + q.column_text(0) +
-                             ") than now (" + r.params + ")");
+                             ") than now (" + r.canonical + ")");
   }
   db_.prepare("INSERT OR IGNORE INTO campaign_jobs (campaign_id, job_id) VALUES (?1, ?2)")
       .bind(1, r.campaign_id).bind(2, r.id).run();
@@ -177,7 +202,9 @@ std::optional<JobInfo> Store::job(std::string_view id) {
 }
 
 std::string Store::job_canonical(std::string_view id) {
-  Statement s = db_.prepare("SELECT json_extract(params, '$.canonical') FROM jobs WHERE id = ?1");
+  Statement s = db_.prepare(table_has_column(db_, "jobs", "canonical")
+                                ? "SELECT canonical FROM jobs WHERE id = ?1"
+                                : "SELECT json_extract(params, '$.canonical') FROM jobs WHERE id = ?1");
   s.bind(1, id);
   return s.step() ? s.column_text(0) : std::string();
 }

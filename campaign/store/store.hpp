@@ -24,6 +24,9 @@
 // changes nothing; timeseries() then reads those columns as not known.
 // Version 3 the same way: jobs.program_version (NULL in older rows) and the
 // artifacts table (artifacts() of a read-only older database: none).
+// Version 4: jobs.canonical, moved out of params, whose JSON is rewritten
+// from it, nested (params_json.hpp); a row whose string is not of the
+// canonical grammar keeps the rest of its params.
 //
 // The artifacts (issue 23): every file a job writes is recorded through its
 // ResultSink right after it is written (campaign/run/sink.hpp,
@@ -66,14 +69,15 @@ struct CampaignRow {
 
 // What the planner knows about a job.
 struct JobRow {
-  std::string id;                   // hash of the canonical parameters
+  std::string id;                   // hash of `canonical`
   std::int64_t campaign_id = 0;
   JobKind kind = JobKind::compact;
   std::optional<std::string> parent_id;
-  std::string params;               // canonical parameters (JSON)
+  std::string params;               // the parameters as nested JSON (params_json.hpp), variant, target_phi
   std::optional<double> eps_p;      // plastic yield strain
   std::optional<std::int64_t> seed;
   JobStatus status = JobStatus::pending;  // initial status (pending, or waiting for a branch point)
+  std::string canonical;            // the canonical string the id hashes (insert only; read with job_canonical)
 };
 
 // A job as stored, with its progress.
@@ -217,11 +221,12 @@ class Store {
   // is: status, attempts and results are kept), and links it to
   // row.campaign_id either way. Returns true if it was inserted. Throws
   // std::logic_error if the existing job has another kind or another
-  // params.canonical (the id must be the hash of it); the rest of params
-  // (the variant's position) is kept as first stored.
+  // canonical string (the id must be the hash of it); params (with the
+  // variant's position) is kept as first stored.
   bool insert_job_if_absent(const JobRow& row);
   std::optional<JobInfo> job(std::string_view id);
-  // params.canonical of a stored job (what its id hashes); empty if unknown.
+  // The canonical string of a stored job (what its id hashes); empty if
+  // unknown. Of a read-only database of schema 3 or older: params.canonical.
   std::string job_canonical(std::string_view id);
   std::vector<JobInfo> jobs_with_status(std::span<const JobStatus> statuses);
   std::vector<JobInfo> jobs_with_status(std::initializer_list<JobStatus> statuses) {
