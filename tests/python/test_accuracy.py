@@ -47,23 +47,27 @@ TARGETS = [0.58, 0.62, 0.70, 0.78]
 MIN_VARIANCE = 1e-4   # as in test_plot.py: a blank image has grey-level variance 0
 N_TRACK = 20000       # campaign/run/jobs.hpp tracking_points
 
-# A real canonical compaction string (campaign/spec/canonical.cpp), with holes for the knobs.
-SCENE = ("gp-scene-v1{kind=grains;count=8;radius=3;smooth=true;solid=solid{phi_insert=0.65000000000000002;"
-         "bond_cutoff=1.5};jamming_pressure=9.9999999999999995e-07;jamming_expansion=1.0002;seed=1}")
+# Real job parameters (jobs.params: the JSON of the canonical string, campaign/store/params_json.hpp,
+# as the planner stores them), with holes for the knobs; infinities are 1e999 in the JSON text.
+SCENE = {"format": "gp-scene-v1", "kind": "grains", "count": 8, "radius": 3, "smooth": True,
+         "solid": {"phi_insert": 0.65, "bond_cutoff": 1.5}, "jamming_pressure": 1e-06, "jamming_expansion": 1.0002,
+         "seed": 1}
 
 
-def compaction_canonical(dt, skin, rate):
-    seg = f"seg{{rate={rate!r};until_strain=inf;until_phi=none}}"
-    return (f"gp-compaction-v1{{scene={SCENE};seed=1;effects=[bonds,plasticity,contacts,contact_cubic,damping];"
-            "model=model{k=1;k_contact=1;k_cubic=50;gamma=1;damping_weight=true;d=1;mass=1;"
-            "eps_p=0.050000000000000003;cap=r0};"
-            f"protocol=protocol{{dt={dt!r};skin={skin!r};schedule=[{seg}];"
-            "stop=stop{phi=0.84999999999999998;pressure=none;volumetric_strain=none};thermo_every=100}}")
+def compaction_params(dt, skin, rate):
+    seg = {"rate": rate, "until_strain": math.inf, "until_phi": None}
+    return {"format": "gp-compaction-v1", "scene": SCENE, "seed": 1,
+            "effects": ["bonds", "plasticity", "contacts", "contact_cubic", "damping"],
+            "model": {"k": 1, "k_contact": 1, "k_cubic": 50, "gamma": 1, "damping_weight": True, "d": 1, "mass": 1,
+                      "eps_p": 0.05, "cap": "r0"},
+            "protocol": {"dt": dt, "skin": skin, "schedule": [seg],
+                         "stop": {"phi": 0.85, "pressure": None, "volumetric_strain": None}, "thermo_every": 100}}
 
 
-def measure_canonical(cid, target, points, sampler):
-    return (f"{cid}|gp-measure-v1{{phi_target={target!r};phi_points={points};phi_sampler={sampler};moduli=true;"
-            "bulk_strain=0.00059999999999999995;shear_strain=0.00040000000000000002;strains=false;snapshot=false}")
+def measure_params(cid, target, points, sampler):
+    return {"parent": cid, "format": "gp-measure-v1", "phi_target": target, "phi_points": points,
+            "phi_sampler": sampler, "moduli": True, "bulk_strain": 0.0006, "shear_strain": 0.0004, "strains": False,
+            "snapshot": False}
 
 
 def p_true(phi):
@@ -116,11 +120,12 @@ def build(path, seed=3):
         con.executescript(f.read())
     con.execute("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'acc', 'acc.yaml', '')")
 
-    def job(jid, kind, parent, canonical, variant, wall, extra=None):
-        p = {"canonical": canonical, "variant": variant}
+    def job(jid, kind, parent, params, variant, wall, extra=None):
+        p = dict(params, variant=variant)
         p.update(extra or {})
         con.execute("INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed, status, wall_seconds) "
-                    "VALUES (?, 1, ?, ?, ?, 0.05, 1, 'done', ?)", (jid, kind, parent, json.dumps(p), wall))
+                    "VALUES (?, 1, ?, ?, ?, 0.05, 1, 'done', ?)",
+                    (jid, kind, parent, json.dumps(p).replace("Infinity", "1e999"), wall))
         con.execute("INSERT INTO campaign_jobs VALUES (1, ?)", (jid,))
 
     job("build", "build", None, SCENE, 0, 2.0)
@@ -130,8 +135,8 @@ def build(path, seed=3):
           "VALUES (?, ?, ?, ?, ?, ?, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, ?, 0)")
     for v, name in enumerate(RUNS):
         s = spec(name)
-        canon = compaction_canonical(s["dt"], s["skin"], s["rate"])
-        key = canon
+        canon = compaction_params(s["dt"], s["skin"], s["rate"])
+        key = json.dumps(canon, sort_keys=True)
         if key not in compactions:
             cid = f"c-{name}"
             compactions[key] = cid
@@ -156,7 +161,7 @@ def build(path, seed=3):
         for t in TARGETS:
             mid = f"m-{name}-{t:g}"
             # the run's wall time: its compaction plus its own four measurement jobs
-            job(mid, "measure", cid, measure_canonical(cid, t, s["points"], s["sampler"]), v,
+            job(mid, "measure", cid, measure_params(cid, t, s["points"], s["sampler"]), v,
                 (s["wall"] - compactions[key + "wall"]) / len(TARGETS), {"target_phi": t})
             e, phi, p, fp = states[t]
             err = PHI_ERR[s["points"]] if s["sampler"] == "random" else 3e-4
@@ -328,10 +333,9 @@ class AccuracyTool(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
 
 
-class Canonical(unittest.TestCase):
-    def test_a_compaction_string_parses_into_its_knobs(self):
-        text = compaction_canonical(0.1, 0.3, 1e-5)
-        flat = accuracy.flatten(accuracy.parse_canonical(text))
+class Parameters(unittest.TestCase):
+    def test_a_compaction_s_parameters_flatten_into_its_knobs(self):
+        flat = accuracy.flatten(json.loads(json.dumps(compaction_params(0.1, 0.3, 1e-5))))
         self.assertEqual(flat["protocol.dt"], 0.1)
         self.assertEqual(flat["protocol.skin"], 0.3)
         self.assertEqual(flat["protocol.thermo_every"], 100)
@@ -343,12 +347,12 @@ class Canonical(unittest.TestCase):
         self.assertIsNone(seg["until_phi"])
 
     def test_schedules_are_labelled_by_what_differs(self):
-        s1 = accuracy.flatten(accuracy.parse_canonical(
-            "p{schedule=[seg{rate=0.0001;until_strain=0.03;until_phi=none},seg{rate=1e-05;until_strain=inf;"
-            "until_phi=none}]}"))["schedule"]
-        s2 = accuracy.flatten(accuracy.parse_canonical(
-            "p{schedule=[seg{rate=0.0001;until_strain=0.03;until_phi=none},seg{rate=1e-06;until_strain=inf;"
-            "until_phi=0.56}]}"))["schedule"]
+        s1 = accuracy.flatten(json.loads(
+            '{"schedule": [{"rate": 0.0001, "until_strain": 0.03, "until_phi": null}, '
+            '{"rate": 1e-05, "until_strain": 1e999, "until_phi": null}]}'))["schedule"]
+        s2 = accuracy.flatten(json.loads(
+            '{"schedule": [{"rate": 0.0001, "until_strain": 0.03, "until_phi": null}, '
+            '{"rate": 1e-06, "until_strain": 1e999, "until_phi": 0.56}]}'))["schedule"]
         self.assertEqual(accuracy.schedule_label(s1), "1e-4>e0.03 1e-5")
         self.assertEqual(accuracy.value_label("protocol.schedule", s2, [s1, s2]), "...1e-6>phi0.56")
 
@@ -359,9 +363,16 @@ class Canonical(unittest.TestCase):
         self.assertEqual(accuracy.short_label(run("...1e-8+e0.0001 1e-6")), "ramp 1e-8")
         self.assertEqual(accuracy.short_label(run("...1e-6>phi0.56")), "...1e-6>phi~")
 
-    def test_a_malformed_string_is_an_error(self):
-        with self.assertRaises(ValueError):
-            accuracy.parse_canonical("p{dt=0.1}}")
+    def test_jobs_of_a_schema_3_database_are_skipped_with_a_note(self):
+        con = sqlite3.connect(":memory:")
+        with open(SCHEMA) as f:
+            con.executescript(f.read())
+        con.execute("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'acc', 'acc.yaml', '')")
+        con.execute("INSERT INTO jobs (id, campaign_id, kind, params, status) "
+                    "VALUES ('old', 1, 'compact', '{\"canonical\": \"gp-compaction-v1{seed=1}\", \"variant\": 0}', 'done')")
+        runs, notes = accuracy.load_runs(con)
+        self.assertEqual(runs, [])
+        self.assertTrue(any("old" in n and "schema 3" in n for n in notes), notes)
 
 
 if __name__ == "__main__":
