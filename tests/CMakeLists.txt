@@ -44,6 +44,20 @@ add_test(NAME "unit: python analysis"
          COMMAND ${GP_SYSTEM_PYTHON3} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/python -v)
 set_tests_properties("unit: python analysis" PROPERTIES LABELS unit TIMEOUT 300)
 
+# The Python tools and their tests checked by Debian's pyflakes3 (unused
+# imports and names, undefined names, redefinitions): under a second. Missing
+# pyflakes3 fails the test with a message (tools/install-deps installs it).
+find_program(GP_PYFLAKES3 pyflakes3)
+set(GP_PYTHON_LINTED tools/grainpress_analysis tools/plot tools/analyse tools/accuracy tests/python)
+if(GP_PYFLAKES3)
+  add_test(NAME "unit: pyflakes3 finds nothing in the Python tools and tests"
+           COMMAND ${GP_PYFLAKES3} ${GP_PYTHON_LINTED} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME "unit: pyflakes3 finds nothing in the Python tools and tests"
+           COMMAND sh -c "echo 'pyflakes3 not found: tools/install-deps installs it' >&2; exit 1")
+endif()
+set_tests_properties("unit: pyflakes3 finds nothing in the Python tools and tests" PROPERTIES LABELS unit TIMEOUT 60)
+
 # tools/plot on a real database (the quick start plus a tiny bulk solid): ~1 min.
 add_test(NAME "long: tools/plot on the quick start's database"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_real_db.sh $<TARGET_FILE:grainpress> ${CMAKE_SOURCE_DIR}

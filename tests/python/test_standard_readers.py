@@ -8,6 +8,7 @@ sets GRAINPRESS_BINARY (tests/CMakeLists.txt); under plain `unittest
 discover` (the "unit: python analysis" ctest) it is skipped. Needs Debian's
 python3-h5py, python3-mdanalysis and python3-ase.
 """
+import importlib
 import os
 import shutil
 import subprocess
@@ -56,9 +57,8 @@ def read_dump(path):
 class StandardReaders(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        import h5py  # noqa: F401  (a missing package fails here, named)
-        import MDAnalysis  # noqa: F401
-        import ase  # noqa: F401
+        for name in ("h5py", "MDAnalysis", "ase"):
+            importlib.import_module(name)  # a missing package fails here, named
 
         cls.dir = tempfile.mkdtemp(prefix="gp_readers_")
         yaml = os.path.join(cls.dir, "readers.yaml")

@@ -8,7 +8,7 @@ database (analysis.analyse), or the paper's values where the fit is not possible
 """
 import os
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
 import numpy as np
 import matplotlib

@@ -17,7 +17,7 @@ Definitions (see tools/PLOTS.md for the longer version):
 All packing fractions and strains are dimensionless; P in any consistent unit.
 """
 from dataclasses import dataclass, field
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
