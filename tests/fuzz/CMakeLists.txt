@@ -36,6 +36,7 @@ set(GP_FUZZ_SOURCES
     ${PROJECT_SOURCE_DIR}/campaign/spec/yaml_path.cpp
     ${PROJECT_SOURCE_DIR}/campaign/run/signals.cpp
     ${PROJECT_SOURCE_DIR}/campaign/checkpoint/checkpoint.cpp
+    ${PROJECT_SOURCE_DIR}/campaign/checkpoint/hdf5.cpp
     ${GP_CAMPAIGN_SCHEMA_SOURCE}  # the campaign schema, compiled in (top CMakeLists.txt)
     ${GP_VERSION_SOURCE})         # the version string the data writer prints (top CMakeLists.txt)
 add_library(gp_fuzz_readers STATIC ${GP_FUZZ_SOURCES})
