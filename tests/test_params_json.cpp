@@ -69,6 +69,9 @@ TEST_CASE("A canonical string becomes nested JSON - tags as format - none as nul
         "{\"format\":\"gp-x-v1\",\"a\":1,\"b\":{\"k\":0.10000000000000001,\"cap\":\"r0\"},"
         "\"c\":[{\"r\":1e999,\"u\":null},{\"r\":-1e999,\"u\":true}],\"d\":[],\"e\":[\"bonds\",\"contacts\"],"
         "\"content_fnv1a64\":\"0123456789012345\"}");
+  // numbers as JSON writes them stay numbers; other words are strings
+  CHECK(store::canonical_json("t{a=-0.5e-3;b=1E+5;c=01;d=1.;e=.5;f=1e;g=-;h=0x10;i=0}") ==
+        "{\"a\":-0.5e-3,\"b\":1E+5,\"c\":\"01\",\"d\":\"1.\",\"e\":\".5\",\"f\":\"1e\",\"g\":\"-\",\"h\":\"0x10\",\"i\":0}");
   CHECK(store::canonical_json("00ab|gp-measure-v1{phi_points=20}") ==
         "{\"parent\":\"00ab\",\"format\":\"gp-measure-v1\",\"phi_points\":20}");
   for (const char* bad : {"", "eps_p=0.1", "gp-x{a=1", "gp-x{a=1}}", "gp-x{a=1;a=2}", "gp-x{=1}", "gp-x{a=}", "gp-x{format=1}",

@@ -1,7 +1,6 @@
 #include "campaign/store/params_json.hpp"
 
 #include <cstdio>
-#include <regex>
 #include <set>
 #include <stdexcept>
 
@@ -26,15 +25,38 @@ std::string json_string(std::string_view v) {
   return q + "\"";
 }
 
+// Whether `w` is a number as JSON writes one: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][-+]?[0-9]+)?
+bool json_number(std::string_view w) {
+  std::size_t i = 0;
+  auto digits = [&] {
+    const std::size_t a = i;
+    while (i < w.size() && w[i] >= '0' && w[i] <= '9') ++i;
+    return i - a;
+  };
+  if (i < w.size() && w[i] == '-') ++i;
+  const std::size_t lead = i;
+  const std::size_t n = digits();
+  if (n == 0 || (n > 1 && w[lead] == '0')) return false;
+  if (i < w.size() && w[i] == '.') {
+    ++i;
+    if (digits() == 0) return false;
+  }
+  if (i < w.size() && (w[i] == 'e' || w[i] == 'E')) {
+    ++i;
+    if (i < w.size() && (w[i] == '+' || w[i] == '-')) ++i;
+    if (digits() == 0) return false;
+  }
+  return i == w.size();
+}
+
 // A bare word of the canonical string as a JSON value (see the header).
 std::string word_json(std::string_view key, std::string_view w) {
-  static const std::regex number(R"(-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][-+]?[0-9]+)?)");
   if (key == "content_fnv1a64") return json_string(w);
   if (w == "none") return "null";
   if (w == "true" || w == "false") return std::string(w);
   if (w == "inf") return "1e999";
   if (w == "-inf") return "-1e999";
-  if (std::regex_match(w.begin(), w.end(), number)) return std::string(w);
+  if (json_number(w)) return std::string(w);
   return json_string(w);
 }
 
