@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "campaign/cli/format.hpp"
 #include "campaign/run/jobs.hpp"
 #include "campaign/store/database.hpp"
 #include "campaign/store/results_schema.hpp"
@@ -29,7 +30,7 @@ std::string adaptive_text() {
 
 std::string rates_of(const fs::path& db) {
   gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
-  return gp::store::to_csv(s.query("SELECT job_id, step, rate FROM timeseries ORDER BY job_id, step"));
+  return gp::cli::to_csv(s.query("SELECT job_id, step, rate FROM timeseries ORDER BY job_id, step"));
 }
 
 }  // namespace
@@ -144,6 +145,6 @@ TEST_CASE("A database of schema version 3 gains timeseries.rate when opened read
   CHECK(std::isnan(rows[0].rate));
   CHECK(rows[1].rate == a.rate);  // a REAL round-trips its bits
   gp::store::Store fresh = gp::store::Store::open((dir / "v5.sqlite").string());
-  CHECK(gp::store::to_csv(s.query("SELECT name FROM pragma_table_xinfo('timeseries') ORDER BY cid")) ==
-        gp::store::to_csv(fresh.query("SELECT name FROM pragma_table_xinfo('timeseries') ORDER BY cid")));
+  CHECK(gp::cli::to_csv(s.query("SELECT name FROM pragma_table_xinfo('timeseries') ORDER BY cid")) ==
+        gp::cli::to_csv(fresh.query("SELECT name FROM pragma_table_xinfo('timeseries') ORDER BY cid")));
 }

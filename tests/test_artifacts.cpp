@@ -235,8 +235,11 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
   const fs::path dir = scratch_dir("artifacts_v2");
   const fs::path db = dir / "v2.sqlite";
   {
-    // Today's schema without what version 3 added.
+    // Today's schema without what versions 4 and 3 added.
     std::string v2(gp::store::results_schema_sql());
+    const std::size_t s4 = v2.find(",\n  -- Schema 4, last");
+    REQUIRE(s4 != std::string::npos);
+    v2.erase(s4, v2.find("\n);", s4) - s4);
     const std::size_t from = v2.find("\n  -- Schema 3, last");
     const std::size_t to = v2.find("  program_version TEXT\n);");
     REQUIRE(from != std::string::npos);

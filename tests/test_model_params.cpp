@@ -3,6 +3,8 @@
 // strings and ids it writes are those written before it existed, and the
 // checkpoint and the campaign reader carry every row.
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <iterator>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -161,7 +163,11 @@ TEST_CASE("The compaction ids of the shipped campaigns are those computed before
     std::set<std::string> got;
     for (const PlannedJob& j : make_plan(load_campaign((campaigns / f).string())).jobs)
       if (j.kind == store::JobKind::compact) got.insert(j.id);
-    CHECK(got == ids);
+    // A campaign may gain variants since (accuracy.yaml's adaptive ones):
+    // every id computed before the table must still be planned.
+    std::vector<std::string> missing;
+    std::set_difference(ids.begin(), ids.end(), got.begin(), got.end(), std::back_inserter(missing));
+    CHECK(missing.empty());
   }
 }
 

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "campaign/cli/format.hpp"
 #include "campaign/store/database.hpp"
 #include "campaign/store/results_schema.hpp"
 #include "campaign/store/store.hpp"
@@ -51,7 +52,8 @@ JobRow compact_job(std::int64_t campaign, const std::string& id, double eps_p, s
   j.campaign_id = campaign;
   j.kind = JobKind::compact;
   // the planner's form: the canonical string the id hashes, and where the job's variant stood
-  j.params = "{\"canonical\": \"eps_p=" + std::to_string(eps_p) + "\", \"variant\": 0}";
+  j.canonical = "eps_p=" + std::to_string(eps_p);
+  j.params = "{\"eps_p\": " + std::to_string(eps_p) + ", \"variant\": 0}";
   j.eps_p = eps_p;
   j.seed = seed;
   return j;
@@ -153,7 +155,7 @@ TEST_CASE("Submitting a job whose id exists reuses it: one row - status kept", "
   // The same canonical parameters with the variant elsewhere in the list (a
   // sweep value added before it): the same job, its first params kept.
   JobRow moved = compact_job(c1, "abc123", 0.1, 7);
-  moved.params = "{\"canonical\": \"eps_p=" + std::to_string(0.1) + "\", \"variant\": 4}";
+  moved.params = "{\"eps_p\": " + std::to_string(0.1) + ", \"variant\": 4}";
   CHECK_FALSE(st.insert_job_if_absent(moved));
   CHECK(count(st, "SELECT count(*) FROM jobs WHERE id = 'abc123' AND json_extract(params, '$.variant') = 0") == 1);
   CHECK(count(st, "SELECT count(*) FROM campaign_jobs") == 2);
@@ -298,10 +300,10 @@ TEST_CASE("Query results format as CSV and JSON with quoting and exact reals", "
   Store st = Store::open(fresh_db("query"));
   const QueryResult r = st.query("SELECT 1 AS n, 0.1 AS x, 'a,\"b\"' AS s, NULL AS z, 'line\nbreak' AS t");
   REQUIRE(r.rows.size() == 1);
-  CHECK(to_csv(r) == "n,x,s,z,t\n1,0.1,\"a,\"\"b\"\"\",,\"line\nbreak\"\n");
-  CHECK(to_json(r) == "[\n {\"n\": 1, \"x\": 0.1, \"s\": \"a,\\\"b\\\"\", \"z\": null, \"t\": \"line\\nbreak\"}\n]\n");
+  CHECK(gp::cli::to_csv(r) == "n,x,s,z,t\n1,0.1,\"a,\"\"b\"\"\",,\"line\nbreak\"\n");
+  CHECK(gp::cli::to_json(r) == "[\n {\"n\": 1, \"x\": 0.1, \"s\": \"a,\\\"b\\\"\", \"z\": null, \"t\": \"line\\nbreak\"}\n]\n");
   // reals are printed so that they read back to the same double
   const QueryResult third = st.query("SELECT 1.0 / 3.0");
   CHECK(std::stod(third.rows[0][0].value) == 1.0 / 3.0);
-  CHECK(to_table(r).find("NULL") != std::string::npos);
+  CHECK(gp::cli::to_table(r).find("NULL") != std::string::npos);
 }

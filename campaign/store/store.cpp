@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "campaign/store/params_json.hpp"
 #include "campaign/store/results_schema.hpp"
 #include "core/version.hpp"
 
@@ -64,16 +65,41 @@ void add_column(Database& db, const char* table, const char* column, const char*
 void migrate_to_5(Database& db) { add_column(db, "timeseries", "rate", "REAL"); }
 // ---- end of schema 5
 
-// Schema 1 -> 2 -> 3 (schemas/results.sql): columns a CREATE TABLE IF NOT
+// Schema 1 -> 2 -> 3 -> 4 (schemas/results.sql): columns a CREATE TABLE IF NOT
 // EXISTS cannot add to a table that exists. Added at the end of the table,
 // where the schema declares them, before the schema's views are made again.
 void add_missing_columns(Database& db) {
   struct Added { const char* table; const char* column; const char* type; };
   static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"},
                                     {"timeseries", "phi_points", "INTEGER"},
-                                    {"jobs", "program_version", "TEXT"}};
+                                    {"jobs", "program_version", "TEXT"},
+                                    {"jobs", "canonical", "TEXT NOT NULL DEFAULT ''"}};
   for (const Added& a : added) add_column(db, a.table, a.column, a.type);
   migrate_to_5(db);
+}
+
+// Schema 3 -> 4: params' "canonical" to jobs.canonical, params rewritten as
+// the nested JSON of it with the rest of the old params (variant,
+// target_phi) kept. Rows already moved (canonical not empty) are left alone.
+void move_canonical_out(Database& db) {
+  if (!table_has_column(db, "jobs", "canonical")) return;
+  Statement old = db.prepare(
+      "SELECT id, json_extract(params, '$.canonical'), json_remove(params, '$.canonical') FROM jobs "
+      "WHERE canonical = '' AND json_valid(params) AND json_type(params, '$.canonical') = 'text'");
+  struct Row { std::string id, canonical, rest; };
+  std::vector<Row> rows;  // read whole before the updates change what the query selects
+  while (old.step()) rows.push_back({old.column_text(0), old.column_text(1), old.column_text(2)});
+  Statement set = db.prepare("UPDATE jobs SET canonical = ?2, params = json_patch(?3, ?4) WHERE id = ?1");
+  for (const Row& r : rows) {
+    std::string nested = "{}";
+    try {
+      nested = canonical_json(r.canonical);
+    } catch (const std::invalid_argument&) {
+      // not of the canonical grammar (hand-made rows): the rest of params alone
+    }
+    set.bind(1, r.id).bind(2, r.canonical).bind(3, nested).bind(4, r.rest);
+    set.run();
+  }
 }
 }  // namespace
 
@@ -82,6 +108,7 @@ Store Store::open(const std::string& path, OpenMode mode) {
   if (mode != OpenMode::read_only) {
     Transaction t(db);
     add_missing_columns(db);
+    move_canonical_out(db);
     db.exec(results_schema_sql());
     t.commit();
   }
@@ -112,24 +139,22 @@ std::optional<std::int64_t> Store::campaign_id(std::string_view name) {
 bool Store::insert_job_if_absent(const JobRow& r) {
   Transaction t(db_);
   Statement ins = db_.prepare(
-      "INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed, status) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) ON CONFLICT (id) DO NOTHING");
+      "INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed, status, canonical) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9) ON CONFLICT (id) DO NOTHING");
   ins.bind(1, r.id).bind(2, r.campaign_id).bind(3, to_string(r.kind)).bind(4, r.parent_id).bind(5, r.params);
-  ins.bind(6, r.eps_p).bind(7, r.seed).bind(8, to_string(r.status));
+  ins.bind(6, r.eps_p).bind(7, r.seed).bind(8, to_string(r.status)).bind(9, r.canonical);
   ins.run();
   const bool inserted = db_.changes() == 1;
   if (!inserted) {
     // The id is a hash of the canonical parameters: the same id with another
-    // canonical string is a planner bug. The rest of params (the variant's
+    // canonical string is a planner bug. Params (with the variant's
     // position in its campaign's list) stays as first planned: a campaign
     // that gains a sweep value in the middle of a list keeps its jobs.
-    Statement q = db_.prepare(
-        "SELECT params, kind, json_extract(params, '$.canonical') IS json_extract(?2, '$.canonical') "
-        "FROM jobs WHERE id = ?1");
-    q.bind(1, r.id).bind(2, r.params);
+    Statement q = db_.prepare("SELECT canonical, kind, canonical IS ?2 FROM jobs WHERE id = ?1");
+    q.bind(1, r.id).bind(2, r.canonical);
     if (q.step() && (q.column_int64(2) != 1 || q.column_text(1) != to_string(r.kind)))
       throw std::logic_error("insert_job_if_absent: job '" + r.id + "' exists with other parameters (" + q.column_text(0) +
-                             ") than now (" + r.params + ")");
+                             ") than now (" + r.canonical + ")");
   }
   db_.prepare("INSERT OR IGNORE INTO campaign_jobs (campaign_id, job_id) VALUES (?1, ?2)")
       .bind(1, r.campaign_id).bind(2, r.id).run();
@@ -186,7 +211,9 @@ std::optional<JobInfo> Store::job(std::string_view id) {
 }
 
 std::string Store::job_canonical(std::string_view id) {
-  Statement s = db_.prepare("SELECT json_extract(params, '$.canonical') FROM jobs WHERE id = ?1");
+  Statement s = db_.prepare(table_has_column(db_, "jobs", "canonical")
+                                ? "SELECT canonical FROM jobs WHERE id = ?1"
+                                : "SELECT json_extract(params, '$.canonical') FROM jobs WHERE id = ?1");
   s.bind(1, id);
   return s.step() ? s.column_text(0) : std::string();
 }
@@ -652,94 +679,6 @@ QueryResult Store::query(std::string_view sql) {
     r.rows.push_back(std::move(row));
   }
   return r;
-}
-
-namespace {
-std::string csv_field(const std::string& v) {
-  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
-  std::string q = "\"";
-  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-std::string json_string(const std::string& v) {
-  std::string q = "\"";
-  for (unsigned char c : v) {
-    switch (c) {
-      case '"': q += "\\\""; break;
-      case '\\': q += "\\\\"; break;
-      case '\n': q += "\\n"; break;
-      case '\r': q += "\\r"; break;
-      case '\t': q += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          q += buf;
-        } else {
-          q += char(c);
-        }
-    }
-  }
-  return q + "\"";
-}
-
-std::string json_value(const Cell& c) {
-  switch (c.type) {
-    case Cell::null: return "null";
-    case Cell::integer: return c.value;
-    case Cell::real:  // shortest round-trip text (Store::query); JSON has no inf or nan: null
-      return c.value.find_first_of("in") != std::string::npos ? "null" : c.value;
-    default: return json_string(c.value);
-  }
-}
-}  // namespace
-
-std::string to_csv(const QueryResult& r) {
-  std::string out;
-  for (std::size_t i = 0; i < r.columns.size(); ++i) {
-    if (i) out += ',';
-    out += csv_field(r.columns[i]);
-  }
-  out += "\n";
-  for (const auto& row : r.rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) {
-      if (i) out += ',';
-      out += csv_field(row[i].value);
-    }
-    out += "\n";
-  }
-  return out;
-}
-
-std::string to_json(const QueryResult& r) {
-  std::string out = "[";
-  for (std::size_t k = 0; k < r.rows.size(); ++k) {
-    out += k ? ",\n {" : "\n {";
-    for (std::size_t i = 0; i < r.columns.size(); ++i)
-      out += (i ? ", " : "") + json_string(r.columns[i]) + ": " + json_value(r.rows[k][i]);
-    out += "}";
-  }
-  return out + (r.rows.empty() ? "]\n" : "\n]\n");
-}
-
-std::string to_table(const QueryResult& r) {
-  std::vector<std::size_t> w(r.columns.size());
-  for (std::size_t i = 0; i < w.size(); ++i) w[i] = r.columns[i].size();
-  for (const auto& row : r.rows)
-    for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::max(w[i], row[i].type == Cell::null ? 4 : row[i].value.size());
-  auto line = [&](auto get) {
-    std::string l;
-    for (std::size_t i = 0; i < w.size(); ++i) {
-      std::string v = get(i);
-      l += (i ? "  " : "") + v + std::string(w[i] - std::min(w[i], v.size()), ' ');
-    }
-    while (!l.empty() && l.back() == ' ') l.pop_back();
-    return l + "\n";
-  };
-  std::string out = line([&](std::size_t i) { return r.columns[i]; });
-  for (const auto& row : r.rows) out += line([&](std::size_t i) { return row[i].type == Cell::null ? std::string("NULL") : row[i].value; });
-  return out;
 }
 
 }  // namespace gp::store
