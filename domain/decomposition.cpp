@@ -39,6 +39,8 @@ struct DomainPart {
   std::vector<int> recv_from;
   std::vector<std::size_t> recv_at, recv_n;
   std::vector<std::vector<double>> out, in;
+  TallySums sums;                  // the owned particles' terms of the last force call
+  std::vector<std::int64_t> flat;  // their flat form, summed over the ranks
   DomainStats stats;
 };
 
@@ -130,8 +132,8 @@ class Decomposed {
 
   // The force call on the owned particles, its tally over the ranks.
   ForceTally forces(bool tally) {
-    const ForceTally t = reference_forces(d_.sys, tally);
-    return tally ? reduce(t) : ForceTally{};
+    reference_force_sums(d_.sys, tally, d_.sums);
+    return tally ? reduce(d_.sums) : ForceTally{};
   }
 
   // Every rank's owned particles into the whole system, on every rank.
@@ -575,23 +577,16 @@ class Decomposed {
     c.build_seconds += MPI_Wtime() - t0;
   }
 
-  // The tally over the ranks: energies and virial summed in rank order,
-  // counts exactly.
-  ForceTally reduce(const ForceTally& t) {
-    double mine[9] = {t.e_bond, t.e_contact, t.e_wall};
-    for (int k = 0; k < 6; ++k) mine[3 + k] = t.virial.v[k];
-    std::vector<double> all(9 * std::size_t(size_));
-    MPI_Allgather(mine, 9, MPI_DOUBLE, all.data(), 9, MPI_DOUBLE, comm_);
-    ExactSum sum[9];
-    for (int r = 0; r < size_; ++r)
-      for (int k = 0; k < 9; ++k) sum[k].add(all[9 * std::size_t(r) + k]);
-    ForceTally out;
-    out.e_bond = sum[0].value(); out.e_contact = sum[1].value(); out.e_wall = sum[2].value();
-    for (int k = 0; k < 6; ++k) out.virial.v[k] = sum[3 + k].value();
-    std::uint64_t counts[2] = {t.contact_entries, t.yield_entries};
-    MPI_Allreduce(MPI_IN_PLACE, counts, 2, MPI_UINT64_T, MPI_SUM, comm_);
-    out.contact_entries = counts[0];
-    out.yield_entries = counts[1];
+  // The tally over the ranks: the owned particles' exact sums added limb
+  // by limb (integers: exact, in any order) and rounded once, so every
+  // total is the one process's whatever the split; the largest bond strain
+  // by a maximum.
+  ForceTally reduce(const TallySums& t) {
+    std::vector<std::int64_t>& flat = d_.flat;
+    flat.resize(TallySums::flat_words);
+    t.to_flat(flat.data());
+    MPI_Allreduce(MPI_IN_PLACE, flat.data(), int(flat.size()), MPI_INT64_T, MPI_SUM, comm_);
+    ForceTally out = TallySums::from_flat(flat.data()).value();
     out.max_bond_strain = global_max(t.max_bond_strain);
     return out;
   }

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "scenes.hpp"
 
@@ -27,6 +28,15 @@ inline System yielding_solid(std::uint64_t seed) {
   s.sort_spatially();
   random_velocities(s, 0.3, seed + 1);
   return s;
+}
+
+// A force tally as doubles, appended to `out`: energies, virial, the two
+// counts (exact in a double below 2^53), the largest bond strain.
+inline constexpr std::size_t tally_words = 12;
+inline void put_tally(const ForceTally& t, std::vector<double>& out) {
+  out.insert(out.end(), {t.e_bond, t.e_contact, t.e_wall});
+  out.insert(out.end(), t.virial.v, t.virial.v + 6);
+  out.insert(out.end(), {double(t.contact_entries), double(t.yield_entries), t.max_bond_strain});
 }
 
 inline DomainScene domain_scene(const std::string& name) {

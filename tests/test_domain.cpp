@@ -4,19 +4,21 @@
 // velocities, forces, every bond entry's e_p and the tracked non-affine
 // displacements; the processor grid's choice and refusals; and `grainpress
 // md` under mpirun (its dump, a refused grid, an unstable run, a killed
-// rank: Open MPI's mpirun ends the job, asserted here). Tallies are left
-// out (summed per rank: the same bits for the same rank count only,
-// domain/decomposition.hpp).
+// rank: Open MPI's mpirun ends the job, asserted here). Tallies (energies,
+// virial, counts) and md's thermo rows are compared to the bit too: exact
+// sums merged over the ranks (domain/decomposition.hpp).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
 #include "campaign_fixture.hpp"
+#include "core/io/lammps_data.hpp"
 #include "core/system/system.hpp"
 #include "domain/grid.hpp"
 #include "domain_scenes.hpp"
@@ -59,20 +61,39 @@ std::string difference(const std::string& a, const std::string& b, std::size_t n
 struct Serial {
   gp::System s;
   std::string bytes;
+  std::string tally;  // each stretch's last tally, as the probe writes it
 };
+
+std::string as_bytes(const std::vector<double>& v) {
+  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+}
+
+// "" when the tallies are the same bits, else the first field that differs
+std::string tally_difference(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return "tally sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+  const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
+  if (at == a.size()) return "";
+  const char* field[gp::test::tally_words] = {"e_bond", "e_contact", "e_wall", "virial xx", "virial yy", "virial zz",
+                                              "virial xy", "virial xz", "virial yz", "contact_entries",
+                                              "yield_entries", "max_bond_strain"};
+  const std::size_t w = at / sizeof(double);
+  return std::string(field[w % gp::test::tally_words]) + " of stretch " + std::to_string(w / gp::test::tally_words);
+}
 
 // The scene run in this process by the CPU backend, in stretches as the probe runs it.
 Serial serial(const std::string& scene, std::int64_t steps, std::int64_t stretch) {
   gp::test::DomainScene d = gp::test::domain_scene(scene);
   d.integ.setup(d.system);
-  for (std::int64_t k = 0; k < steps; k += stretch) d.integ.run(d.system, std::min(stretch, steps - k));
+  std::vector<double> tallies;
+  for (std::int64_t k = 0; k < steps; k += stretch)
+    gp::test::put_tally(d.integ.run(d.system, std::min(stretch, steps - k)), tallies);
   std::string bytes = state_bytes(d.system);
-  return {std::move(d.system), std::move(bytes)};
+  return {std::move(d.system), std::move(bytes), as_bytes(tallies)};
 }
 
 struct Probe {
   int status = -1;
-  std::string bytes, stats, log;
+  std::string bytes, tally, stats, log;
 };
 
 Probe probe(int np, const std::string& scene, std::int64_t steps, std::int64_t stretch, const std::string& grid = "") {
@@ -86,6 +107,7 @@ Probe probe(int np, const std::string& scene, std::int64_t steps, std::int64_t s
   Probe p;
   p.status = std::system(cmd.c_str());
   p.bytes = read_bytes(out);
+  p.tally = read_bytes(out.string() + ".tally");
   p.stats = read_bytes(out.string() + ".stats");
   p.log = read_bytes(dir / "log");
   return p;
@@ -109,7 +131,7 @@ std::vector<double> counts_of(const std::string& stats, const std::string& word)
 
 }  // namespace
 
-TEST_CASE("Domain decomposition gives one process's bits - compaction of a yielding solid on 1 2 3 4 and 8 ranks",
+TEST_CASE("Domain decomposition gives one process's bits and tallies - compaction of a yielding solid on 1 2 3 4 and 8 ranks",
           "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 50;
   const Serial one = serial("solid", steps, stretch);
@@ -123,6 +145,8 @@ TEST_CASE("Domain decomposition gives one process's bits - compaction of a yield
     INFO(p.log);
     REQUIRE(p.status == 0);
     CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    // energies, virial and counts of every stretch's last step: one process's bits
+    CHECK(tally_difference(p.tally, one.tally) == "");
     if (np == 1) one_rank = p.bytes;
     // 8 ranks cut all three edges (the least surface in a cube)
     if (np == 8) CHECK(p.stats.find("grid 2 2 2\n") == 0);
@@ -132,7 +156,7 @@ TEST_CASE("Domain decomposition gives one process's bits - compaction of a yield
   }
 }
 
-TEST_CASE("Domain decomposition gives one process's bits - a sheared tilted box that flips on 1 2 3 and 4 ranks",
+TEST_CASE("Domain decomposition gives one process's bits and tallies - a sheared tilted box that flips on 1 2 3 4 and 8 ranks",
           "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 60;
   const gp::test::DomainScene start = gp::test::domain_scene("tilted");
@@ -141,12 +165,13 @@ TEST_CASE("Domain decomposition gives one process's bits - a sheared tilted box 
   REQUIRE(start.system.box.xy > 0.4 * start.system.box.lx);
   REQUIRE(one.s.box.xy < 0.0);
   REQUIRE(one.s.bonds.count_activated() > 0);
-  for (int np : {1, 2, 3, 4}) {
+  for (int np : {1, 2, 3, 4, 8}) {
     INFO("np = " << np);
     const Probe p = probe(np, "tilted", steps, stretch);
     INFO(p.log);
     REQUIRE(p.status == 0);
     CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    CHECK(tally_difference(p.tally, one.tally) == "");
   }
 }
 
@@ -303,6 +328,46 @@ TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks
   const std::string diagnosis = one_text.substr(at, one_text.find('\n', at) - at);
   CHECK_THAT(two_text, Catch::Contains(diagnosis));
   CHECK(two_text.find("unstable at step") == two_text.rfind("unstable at step"));
+}
+
+TEST_CASE("grainpress md under mpirun prints one process's thermo table to the bit on 1 2 3 4 and 8 ranks - a yielding solid under compaction and a sheared tilted box",
+          "[mpi][domain][cli]") {
+  const fs::path dir = scratch_dir("domain_md_thermo");
+  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  // the scenes' yielding solid (moving: it rebuilds its contact list and
+  // migrates) and its sheared tilted box (xy = 0.45 lx, xz = 0.1 lx), as data files
+  const std::string bulk = (dir / "bulk.data").string(), tilted = (dir / "tilted.data").string();
+  gp::write_lammps_data(gp::test::yielding_solid(3), bulk);
+  const gp::System sheared = gp::test::domain_scene("tilted").system;
+  REQUIRE(!sheared.box.orthogonal());
+  gp::write_lammps_data(sheared, tilted);
+  for (const std::string& data : {bulk, tilted}) {
+    INFO(data);
+    // yields (eps_p 0.005) and rebuilds the contact list while compacted
+    const std::string md = std::string(GP_BINARY) + " md --data " + data +
+                           " --steps 300 --thermo 50 --eps-p 0.005 --rate 2e-3 --threads 1 --thermo-exact";
+    const fs::path one = dir / "one.txt", one_err = dir / "one.err";
+    REQUIRE(std::system((md + " >" + one.string() + " 2>" + one_err.string()).c_str()) == 0);
+    const std::string table = read_bytes(one);
+    INFO(table);
+    REQUIRE(std::count(table.begin(), table.end(), '\n') == 8);  // header, step 0 and six rows
+    // the last row has contacts and yielded bonds; the run rebuilt its list
+    std::istringstream last(table.substr(table.rfind('\n', table.size() - 2) + 1));
+    std::vector<double> col{std::istream_iterator<double>(last), std::istream_iterator<double>()};
+    REQUIRE(col.size() == 16);
+    CHECK(col[13] > 0);
+    CHECK(col[14] > 0.01);
+    const std::string log = read_bytes(one_err);
+    CHECK(log.find(" 1 contact list builds") == std::string::npos);
+    for (int np : {1, 2, 3, 4, 8}) {
+      INFO("np = " << np);
+      const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
+      const int rc = std::system((mpirun + std::to_string(np) + " " + md + " >" + out.string() + " 2>" + err.string()).c_str());
+      INFO(read_bytes(err));
+      REQUIRE(rc == 0);
+      CHECK(read_bytes(out) == table);
+    }
+  }
 }
 
 namespace {

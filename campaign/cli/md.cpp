@@ -1,5 +1,5 @@
 // grainpress md --data FILE.data --steps N [--dt 0.1] [--eps-p X] [--rate R]
-//               [--threads T] [--thermo M] [--dump OUT.dump]
+//               [--threads T] [--thermo M] [--thermo-exact] [--dump OUT.dump]
 // Loads a LAMMPS data file (each bond with the r0 and e_p the file records,
 // as `grainpress export` writes them, else stress-free at its length:
 // core/io/lammps_data.hpp; the clock starts at step 0, time 0), runs N
@@ -16,7 +16,8 @@
 //
 // Under mpirun (or with --grid) the system is decomposed over the ranks
 // (domain/decomposition.hpp): the same positions, velocities, forces and
-// e_p as one process; rank 0 prints and writes the dump. A grid too fine
+// e_p as one process, and the same thermo rows to the bit (--thermo-exact
+// prints them so); rank 0 prints and writes the dump. A grid too fine
 // for the scene is refused before the first step (exit 2, naming the most
 // ranks that fit); any other error on one rank stops every rank
 // (MPI_Abort) with its message.
@@ -53,6 +54,7 @@ struct MdOptions {
   double dt = 0.1, eps_p = 1.0, rate = 0.0, skin = 0.3;
   int threads = 0;
   std::int64_t thermo = 0;
+  bool thermo_exact = false;
   std::string cap = "r0";
   std::string grid;  // PxQxR, empty: chosen when decomposed
 };
@@ -73,7 +75,18 @@ void print_header() {
               "contacts", "frac_plastic", "max_strain");
 }
 
-void print_row(const Thermo& t) {
+// With `exact`, every double with 17 significant digits (%.17g: the bits
+// round-trip), for comparing tables to the bit.
+void print_row(const Thermo& t, bool exact) {
+  if (exact) {
+    std::printf("%10lld", static_cast<long long>(t.step));
+    for (double x : {t.time, t.volume, t.pressure, t.stress.v[0], t.stress.v[1], t.stress.v[2], t.stress.v[3],
+                     t.stress.v[4], t.stress.v[5], t.e_kinetic, t.e_bond, t.e_contact})
+      std::printf(" %.17g", x);
+    std::printf(" %llu %.17g %.17g\n", static_cast<unsigned long long>(t.contacts), t.frac_plastic, t.max_strain);
+    std::fflush(stdout);
+    return;
+  }
   std::printf("%10lld %12.6g %14.8g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %9llu %12.6g %12.6g\n",
               static_cast<long long>(t.step), t.time, t.volume, t.pressure, t.stress.v[0], t.stress.v[1],
               t.stress.v[2], t.stress.v[3], t.stress.v[4], t.stress.v[5], t.e_kinetic, t.e_bond, t.e_contact,
@@ -129,7 +142,7 @@ int run_md(const MdOptions& o, const World& w) {
   // a row is judged before it is printed: the table holds finite rows only
   const auto print_if_finite = [&](const Thermo& th) {
     if (finite(th)) {
-      if (root) print_row(th);
+      if (root) print_row(th, o.thermo_exact);
       return true;
     }
     if (!root) return false;
@@ -188,6 +201,7 @@ void setup_md(CLI::App& app) {
       ->check(count(0, max_threads));
   sub->add_option("--thermo", o->thermo, "print thermo every M steps (default: first and last)")
       ->check(count(0, max_steps));
+  sub->add_flag("--thermo-exact", o->thermo_exact, "print thermo values with 17 significant digits (to the bit)");
   sub->add_option("--dump", o->dump, "write the final state as a LAMMPS dump");
   sub->add_option("--grid", o->grid, "processor grid PxQxR under mpirun (default: the least surface that fits)")
       ->check(CLI::Validator(

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "core/forces/row_pass.hpp"
@@ -11,7 +12,7 @@
 
 namespace gp {
 
-ForceTally reference_forces(System& s, bool tally) {
+void reference_force_sums(System& s, bool tally, TallySums& out) {
   const std::size_t n = s.size();
   const std::size_t nblocks = (n + force_block_size - 1) / force_block_size;
   const RowPass rows(s, tally);
@@ -30,11 +31,18 @@ ForceTally reference_forces(System& s, bool tally) {
       rows.finish(i0, i1, t);
     }
   }
-  if (!summed) return ForceTally{};
+  out = TallySums{};
+  if (!summed) return;
   for (std::size_t k = 1; k < sums.size(); ++k) sums[0].merge(sums[k]);
-  const ForceTally sum = sums[0].value();
-  if (rows.watch) s.watched_bond_strain = std::max(s.watched_bond_strain, sum.max_bond_strain);
-  return tally ? sum : ForceTally{};
+  if (rows.watch) s.watched_bond_strain = std::max(s.watched_bond_strain, sums[0].max_bond_strain);
+  if (tally) out = std::move(sums[0]);
+  else out.max_bond_strain = sums[0].max_bond_strain;
+}
+
+ForceTally reference_forces(System& s, bool tally) {
+  TallySums sums;
+  reference_force_sums(s, tally, sums);
+  return tally ? sums.value() : ForceTally{};
 }
 
 }  // namespace gp

@@ -17,4 +17,11 @@ struct System;
 // `tally`, also energies, virial and counts; otherwise the tally is left zero.
 ForceTally reference_forces(System& system, bool tally);
 
+// The same call, its terms left unrounded: the exact sums of the particles
+// [0, system.size()) (a rank's owned particles under domain decomposition,
+// merged over ranks before rounding once). With `tally`, everything;
+// otherwise only max_bond_strain (when watched). reference_forces is these
+// sums rounded (TallySums::value), to the bit.
+void reference_force_sums(System& system, bool tally, TallySums& out);
+
 }  // namespace gp

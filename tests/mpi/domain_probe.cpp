@@ -2,7 +2,9 @@
 // (mpirun -np N domain_probe SCENE STEPS STRETCH OUT [PxQxR]) and writes
 // the final state as raw doubles for tests/test_domain.cpp to compare to
 // the bit: x, v, f of every particle, every bond entry's e_p and the
-// tracked non-affine displacements, in the whole system's order. OUT.stats gets each rank's counts. A refused grid
+// tracked non-affine displacements, in the whole system's order; OUT.tally
+// the tally of each stretch's last step (tally_words below). OUT.stats gets
+// each rank's counts. A refused grid
 // or any error: the message on stderr, MPI_Abort with status 2.
 #include <mpi.h>
 
@@ -34,8 +36,9 @@ int main(int argc, char** argv) {
     integ.setup(s);
     std::uint64_t arrived = 0, builds = 0, forward_bytes = 0;
     std::size_t ghosts_max = 0, owned_min = s.size();
+    std::vector<double> tallies;
     for (std::int64_t k = 0; k < steps; k += stretch) {
-      integ.run(s, std::min(stretch, steps - k), nullptr);
+      gp::test::put_tally(integ.run(s, std::min(stretch, steps - k), nullptr), tallies);
       const gp::DomainStats& st = *gp::domain_stats(s);
       arrived += st.arrived; builds += st.builds; forward_bytes += st.forward_bytes;
       ghosts_max = std::max(ghosts_max, st.ghosts);
@@ -55,6 +58,8 @@ int main(int argc, char** argv) {
       f.write(reinterpret_cast<const char*>(p.f.data()), std::streamsize(p.f.size() * sizeof(gp::Vec3)));
       f.write(reinterpret_cast<const char*>(s.bonds.e_p.data()), std::streamsize(s.bonds.e_p.size() * sizeof(double)));
       f.write(reinterpret_cast<const char*>(s.nonaffine.data()), std::streamsize(s.nonaffine.size() * sizeof(gp::Vec3)));
+      std::ofstream(out + ".tally", std::ios::binary)
+          .write(reinterpret_cast<const char*>(tallies.data()), std::streamsize(tallies.size() * sizeof(double)));
       std::ofstream t(out + ".stats");
       t << "grid " << st.grid.n[0] << " " << st.grid.n[1] << " " << st.grid.n[2] << "\n";
       t << "builds_total " << s.contacts.builds << "\n";
