@@ -34,6 +34,7 @@
 #include <optional>
 #include <string>
 
+#include "campaign/cli/mpi_world.hpp"
 #include "campaign/cli/options.hpp"
 #include "core/backend/backend.hpp"
 #include "core/integrate/explosion_guard.hpp"
@@ -57,16 +58,6 @@ struct MdOptions {
   bool thermo_exact = false;
   std::string cap = "r0";
   std::string grid;  // PxQxR, empty: chosen when decomposed
-};
-
-bool launched_by_mpi() {
-  return std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
-}
-
-// This process's rank and the world's size (0 and 1 without MPI).
-struct World {
-  bool mpi = false;
-  int rank = 0, size = 1;
 };
 
 void print_header() {
@@ -215,13 +206,7 @@ void setup_md(CLI::App& app) {
           },
           "PxQxR", "grid"));
   sub->callback([o]() {
-    World w;
-    if (launched_by_mpi()) {
-      MPI_Init(nullptr, nullptr);
-      w.mpi = true;
-      MPI_Comm_rank(MPI_COMM_WORLD, &w.rank);
-      MPI_Comm_size(MPI_COMM_WORLD, &w.size);
-    }
+    const World w = World::start();
     int rc = 0;
     try {
       rc = run_md(*o, w);
@@ -239,7 +224,7 @@ void setup_md(CLI::App& app) {
       std::fprintf(stderr, "grainpress md: %s\n", e.what());
       rc = 2;
     }
-    if (w.mpi) MPI_Finalize();
+    w.finish();
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }

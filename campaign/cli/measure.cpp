@@ -12,12 +12,20 @@
 // --reference (the scene as built, matched by atom ids: r0 = the bond
 // lengths there) when given; with neither every strain is 0 by
 // construction (said on stderr).
+// Under mpirun: `moduli` steps its copies decomposed over the ranks
+// (domain/decomposition.hpp), with the numbers of one process to the bit;
+// `phi` and `strains` are computed by rank 0 alone over the whole system
+// read from the file (a Monte Carlo over the whole state: nothing to
+// split). Rank 0 prints. An error on one rank stops every rank
+// (MPI_Abort) with its message; a grid too fine for the scene is refused
+// by every rank alike (exit 2).
 // Every numeric option is checked (options.hpp: exit 2 for a bad one), and a
 // result that is not finite (a broken state: overlapping particles, a bond
 // of zero length) fails with the quantity named and exit 2; nothing is
 // printed then.
 #include "campaign/cli/measure.hpp"
 
+#include <mpi.h>
 #include <omp.h>
 
 #include <cmath>
@@ -29,6 +37,7 @@
 #include <vector>
 
 #include "campaign/cli/json_number.hpp"
+#include "campaign/cli/mpi_world.hpp"
 #include "campaign/cli/options.hpp"
 #include "core/backend/backend.hpp"
 #include "core/integrate/velocity_verlet.hpp"
@@ -39,6 +48,7 @@
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/system/system.hpp"
+#include "domain/decomposition.hpp"
 
 namespace gp::cli {
 
@@ -109,7 +119,8 @@ System load(const MeasureCommon& c, DataFileInfo* info = nullptr) {
   return s;
 }
 
-int run_phi(const PhiCmd& o) {
+int run_phi(const PhiCmd& o, const World& w) {
+  if (w.rank != 0) return 0;  // rank 0 alone: over the whole system
   const System s = load(o.c);
   PhiOptions p;
   p.points = o.points;
@@ -133,22 +144,36 @@ int run_phi(const PhiCmd& o) {
   return 0;
 }
 
-int run_moduli(const ModuliCmd& o) {
+int run_moduli(const ModuliCmd& o, const World& w) {
   System s = load(o.c);
   s.effects = Effects::paper();
   s.model.eps_p = o.eps_p;
   s.check();
   s.sort_spatially();
+  // decomposed over the ranks under mpirun, as md is
+  std::unique_ptr<DomainBackend> domain;
+  ModuliOptions mo = o.m;
+  if (w.size > 1) {
+    domain = std::make_unique<DomainBackend>(MPI_COMM_WORLD);
+    const ProcessorGrid g = domain->grid_for(s);  // refused here, before the measurement
+    if (w.rank == 0)
+      std::fprintf(stderr, "grainpress measure moduli: %d ranks, grid %s, communication distance %g d\n", w.size,
+                   g.text().c_str(), communication_distance(s));
+    mo.backend = domain.get();
+  }
   {
     // a broken state fails now, not after both deformations (a copy: the measurement's bits stay its own)
     System first = s;
     Integrator setup;
     setup.dt = o.m.dt;
+    setup.backend = mo.backend;
     setup.setup(first);  // builds the contact list
-    const Thermo th = measure_thermo(first, compute_forces(first, true));
+    const Backend& be = domain ? static_cast<const Backend&>(*domain) : cpu_backend();
+    const Thermo th = measure_thermo(first, be.forces(first, true));
     require_finite("the pressure of the state before the moduli are measured", th.pressure, broken_state_cause());
   }
-  const ModuliResult r = measure_moduli(s, o.m);
+  const ModuliResult r = measure_moduli(s, mo);
+  if (w.rank != 0) return 0;  // every rank has the same result; rank 0 prints it
   const std::string cause = std::string(broken_state_cause()) + ", or a deformation too fast for the timestep";
   require_finite("P0", r.P0, cause);
   require_finite("K_P", r.K_P, cause);
@@ -196,7 +221,8 @@ void take_r0_from(System& s, const std::string& path) {
   s.bonds = Bonds::from_pairs(s.size(), pairs);
 }
 
-int run_strains(const StrainsCmd& o) {
+int run_strains(const StrainsCmd& o, const World& w) {
+  if (w.rank != 0) return 0;  // rank 0 alone: over the whole system
   DataFileInfo info;
   System s = load(o.c, &info);
   if (!o.reference.empty()) take_r0_from(s, o.reference);
@@ -249,19 +275,31 @@ void add_common(CLI::App* sub, MeasureCommon& c) {
       ->check(count(0, max_threads));
 }
 
-// Runs a measurement, turning exceptions into a message naming the file and a
-// non-zero exit.
+// Runs a measurement (under mpirun on every rank), turning exceptions into
+// a message naming the file and a non-zero exit. An error every rank meets
+// alike (DomainError) is printed once; any other may be one rank's: it
+// stops all of them (MPI_Abort), never leaving the others waiting.
 template <class F>
 void guarded(const char* name, const std::string& file, F&& f) {
+  const World w = World::start();
   int rc = 0;
   try {
-    rc = f();
+    rc = f(w);
+  } catch (const DomainError& e) {
+    if (w.rank == 0) std::fprintf(stderr, "grainpress measure %s: %s: %s\n", name, file.c_str(), e.what());
+    rc = 2;
   } catch (const std::exception& e) {
     const std::string what = e.what();
-    if (what.find(file) != std::string::npos) std::fprintf(stderr, "grainpress measure %s: %s\n", name, e.what());
-    else std::fprintf(stderr, "grainpress measure %s: %s: %s\n", name, file.c_str(), e.what());
+    const std::string rank = w.size > 1 ? " (rank " + std::to_string(w.rank) + " of " + std::to_string(w.size) + ")" : "";
+    if (what.find(file) != std::string::npos) std::fprintf(stderr, "grainpress measure %s%s: %s\n", name, rank.c_str(), e.what());
+    else std::fprintf(stderr, "grainpress measure %s%s: %s: %s\n", name, rank.c_str(), file.c_str(), e.what());
     rc = 2;
+    if (w.size > 1) {
+      std::fflush(stderr);
+      MPI_Abort(MPI_COMM_WORLD, 2);
+    }
   }
+  w.finish();
   if (rc != 0) throw CLI::RuntimeError(rc);
 }
 
@@ -278,7 +316,7 @@ void setup_measure(CLI::App& app) {
   p->add_option("--sampler", phi->sampler, "random points or a randomised Sobol sequence")
       ->check(CLI::IsMember({"random", "sobol"}));
   p->add_option("--seed", phi->seed, "seed of the point set")->check(count(0, max_seed));
-  p->callback([phi]() { guarded("phi", phi->c.data, [&] { return run_phi(*phi); }); });
+  p->callback([phi]() { guarded("phi", phi->c.data, [&](const World& w) { return run_phi(*phi, w); }); });
 
   auto mod = std::make_shared<ModuliCmd>();
   CLI::App* m = measure->add_subcommand("moduli", "K_P, G_P and nu_P of a confined packing (least-squares fits)");
@@ -294,7 +332,7 @@ void setup_measure(CLI::App& app) {
   m->add_option("--dt", mod->m.dt, "timestep, tau")->check(finite_positive());
   m->add_option("--relax", mod->m.relax_steps, "steps without deformation first")->check(count(0, max_steps));
   m->add_option("--samples", mod->m.samples, "stress samples per deformation")->check(count(2, 1000000));
-  m->callback([mod]() { guarded("moduli", mod->c.data, [&] { return run_moduli(*mod); }); });
+  m->callback([mod]() { guarded("moduli", mod->c.data, [&](const World& w) { return run_moduli(*mod, w); }); });
 
   auto str = std::make_shared<StrainsCmd>();
   CLI::App* s = measure->add_subcommand("strains", "Bond-strain statistics and histograms of e = (r - r0)/r0");
@@ -308,7 +346,7 @@ void setup_measure(CLI::App& app) {
   s->add_option("--linear-bins", str->h.linear_bins, "linear bins in e")->check(count(1, 1000000));
   s->add_option("--linear-min", str->h.linear_min, "lowest edge of the linear bins")->check(finite_number());
   s->add_option("--linear-max", str->h.linear_max, "highest edge of the linear bins")->check(finite_number());
-  s->callback([str]() { guarded("strains", str->c.data, [&] { return run_strains(*str); }); });
+  s->callback([str]() { guarded("strains", str->c.data, [&](const World& w) { return run_strains(*str, w); }); });
 }
 
 }  // namespace gp::cli

@@ -67,8 +67,10 @@ Sym6 stress_of(const System& s, const ForceTally& t) {
 // Deforms a copy continuously by `strain` (volumetric true strain, or xy
 // shear), sampling (strain, P) or (gamma, sigma_xy) evenly along the way.
 Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
+  const Backend& be = o.backend ? *o.backend : cpu_backend();
   Integrator integ;
   integ.dt = o.dt;
+  integ.backend = o.backend;
   integ.setup(c);
   const std::int64_t steps =
       o.steps > 0 ? o.steps : std::max<std::int64_t>(1, std::llround(strain / (o.rate * o.dt)));
@@ -100,6 +102,7 @@ Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
   System ctrl;
   Integrator integ_ctrl;
   integ_ctrl.dt = o.dt;
+  integ_ctrl.backend = o.backend;
   if (o.subtract_control) ctrl = c;
   auto stress_of_ctrl = [&](const ForceTally& t) {
     const Sym6 kin = kinetic_tensor(ctrl);
@@ -109,24 +112,29 @@ Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
   const std::uint64_t act0 = c.bonds.count_activated();
   std::vector<double> x, y;
   x.push_back(strain_at(c.time));
-  y.push_back(stress_of_box(compute_forces(c, true), c.box));
+  y.push_back(stress_of_box(be.forces(c, true), c.box));
   const double y_start = y.back();  // the state's own stress, before any subtraction
-  if (o.subtract_control) y.back() -= stress_of_ctrl(compute_forces(ctrl, true));
+  if (o.subtract_control) y.back() -= stress_of_ctrl(be.forces(ctrl, true));
   const std::int64_t samples = std::min(o.samples, steps);
-  std::int64_t next = 1;  // next sample index, at step ceil(next * steps / samples)
-  for (std::int64_t k = 1; k <= steps; ++k) {
+  // sample `next` at step ceil(next * steps / samples); the steps between
+  // two samples as one stretch (one backend call: fused on the CPU, one
+  // distribution over the ranks under decomposition), the same bits as
+  // step by step
+  std::int64_t done = 0;
+  for (std::int64_t next = 1; next <= samples; ++next) {
     const std::int64_t at = (next * steps + samples - 1) / samples;
-    const bool want = k == at;
+    if (at - 1 > done) {
+      integ.run(c, at - 1 - done);
+      if (o.subtract_control) integ_ctrl.run(ctrl, at - 1 - done);
+    }
     const Box box_before = c.box;
     const double t_before = c.time;
-    const ForceTally t = integ.step(c, want);
+    const ForceTally t = integ.step(c, true);
     ForceTally tc;
-    if (o.subtract_control) tc = integ_ctrl.step(ctrl, want);
-    if (want) {
-      x.push_back(strain_at(t_before));
-      y.push_back(stress_of_box(t, box_before) - (o.subtract_control ? stress_of_ctrl(tc) : 0.0));
-      ++next;
-    }
+    if (o.subtract_control) tc = integ_ctrl.step(ctrl, true);
+    x.push_back(strain_at(t_before));
+    y.push_back(stress_of_box(t, box_before) - (o.subtract_control ? stress_of_ctrl(tc) : 0.0));
+    done = at;
   }
   Ramp r;
   r.fit = least_squares(x.data(), y.data(), x.size());
@@ -151,11 +159,12 @@ ModuliResult measure_moduli(const System& s, const ModuliOptions& o) {
   System base = s;
   Integrator relax;
   relax.dt = o.dt;
+  relax.backend = o.backend;
   relax.setup(base);
   if (o.relax_steps > 0) relax.run(base, o.relax_steps);
 
   ModuliResult out;
-  out.P0 = stress_of(base, compute_forces(base, true)).trace() / 3.0;
+  out.P0 = stress_of(base, (o.backend ? *o.backend : cpu_backend()).forces(base, true)).trace() / 3.0;
   if (o.bulk) {
     const Ramp r = ramp(base, o, false, o.bulk_strain);
     out.K_P = r.fit.slope;  // dP/d(-ln V)

@@ -33,6 +33,7 @@
 namespace gp {
 
 struct System;
+class Backend;
 
 struct ModuliOptions {
   double bulk_strain = 6e-4;   // volumetric true strain |ln(V/V0)| of the compaction for K_P
@@ -49,6 +50,10 @@ struct ModuliOptions {
   // Fit the stress minus that of an undeformed copy run alongside (twice the
   // cost): removes the relaxation of a state that is not quite at rest.
   bool subtract_control = true;
+  // Who steps the copies and computes their forces (core/backend): null,
+  // the CPU layer; a DomainBackend spreads them over MPI ranks (every rank
+  // calls with the same state and gets the same result).
+  const Backend* backend = nullptr;
 };
 
 // A least-squares line y = intercept + slope x with the standard error of the
