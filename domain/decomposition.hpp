@@ -2,7 +2,7 @@
 // One system over the ranks of an MPI communicator: spatial domain
 // decomposition behind the backend seam (core/backend/backend.hpp), with
 // the bits of one process for positions, velocities, forces and e_p
-// whatever the number of ranks.
+// whatever the number of ranks, and the same force tallies.
 //
 // Ownership. The box is cut into a processor grid of sub-boxes along its
 // fractional coordinates (domain/grid.hpp); a rank owns the particles whose
@@ -43,21 +43,26 @@
 // between calls; within a call only ghosts move between ranks. Errors are
 // agreed on by all ranks (each throws the same message), never a hang.
 //
-// Tallies (energies, virial) are summed per rank, then over ranks in rank
-// order: the same bits for the same rank count, not across rank counts;
-// contact and yield counts and the largest bond strain are exact.
+// Tallies: each rank's force call leaves its owned particles' terms in
+// exact sums (reference_force_sums, core/forces/forces.hpp), whose flat
+// forms are added limb by limb over the ranks (MPI_Allreduce, MPI_INT64_T,
+// MPI_SUM: integers, exact in any order) and rounded once, so energies,
+// virial and counts are one process's bits for any rank count; the
+// largest bond strain is a maximum. What a caller computes from the
+// gathered system (the kinetic tensor of a thermo row, measurements) is
+// one process's by construction.
 //
 // The grid: a given one is checked at every call and contact-list build
 // (a box compacted until its sub-boxes are thinner than the communication
 // distance stops with DomainError); a chosen one is chosen afresh at every
 // call, so it may change between calls as the box deforms.
 //
-// Not yet (issue 22's later items): tallies independent of the rank count
-// (an order-independent exact sum of the per-particle terms); the whole
-// system is still held by every rank between calls and gathered at the end
-// of each (measurements, dumps and checkpoints read it as one process's),
-// so memory and the per-call cost are O(N) per rank; phi, moduli and the
-// other measurements computed across ranks; checkpoints written and read
+// Not yet (issue 22's later items): the whole system is still held by
+// every rank between calls and gathered at the end of each (measurements,
+// dumps and checkpoints read it as one process's), so memory and the
+// per-call cost are O(N) per rank; phi and the bond-strain statistics are
+// computed over that whole system (by one rank in `grainpress measure`),
+// not split over the ranks; checkpoints written and read
 // in parallel (parallel HDF5) and resumed on another rank count; campaigns
 // on groups of ranks (--ranks-per-job); the CPU layer's fast path (half
 // bond list, fused and folded steps) under decomposition: a rank runs the
