@@ -345,9 +345,9 @@ TEST_CASE("grainpress md under mpirun prints one process's thermo table to the b
     INFO(data);
     // yields (eps_p 0.005) and rebuilds the contact list while compacted
     const std::string md = std::string(GP_BINARY) + " md --data " + data +
-                           " --steps 300 --thermo 50 --eps-p 0.005 --rate 2e-3 --threads 1 --thermo-exact";
+                           " --steps 300 --thermo 50 --eps-p 0.005 --rate 2e-3 --thermo-exact";
     const fs::path one = dir / "one.txt", one_err = dir / "one.err";
-    REQUIRE(std::system((md + " >" + one.string() + " 2>" + one_err.string()).c_str()) == 0);
+    REQUIRE(std::system((md + " --threads 1 >" + one.string() + " 2>" + one_err.string()).c_str()) == 0);
     const std::string table = read_bytes(one);
     INFO(table);
     REQUIRE(std::count(table.begin(), table.end(), '\n') == 8);  // header, step 0 and six rows
@@ -359,10 +359,13 @@ TEST_CASE("grainpress md under mpirun prints one process's thermo table to the b
     CHECK(col[14] > 0.01);
     const std::string log = read_bytes(one_err);
     CHECK(log.find(" 1 contact list builds") == std::string::npos);
+    // one thread per rank (2,048 particles: below parallel_min_particles, threads would not engage)
     for (int np : {1, 2, 3, 4, 8}) {
+      const int threads = 1;
       INFO("np = " << np);
       const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
-      const int rc = std::system((mpirun + std::to_string(np) + " " + md + " >" + out.string() + " 2>" + err.string()).c_str());
+      const std::string cmd = mpirun + std::to_string(np) + " " + md + " --threads " + std::to_string(threads);
+      const int rc = std::system((cmd + " >" + out.string() + " 2>" + err.string()).c_str());
       INFO(read_bytes(err));
       REQUIRE(rc == 0);
       CHECK(read_bytes(out) == table);
