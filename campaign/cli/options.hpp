@@ -28,6 +28,7 @@ CLI::Validator count(std::uint64_t lo, std::uint64_t hi);
 // Bounds used by several subcommands.
 constexpr std::uint64_t max_steps = 1'000'000'000'000'000;  // 1e15: years at a million steps a second
 constexpr std::uint64_t max_threads = 1024;                 // OpenMP threads of one process
+constexpr std::uint64_t max_ranks_per_job = 1u << 20;     // ranks of one job (--ranks-per-job)
 constexpr std::uint64_t max_points = 1'000'000'000'000;     // 1e12 Monte Carlo points, as schemas/campaign.schema.json
 constexpr std::uint64_t max_seed = std::numeric_limits<std::uint64_t>::max();
 

@@ -1,5 +1,5 @@
 // grainpress run FILE [--db results.sqlite] [--workdir DIR] [--threads T]
-//                     [--replace-plan] [--recompute-lost]
+//                     [--replace-plan] [--recompute-lost] [--ranks-per-job K]
 // Runs every pending job of the campaign and resumes every interrupted one
 // (campaign/run/runner.hpp has the decisions: defaults, order, exit status
 // 0 done / 1 a job failed / 2 bad input / 75 interrupted, MPI).
@@ -28,6 +28,10 @@ void setup_run(CLI::App& app) {
   sub->add_flag("--recompute-lost", o->recompute_lost,
                 "compute again from step 0 the compactions whose checkpoints outlived their rows in the database "
                 "(database lost or replaced), instead of refusing");
+  sub->add_option("--ranks-per-job", o->ranks_per_job,
+                  "under mpirun -np N: run each compaction on a group of K ranks, decomposed (N a multiple of K; "
+                  "default 1, a job per rank)")
+      ->check(count(1, max_ranks_per_job));
   sub->callback([o]() {
     const int rc = run::run_campaign(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

@@ -102,7 +102,7 @@ System load_scene(const JobContext& ctx, const campaign::PlannedJob& job) {
     if (!build || c.extra.job_params == build->canonical) return std::move(c.system);
     why = "it holds another scene";
   } catch (const checkpoint::CheckpointError& e) {
-    if (!build) throw;
+    if (!build || !ctx.writes()) throw;  // a group's leader, first, rebuilds it (Compaction::run)
     why = e.what();
   }
   ctx.sink->log_event(store::Level::warn, "scene file " + p.string() + " is unusable (" + why + "); rebuilding it", job.id);
@@ -125,6 +125,8 @@ JobOutcome run_compaction(const JobContext& ctx, const campaign::PlannedJob& job
 Compaction::Compaction(const JobContext& ctx, const campaign::PlannedJob& job, TargetRecompute* rc)
     : ctx_(ctx),
       job_(job),
+      group_(rc ? nullptr : ctx.group),
+      writes_(ctx.writes()),
       spec_(*ctx.spec),
       prot_(spec_.variants.at(job.variant).protocol),
       rc_(rc),
@@ -135,6 +137,24 @@ Compaction::Compaction(const JobContext& ctx, const campaign::PlannedJob& job, T
       next_strain_ckpt_(std::isfinite(spec_.checkpoint.every_strain) ? spec_.checkpoint.every_strain : INFINITY),
       progress_(job.id, ctx.rank) {
   integ_.dt = prot_.dt;
+  if (group_) integ_.backend = &group_->backend();
+}
+
+template <class F>
+void Compaction::together(F&& f) {
+  if (!group_) {
+    f();
+    return;
+  }
+  std::string err;
+  try {
+    f();
+  } catch (const std::exception& e) {
+    err = e.what();
+    if (err.empty()) err = "unknown error";
+  }
+  err = group_->first_error(err);
+  if (!err.empty()) throw std::runtime_error(err);
 }
 
 Compaction::KillHook Compaction::kill_hook() {
@@ -152,36 +172,53 @@ Compaction::KillHook Compaction::kill_hook() {
 }
 
 JobOutcome Compaction::run() {
-  const Start how = start();
-  // Trunk of shared trajectories: the branches not yet released and the
-  // ladder strains ahead (a recomputation hands nothing off).
-  trunk_ = rc_ ? Trunk() : Trunk(ctx_, job_, watched_, watch_exact_, s_.step);
+  Start how = Start::scene;
+  const auto begin = [&] {
+    how = start();
+    // Trunk of shared trajectories: the branches not yet released and the
+    // ladder strains ahead (a recomputation hands nothing off).
+    trunk_ = rc_ ? Trunk() : Trunk(ctx_, job_, watched_, watch_exact_, s_.step);
+  };
+  if (group_) {
+    // The leader first (it may rebuild a scene, mark a damaged checkpoint,
+    // share a trunk's targets), then the others read the same files.
+    together([&] { if (writes_) begin(); });
+    together([&] { if (!writes_) begin(); });
+  } else {
+    begin();
+  }
   s_.watch_bond_strain = trunk_.watching();
   s_.watched_bond_strain = watched_;
   watch_exact_ = watch_exact_ && s_.watch_bond_strain;
   last_ckpt_ = std::chrono::steady_clock::now();
 
   if (how == Start::branched) {
-    checkpoint_now();  // the branch's own first checkpoint: later resumes start here
+    together([&] { checkpoint_now(); });  // the branch's own first checkpoint: later resumes start here
   } else if (how == Start::scene) {
     integ_.setup(s_);
-    take_row(compute_forces(s_, true));  // same forces again (deterministic), with the tally
-    if (!finished_) checkpoint_now();    // step 0: a resume never rebuilds the start
+    together([&] {
+      take_row(compute_forces(s_, true));  // same forces again (deterministic), with the tally
+      if (!finished_) checkpoint_now();    // step 0: a resume never rebuilds the start
+    });
   }
-  release(false);
-  hold();
+  together([&] {
+    release(false);
+    hold();
+  });
   if (!run_stretches()) {
-    progress_.finish("interrupted at step " + std::to_string(s_.step) +
+    if (writes_) progress_.finish("interrupted at step " + std::to_string(s_.step) +
                      (rc_ ? " (recomputing a target state: the next run starts it again)" : ", checkpoint written"));
     out_.status = store::JobStatus::interrupted;
     return out_;
   }
-  release(true);
-  flush();
+  together([&] {
+    release(true);
+    flush();
+  });
   if (!rc_ && next_target_ < targets_.size())
     ctx_.sink->log_event(store::Level::warn,
                          "stopped before reaching target phi " + std::to_string(targets_[next_target_]), job_.id);
-  progress_.finish("done at step " + std::to_string(s_.step) + ", phi " + std::to_string(last_phi_));
+  if (writes_) progress_.finish("done at step " + std::to_string(s_.step) + ", phi " + std::to_string(last_phi_));
   return out_;
 }
 
@@ -227,7 +264,7 @@ Compaction::Start Compaction::start() {
     std::vector<double> behind;
     for (std::size_t t = 0; t < next_target_; ++t)
       if (written_.count(targets_[t])) behind.push_back(targets_[t]);
-    share_trunk_targets(ctx_, job_, behind);
+    if (writes_) share_trunk_targets(ctx_, job_, behind);
     report_passed();
     ctx_.sink->log_event(store::Level::info,
                          "branched off " + job_.trunk + " at step " + std::to_string(s_.step) + " (shared trajectory)",
@@ -362,7 +399,7 @@ void Compaction::take_row(const ForceTally& tally) {
       record_artifact(*ctx_.sink, store::ArtifactKind::target, job_.id, rc_->out, t, s_.step);
       rc_->written = true;
       finished_ = true;
-    } else {
+    } else if (writes_) {
       flush();
       const fs::path tp = target_path(ctx_.workdir, job_.id, t);
       fs::create_directories(tp.parent_path());
@@ -374,7 +411,8 @@ void Compaction::take_row(const ForceTally& tally) {
   if ((st.has_phi() && phi >= st.phi) || (st.has_pressure() && th.pressure / e_eff() >= st.pressure) ||
       (st.has_volumetric_strain() && 3.0 * strain >= st.volumetric_strain))
     finished_ = true;
-  progress_.update(s_.step, tracked.phi, th.pressure / e_eff(),
+  if (writes_)
+    progress_.update(s_.step, tracked.phi, th.pressure / e_eff(),
                    integ_.deformation.compaction.rate_at(s_.time - integ_.deformation.t_reference), prot_.dt,
                    next_target_ < targets_.size() ? targets_[next_target_] : nan, strain, st);
 }
@@ -412,6 +450,7 @@ void Compaction::checkpoint_now() {
   hold();
   flush();
   const CheckpointExtra x = extra_now();
+  if (!writes_) return;  // a group's leader alone writes it
   if (kill_.checkpoint > 0 && ++checkpoints_written == kill_.checkpoint) {
     // Test hook: a kill half-way through the write.
     const fs::path tmp = set_.path_for(s_.step).string() + ".tmp";
@@ -473,30 +512,42 @@ bool Compaction::run_stretches() {
     if (kill_.step > s_.step && kill_here) k = std::min(k, kill_.step - s_.step);
     for (std::int64_t j = 1; j < k; ++j)
       if (strain_after(s_.step + j) >= next_strain_ckpt_) { k = j; break; }
+    if (group_) k = group_->leader_says(int(k));  // the kill hook's step is the leader's (its environment)
     const bool want = (s_.step + k) % every == 0;
     // throws InstabilityError at the step the guard objects to, before it reaches a row or a checkpoint
     const ForceTally tally = integ_.run(s_, k, &guard);
     out_.particle_steps += std::int64_t(n) * k;
-    if (want) {
-      take_row(tally);
-      release(false);
-      hold();
+    bool due = false, stop = false;
+    together([&] {
+      if (want) {
+        take_row(tally);
+        release(false);
+        hold();
+      }
+      if (kill_.step >= 0 && s_.step == kill_.step && kill_here && writes_) {
+        flush();
+        std::raise(SIGKILL);
+      }
+      stop = *ctx_.stop != 0;
+      due = stop || finished_;
+      const double strain = integ_.deformation.strain_at(s_.time);
+      if (strain >= next_strain_ckpt_) {
+        while (next_strain_ckpt_ <= strain) next_strain_ckpt_ += spec_.checkpoint.every_strain;
+        due = true;
+      }
+      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt_).count() >=
+          spec_.checkpoint.every_seconds)
+        due = true;
+    });
+    if (group_) {
+      // the leader's clock and signal decide for the group (a checkpoint
+      // is a snapshot: the others only follow its hand-off and flush)
+      const int said = group_->leader_says(int(due) | int(stop) << 1);
+      due = said & 1;
+      stop = said & 2;
     }
-    if (kill_.step >= 0 && s_.step == kill_.step && kill_here) {
-      flush();
-      std::raise(SIGKILL);
-    }
-    bool due = *ctx_.stop != 0 || finished_;
-    const double strain = integ_.deformation.strain_at(s_.time);
-    if (strain >= next_strain_ckpt_) {
-      while (next_strain_ckpt_ <= strain) next_strain_ckpt_ += spec_.checkpoint.every_strain;
-      due = true;
-    }
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt_).count() >=
-        spec_.checkpoint.every_seconds)
-      due = true;
-    if (due) checkpoint_now();
-    if (*ctx_.stop != 0 && !finished_) return false;
+    if (due) together([&] { checkpoint_now(); });
+    if (stop && !finished_) return false;
   }
   return true;
 }

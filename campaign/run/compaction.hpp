@@ -68,8 +68,17 @@ class Compaction {
   };
   static KillHook kill_hook();
 
+  // In a group (jobs.hpp, JobGroup; never a recomputation, which runs on
+  // the leader alone): runs `f` on every rank, then throws on every rank
+  // the first rank's error if any had one, so the group leaves the job
+  // together, never one rank waiting in a collective for another.
+  template <class F>
+  void together(F&& f);
+
   const JobContext& ctx_;
   const campaign::PlannedJob& job_;
+  const JobGroup* const group_;
+  const bool writes_;  // this rank writes the job's files (jobs.hpp, JobContext::writes)
   const campaign::CampaignSpec& spec_;
   const campaign::ProtocolSpec& prot_;
   TargetRecompute* const rc_;

@@ -11,7 +11,29 @@
 #include "campaign/plan/plan.hpp"
 #include "campaign/run/sink.hpp"
 
+namespace gp {
+class Backend;
+}
+
 namespace gp::run {
+
+// A compaction run by a group of ranks (--ranks-per-job K > 1,
+// rank_group.hpp): every rank of the group runs the same Compaction, in
+// step, through the group's decomposed backend; only the leader writes
+// files and sends to its sink (the others' sink discards). What only the
+// leader knows (the wall clock, a signal, its own write errors) is agreed
+// through these collectives of the group.
+class JobGroup {
+ public:
+  virtual ~JobGroup() = default;
+  virtual const Backend& backend() const = 0;
+  virtual bool leader() const = 0;
+  // The message of the group's lowest rank whose `mine` is not empty, on
+  // every rank ("" if none).
+  virtual std::string first_error(const std::string& mine) const = 0;
+  // The leader's `value`, on every rank.
+  virtual int leader_says(int value) const = 0;
+};
 
 // What a job may touch while it runs.
 struct JobContext {
@@ -21,6 +43,9 @@ struct JobContext {
   ResultSink* sink = nullptr;
   const volatile std::sig_atomic_t* stop = nullptr;  // set by SIGINT/SIGTERM (signals.hpp)
   int rank = 0;
+  const JobGroup* group = nullptr;  // null: the job runs in this process alone
+  // This rank writes the job's files and rows (a group's leader, or alone).
+  bool writes() const { return !group || group->leader(); }
 };
 
 struct JobOutcome {

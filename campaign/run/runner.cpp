@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
@@ -20,6 +21,7 @@
 #include "campaign/run/log.hpp"
 #include "campaign/run/mpi_link.hpp"
 #include "campaign/run/progress.hpp"
+#include "campaign/run/rank_group.hpp"
 #include "campaign/run/signals.hpp"
 #include "campaign/spec/load_campaign.hpp"
 #include "campaign/store/run_lock.hpp"
@@ -291,8 +293,21 @@ JobOutcome timed_run(const JobContext& ctx, const PlannedJob& j, double* wall) {
   return o;
 }
 
-// One process (or a one-rank MPI run): rank 0 runs every job itself.
-int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, store::Store& db, const fs::path& workdir) {
+// A group's leader runs a compaction with its group (the others wait in
+// RankGroup::next_job for it), any other job alone.
+JobOutcome group_run(const JobContext& ctx, const RankGroup* group, const PlannedJob& j, double* wall) {
+  if (!group || j.kind != store::JobKind::compact) return timed_run(ctx, j, wall);
+  group->announce(j.id);
+  JobContext with = ctx;
+  with.group = group;
+  return timed_run(with, j, wall);
+}
+
+// One process (or a one-rank MPI run): rank 0 runs every job itself; with
+// one group of ranks (--ranks-per-job = the world's size), its leader
+// runs them on the group.
+int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, store::Store& db, const fs::path& workdir,
+               const RankGroup* group = nullptr) {
   Scheduler sch{plan, db, {}, {}};
   LocalSink sink(db);
   JobContext ctx{&c, &plan, workdir, &sink, stop_flag(), 0};
@@ -301,20 +316,22 @@ int run_serial(const campaign::CampaignSpec& c, const campaign::Plan& plan, stor
     if (!j) break;
     sch.started(*j, 0);
     double wall = 0;
-    const JobOutcome o = timed_run(ctx, *j, &wall);
+    const JobOutcome o = group_run(ctx, group, *j, &wall);
     sch.finished(j->id, o.status, wall, o.particle_steps, o.error);
   }
+  if (group) group->announce(std::string());  // the group's other ranks leave
   if (*stop_flag() != 0) sch.interrupted = true;
   return sch.exit_code();
 }
 
-// Rank 0 of an N > 1 run: hands out jobs, commits what workers send.
-int run_scheduler(const campaign::Plan& plan, store::Store& db, int size) {
+// Rank 0 of an N > 1 run: hands out jobs to `workers` ranks (each alone, or
+// each a group's leader), commits what they send.
+int run_scheduler(const campaign::Plan& plan, store::Store& db, int workers) {
   Scheduler sch{plan, db, {}, {}};
-  sch.eta = CampaignEta(plan, size - 1);  // jobs run on the workers at once
+  sch.eta = CampaignEta(plan, workers);  // jobs run on the workers at once
   LocalSink sink(db);
   std::deque<int> idle;
-  int active = size - 1;  // workers not yet told to stop
+  int active = workers;  // workers not yet told to stop
   std::map<int, std::string> running;
   auto dispatch = [&] {
     while (!idle.empty()) {
@@ -362,15 +379,19 @@ int run_scheduler(const campaign::Plan& plan, store::Store& db, int size) {
   return sch.exit_code();
 }
 
-// Ranks 1..N-1.
-void run_worker(const campaign::CampaignSpec& c, const campaign::Plan& plan, const fs::path& workdir, int rank) {
+// Ranks 1..N-1, or the leaders of groups 1.. (--ranks-per-job).
+void run_worker(const campaign::CampaignSpec& c, const campaign::Plan& plan, const fs::path& workdir, int rank,
+                const RankGroup* group = nullptr) {
   MpiSink sink;
   JobContext ctx{&c, &plan, workdir, &sink, stop_flag(), rank};
   mpi_send(0, tag_ready, std::string());
   for (;;) {
     int tag = 0;
     const std::vector<char> msg = mpi_recv(0, -1, nullptr, &tag);
-    if (tag == tag_stop) return;
+    if (tag == tag_stop) {
+      if (group) group->announce(std::string());  // the group's other ranks leave
+      return;
+    }
     if (tag != tag_job) continue;
     const std::string id(msg.begin(), msg.end());
     const PlannedJob* j = plan.find(id);
@@ -380,7 +401,7 @@ void run_worker(const campaign::CampaignSpec& c, const campaign::Plan& plan, con
       d.status = "failed";
       d.error = "rank " + std::to_string(rank) + " does not know job " + id + " (different campaign file?)";
     } else {
-      const JobOutcome o = timed_run(ctx, *j, &d.wall_seconds);
+      const JobOutcome o = group_run(ctx, group, *j, &d.wall_seconds);
       d.status = std::string(store::to_string(o.status));
       d.particle_steps = o.particle_steps;
       d.error = o.error;
@@ -401,6 +422,27 @@ int run_campaign(const RunOptions& o) {
   }
   if (o.threads > 0) omp_set_num_threads(o.threads);
   else if (mpi) omp_set_num_threads(1);
+  // Groups of ranks (runner.hpp, MPI): refused before anything is read,
+  // alike on every rank (no message between them needed).
+  const int k = o.ranks_per_job;
+  if (k != 1) {
+    const std::string kk = std::to_string(k);
+    std::string why;
+    if (k < 1) why = "--ranks-per-job " + kk + ": at least 1";
+    else if (!mpi) why = "--ranks-per-job " + kk + " needs MPI: run under mpirun -np N with N a multiple of " + kk;
+    else if (k > size) why = "--ranks-per-job " + kk + " is more than the " + std::to_string(size) + " ranks of the run";
+    else if (size % k != 0)
+      why = "--ranks-per-job " + kk + " does not divide the " + std::to_string(size) + " ranks of the run into groups of " +
+            kk + " (mpirun -np N with N a multiple of " + kk + ")";
+    if (!why.empty()) {
+      if (rank == 0) std::fprintf(stderr, "grainpress run: %s\n", why.c_str());
+      if (mpi) MPI_Finalize();
+      return 2;
+    }
+  }
+  std::unique_ptr<RankGroup> group;
+  if (k > 1) group = std::make_unique<RankGroup>(k);
+  const int groups = size / k;
   install_signal_handlers();
   int rc = 0;
   try {
@@ -432,8 +474,14 @@ int run_campaign(const RunOptions& o) {
       }
       if (!lost.empty()) recompute_lost(db, plan, workdir, lost);
       db.database().checkpoint_wal();
-      logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(), workdir.string(), size);
-      rc = size > 1 ? run_scheduler(plan, db, size) : run_serial(c, plan, db, workdir);
+      if (k > 1)
+        logger()->info("campaign {}: {} jobs, work directory {}, {} ranks in {} group(s) of {}{}", c.name,
+                       plan.jobs.size(), workdir.string(), size, groups, k,
+                       groups > 1 ? " (the first coordinates, the others run jobs)" : "");
+      else
+        logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(), workdir.string(), size);
+      if (k == 1) rc = size > 1 ? run_scheduler(plan, db, size - 1) : run_serial(c, plan, db, workdir);
+      else rc = groups > 1 ? run_scheduler(plan, db, groups - 1) : run_serial(c, plan, db, workdir, group.get());
       // this campaign's jobs only: the database may hold other campaigns' too
       std::set<std::string> mine;
       for (const campaign::PlannedJob& j : plan.jobs) mine.insert(j.id);
@@ -442,9 +490,13 @@ int run_campaign(const RunOptions& o) {
       logger()->info("campaign {}: {} of {} jobs done{}", c.name, done, plan.jobs.size(),
                      rc == exit_interrupted ? " (interrupted: run again to continue)" : "");
       db.database().checkpoint_wal();
-    } else {
+    } else if (k == 1) {
       run_worker(c, plan, workdir, rank);
-    }
+    } else if (group->index() > 0 && group->leader()) {
+      run_worker(c, plan, workdir, rank, group.get());
+    } else if (group->index() > 0 || groups == 1) {
+      run_group_member(c, plan, workdir, *group, rank);
+    }  // else the coordinator's group, with others to run the jobs: waits below
   } catch (const campaign::CampaignError& e) {
     if (rank == 0)
       for (const campaign::SpecError& s : e.errors) std::fprintf(stderr, "%s\n", s.str().c_str());
@@ -456,7 +508,10 @@ int run_campaign(const RunOptions& o) {
     if (mpi) MPI_Abort(MPI_COMM_WORLD, rc);
   }
   if (mpi) {
-    MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);  // every rank exits with rank 0's status
+    // every rank exits with rank 0's status (with groups: waiting without spinning a core)
+    if (group) rc = agree_exit_status(rc);
+    else MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    group.reset();
     MPI_Finalize();
   }
   return rc;

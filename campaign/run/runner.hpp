@@ -68,6 +68,7 @@ struct RunOptions {
   bool quiet = false;
   bool replace_plan = false;    // retire the jobs of an edited campaign that it no longer plans
   bool recompute_lost = false;  // compute again from step 0 the compactions whose rows the database lost
+  int ranks_per_job = 1;        // K: each job on a group of K ranks (MPI; top of this file)
 };
 
 inline constexpr int exit_interrupted = 75;

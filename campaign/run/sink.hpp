@@ -48,6 +48,23 @@ inline void record_artifact(ResultSink& sink, store::ArtifactKind kind, const st
   sink.insert_artifact(store::describe_artifact(kind, job_id, p, target_phi, step));
 }
 
+// The sink of a group's ranks other than its leader (jobs.hpp, JobGroup):
+// they compute what the leader computes and store nothing.
+class NullSink final : public ResultSink {
+ public:
+  void append_timeseries(const std::string&, std::span<const store::TimeseriesRow>) override {}
+  void rewind_job(const std::string&, std::int64_t) override {}
+  void insert_checkpoint(const store::CheckpointRow&) override {}
+  void mark_checkpoint_bad(const std::string&, std::int64_t) override {}
+  void insert_measurement(const store::MeasurementRow&) override {}
+  void insert_histogram(const store::HistogramRow&) override {}
+  void log_event(store::Level, const std::string&, const std::string&) override {}
+  void release_branch(const std::string&, const std::string&, std::int64_t) override {}
+  void share_trunk_rows(const std::string&, const std::string&, std::int64_t) override {}
+  void insert_artifact(const store::ArtifactRow&) override {}
+  void remove_artifact(const std::string&) override {}
+};
+
 class LocalSink final : public ResultSink {
  public:
   explicit LocalSink(store::Store& s) : s_(s) {}

@@ -217,6 +217,7 @@ void Trunk::release(const System& s, bool at_end, const std::function<Checkpoint
 }
 
 void Trunk::branch_off(const PlannedJob& b, const System& from, CheckpointExtra x) const {
+  if (!ctx_->writes()) return;  // a group's leader alone hands it off
   // keeps the trunk's watched maximum: the branch checks it
   const Checkpoint c = branch_state(from, std::move(x), *ctx_->spec, b);
   if (!(extra_value(c.extra, "watched_bond_strain", INFINITY) <= b.eps_p)) {  // never a state past the branch point
@@ -234,6 +235,7 @@ void Trunk::branch_off(const PlannedJob& b, const System& from, CheckpointExtra 
 // full disk, say) costs those branches their shared start, not the trunk.
 // Never a state whose watched maximum is above l or not exact.
 void Trunk::keep_for_ladder(double l, const System& from, const CheckpointExtra& x) const {
+  if (!ctx_->writes()) return;  // a group's leader alone keeps it
   const fs::path lp = ladder_path(ctx_->workdir, job_->id, l);
   if (!(extra_value(x, "watched_bond_strain", INFINITY) <= l) || extra_value(x, "watch_exact", 0) != 1) return;
   try {
