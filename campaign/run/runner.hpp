@@ -56,6 +56,19 @@
 //    schedules and owns the database; ranks 1..N-1 each run one job at a
 //    time and send their rows (mpi_link.hpp). One OpenMP thread per rank
 //    under mpirun unless --threads says otherwise.
+//  - --ranks-per-job K > 1 (rank_group.hpp): the world in N/K groups of K
+//    consecutive ranks; a compaction runs on a group, all its ranks in
+//    step through the group's DomainBackend, its leader (lowest rank)
+//    alone writing files and sending rows (jobs.hpp, JobGroup); build and
+//    measurement jobs on the leader alone. One group: its leader is rank 0,
+//    owns the database and runs the jobs as one rank does. Several: group
+//    0 is the scheduler's (rank 0 schedules as above, its other ranks idle)
+//    and the leaders of groups 1.. are the workers. The coordinator does
+//    not run jobs, as with K = 1 (running jobs beside the scheduling would
+//    take a second thread in MPI); its idle ranks and the ranks waiting
+//    for a job sleep between tests of their request, never polling a core.
+//    Refused before anything is read (exit 2): K < 1, K > N, N not a
+//    multiple of K, K > 1 without MPI.
 #include <string>
 
 namespace gp::run {
