@@ -207,3 +207,18 @@ TEST_CASE("A --ranks-per-job that does not fit the world is refused with exit st
   // nothing ran
   CHECK(!fs::exists(dir / "w" / "results.sqlite"));
 }
+
+TEST_CASE("A scene too small for the group's ranks fails its compaction with the decomposition's message - not the run", "[mpi][groups]") {
+  const fs::path dir = scratch_dir("groups_too_small");
+  // a bulk cube of 4 d: sub-boxes of 2 ranks would be 2 d thick, below the communication distance (2.1 d)
+  std::string text = tiny_campaign_text("[1.0]");
+  text.replace(text.find("side: 6.0"), 9, "side: 4.0");
+  const fs::path file = write_campaign(dir, text);
+  const fs::path work = dir / "w";
+  // exit status 1: a job failed, the others ran (its measurements wait for it)
+  CHECK(exit_status(std::system(run_line(2, file, work, "2", dir / "run.log").c_str())) == 1);
+  const fs::path db = work / "results.sqlite";
+  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'build' AND status = 'done'") == 1);
+  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'compact' AND status = 'failed' AND error LIKE "
+                  "'no grid of 2 ranks fits this scene%'") == 1);
+}
