@@ -109,15 +109,15 @@ TEST_CASE("Groups of two ranks store the rows of a one-process run - tallies wit
   const auto tally = tally_of(ref.db);
   fs::path db2;
   for (const int np : {2, 4}) {
-    // np 2: one group, whose leader also owns the database; np 4: the
-    // coordinator's group and one group that runs every job.
+    // np 2: one group, whose leader also owns the database; np 4: two
+    // groups, led by ranks 0 (which also schedules) and 2.
     INFO("mpirun -np " << np << " --ranks-per-job 2");
     const fs::path work = ref.dir / ("np" + std::to_string(np));
     REQUIRE(exit_status(std::system(run_line(np, ref.file, work, "2", ref.dir / ("np" + std::to_string(np) + ".log")).c_str())) == 0);
     const fs::path db = work / "results.sqlite";
     CHECK(exact_part(db) == exact);
     CHECK(tally_gap(tally, tally_of(db)) <= tally_round_off);
-    CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done' AND rank = " + std::string(np == 2 ? "0" : "2")) == 7);
+    CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done' AND rank IN " + std::string(np == 2 ? "(0)" : "(0, 2)")) == 7);
     std::string why;
     CHECK(same_final_states(ref.dir / "one", work, &why));
     INFO(why);
@@ -129,12 +129,12 @@ TEST_CASE("Groups of two ranks store the rows of a one-process run - tallies wit
 
 TEST_CASE("With two groups of two ranks a branch starts in the other group before its trunk ends", "[mpi][groups]") {
   const Serial ref = serial_run("groups_branch");
-  const fs::path work = ref.dir / "np6";
-  REQUIRE(exit_status(std::system(run_line(6, ref.file, work, "2", ref.dir / "np6.log").c_str())) == 0);
+  const fs::path work = ref.dir / "np4";
+  REQUIRE(exit_status(std::system(run_line(4, ref.file, work, "2", ref.dir / "np4.log").c_str())) == 0);
   const fs::path db = work / "results.sqlite";
   CHECK(exact_part(db) == exact_part(ref.db));
   CHECK(tally_gap(tally_of(ref.db), tally_of(db)) <= tally_round_off);
-  // the groups' leaders are ranks 2 and 4
+  // the groups' leaders are ranks 0 and 2
   CHECK(count(db, "SELECT COUNT(*) FROM jobs b, jobs t WHERE b.branched_from = t.id AND b.started < t.finished "
                   "AND b.rank <> t.rank") == 1);
 }

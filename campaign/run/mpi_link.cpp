@@ -59,8 +59,19 @@ struct Reader {
 
 }  // namespace
 
+namespace {
+MPI_Comm to_zero = MPI_COMM_WORLD, from_zero = MPI_COMM_WORLD;  // set_link
+// The communicator of a message: to rank 0 (ready, sink, done) or from it.
+MPI_Comm comm_of(int tag) { return tag == tag_ready || tag == tag_sink || tag == tag_done ? to_zero : from_zero; }
+}  // namespace
+
+void set_link(MPI_Comm to_rank0, MPI_Comm from_rank0) {
+  to_zero = to_rank0;
+  from_zero = from_rank0;
+}
+
 void mpi_send(int dest, int tag, const std::vector<char>& bytes) {
-  MPI_Send(bytes.data(), int(bytes.size()), MPI_BYTE, dest, tag, MPI_COMM_WORLD);
+  MPI_Send(bytes.data(), int(bytes.size()), MPI_BYTE, dest, tag, comm_of(tag));
 }
 void mpi_send(int dest, int tag, const std::string& s) { mpi_send(dest, tag, std::vector<char>(s.begin(), s.end())); }
 
@@ -74,13 +85,13 @@ namespace {
 // is seen within microseconds and a long wait costs a few hundred wake-ups
 // a second. A signal cuts a sleep short (EINTR): nothing else to do, since
 // the run's stop is carried by the messages (signals.hpp, runner.cpp).
-MPI_Status wait_for_message(int source, int tag) {
+MPI_Status wait_for_message(int source, int tag, MPI_Comm comm) {
   constexpr long first_ns = 10'000, longest_ns = 2'000'000;
   MPI_Status st;
   long pause_ns = first_ns;
   for (;;) {
     int flag = 0;
-    MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &st);
+    MPI_Iprobe(source, tag, comm, &flag, &st);
     if (flag) return st;
     const timespec ts{0, pause_ns};
     ::nanosleep(&ts, nullptr);
@@ -91,11 +102,13 @@ MPI_Status wait_for_message(int source, int tag) {
 }  // namespace
 
 std::vector<char> mpi_recv(int source, int tag, int* from, int* got_tag) {
-  const MPI_Status st = wait_for_message(source < 0 ? MPI_ANY_SOURCE : source, tag < 0 ? MPI_ANY_TAG : tag);
+  // any tag: rank 0's scheduler receives from any rank, a worker from rank 0
+  const MPI_Comm comm = tag >= 0 ? comm_of(tag) : source < 0 ? to_zero : from_zero;
+  const MPI_Status st = wait_for_message(source < 0 ? MPI_ANY_SOURCE : source, tag < 0 ? MPI_ANY_TAG : tag, comm);
   int n = 0;
   MPI_Get_count(&st, MPI_BYTE, &n);
   std::vector<char> b(static_cast<std::size_t>(n));
-  MPI_Recv(b.data(), n, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  MPI_Recv(b.data(), n, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, comm, MPI_STATUS_IGNORE);
   if (from) *from = st.MPI_SOURCE;
   if (got_tag) *got_tag = st.MPI_TAG;
   return b;

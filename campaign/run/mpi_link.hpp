@@ -22,6 +22,8 @@
 // whole or not at all, and the worker writes a checkpoint only after the
 // rows before it are acknowledged, so a kill of either side leaves the
 // database and the checkpoints consistent.
+#include <mpi.h>
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -59,7 +61,14 @@ void apply_sink_call(const std::vector<char>& msg, ResultSink& local);
 std::vector<char> encode_insert_artifact(const store::ArtifactRow& a);
 std::vector<char> encode_remove_artifact(const std::string& path);
 
-// Point-to-point helpers (MPI_COMM_WORLD, bytes).
+// The communicators of the messages to rank 0 (ready, sink, done) and from
+// it (job, stop, ack); both MPI_COMM_WORLD unless set. Rank groups whose
+// rank 0 both schedules and runs jobs (runner.hpp) set two duplicates of
+// the world, so that rank 0's scheduler and its worker, two threads, never
+// receive each other's messages to rank 0.
+void set_link(MPI_Comm to_rank0, MPI_Comm from_rank0);
+
+// Point-to-point helpers (bytes, on the communicators above).
 void mpi_send(int dest, int tag, const std::vector<char>& bytes);
 void mpi_send(int dest, int tag, const std::string& s);
 // Receives one message of `tag` (any tag if < 0) from `source` (any if < 0).

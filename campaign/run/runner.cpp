@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <thread>
 #include <sstream>
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
@@ -415,7 +416,13 @@ void run_worker(const campaign::CampaignSpec& c, const campaign::Plan& plan, con
 int run_campaign(const RunOptions& o) {
   const bool mpi = launched_by_mpi();
   int rank = 0, size = 1;
-  if (mpi) {
+  int threading = 0;
+  if (mpi && o.ranks_per_job > 1) {
+    // rank 0 may schedule on a thread beside its group's work (below)
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_MULTIPLE, &threading);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+  } else if (mpi) {
     MPI_Init(nullptr, nullptr);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
@@ -443,6 +450,17 @@ int run_campaign(const RunOptions& o) {
   std::unique_ptr<RankGroup> group;
   if (k > 1) group = std::make_unique<RankGroup>(k);
   const int groups = size / k;
+  // Several groups: rank 0 schedules on a second thread and leads group 0
+  // on its first, so every group runs jobs; two duplicates of the world
+  // keep the scheduler's messages apart from its own worker's (set_link).
+  // Without MPI_THREAD_MULTIPLE group 0 only schedules.
+  const bool zero_runs_jobs = k > 1 && groups > 1 && threading >= MPI_THREAD_MULTIPLE;
+  MPI_Comm to_zero = MPI_COMM_NULL, from_zero = MPI_COMM_NULL;
+  if (zero_runs_jobs) {
+    MPI_Comm_dup(MPI_COMM_WORLD, &to_zero);
+    MPI_Comm_dup(MPI_COMM_WORLD, &from_zero);
+    set_link(to_zero, from_zero);
+  }
   install_signal_handlers();
   int rc = 0;
   try {
@@ -477,11 +495,25 @@ int run_campaign(const RunOptions& o) {
       if (k > 1)
         logger()->info("campaign {}: {} jobs, work directory {}, {} ranks in {} group(s) of {}{}", c.name,
                        plan.jobs.size(), workdir.string(), size, groups, k,
-                       groups > 1 ? " (the first coordinates, the others run jobs)" : "");
+                       groups == 1 || zero_runs_jobs ? "" : " (the first only schedules: no MPI_THREAD_MULTIPLE)");
       else
         logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(), workdir.string(), size);
       if (k == 1) rc = size > 1 ? run_scheduler(plan, db, size - 1) : run_serial(c, plan, db, workdir);
-      else rc = groups > 1 ? run_scheduler(plan, db, groups - 1) : run_serial(c, plan, db, workdir, group.get());
+      else if (groups == 1) rc = run_serial(c, plan, db, workdir, group.get());
+      else if (!zero_runs_jobs) rc = run_scheduler(plan, db, groups - 1);
+      else {
+        std::thread scheduler([&] {
+          try {
+            rc = run_scheduler(plan, db, groups);
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "grainpress run: %s\n", e.what());
+            std::fflush(stderr);
+            MPI_Abort(MPI_COMM_WORLD, 2);
+          }
+        });
+        run_worker(c, plan, workdir, 0, group.get());
+        scheduler.join();
+      }
       // this campaign's jobs only: the database may hold other campaigns' too
       std::set<std::string> mine;
       for (const campaign::PlannedJob& j : plan.jobs) mine.insert(j.id);
@@ -494,7 +526,7 @@ int run_campaign(const RunOptions& o) {
       run_worker(c, plan, workdir, rank);
     } else if (group->index() > 0 && group->leader()) {
       run_worker(c, plan, workdir, rank, group.get());
-    } else if (group->index() > 0 || groups == 1) {
+    } else if (group->index() > 0 || groups == 1 || zero_runs_jobs) {
       run_group_member(c, plan, workdir, *group, rank);
     }  // else the coordinator's group, with others to run the jobs: waits below
   } catch (const campaign::CampaignError& e) {
@@ -512,6 +544,11 @@ int run_campaign(const RunOptions& o) {
     if (group) rc = agree_exit_status(rc);
     else MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
     group.reset();
+    if (zero_runs_jobs) {
+      set_link(MPI_COMM_WORLD, MPI_COMM_WORLD);
+      MPI_Comm_free(&to_zero);
+      MPI_Comm_free(&from_zero);
+    }
     MPI_Finalize();
   }
   return rc;

@@ -61,12 +61,13 @@
 //    step through the group's DomainBackend, its leader (lowest rank)
 //    alone writing files and sending rows (jobs.hpp, JobGroup); build and
 //    measurement jobs on the leader alone. One group: its leader is rank 0,
-//    owns the database and runs the jobs as one rank does. Several: group
-//    0 is the scheduler's (rank 0 schedules as above, its other ranks idle)
-//    and the leaders of groups 1.. are the workers. The coordinator does
-//    not run jobs, as with K = 1 (running jobs beside the scheduling would
-//    take a second thread in MPI); its idle ranks and the ranks waiting
-//    for a job sleep between tests of their request, never polling a core.
+//    owns the database and runs the jobs as one rank does. Several: rank 0
+//    schedules on a second thread (MPI_THREAD_MULTIPLE; the messages to
+//    and from rank 0 on two duplicates of the world, mpi_link.hpp
+//    set_link) and leads group 0 on its first, so every group's leader is
+//    a worker; without MPI_THREAD_MULTIPLE group 0 only schedules (its
+//    other ranks idle). The ranks waiting for a job or for the run's end
+//    sleep between tests of their request, never polling a core.
 //    Refused before anything is read (exit 2): K < 1, K > N, N not a
 //    multiple of K, K > 1 without MPI.
 #include <string>
