@@ -157,8 +157,7 @@ TEST_CASE("A SIGKILL of mpirun and its ranks mid-run then a rerun store the rows
   SECTION("mpirun and every rank killed at once once the first compaction has checkpointed past step 0") {
     const fs::path work = ref.dir / "tree";
     const fs::path pidfile = ref.dir / "mpirun.pid";
-    // a slower compaction (the same jobs: rows of rate 2e-4 are compared) is
-    // not needed: the kill lands within a stretch of the checkpoint's step
+    // in the background; killed as soon as a checkpoint past step 0 exists
     REQUIRE(std::system(("(" + run_line(4, ref.file, work, "2", ref.dir / "tree1.log") + ") & echo $! >" +
                          pidfile.string()).c_str()) == 0);
     std::string pid;
