@@ -28,7 +28,10 @@ int exit_status(int rc) { return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1; }
 // The columns summed from the force tally (energies and virial): the
 // decomposition sums them per rank, then the ranks' sums exactly, so they
 // may differ from one process's in their last digits (domain/decomposition.hpp);
-// every other column must be bit-identical.
+// every other column must be bit-identical. Once the decomposition's
+// tallies are independent of the rank count (issue 22, item 2), these
+// columns too are to be compared exactly (results_of against the
+// one-process database).
 const std::vector<std::string> tally_columns = {"pressure", "pxx", "pyy", "pzz", "pxy", "pxz",
                                                 "pyz",      "e_bond", "e_contact"};
 
