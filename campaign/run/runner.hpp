@@ -56,6 +56,20 @@
 //    schedules and owns the database; ranks 1..N-1 each run one job at a
 //    time and send their rows (mpi_link.hpp). One OpenMP thread per rank
 //    under mpirun unless --threads says otherwise.
+//  - --ranks-per-job K > 1 (rank_group.hpp): the world in N/K groups of K
+//    consecutive ranks; a compaction runs on a group, all its ranks in
+//    step through the group's DomainBackend, its leader (lowest rank)
+//    alone writing files and sending rows (jobs.hpp, JobGroup); build and
+//    measurement jobs on the leader alone. One group: its leader is rank 0,
+//    owns the database and runs the jobs as one rank does. Several: rank 0
+//    schedules on a second thread (MPI_THREAD_MULTIPLE; the messages to
+//    and from rank 0 on two duplicates of the world, mpi_link.hpp
+//    set_link) and leads group 0 on its first, so every group's leader is
+//    a worker; without MPI_THREAD_MULTIPLE group 0 only schedules (its
+//    other ranks idle). The ranks waiting for a job or for the run's end
+//    sleep between tests of their request, never polling a core.
+//    Refused before anything is read (exit 2): K < 1, K > N, N not a
+//    multiple of K, K > 1 without MPI.
 #include <string>
 
 namespace gp::run {
@@ -68,6 +82,7 @@ struct RunOptions {
   bool quiet = false;
   bool replace_plan = false;    // retire the jobs of an edited campaign that it no longer plans
   bool recompute_lost = false;  // compute again from step 0 the compactions whose rows the database lost
+  int ranks_per_job = 1;        // K: each job on a group of K ranks (MPI; top of this file)
 };
 
 inline constexpr int exit_interrupted = 75;
