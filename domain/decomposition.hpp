@@ -63,8 +63,8 @@
 // per-call cost are O(N) per rank; phi and the bond-strain statistics are
 // computed over that whole system (by one rank in `grainpress measure`),
 // not split over the ranks; checkpoints written and read
-// in parallel (parallel HDF5) and resumed on another rank count; campaigns
-// on groups of ranks (--ranks-per-job); the CPU layer's fast path (half
+// in parallel (parallel HDF5: today the group's leader writes the gathered
+// system, an ordinary checkpoint any rank count resumes); the CPU layer's fast path (half
 // bond list, fused and folded steps) under decomposition: a rank runs the
 // reference kernels; messages to neighbours only at migration (it uses
 // MPI_Alltoallv over all ranks; forward communication is neighbour-only).

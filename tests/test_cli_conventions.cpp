@@ -228,7 +228,7 @@ TEST_CASE("A JSON number is the shortest text that reads back to the same bits -
   }
 }
 
-TEST_CASE("store::to_json prints every stored double so it reads back to the same bits - and infinity as null",
+TEST_CASE("cli::to_json prints every stored double so it reads back to the same bits - and infinity as null",
           "[store]") {
   const fs::path path = scratch_dir("conventions_json") / "db.sqlite";
   { gp::store::Store::open(path.string()); }  // the schema

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <set>
 
+#include "campaign/cli/format.hpp"
 #include "campaign_fixture.hpp"
 
 using namespace gp_test;
@@ -26,19 +27,16 @@ std::string run_line(int np, const fs::path& file, const fs::path& work, const s
 int exit_status(int rc) { return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1; }
 
 // The columns summed from the force tally (energies and virial): the
-// decomposition sums them per rank, then the ranks' sums exactly, so they
-// may differ from one process's in their last digits (domain/decomposition.hpp);
-// every other column must be bit-identical. Once the decomposition's
-// tallies are independent of the rank count (issue 22, item 2), these
-// columns too are to be compared exactly (results_of against the
-// one-process database).
+// decomposition adds every rank's unrounded exact sums and rounds once
+// (domain/decomposition.hpp), so they too are one process's bits; they are
+// compared on their own so that a failure names them.
 const std::vector<std::string> tally_columns = {"pressure", "pxx", "pyy", "pzz", "pxy", "pxz",
                                                 "pyz",      "e_bond", "e_contact"};
 
 // Everything results_of compares, the time series without the tally columns.
 std::string exact_part(const fs::path& db) {
   gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
-  std::string out = gp::store::to_csv(
+  std::string out = gp::cli::to_csv(
       s.query("SELECT job_id, step, time, strain, phi, e_kinetic, contacts, frac_plastic, max_strain, phi_err, "
               "phi_points, rate, shared_from FROM timeseries ORDER BY job_id, step"));
   const std::string all = results_of(db);
@@ -56,32 +54,6 @@ std::vector<std::vector<double>> tally_of(const fs::path& db) {
   }
   return out;
 }
-
-// The largest gap between the tally columns of two runs, relative to the
-// scale of each: the largest diagonal stress of all rows for the pressure
-// and the six stresses, the column's largest value for an energy.
-double tally_gap(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
-  if (a.size() != b.size()) return INFINITY;
-  // columns: 0 pressure, 1-3 the diagonal stresses, 4-6 the others, 7-8 energies
-  double stress = 0, energy[2] = {0, 0};
-  for (const auto& r : a) {
-    for (std::size_t c = 1; c <= 3; ++c) stress = std::max(stress, std::abs(r[c]));
-    for (std::size_t c = 7; c <= 8; ++c) energy[c - 7] = std::max(energy[c - 7], std::abs(r[c]));
-  }
-  double worst = 0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    for (std::size_t c = 0; c < a[i].size(); ++c) {
-      const double s = c <= 6 ? stress : energy[c - 7];
-      worst = std::max(worst, s > 0 ? std::abs(a[i][c] - b[i][c]) / s : std::abs(a[i][c] - b[i][c]));
-    }
-  return worst;
-}
-
-// Round-off of the tally: each rank's sum is rounded once before the exact
-// sum over ranks (at most an ulp of a rank's sum each, 1.1e-16 relative to
-// it); 1e-12 leaves room for rank sums a thousand times the scale (terms
-// that cancel). Measured: at most 4e-16.
-constexpr double tally_round_off = 1e-12;
 
 struct Serial {
   fs::path dir, file, db;
@@ -106,7 +78,7 @@ bool gone(const std::string& pid) {
 
 }  // namespace
 
-TEST_CASE("Groups of two ranks store the rows of a one-process run - tallies within round-off", "[mpi][groups]") {
+TEST_CASE("Groups of two ranks store the rows of a one-process run - tallies included", "[mpi][groups]") {
   const Serial ref = serial_run("groups");
   const std::string exact = exact_part(ref.db);
   const auto tally = tally_of(ref.db);
@@ -119,7 +91,7 @@ TEST_CASE("Groups of two ranks store the rows of a one-process run - tallies wit
     REQUIRE(exit_status(std::system(run_line(np, ref.file, work, "2", ref.dir / ("np" + std::to_string(np) + ".log")).c_str())) == 0);
     const fs::path db = work / "results.sqlite";
     CHECK(exact_part(db) == exact);
-    CHECK(tally_gap(tally, tally_of(db)) <= tally_round_off);
+    CHECK(tally_of(db) == tally);
     CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done' AND rank IN " + std::string(np == 2 ? "(0)" : "(0, 2)")) == 7);
     std::string why;
     CHECK(same_final_states(ref.dir / "one", work, &why));
@@ -136,7 +108,7 @@ TEST_CASE("With two groups of two ranks a branch starts in the other group befor
   REQUIRE(exit_status(std::system(run_line(4, ref.file, work, "2", ref.dir / "np4.log").c_str())) == 0);
   const fs::path db = work / "results.sqlite";
   CHECK(exact_part(db) == exact_part(ref.db));
-  CHECK(tally_gap(tally_of(ref.db), tally_of(db)) <= tally_round_off);
+  CHECK(tally_of(db) == tally_of(ref.db));
   // the groups' leaders are ranks 0 and 2
   CHECK(count(db, "SELECT COUNT(*) FROM jobs b, jobs t WHERE b.branched_from = t.id AND b.started < t.finished "
                   "AND b.rank <> t.rank") == 1);
@@ -156,6 +128,20 @@ TEST_CASE("A SIGKILL of mpirun and its ranks mid-run then a rerun store the rows
     CHECK(count(work / "results.sqlite", "SELECT COUNT(*) FROM jobs WHERE status = 'done'") < 7);
     REQUIRE(exit_status(std::system(run_line(4, ref.file, work, "2", ref.dir / "hook2.log").c_str())) == 0);
     CHECK(results_of(work / "results.sqlite") == uninterrupted);
+  }
+  SECTION("killed on groups of two ranks and resumed on another split: one rank per job, then one group of two") {
+    // a checkpoint is the gathered system, so any rank count resumes it (not a
+    // group of three: the tiny scene is too small for three sub-boxes)
+    for (const auto& [np, k] : {std::pair{2, "1"}, std::pair{2, "2"}}) {
+      INFO("resumed with mpirun -np " << np << " --ranks-per-job " << k);
+      const fs::path work = ref.dir / ("split" + std::to_string(np) + "k" + k);
+      const int rc = exit_status(std::system(
+          run_line(4, ref.file, work, "2", ref.dir / "split1.log", "-x GRAINPRESS_TEST_KILL_AT=step:700").c_str()));
+      CHECK(rc != 0);
+      CHECK(count(work / "results.sqlite", "SELECT COUNT(*) FROM jobs WHERE status = 'done'") < 7);
+      REQUIRE(exit_status(std::system(run_line(np, ref.file, work, k, ref.dir / "split2.log").c_str())) == 0);
+      CHECK(results_of(work / "results.sqlite") == uninterrupted);
+    }
   }
   SECTION("mpirun and every rank killed at once once the first compaction has checkpointed past step 0") {
     const fs::path work = ref.dir / "tree";
