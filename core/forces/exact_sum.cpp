@@ -1,5 +1,6 @@
 #include "core/forces/exact_sum.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -7,8 +8,7 @@
 namespace gp {
 
 // The term's 53 bits go into two limbs; NaN, infinities and -0 only set flags.
-void ExactSum::add(double x) {
-  const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
+void ExactSum::add_one(std::uint64_t bits) {
   const std::uint32_t e = std::uint32_t(bits >> 52) & 0x7FF;
   if (e == 0x7FF || bits == sign_bit) [[unlikely]] {
     add_rare(bits);
@@ -29,9 +29,75 @@ void ExactSum::add(double x) {
   if (--room_ == 0) [[unlikely]] normalise();
 }
 
+// The held terms at once. When none is NaN or infinite and their lowest
+// digits span at most `window - 2` digits, each term's two limb parts go
+// into `window` local sums by digit (a loop without branches nor memory
+// dependences between terms, which the compiler vectorises), added to the
+// limbs at the end; otherwise term by term. Either way every bit of every
+// term lands in the limbs: the integer the limbs hold is the same.
+void ExactSum::flush() {
+  const int n = held_;
+  held_ = 0;
+  constexpr int window = 5;
+  constexpr std::int64_t none = 1 << 20;  // above any digit
+  // a partial buffer is padded with +0 (no bits, no flag): both loops then
+  // run over the whole buffer, a count the compiler vectorises fully
+  for (int i = n; i < batch; ++i) held_terms_[i] = 0.0;
+  std::int64_t rare = 0, neg_zeros = 0, k_lo = none, k_hi = 0;
+  for (int i = 0; i < batch; ++i) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(held_terms_[i]);
+    const std::int64_t e = std::int64_t(bits >> 52) & 0x7FF;
+    rare |= std::int64_t(e == 0x7FF);
+    neg_zeros += std::int64_t(bits == sign_bit);
+    const std::int64_t k = (e - std::int64_t(e != 0)) >> 5;
+    k_lo = std::min(k_lo, (bits << 1) != 0 ? k : none);  // zeros add nothing: any digit does
+    k_hi = std::max(k_hi, k);
+  }
+  // the window's lowest digit, low enough for the window to end at the top limb
+  const std::int64_t k0 = std::min({k_lo, k_hi, std::int64_t(limbs - window)});
+  if (rare || k_hi - k0 > window - 2) {
+    for (int i = 0; i < n; ++i) add_one(std::bit_cast<std::uint64_t>(held_terms_[i]));
+    return;
+  }
+  // -0 terms only set their flag (as add_rare); the others count against
+  // room_ (normalise's flag of terms other than -0) and each puts less than
+  // 2^53 into any one limb, as add_one does; room_ stays above 0 for
+  // add_one's count
+  if (neg_zeros) neg_zero_ = 1;
+  const std::int32_t counted = std::int32_t(n - neg_zeros);
+  if (room_ <= counted) normalise();
+  room_ -= counted;
+  std::int64_t a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0;
+  for (int i = 0; i < batch; ++i) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(held_terms_[i]);
+    const std::uint64_t e = (bits >> 52) & 0x7FF;
+    const std::uint64_t normal = e != 0;
+    const std::uint64_t m = (bits & ((std::uint64_t(1) << 52) - 1)) | (normal << 52);
+    const std::uint64_t pos = e - normal;
+    const std::int64_t j = std::int64_t(pos >> 5) - k0;
+    const std::uint64_t low = pos & 31;
+    const std::int64_t neg = -std::int64_t(bits >> 63);
+    std::int64_t lo = std::int64_t((m << low) & 0xFFFFFFFFu);
+    std::int64_t hi = std::int64_t(m >> (32 - low));
+    lo = (lo ^ neg) - neg;
+    hi = (hi ^ neg) - neg;
+    const std::int64_t s0 = -std::int64_t(j == 0), s1 = -std::int64_t(j == 1);  // all ones or 0
+    const std::int64_t s2 = -std::int64_t(j == 2), s3 = -std::int64_t(j == 3);
+    a0 += lo & s0;
+    a1 += (lo & s1) + (hi & s0);
+    a2 += (lo & s2) + (hi & s1);
+    a3 += (lo & s3) + (hi & s2);
+    a4 += hi & s3;
+  }
+  std::int64_t* l = limb_ + k0;
+  l[0] += a0; l[1] += a1; l[2] += a2; l[3] += a3; l[4] += a4;
+}
+
 void ExactSum::merge(const ExactSum& o) {
+  flush();
   normalise();
   ExactSum c = o;
+  c.flush();
   c.normalise();
   for (int k = 0; k < limbs; ++k) limb_[k] += c.limb_[k];
   nan_ |= c.nan_; pos_inf_ |= c.pos_inf_; neg_inf_ |= c.neg_inf_;
@@ -67,10 +133,11 @@ void ExactSym6::add_outer(const Vec3& a, const Vec3& b, double s) {
 }
 
 double ExactSum::value() const {
-  if (nan_ || (pos_inf_ && neg_inf_)) return std::numeric_limits<double>::quiet_NaN();
-  if (pos_inf_) return std::numeric_limits<double>::infinity();
-  if (neg_inf_) return -std::numeric_limits<double>::infinity();
   ExactSum c = *this;
+  c.flush();
+  if (c.nan_ || (c.pos_inf_ && c.neg_inf_)) return std::numeric_limits<double>::quiet_NaN();
+  if (c.pos_inf_) return std::numeric_limits<double>::infinity();
+  if (c.neg_inf_) return -std::numeric_limits<double>::infinity();
   c.normalise();
   const bool negative = c.limb_[limbs - 1] < 0;
   if (negative) {
@@ -111,6 +178,7 @@ double ExactSum::value() const {
 
 void ExactSum::to_flat(std::int64_t* out) const {
   ExactSum c = *this;
+  c.flush();
   c.normalise();
   for (int k = 0; k < limbs; ++k) out[k] = c.limb_[k];
   out[limbs] = c.nan_; out[limbs + 1] = c.pos_inf_; out[limbs + 2] = c.neg_inf_;

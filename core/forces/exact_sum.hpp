@@ -40,10 +40,16 @@ class ExactSum {
   // other than -0
   static constexpr std::size_t flat_words = std::size_t(limbs) + 5;
 
-  // Adds x exactly (out of line, in exact_sum.cpp: the force kernels'
-  // translation units stay small enough for the compiler to inline what
-  // their vector loops call).
-  void add(double x);
+  // Adds x exactly. The term is held in a buffer of `batch` terms, added
+  // in one pass when it is full (flush, out of line in exact_sum.cpp: the
+  // force kernels' translation units stay small enough for the compiler to
+  // inline what their vector loops call) and before merge, value and
+  // to_flat read the sum.
+  static constexpr int batch = 32;
+  void add(double x) {
+    held_terms_[held_] = x;
+    if (++held_ == batch) [[unlikely]] flush();
+  }
   ExactSum& operator+=(double x) {
     add(x);
     return *this;
@@ -60,6 +66,8 @@ class ExactSum {
   static ExactSum from_flat(const std::int64_t* in);
 
  private:
+  void flush();                        // adds the held terms
+  void add_one(std::uint64_t bits);    // one term into its two limbs
   void add_rare(std::uint64_t bits);  // -0, NaN and infinities: flags only
   void normalise();                    // propagates carries: limbs 0..65 into [0, 2^32), the top limb signed
 
@@ -69,6 +77,8 @@ class ExactSum {
   // +inf, -inf, -0 terms, and terms other than -0 (finite ones counted in
   // normalise)
   std::int32_t nan_ = 0, pos_inf_ = 0, neg_inf_ = 0, neg_zero_ = 0, other_ = 0;
+  std::int32_t held_ = 0;              // terms in held_terms_, not yet in the limbs
+  double held_terms_[batch] = {};
 };
 
 // Six exact sums for a symmetric tensor, in Sym6's order (xx yy zz xy xz yz).
