@@ -310,3 +310,159 @@ TEST_CASE("A tally's flat form summed element-wise over parts gives the merged t
   REQUIRE(a.contact_entries == b.contact_entries);
   REQUIRE(a.yield_entries == b.yield_entries);
 }
+
+namespace {
+
+std::vector<std::int64_t> flat_of(const ExactSum& s) {
+  std::vector<std::int64_t> f(ExactSum::flat_words);
+  s.to_flat(f.data());
+  return f;
+}
+
+// n terms of 53 bits with exponents in [lo, lo + span) and random signs, and
+// their binary128 sum, exact while every partial sum fits 113 bits (the
+// callers keep span + 53 + log2(n) below that).
+std::vector<double> window_terms(int n, int lo, int span, std::uint64_t seed, __float128& q) {
+  std::mt19937_64 g(seed);
+  std::vector<double> t;
+  q = 0;
+  for (int i = 0; i < n; ++i) {
+    double x = std::ldexp(1.0 + uniform(g), lo + int(g() % std::uint64_t(span)));
+    if (g() & 1) x = -x;
+    t.push_back(x);
+    q += x;
+  }
+  return t;
+}
+
+}  // namespace
+
+// The terms are held in a buffer of ExactSum::batch and added a buffer at a
+// time: in one pass when their digits lie close together, term by term
+// otherwise. Both must give the same limbs, and merge, value and to_flat
+// must see the terms still in a partial buffer.
+TEST_CASE("An exact sum's buffered terms count at merge value and to_flat for every fill of the buffer",
+          "[forces][exact]") {
+  const int b = ExactSum::batch;
+  for (int n : {0, 1, 2, b - 1, b, b + 1, 2 * b - 1, 3 * b + 7, ExactSum::carry_interval - 1,
+                ExactSum::carry_interval, ExactSum::carry_interval + 1, 5 * ExactSum::carry_interval + b / 2}) {
+    __float128 q;
+    const std::vector<double> t = window_terms(n, -20, 40, std::uint64_t(n) + 3, q);
+    const double ref = double(q);  // exact: 40 + 53 + 13 bits
+    INFO("n " << n);
+    ExactSum s;
+    for (double x : t) s.add(x);
+    REQUIRE(bits_of(s.value()) == bits_of(ref));
+    REQUIRE(bits_of(s.value()) == bits_of(ref));  // value leaves the sum as it was
+    REQUIRE(bits_of(ExactSum::from_flat(flat_of(s).data()).value()) == bits_of(ref));
+    ExactSum m;  // merged into an empty sum, and an empty sum merged in
+    m.merge(s);
+    m.merge(ExactSum{});
+    REQUIRE(bits_of(m.value()) == bits_of(ref));
+    REQUIRE(flat_of(m) == flat_of(s));
+    // the terms split at every point into two sums, each with a partial buffer
+    for (int cut : {0, 1, n / 3, n / 2, n - 1}) {
+      if (cut < 0 || cut > n) continue;
+      ExactSum a, c;
+      for (int i = 0; i < n; ++i) (i < cut ? a : c).add(t[std::size_t(i)]);
+      a.merge(c);
+      REQUIRE(flat_of(a) == flat_of(s));
+    }
+    // more terms after a value, to_flat or merge: none lost, none twice
+    ExactSum r;
+    for (int i = 0; i < n; ++i) {
+      r.add(t[std::size_t(i)]);
+      if (i % 37 == 5) (void)r.value();
+      if (i % 53 == 7) (void)flat_of(r);
+      if (i % 71 == 9) r.merge(ExactSum{});
+    }
+    REQUIRE(flat_of(r) == flat_of(s));
+  }
+}
+
+TEST_CASE("An exact sum's batch pass and term by term pass give the same limbs", "[forces][exact]") {
+  // Terms within a few digits go through the batch pass; the same terms with
+  // exactly cancelling pairs far above and below them interleaved force every
+  // buffer term by term. The exact sums are equal, so are the flat forms.
+  // Exponents from -62 over 100 binades fill the batch pass's whole window
+  // of digits; from 994 they reach the top digit.
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    for (const auto& [lo, span] : {std::pair{-3, 6}, std::pair{-40, 70}, std::pair{-1074, 30},
+                                   std::pair{960, 30}, std::pair{-30, 48},
+                                    std::pair{-62, 100}, std::pair{994, 29}}) {
+      __float128 q;
+      const std::vector<double> t = window_terms(3000, lo, span, seed, q);
+      ExactSum narrow, mixed;
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        narrow.add(t[i]);
+        mixed.add(t[i]);
+        if (i % 97 == 0) {
+          const double far = (i % 2 ? 0x1p600 : 0x1p-900) * (1.0 + 0x1p-40 * double(i));
+          mixed.add(far);
+          mixed.add(-far);
+        }
+      }
+      INFO("seed " << seed << " lo " << lo << " span " << span);
+      REQUIRE(flat_of(narrow) == flat_of(mixed));
+      REQUIRE(bits_of(narrow.value()) == bits_of(mixed.value()));
+      if (lo > -1000 && lo < 900 && span <= 48) REQUIRE(bits_of(narrow.value()) == bits_of(double(q)));
+    }
+  }
+  SECTION("a batch of terms with the largest parts each limb can take") {
+    // (2^53 - 1) 2^45 has its lowest bit at bit 31 of a digit: its upper limb
+    // part is just below 2^52, the most any term adds to a limb; 10^5 of them
+    // run through about 100 carry passes and every batch pass
+    const double x = (0x1p53 - 1.0) * 0x1p45;
+    ExactSum s;
+    for (int i = 0; i < 100000; ++i) s.add(i % 3 ? x : -x);
+    __int128 net = 0;  // the count of +x less that of -x
+    for (int i = 0; i < 100000; ++i) net += i % 3 ? 1 : -1;
+    const double ref = std::ldexp(double(net * ((__int128(1) << 53) - 1)), 45);  // int128 to double rounds once
+    REQUIRE(bits_of(s.value()) == bits_of(ref));
+  }
+}
+
+TEST_CASE("An exact sum sees NaN infinities and signed zeros held in a partial buffer", "[forces][exact]") {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const int b = ExactSum::batch;
+  for (int before : {0, 1, b - 1, b, b + 3}) {
+    INFO("terms before " << before);
+    const auto with = [&](std::initializer_list<double> last) {
+      ExactSum s;
+      for (int i = 0; i < before; ++i) s.add(1.0 + i);
+      for (double x : last) s.add(x);
+      return s;
+    };
+    const double base = before * (before + 1) / 2.0;  // 1 + ... + before, exact
+    CHECK(std::isnan(with({nan}).value()));
+    CHECK(std::isnan(with({inf, -inf}).value()));
+    CHECK(with({inf}).value() == inf);
+    CHECK(with({-inf, 2.0}).value() == -inf);
+    CHECK(bits_of(with({-0.0}).value()) == bits_of(before ? base : -0.0));
+    CHECK(bits_of(with({-0.0, 0.0}).value()) == bits_of(base));
+    // through merge and the flat form, the flags of a partial buffer
+    ExactSum m;
+    m.merge(with({nan}));
+    CHECK(std::isnan(m.value()));
+    CHECK(std::isnan(ExactSum::from_flat(flat_of(with({nan})).data()).value()));
+    CHECK(ExactSum::from_flat(flat_of(with({-inf})).data()).value() == -inf);
+  }
+  SECTION("-0 terms in a full buffer of the batch pass") {
+    ExactSum zeros, mixed;
+    for (int i = 0; i < 3 * b + 5; ++i) zeros.add(-0.0);  // only -0: -0, across full buffers
+    CHECK(bits_of(zeros.value()) == bits_of(-0.0));
+    CHECK(bits_of(ExactSum::from_flat(flat_of(zeros).data()).value()) == bits_of(-0.0));
+    for (int i = 0; i < 3 * b + 5; ++i) mixed.add(i % 2 ? -0.0 : 0x1p-3 * i);
+    double ref = 0;
+    for (int i = 0; i < 3 * b + 5; i += 2) ref += 0x1p-3 * i;  // small integers over 8: exact
+    CHECK(bits_of(mixed.value()) == bits_of(ref));
+    ExactSum plus;  // +0 and -0 in one buffer: +0
+    for (int i = 0; i < b; ++i) plus.add(i == b / 2 ? 0.0 : -0.0);
+    CHECK(bits_of(plus.value()) == bits_of(0.0));
+    ExactSum late;  // a NaN as the last term of a full buffer
+    for (int i = 0; i < b - 1; ++i) late.add(1.0);
+    late.add(nan);
+    late.add(1.0);
+    CHECK(std::isnan(late.value()));
+  }
+}

@@ -45,7 +45,7 @@ class ExactSum {
   // force kernels' translation units stay small enough for the compiler to
   // inline what their vector loops call) and before merge, value and
   // to_flat read the sum.
-  static constexpr int batch = 32;
+  static constexpr int batch = 64;
   void add(double x) {
     held_terms_[held_] = x;
     if (++held_ == batch) [[unlikely]] flush();
