@@ -466,3 +466,44 @@ TEST_CASE("An exact sum sees NaN infinities and signed zeros held in a partial b
     CHECK(std::isnan(late.value()));
   }
 }
+
+TEST_CASE("An exact tensor sum's held terms count at merge value and to_flat as six exact sums do",
+          "[forces][exact]") {
+  // ExactSym6::add_outer holds its six terms under one count of its own:
+  // the same terms added one by one into six exact sums are the reference
+  const int b = ExactSum::batch;
+  std::mt19937_64 g(17);
+  for (int n : {0, 1, b - 1, b, b + 1, 3 * b + 5, ExactSum::carry_interval + 3}) {
+    INFO("n " << n);
+    ExactSym6 t, a, c;
+    ExactSum ref[6];
+    for (int i = 0; i < n; ++i) {
+      const Vec3 x{uniform(g) - 0.5, std::ldexp(uniform(g) - 0.5, int(g() % 200) - 100), -uniform(g)};
+      const Vec3 y{uniform(g), uniform(g) - 0.5, i % 5 ? 0.0 : -0.0};
+      const double s = i % 7 ? uniform(g) : -1.0;
+      t.add_outer(x, y, s);
+      (i % 3 ? a : c).add_outer(x, y, s);
+      ref[0].add(s * x.x * y.x); ref[1].add(s * x.y * y.y); ref[2].add(s * x.z * y.z);
+      ref[3].add(s * x.x * y.y); ref[4].add(s * x.x * y.z); ref[5].add(s * x.y * y.z);
+    }
+    const Sym6 v = t.value();
+    std::vector<std::int64_t> flat(ExactSym6::flat_words), part(ExactSym6::flat_words);
+    t.to_flat(flat.data());
+    for (int k = 0; k < 6; ++k) {
+      REQUIRE(bits_of(v.v[k]) == bits_of(ref[k].value()));
+      ref[k].to_flat(part.data());
+      REQUIRE(std::equal(part.begin(), part.begin() + std::ptrdiff_t(ExactSum::flat_words),
+                         flat.begin() + std::ptrdiff_t(k * ExactSum::flat_words)));
+    }
+    a.merge(c);  // two partial buffers merged
+    std::vector<std::int64_t> merged(ExactSym6::flat_words);
+    a.to_flat(merged.data());
+    REQUIRE(merged == flat);
+    const Sym6 back = ExactSym6::from_flat(flat.data()).value();
+    for (int k = 0; k < 6; ++k) REQUIRE(bits_of(back.v[k]) == bits_of(v.v[k]));
+    t.add_outer({1.0, 2.0, 3.0}, {std::numeric_limits<double>::infinity(), 1.0, 1.0});  // held, then read
+    REQUIRE(t.value().v[0] == std::numeric_limits<double>::infinity());
+    ref[1].add(1.0 * 2.0 * 1.0);
+    REQUIRE(bits_of(t.value().v[1]) == bits_of(ref[1].value()));
+  }
+}

@@ -37,6 +37,7 @@ void ExactSum::add_one(std::uint64_t bits) {
 // term lands in the limbs: the integer the limbs hold is the same.
 void ExactSum::flush() {
   const int n = held_;
+  if (n == 0) return;
   held_ = 0;
   constexpr int window = 5;
   constexpr std::int64_t none = 1 << 20;  // above any digit
@@ -128,8 +129,46 @@ void ExactSum::normalise() {
 }
 
 void ExactSym6::add_outer(const Vec3& a, const Vec3& b, double s) {
-  v[0].add(s * a.x * b.x); v[1].add(s * a.y * b.y); v[2].add(s * a.z * b.z);
-  v[3].add(s * a.x * b.y); v[4].add(s * a.x * b.z); v[5].add(s * a.y * b.z);
+  const std::int32_t n = held_;
+  v_[0].held_terms_[n] = s * a.x * b.x; v_[1].held_terms_[n] = s * a.y * b.y;
+  v_[2].held_terms_[n] = s * a.z * b.z; v_[3].held_terms_[n] = s * a.x * b.y;
+  v_[4].held_terms_[n] = s * a.x * b.z; v_[5].held_terms_[n] = s * a.y * b.z;
+  if (++held_ == ExactSum::batch) [[unlikely]] flush();
+}
+
+void ExactSym6::flush() {
+  for (ExactSum& e : v_) {
+    e.held_ = held_;
+    e.flush();
+  }
+  held_ = 0;
+}
+
+void ExactSym6::merge(const ExactSym6& o) {
+  flush();
+  ExactSym6 c = o;
+  c.flush();
+  for (int k = 0; k < 6; ++k) v_[k].merge(c.v_[k]);
+}
+
+Sym6 ExactSym6::value() const {
+  ExactSym6 c = *this;
+  c.flush();
+  Sym6 out;
+  for (int k = 0; k < 6; ++k) out.v[k] = c.v_[k].value();
+  return out;
+}
+
+void ExactSym6::to_flat(std::int64_t* out) const {
+  ExactSym6 c = *this;
+  c.flush();
+  for (int k = 0; k < 6; ++k) c.v_[k].to_flat(out + k * ExactSum::flat_words);
+}
+
+ExactSym6 ExactSym6::from_flat(const std::int64_t* in) {
+  ExactSym6 s;
+  for (int k = 0; k < 6; ++k) s.v_[k] = ExactSum::from_flat(in + k * ExactSum::flat_words);
+  return s;
 }
 
 double ExactSum::value() const {

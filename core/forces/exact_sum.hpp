@@ -66,6 +66,7 @@ class ExactSum {
   static ExactSum from_flat(const std::int64_t* in);
 
  private:
+  friend class ExactSym6;              // fills the buffers under its own count
   void flush();                        // adds the held terms
   void add_one(std::uint64_t bits);    // one term into its two limbs
   void add_rare(std::uint64_t bits);  // -0, NaN and infinities: flags only
@@ -82,28 +83,25 @@ class ExactSum {
 };
 
 // Six exact sums for a symmetric tensor, in Sym6's order (xx yy zz xy xz yz).
-struct ExactSym6 {
-  ExactSum v[6];
+// add_outer writes its six terms into the six sums' buffers under one count
+// of its own (theirs stay 0 until flush), a store each and one count per
+// call.
+class ExactSym6 {
+ public:
   static constexpr std::size_t flat_words = 6 * ExactSum::flat_words;
 
   // Adds the terms Sym6::add_outer adds, each as it computes it.
   void add_outer(const Vec3& a, const Vec3& b, double s = 1.0);
-  void merge(const ExactSym6& o) {
-    for (int k = 0; k < 6; ++k) v[k].merge(o.v[k]);
-  }
-  Sym6 value() const {
-    Sym6 out;
-    for (int k = 0; k < 6; ++k) out.v[k] = v[k].value();
-    return out;
-  }
-  void to_flat(std::int64_t* out) const {
-    for (int k = 0; k < 6; ++k) v[k].to_flat(out + k * ExactSum::flat_words);
-  }
-  static ExactSym6 from_flat(const std::int64_t* in) {
-    ExactSym6 s;
-    for (int k = 0; k < 6; ++k) s.v[k] = ExactSum::from_flat(in + k * ExactSum::flat_words);
-    return s;
-  }
+  void merge(const ExactSym6& o);
+  Sym6 value() const;
+  void to_flat(std::int64_t* out) const;
+  static ExactSym6 from_flat(const std::int64_t* in);
+
+ private:
+  void flush();  // the held terms into the six sums
+
+  ExactSum v_[6];
+  std::int32_t held_ = 0;  // terms held in each of v_'s buffers
 };
 
 }  // namespace gp
