@@ -128,14 +128,6 @@ void ExactSum::normalise() {
   room_ = carry_interval;
 }
 
-void ExactSym6::add_outer(const Vec3& a, const Vec3& b, double s) {
-  const std::int32_t n = held_;
-  v_[0].held_terms_[n] = s * a.x * b.x; v_[1].held_terms_[n] = s * a.y * b.y;
-  v_[2].held_terms_[n] = s * a.z * b.z; v_[3].held_terms_[n] = s * a.x * b.y;
-  v_[4].held_terms_[n] = s * a.x * b.z; v_[5].held_terms_[n] = s * a.y * b.z;
-  if (++held_ == ExactSum::batch) [[unlikely]] flush();
-}
-
 void ExactSym6::flush() {
   for (ExactSum& e : v_) {
     e.held_ = held_;

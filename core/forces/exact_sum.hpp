@@ -91,7 +91,13 @@ class ExactSym6 {
   static constexpr std::size_t flat_words = 6 * ExactSum::flat_words;
 
   // Adds the terms Sym6::add_outer adds, each as it computes it.
-  void add_outer(const Vec3& a, const Vec3& b, double s = 1.0);
+  void add_outer(const Vec3& a, const Vec3& b, double s = 1.0) {
+    const std::int32_t n = held_;
+    v_[0].held_terms_[n] = s * a.x * b.x; v_[1].held_terms_[n] = s * a.y * b.y;
+    v_[2].held_terms_[n] = s * a.z * b.z; v_[3].held_terms_[n] = s * a.x * b.y;
+    v_[4].held_terms_[n] = s * a.x * b.z; v_[5].held_terms_[n] = s * a.y * b.z;
+    if (++held_ == ExactSum::batch) [[unlikely]] flush();
+  }
   void merge(const ExactSym6& o);
   Sym6 value() const;
   void to_flat(std::int64_t* out) const;
