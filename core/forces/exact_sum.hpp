@@ -40,10 +40,16 @@ class ExactSum {
   // other than -0
   static constexpr std::size_t flat_words = std::size_t(limbs) + 5;
 
-  // Adds x exactly (out of line, in exact_sum.cpp: the force kernels'
-  // translation units stay small enough for the compiler to inline what
-  // their vector loops call).
-  void add(double x);
+  // Adds x exactly. The term is held in a buffer of `batch` terms, added
+  // in one pass when it is full (flush, out of line in exact_sum.cpp: the
+  // force kernels' translation units stay small enough for the compiler to
+  // inline what their vector loops call) and before merge, value and
+  // to_flat read the sum.
+  static constexpr int batch = 64;
+  void add(double x) {
+    held_terms_[held_] = x;
+    if (++held_ == batch) [[unlikely]] flush();
+  }
   ExactSum& operator+=(double x) {
     add(x);
     return *this;
@@ -60,6 +66,9 @@ class ExactSum {
   static ExactSum from_flat(const std::int64_t* in);
 
  private:
+  friend class ExactSym6;              // fills the buffers under its own count
+  void flush();                        // adds the held terms
+  void add_one(std::uint64_t bits);    // one term into its two limbs
   void add_rare(std::uint64_t bits);  // -0, NaN and infinities: flags only
   void normalise();                    // propagates carries: limbs 0..65 into [0, 2^32), the top limb signed
 
@@ -69,31 +78,36 @@ class ExactSum {
   // +inf, -inf, -0 terms, and terms other than -0 (finite ones counted in
   // normalise)
   std::int32_t nan_ = 0, pos_inf_ = 0, neg_inf_ = 0, neg_zero_ = 0, other_ = 0;
+  std::int32_t held_ = 0;              // terms in held_terms_, not yet in the limbs
+  double held_terms_[batch] = {};
 };
 
 // Six exact sums for a symmetric tensor, in Sym6's order (xx yy zz xy xz yz).
-struct ExactSym6 {
-  ExactSum v[6];
+// add_outer writes its six terms into the six sums' buffers under one count
+// of its own (theirs stay 0 until flush), a store each and one count per
+// call.
+class ExactSym6 {
+ public:
   static constexpr std::size_t flat_words = 6 * ExactSum::flat_words;
 
   // Adds the terms Sym6::add_outer adds, each as it computes it.
-  void add_outer(const Vec3& a, const Vec3& b, double s = 1.0);
-  void merge(const ExactSym6& o) {
-    for (int k = 0; k < 6; ++k) v[k].merge(o.v[k]);
+  void add_outer(const Vec3& a, const Vec3& b, double s = 1.0) {
+    const std::int32_t n = held_;
+    v_[0].held_terms_[n] = s * a.x * b.x; v_[1].held_terms_[n] = s * a.y * b.y;
+    v_[2].held_terms_[n] = s * a.z * b.z; v_[3].held_terms_[n] = s * a.x * b.y;
+    v_[4].held_terms_[n] = s * a.x * b.z; v_[5].held_terms_[n] = s * a.y * b.z;
+    if (++held_ == ExactSum::batch) [[unlikely]] flush();
   }
-  Sym6 value() const {
-    Sym6 out;
-    for (int k = 0; k < 6; ++k) out.v[k] = v[k].value();
-    return out;
-  }
-  void to_flat(std::int64_t* out) const {
-    for (int k = 0; k < 6; ++k) v[k].to_flat(out + k * ExactSum::flat_words);
-  }
-  static ExactSym6 from_flat(const std::int64_t* in) {
-    ExactSym6 s;
-    for (int k = 0; k < 6; ++k) s.v[k] = ExactSum::from_flat(in + k * ExactSum::flat_words);
-    return s;
-  }
+  void merge(const ExactSym6& o);
+  Sym6 value() const;
+  void to_flat(std::int64_t* out) const;
+  static ExactSym6 from_flat(const std::int64_t* in);
+
+ private:
+  void flush();  // the held terms into the six sums
+
+  ExactSum v_[6];
+  std::int32_t held_ = 0;  // terms held in each of v_'s buffers
 };
 
 }  // namespace gp
