@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/build/grain_packing.hpp"
 #include "scenes.hpp"
 
 namespace gp::test {
@@ -113,6 +114,60 @@ inline DomainScene domain_scene(const std::string& name) {
     Integrator integ;
     integ.dt = 0.1;
     return {std::move(s), integ};
+  }
+  if (name == "packing") {
+    // 8 grains of R = 3 d (the quick start's scene, 1,130 particles, box
+    // 12.6 d), eps_p = 0.005, small random velocities, compacted at
+    // 5e-3 / tau: the grains meet within the first few hundred steps
+    System s = grain_packing(8, 3.0, 1);
+    s.model.eps_p = 0.005;
+    s.sort_spatially();
+    random_velocities(s, 0.05, 2);
+    DomainScene d{std::move(s), {}};
+    d.integ = compaction(d.system, 5e-3);
+    return d;
+  }
+  if (name == "sheared_long") {
+    // a solid of 6^3 cells (864 particles) stretched 8 % along a and bonded
+    // afresh (box 9.2 x 8.5 x 8.5 d), sheared at xy 1.5e-2 / tau and
+    // compacted at 2e-3 / tau: the width normal to a shrinks below the
+    // others (by 10 % at tilt 0.5 ly), so the least-surface grid of 2 ranks
+    // changes from 2x1x1 while it runs
+    System s = jiggled_fcc(6, 1.0, 0.3, 1.2, 13);
+    const double e[6] = {0.08, 0, 0, 0, 0, 0};
+    apply_strain(s, e);
+    bond_all_within(s, 1.2);
+    s.model.eps_p = 0.005;
+    s.sort_spatially();
+    random_velocities(s, 0.05, 14);
+    DomainScene d{std::move(s), {}};
+    d.integ = compaction(d.system, 2e-3);
+    d.integ.deformation.shear_rate_xy = 1.5e-2;
+    return d;
+  }
+  if (name == "thinning") {
+    // a solid of 4^3 cells (256 particles, edge 5.66 d): three sub-boxes
+    // along a are 1.89 d thick, just above its communication distance
+    // (bonds of up to 1.2 d plus two skins); compacted at 1e-2 / tau, they
+    // become thinner than it within a few hundred steps
+    DomainScene d{jiggled_fcc(4, 1.0, 0.3, 1.2, 17), {}};
+    d.system.model.eps_p = 0.005;
+    d.system.sort_spatially();
+    random_velocities(d.system, 0.05, 18);
+    d.integ = compaction(d.system, 1e-2);
+    return d;
+  }
+  if (name == "threads") {
+    // the yielding solid at 13^3 cells (8,788 particles): above
+    // parallel_min_particles (core/state/parallel.hpp) on each of 2 ranks,
+    // so each rank's kernels run on its threads
+    System s = jiggled_fcc(13, 1.0, 0.3, 1.2, 19);
+    s.model.eps_p = 0.005;
+    s.sort_spatially();
+    random_velocities(s, 0.3, 20);
+    DomainScene d{std::move(s), {}};
+    d.integ = compaction(d.system, 2e-3);
+    return d;
   }
   throw std::invalid_argument("no domain scene '" + name + "'");
 }

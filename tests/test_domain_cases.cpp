@@ -1,0 +1,200 @@
+// The domain decomposition's harder cases (domain/decomposition.hpp), each
+// a scene of tests/domain_scenes.hpp run under mpirun by
+// tests/mpi/domain_probe.cpp against one process (the CPU backend, here,
+// on one thread): a packing of grains under compaction on 1 to 4 ranks; a
+// sheared and compacted box whose automatic grid changes between calls; a
+// compaction that makes the sub-boxes thinner than the communication
+// distance (the clear stop, chosen or given grid); two threads on each of
+// two ranks. Compared to the bit: x, v, f, every bond entry's e_p and the
+// tally of each stretch's last step.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "campaign_fixture.hpp"
+#include "core/state/parallel.hpp"
+#include "domain_scenes.hpp"
+
+using namespace gp_test;
+
+namespace {
+
+std::string file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// the probe's layout: x, v, f, e_p, the tracked non-affine displacements
+std::string state_of(const gp::System& s) {
+  std::string b;
+  const auto put = [&](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
+  put(s.particles.x.data(), s.size() * sizeof(gp::Vec3));
+  put(s.particles.v.data(), s.size() * sizeof(gp::Vec3));
+  put(s.particles.f.data(), s.size() * sizeof(gp::Vec3));
+  put(s.bonds.e_p.data(), s.bonds.e_p.size() * sizeof(double));
+  put(s.nonaffine.data(), s.nonaffine.size() * sizeof(gp::Vec3));
+  return b;
+}
+
+// "" when the same bits, else where they first differ
+std::string first_difference(const std::string& a, const std::string& b, std::size_t n) {
+  if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+  const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
+  if (at == a.size()) return "";
+  const std::size_t vec = at / sizeof(gp::Vec3);
+  const char* what[3] = {"x", "v", "f"};
+  if (vec < 3 * n) return std::string(what[vec / n]) + " of particle " + std::to_string(vec % n);
+  return "e_p or non-affine displacement at byte " + std::to_string(at - 3 * n * sizeof(gp::Vec3));
+}
+
+struct OneProcess {
+  gp::System s;
+  std::string bytes, tally;
+  std::vector<double> tallies;
+};
+
+// The scene run here by the CPU backend on one thread, in the probe's stretches.
+OneProcess one_process(const std::string& scene, std::int64_t steps, std::int64_t stretch) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  gp::test::DomainScene d = gp::test::domain_scene(scene);
+  d.integ.setup(d.system);
+  std::vector<double> tallies;
+  for (std::int64_t k = 0; k < steps; k += stretch)
+    gp::test::put_tally(d.integ.run(d.system, std::min(stretch, steps - k)), tallies);
+  omp_set_num_threads(threads);
+  std::string bytes = state_of(d.system);
+  std::string tally(reinterpret_cast<const char*>(tallies.data()), tallies.size() * sizeof(double));
+  return {std::move(d.system), std::move(bytes), std::move(tally), std::move(tallies)};
+}
+
+struct Run {
+  int status = -1;
+  std::string bytes, tally, stats, log;
+};
+
+Run run_probe(int np, int threads, const std::string& scene, std::int64_t steps, std::int64_t stretch,
+              const std::string& grid = "") {
+  const fs::path dir = scratch_dir("domain_cases_" + scene + "_" + std::to_string(np) + "_" +
+                                   std::to_string(threads) + "_" + std::to_string(steps) + "_" + grid);
+  const fs::path out = dir / "state.bin";
+  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=" + std::to_string(threads) +
+                          " mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x OMP_NUM_THREADS -np " +
+                          std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) +
+                          " " + std::to_string(stretch) + " " + out.string() + " " + grid + " >" +
+                          (dir / "log").string() + " 2>&1";
+  Run r;
+  r.status = std::system(cmd.c_str());
+  r.bytes = file_bytes(out);
+  r.tally = file_bytes(out.string() + ".tally");
+  r.stats = file_bytes(out.string() + ".stats");
+  r.log = file_bytes(dir / "log");
+  return r;
+}
+
+// the numbers after `word` on the probe's count lines
+std::vector<double> numbers_after(const std::string& stats, const std::string& word) {
+  std::vector<double> out;
+  std::istringstream in(stats);
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream l(line);
+    for (std::string w; l >> w;)
+      if (w == word) {
+        double x;
+        l >> x;
+        out.push_back(x);
+      }
+  }
+  return out;
+}
+
+std::string grid_line(const std::string& stats) { return stats.substr(0, stats.find('\n')); }
+
+}  // namespace
+
+TEST_CASE("Domain decomposition gives one process's bits and tallies - compaction of a packing of grains on 1 2 3 and 4 ranks",
+          "[mpi][domain]") {
+  const std::int64_t steps = 400, stretch = 100;
+  const OneProcess one = one_process("packing", steps, stretch);
+  // the grains met: the last stretch's tally counts contacts, and more
+  // than the first's; the contact list was rebuilt (particles migrate)
+  const std::size_t last = one.tallies.size() - gp::test::tally_words;
+  REQUIRE(one.tallies[last + 9] > 100);
+  REQUIRE(one.tallies[last + 9] > one.tallies[9]);
+  REQUIRE(one.s.contacts.builds > 2);
+  for (int np : {1, 2, 3, 4}) {
+    INFO("np = " << np);
+    const Run r = run_probe(np, 1, "packing", steps, stretch);
+    INFO(r.log);
+    REQUIRE(r.status == 0);
+    CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
+    CHECK(r.tally == one.tally);
+  }
+}
+
+TEST_CASE("Domain decomposition gives one process's bits while the chosen grid changes between calls - a box sheared and compacted on 2 ranks",
+          "[mpi][domain]") {
+  const std::int64_t steps = 400, stretch = 50;
+  const OneProcess one = one_process("sheared_long", steps, stretch);
+  // the first call's grid cuts a (the longest width), the last call's
+  // does not (the shear made a's width the least)
+  const Run first = run_probe(2, 1, "sheared_long", stretch, stretch);
+  INFO(first.log);
+  REQUIRE(first.status == 0);
+  CHECK(grid_line(first.stats) == "grid 2 1 1");
+  const Run r = run_probe(2, 1, "sheared_long", steps, stretch);
+  INFO(r.log);
+  REQUIRE(r.status == 0);
+  CHECK(grid_line(r.stats).rfind("grid 1 ", 0) == 0);
+  CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
+  CHECK(r.tally == one.tally);
+}
+
+TEST_CASE("Domain decomposition stops a compaction whose sub-boxes become thinner than the communication distance - a chosen grid and a given one alike",
+          "[mpi][domain]") {
+  // one process runs the whole compaction
+  const std::int64_t steps = 400, stretch = 50;
+  const OneProcess one = one_process("thinning", steps, stretch);
+  REQUIRE(one.s.box.lx < 5.0);
+  // 3 ranks: at the start 3 sub-boxes along one edge fit (the first
+  // stretch runs as one process does), at step 84 no grid of 3 does
+  const Run start = run_probe(3, 1, "thinning", stretch, stretch);
+  INFO(start.log);
+  REQUIRE(start.status == 0);
+  CHECK(first_difference(start.bytes, one_process("thinning", stretch, stretch).bytes, one.s.size()) == "");
+  for (const std::string grid : {"", "3x1x1"}) {
+    INFO("grid '" << grid << "'");
+    const Run r = run_probe(3, 1, "thinning", steps, stretch, grid);
+    INFO(r.log);
+    CHECK(r.status != 0);
+    CHECK(r.bytes.empty());
+    CHECK_THAT(r.log, Catch::Contains("domain decomposition at step 84: grid ") &&
+                          Catch::Contains(" is too fine for this scene: its sub-boxes are 1.7337 d thick") &&
+                          Catch::Contains("thinner than the communication distance 1.75989 d"));
+    if (!grid.empty()) CHECK_THAT(r.log, Catch::Contains("grid 3x1x1 is too fine"));
+  }
+}
+
+TEST_CASE("Domain decomposition gives one process's bits with two threads on each of two ranks - a solid above parallel_min_particles per rank",
+          "[mpi][domain]") {
+  const std::int64_t steps = 300, stretch = 100;
+  const OneProcess one = one_process("threads", steps, stretch);
+  REQUIRE(one.s.bonds.count_activated() > 100);
+  const Run r = run_probe(2, 2, "threads", steps, stretch);
+  INFO(r.log);
+  REQUIRE(r.status == 0);
+  CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
+  CHECK(r.tally == one.tally);
+  // each rank held enough particles for its kernels to run on threads
+  const std::vector<double> owned_min = numbers_after(r.stats, "owned_min");
+  REQUIRE(owned_min.size() == 2);
+  for (double n : owned_min) CHECK(n >= double(gp::parallel_min_particles));
+}
