@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "campaign_fixture.hpp"
@@ -197,4 +198,58 @@ TEST_CASE("Domain decomposition gives one process's bits with two threads on eac
   const std::vector<double> owned_min = numbers_after(r.stats, "owned_min");
   REQUIRE(owned_min.size() == 2);
   for (double n : owned_min) CHECK(n >= double(gp::parallel_min_particles));
+}
+
+TEST_CASE("Domain decomposition gives one process's tallies too - bonds across a periodic face that is a sub-box face and sub-boxes with no particles",
+          "[mpi][domain]") {
+  // the scenes of tests/test_domain.cpp's two cases, whose bits are
+  // compared there: here each stretch's tally (energies, virial, counts,
+  // largest bond strain) as well
+  const OneProcess solid = one_process("solid", 100, 50);
+  const Run periodic = run_probe(2, 1, "solid", 100, 50, "2x1x1");
+  INFO(periodic.log);
+  REQUIRE(periodic.status == 0);
+  CHECK(first_difference(periodic.bytes, solid.bytes, solid.s.size()) == "");
+  CHECK(periodic.tally == solid.tally);
+  const OneProcess half = one_process("half_empty", 200, 50);
+  const Run empty = run_probe(4, 1, "half_empty", 200, 50, "4x1x1");
+  INFO(empty.log);
+  REQUIRE(empty.status == 0);
+  CHECK(first_difference(empty.bytes, half.bytes, half.s.size()) == "");
+  CHECK(empty.tally == half.tally);
+  const std::vector<double> owned_min = numbers_after(empty.stats, "owned_min");
+  REQUIRE(owned_min.size() == 4);
+  CHECK(owned_min[2] == 0);
+  CHECK(owned_min[3] == 0);
+}
+
+TEST_CASE("grainpress md under mpirun gives one process's thermo table and dump to the bit on 2 3 and 4 ranks - compaction of a packing of grains",
+          "[mpi][domain][cli]") {
+  const fs::path dir = scratch_dir("domain_cases_md_packing");
+  const std::string data = (dir / "packing.data").string();
+  REQUIRE(grainpress("build packing --grains 8 --radius 3 --seed 1 --phi-points 0 --threads 1 --out " + data) == 0);
+  // compacted at 5e-3 / tau for 400 steps: the grains meet and bonds yield
+  const std::string md = std::string(GP_BINARY) + " md --data " + data +
+                         " --steps 400 --thermo 100 --eps-p 0.005 --rate 5e-3 --thermo-exact --threads 1 --dump ";
+  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  REQUIRE(std::system((md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>/dev/null").c_str()) == 0);
+  const std::string table = file_bytes(dir / "one.txt"), dump = file_bytes(dir / "one.dump");
+  INFO(table);
+  REQUIRE(std::count(table.begin(), table.end(), '\n') == 6);  // header, step 0 and four rows
+  // the last row counts contacts (column 14 of 16)
+  std::istringstream last(table.substr(table.rfind('\n', table.size() - 2) + 1));
+  std::vector<double> col{std::istream_iterator<double>(last), std::istream_iterator<double>()};
+  REQUIRE(col.size() == 16);
+  CHECK(col[13] > 0);
+  REQUIRE(dump.size() > 10000);
+  for (int np : {2, 3, 4}) {
+    INFO("np = " << np);
+    const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
+    const fs::path d = dir / ("np" + std::to_string(np) + ".dump");
+    const int rc = std::system((mpirun + std::to_string(np) + " " + md + d.string() + " >" + out.string() + " 2>" + err.string()).c_str());
+    INFO(file_bytes(err));
+    REQUIRE(rc == 0);
+    CHECK(file_bytes(out) == table);
+    CHECK(file_bytes(d) == dump);
+  }
 }
