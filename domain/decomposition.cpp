@@ -78,6 +78,19 @@ class Decomposed {
 
   System& local() { return d_.sys; }
 
+  // True when the least-surface grid of the box as it is now (the same
+  // box on every rank) is another than this call's: a chosen grid is then
+  // chosen afresh between two steps (DomainBackend::run), before the box
+  // deforms on until this one no longer fits. None fitting: false (the
+  // next build reports the misfit).
+  bool another_grid_fits() const {
+    try {
+      return choose_grid(d_.sys.box, r_comm_, size_) != grid_;
+    } catch (const std::runtime_error&) {
+      return false;
+    }
+  }
+
   // Integrator::setup (verlet::setup, its contact check across the ranks)
   void setup() {
     System& l = d_.sys;
@@ -759,18 +772,34 @@ ForceTally DomainBackend::step(System& s, Integrator& integ, bool tally) const {
 
 ForceTally DomainBackend::run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) const {
   set_clock(s, integ);
-  Decomposed d(*this, s);
+  std::optional<Decomposed> d(std::in_place, *this, s);
   ForceTally t;
+  DomainStats so_far;  // the counts of the call's earlier grids
   for (std::int64_t k = 0; k < steps; ++k) {
-    t = d.step(integ, k + 1 == steps);
-    if (guard && !d.sound(*guard, integ)) {
+    if (!grid_ && k > 0 && d->another_grid_fits()) {
+      // a call boundary between two steps (the bits do not see it): gather
+      // the whole system and distribute it again over the new grid
+      d->gather();
+      const DomainStats& st = *domain_stats(s);
+      so_far.builds += st.builds;
+      so_far.arrived += st.arrived;
+      so_far.forward_bytes += st.forward_bytes;
+      d.reset();
+      d.emplace(*this, s);
+    }
+    t = d->step(integ, k + 1 == steps);
+    if (guard && !d->sound(*guard, integ)) {
       // the diagnosis from the whole state, the same on every rank
-      d.gather();
+      d->gather();
       guard->require_stable(s, integ);
       return t;
     }
   }
-  d.gather();
+  d->gather();
+  DomainPart& part = s.scratch.get<DomainPart>();
+  part.stats.builds += so_far.builds;
+  part.stats.arrived += so_far.arrived;
+  part.stats.forward_bytes += so_far.forward_bytes;
   return t;
 }
 

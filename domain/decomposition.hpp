@@ -55,7 +55,12 @@
 // The grid: a given one is checked at every call and contact-list build
 // (a box compacted until its sub-boxes are thinner than the communication
 // distance stops with DomainError); a chosen one is chosen afresh at every
-// call, so it may change between calls as the box deforms.
+// call and, within a run, between two steps whenever the least-surface
+// grid of the box as it is then is another (the system is gathered and
+// distributed again: a call boundary, which the bits do not see), so it
+// follows a box sheared or compacted out of its shape. Under isotropic
+// compaction alone the least-surface grid never changes before none of
+// the rank count fits (the same widths' ratios): such a run stops.
 //
 // Not yet (issue 22's later items): the whole system is still held by
 // every rank between calls and gathered at the end of each (measurements,

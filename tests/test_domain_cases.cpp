@@ -159,6 +159,23 @@ TEST_CASE("Domain decomposition gives one process's bits while the chosen grid c
   CHECK(r.tally == one.tally);
 }
 
+TEST_CASE("Domain decomposition gives one process's bits while the chosen grid changes within one call - a box sheared and compacted on 2 ranks",
+          "[mpi][domain]") {
+  // the whole run in one call: the grid is chosen afresh between two steps
+  const std::int64_t steps = 400;
+  const OneProcess one = one_process("sheared_long", steps, steps);
+  const Run r = run_probe(2, 1, "sheared_long", steps, steps);
+  INFO(r.log);
+  REQUIRE(r.status == 0);
+  CHECK(grid_line(r.stats).rfind("grid 1 ", 0) == 0);
+  CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
+  CHECK(r.tally == one.tally);
+  // the counts of the call's first grid are kept: every build counted
+  const std::vector<double> builds = numbers_after(r.stats, "builds");
+  REQUIRE(builds.size() == 2);
+  CHECK(builds[0] == double(one.s.contacts.builds) - 1);
+}
+
 TEST_CASE("Domain decomposition stops a compaction whose sub-boxes become thinner than the communication distance - a chosen grid and a given one alike",
           "[mpi][domain]") {
   // one process runs the whole compaction
