@@ -27,9 +27,9 @@ constexpr int tag_forward = 7301;
 // so that its buffers and the integrator's drift bound survive from call to
 // call; refilled from the whole system at the start of every call.
 struct DomainPart {
-  System sys;                             // owned [0, owned), then the ghosts
-  std::vector<std::int64_t> key;          // index in the whole system of each local particle
-  std::vector<std::int64_t> partner_key;  // of each bond entry (rows of the owned particles)
+  System sys;                                                  // owned [0, owned), then the ghosts
+  std::vector<std::int64_t> key;                               // index in the whole system of each local particle
+  std::vector<std::int64_t> partner_key;                       // of each bond entry (rows of the owned particles)
   std::vector<std::pair<std::int64_t, std::uint32_t>> by_key;  // (key, local index), sorted
   std::size_t owned = 0;
   // forward communication: the owned particles each neighbour holds as
@@ -115,7 +115,8 @@ class Decomposed {
     double w[2] = {verlet::kick_drift(l, half, integ.dt), verlet::bound_holds(l, integ) ? 0.0 : 1.0};
     MPI_Allreduce(MPI_IN_PLACE, w, 2, MPI_DOUBLE, MPI_MAX, comm_);
     bool rebuilt = false;
-    const bool spared = !l.effects.contacts || (w[1] == 0.0 && verlet::check_spared(l, integ, integ.dt * std::sqrt(w[0])));
+    const bool spared =
+        !l.effects.contacts || (w[1] == 0.0 && verlet::check_spared(l, integ, integ.dt * std::sqrt(w[0])));
     if (!spared) {
       ContactList& c = l.contacts;
       ++integ.exact_checks;
@@ -218,7 +219,8 @@ class Decomposed {
   // out[r] to rank r, for every r; returns what arrived, rank by rank, and
   // the count from each.
   std::vector<double> alltoallv(const std::vector<std::vector<double>>& out, std::vector<int>& counts_in) {
-    std::vector<int> counts_out(std::size_t(size_), 0), displ_out(std::size_t(size_), 0), displ_in(std::size_t(size_), 0);
+    std::vector<int> counts_out(std::size_t(size_), 0), displ_out(std::size_t(size_), 0),
+        displ_in(std::size_t(size_), 0);
     counts_in.assign(std::size_t(size_), 0);
     std::vector<double> flat;
     for (int r = 0; r < size_; ++r) {
@@ -245,14 +247,22 @@ class Decomposed {
     const Particles& p = d_.sys.particles;
     const Bonds& bo = d_.sys.bonds;
     Writer w{b};
-    w.put(double(d_.key[i])); w.put(double(p.id[i])); w.put(p.type[i]); w.put(p.grain[i]);
-    w.put(p.x[i]); w.put(p.v[i]); w.put(p.f[i]);
+    w.put(double(d_.key[i]));
+    w.put(double(p.id[i]));
+    w.put(p.type[i]);
+    w.put(p.grain[i]);
+    w.put(p.x[i]);
+    w.put(p.v[i]);
+    w.put(p.f[i]);
     for (int k = 0; k < 3; ++k) w.put(p.image[i][k]);
     if (tracks_nonaffine()) w.put(d_.sys.nonaffine[i]);
     const std::size_t b0 = bo.offset.empty() ? 0 : bo.offset[i], b1 = bo.offset.empty() ? 0 : bo.offset[i + 1];
     w.put(double(b1 - b0));
     for (std::size_t k = b0; k < b1; ++k) {
-      w.put(double(d_.partner_key[k])); w.put(bo.r0[k]); w.put(bo.e_p[k]); w.put(bo.activated[k]);
+      w.put(double(d_.partner_key[k]));
+      w.put(bo.r0[k]);
+      w.put(bo.e_p[k]);
+      w.put(bo.activated[k]);
     }
   }
 
@@ -262,7 +272,12 @@ class Decomposed {
     const std::size_t n = records.size();
     Particles& p = d_.sys.particles;
     Bonds& bo = d_.sys.bonds;
-    p.id.resize(n); p.type.resize(n); p.grain.resize(n); p.x.resize(n); p.v.resize(n); p.f.resize(n);
+    p.id.resize(n);
+    p.type.resize(n);
+    p.grain.resize(n);
+    p.x.resize(n);
+    p.v.resize(n);
+    p.f.resize(n);
     p.image.resize(n);
     d_.key.resize(n);
     if (tracks_nonaffine()) d_.sys.nonaffine.resize(n);
@@ -276,7 +291,9 @@ class Decomposed {
       p.id[i] = r.integer();
       p.type[i] = std::int32_t(r.integer());
       p.grain[i] = std::int32_t(r.integer());
-      p.x[i] = r.vec(); p.v[i] = r.vec(); p.f[i] = r.vec();
+      p.x[i] = r.vec();
+      p.v[i] = r.vec();
+      p.f[i] = r.vec();
       for (int k = 0; k < 3; ++k) p.image[i][k] = int(r.integer());
       if (tracks_nonaffine()) d_.sys.nonaffine[i] = r.vec();
       const std::size_t nb = std::size_t(r.integer());
@@ -299,8 +316,13 @@ class Decomposed {
   void distribute() {
     System& l = d_.sys;
     const System& s = s_;
-    l.box = s.box; l.model = s.model; l.effects = s.effects;
-    l.step = s.step; l.time = s.time; l.step_origin = s.step_origin; l.time_origin = s.time_origin;
+    l.box = s.box;
+    l.model = s.model;
+    l.effects = s.effects;
+    l.step = s.step;
+    l.time = s.time;
+    l.step_origin = s.step_origin;
+    l.time_origin = s.time_origin;
     l.clock_dt = s.clock_dt;
     l.forces_current = s.forces_current;
     l.watch_bond_strain = s.watch_bond_strain;
@@ -318,14 +340,22 @@ class Decomposed {
       if (owner(p.x[g]) != rank_) continue;
       at.push_back(buf.size());
       Writer w{buf};
-      w.put(double(g)); w.put(double(p.id[g])); w.put(p.type[g]); w.put(p.grain[g]);
-      w.put(p.x[g]); w.put(p.v[g]); w.put(p.f[g]);
+      w.put(double(g));
+      w.put(double(p.id[g]));
+      w.put(p.type[g]);
+      w.put(p.grain[g]);
+      w.put(p.x[g]);
+      w.put(p.v[g]);
+      w.put(p.f[g]);
       for (int k = 0; k < 3; ++k) w.put(p.image[g][k]);
       if (tracks_nonaffine()) w.put(s.nonaffine[g]);
       const std::size_t b0 = s.bonds.empty() ? 0 : s.bonds.row_begin(g), b1 = s.bonds.empty() ? 0 : s.bonds.row_end(g);
       w.put(double(b1 - b0));
       for (std::size_t k = b0; k < b1; ++k) {
-        w.put(double(s.bonds.partner[k])); w.put(s.bonds.r0[k]); w.put(s.bonds.e_p[k]); w.put(s.bonds.activated[k]);
+        w.put(double(s.bonds.partner[k]));
+        w.put(s.bonds.r0[k]);
+        w.put(s.bonds.e_p[k]);
+        w.put(s.bonds.activated[k]);
       }
     }
     std::vector<const double*> records;
@@ -381,7 +411,7 @@ class Decomposed {
     for (int k = 0; k < 3; ++k) delta[k] = r_comm_ * grid_.n[k] / w[k] * (1 + 1e-9) + 1e-12;
     if (!grid_misfit(l.box, r_comm_, grid_).empty())
       throw DomainError("domain decomposition at step " + std::to_string(l.step) + ": " +
-                               grid_misfit(l.box, r_comm_, grid_));
+                        grid_misfit(l.box, r_comm_, grid_));
     std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
     d_.send_list.assign(std::size_t(size_), {});
     std::vector<int> dest;
@@ -389,15 +419,22 @@ class Decomposed {
       destinations(p.x[i], delta, dest);
       for (int r : dest) {
         Writer wr{out[r]};
-        wr.put(double(d_.key[i])); wr.put(p.x[i]); wr.put(p.v[i]);
+        wr.put(double(d_.key[i]));
+        wr.put(p.x[i]);
+        wr.put(p.v[i]);
         d_.send_list[r].push_back(std::uint32_t(i));
       }
     }
     std::vector<int> counts;
     const std::vector<double> got = alltoallv(out, counts);
     const std::size_t ng = got.size() / 7;
-    p.id.resize(n + ng); p.type.resize(n + ng); p.grain.resize(n + ng);
-    p.x.resize(n + ng); p.v.resize(n + ng); p.f.resize(n + ng); p.image.resize(n + ng);
+    p.id.resize(n + ng);
+    p.type.resize(n + ng);
+    p.grain.resize(n + ng);
+    p.x.resize(n + ng);
+    p.v.resize(n + ng);
+    p.f.resize(n + ng);
+    p.image.resize(n + ng);
     d_.key.resize(n + ng);
     for (std::size_t q = 0; q < ng; ++q) {
       Reader r{got.data() + 7 * q};
@@ -406,11 +443,17 @@ class Decomposed {
       p.x[i] = r.vec();
       p.v[i] = r.vec();
       p.id[i] = s_.particles.id[std::size_t(d_.key[i])];
-      p.type[i] = 1; p.grain[i] = 0; p.f[i] = {}; p.image[i] = {0, 0, 0};
+      p.type[i] = 1;
+      p.grain[i] = 0;
+      p.f[i] = {};
+      p.image[i] = {0, 0, 0};
     }
     p.n_ghost = ng;
     // the forward plan
-    d_.send_to.clear(); d_.recv_from.clear(); d_.recv_at.clear(); d_.recv_n.clear();
+    d_.send_to.clear();
+    d_.recv_from.clear();
+    d_.recv_at.clear();
+    d_.recv_n.clear();
     std::size_t at = n;
     for (int r = 0; r < size_; ++r) {
       if (!d_.send_list[r].empty()) d_.send_to.push_back(r);
@@ -426,7 +469,8 @@ class Decomposed {
     std::sort(d_.by_key.begin(), d_.by_key.end());
     for (std::size_t i = 1; i < d_.by_key.size(); ++i)
       if (d_.by_key[i].first == d_.by_key[i - 1].first)
-        throw std::logic_error("domain decomposition: particle " + std::to_string(d_.by_key[i].first) + " twice on rank " + std::to_string(rank_));
+        throw std::logic_error("domain decomposition: particle " + std::to_string(d_.by_key[i].first) +
+                               " twice on rank " + std::to_string(rank_));
     // every bond's partner among the local particles
     Bonds& bo = l.bonds;
     std::string error;
@@ -436,8 +480,8 @@ class Decomposed {
         if (j < 0 && error.empty()) {
           std::ostringstream o;
           o << "domain decomposition at step " << l.step << ": the bond between particles " << p.id[i] << " and "
-            << s_.particles.id[std::size_t(d_.partner_key[k])] << " has outgrown the communication distance "
-            << r_comm_ << " d (the longest bond or the contact range at the start of this stretch of steps, plus "
+            << s_.particles.id[std::size_t(d_.partner_key[k])] << " has outgrown the communication distance " << r_comm_
+            << " d (the longest bond or the contact range at the start of this stretch of steps, plus "
             << "two skins: its partner is no longer within it of the sub-box of rank " << rank_ << " of grid "
             << grid_.text() << "); a larger --skin raises it";
           error = o.str();
@@ -469,7 +513,12 @@ class Decomposed {
         const Vec3& x = p.x[list[m]];
         const Vec3& v = p.v[list[m]];
         double* o = b.data() + 6 * m;
-        o[0] = x.x; o[1] = x.y; o[2] = x.z; o[3] = v.x; o[4] = v.y; o[5] = v.z;
+        o[0] = x.x;
+        o[1] = x.y;
+        o[2] = x.z;
+        o[3] = v.x;
+        o[4] = v.y;
+        o[5] = v.z;
       }
       d_.stats.forward_bytes += b.size() * sizeof(double);
       req.emplace_back();
@@ -553,7 +602,8 @@ class Decomposed {
     std::vector<ContactEntry> row;
     for (std::size_t i = 0; i < n; ++i) {
       row.clear();
-      const int ci[3] = {int(cell[i] % g.n[0]), int(cell[i] / g.n[0] % g.n[1]), int(cell[i] / (std::size_t(g.n[0]) * g.n[1]))};
+      const int ci[3] = {int(cell[i] % g.n[0]), int(cell[i] / g.n[0] % g.n[1]),
+                         int(cell[i] / (std::size_t(g.n[0]) * g.n[1]))};
       const auto pk0 = d_.partner_key.begin() + bo.offset[i], pk1 = d_.partner_key.begin() + bo.offset[i + 1];
       for (int oz = -g.range[2]; oz <= g.range[2]; ++oz) {
         const int cz = ci[2] + oz, wz = int(std::floor(double(cz) / g.n[2])), mz = cz - wz * g.n[2];
@@ -625,7 +675,9 @@ void Decomposed::gather() {
   Writer w{b};
   for (std::size_t i = 0; i < d_.owned; ++i) {
     w.put(double(d_.key[i]));
-    w.put(p.x[i]); w.put(p.v[i]); w.put(p.f[i]);
+    w.put(p.x[i]);
+    w.put(p.v[i]);
+    w.put(p.f[i]);
     for (int k = 0; k < 3; ++k) w.put(p.image[i][k]);
     if (na) w.put(l.nonaffine[i]);
     for (std::size_t k = l.bonds.offset[i]; k < l.bonds.offset[i + 1]; ++k) {
@@ -637,7 +689,10 @@ void Decomposed::gather() {
       w.put(double(l.contacts.offset[i + 1] - l.contacts.offset[i]));
       for (std::uint32_t k = l.contacts.offset[i]; k < l.contacts.offset[i + 1]; ++k) {
         const ContactEntry& e = l.contacts.entries[k];
-        w.put(double(d_.key[e.j])); w.put(e.ix); w.put(e.iy); w.put(e.iz);
+        w.put(double(d_.key[e.j]));
+        w.put(e.ix);
+        w.put(e.iy);
+        w.put(e.iz);
       }
     }
   }
@@ -658,7 +713,9 @@ void Decomposed::gather() {
   std::vector<std::uint32_t> ncontacts(n, 0);
   for (Reader r{all.data()}; r.p < all.data() + all.size();) {
     const std::size_t g = std::size_t(r.integer());
-    q.x[g] = r.vec(); q.v[g] = r.vec(); q.f[g] = r.vec();
+    q.x[g] = r.vec();
+    q.v[g] = r.vec();
+    q.f[g] = r.vec();
     for (int k = 0; k < 3; ++k) q.image[g][k] = int(r.integer());
     if (na) s.nonaffine[g] = r.vec();
     if (!s.bonds.empty())
@@ -690,7 +747,9 @@ void Decomposed::gather() {
       for (std::uint32_t k = c.offset[g]; k < c.offset[g + 1]; ++k) {
         ContactEntry& e = c.entries[k];
         e.j = std::uint32_t(r.integer());
-        e.ix = std::int8_t(r.integer()); e.iy = std::int8_t(r.integer()); e.iz = std::int8_t(r.integer());
+        e.ix = std::int8_t(r.integer());
+        e.iy = std::int8_t(r.integer());
+        e.iz = std::int8_t(r.integer());
         e.pad = 0;
       }
     }
@@ -705,7 +764,10 @@ void Decomposed::gather() {
   MPI_Allreduce(MPI_IN_PLACE, &secs, 1, MPI_DOUBLE, MPI_MAX, comm_);
   c.build_seconds += secs;
   s.box = l.box;
-  s.step = l.step; s.time = l.time; s.step_origin = l.step_origin; s.time_origin = l.time_origin;
+  s.step = l.step;
+  s.time = l.time;
+  s.step_origin = l.step_origin;
+  s.time_origin = l.time_origin;
   s.clock_dt = l.clock_dt;
   s.forces_current = l.forces_current;
   s.watched_bond_strain = global_max(l.watched_bond_strain);
@@ -729,7 +791,7 @@ ProcessorGrid DomainBackend::grid_for(const System& s) const {
   }
   if (grid_->ranks() != size)
     throw DomainError("grid " + grid_->text() + " has " + std::to_string(grid_->ranks()) + " sub-boxes for " +
-                             std::to_string(size) + " ranks");
+                      std::to_string(size) + " ranks");
   const std::string misfit = grid_misfit(s.box, r_comm, *grid_);
   if (!misfit.empty()) throw DomainError(misfit);
   return *grid_;
@@ -748,7 +810,8 @@ void set_clock(System& s, const Integrator& integ) {
 
 ForceTally DomainBackend::forces(System& s, bool tally) const {
   Decomposed d(*this, s);
-  if (s.effects.contacts && !d.local().contacts.valid()) throw std::logic_error("compute_forces: contact list not built");
+  if (s.effects.contacts && !d.local().contacts.valid())
+    throw std::logic_error("compute_forces: contact list not built");
   const ForceTally t = d.forces(tally);
   d.gather();
   return t;

@@ -95,11 +95,11 @@ class DomainError : public std::runtime_error {
 // What the last call on a system did, for tests and benchmarks.
 struct DomainStats {
   ProcessorGrid grid;
-  double r_comm = 0.0;           // communication distance, d
-  std::size_t owned = 0;         // this rank's particles at the end of the call
-  std::size_t ghosts = 0;        // this rank's ghosts at the end of the call
-  std::uint64_t builds = 0;      // contact-list builds (each with migration) in the call
-  std::uint64_t arrived = 0;     // particles this rank received by migration in the call
+  double r_comm = 0.0;              // communication distance, d
+  std::size_t owned = 0;            // this rank's particles at the end of the call
+  std::size_t ghosts = 0;           // this rank's ghosts at the end of the call
+  std::uint64_t builds = 0;         // contact-list builds (each with migration) in the call
+  std::uint64_t arrived = 0;        // particles this rank received by migration in the call
   std::uint64_t forward_bytes = 0;  // bytes this rank sent by forward communication in the call
 };
 

@@ -49,9 +49,9 @@ std::string grid_misfit(const Box& box, double r_comm, const ProcessorGrid& grid
     if (!fits(w, r_comm, grid.n[k], k)) {
       std::ostringstream o;
       o << "grid " << grid.text() << " is too fine for this scene: its sub-boxes are " << w[k] / grid.n[k]
-        << " d thick along " << "abc"[k] << ", thinner than the communication distance " << r_comm
-        << " d (box widths " << w[0] << " x " << w[1] << " x " << w[2] << " d); at most "
-        << largest_rank_count(box, r_comm) << " ranks fit this scene";
+        << " d thick along "
+        << "abc"[k] << ", thinner than the communication distance " << r_comm << " d (box widths " << w[0] << " x "
+        << w[1] << " x " << w[2] << " d); at most " << largest_rank_count(box, r_comm) << " ranks fit this scene";
       return o.str();
     }
   return {};

@@ -45,12 +45,19 @@ inline std::string tiny_campaign_text(const std::string& eps_p, const std::strin
   return "name: tiny\n"
          "scene:\n  bulk:\n    side: 6.0\n"
          "effects: [bonds, plasticity, contacts, contact_cubic, damping]\n"
-         "sweep:\n  eps_p: " + eps_p + "\n  seeds: [3]\n"
-         "protocol:\n  dt: 0.1\n  schedule:\n    - {rate: " + rate + "}\n  stop:\n    volumetric_strain: 0.09\n"
+         "sweep:\n  eps_p: " +
+         eps_p +
+         "\n  seeds: [3]\n"
+         "protocol:\n  dt: 0.1\n  schedule:\n    - {rate: " +
+         rate +
+         "}\n  stop:\n    volumetric_strain: 0.09\n"
          "  thermo_every: 50\n"
-         "measure:\n  targets: " + targets + "\n  phi:\n    points: 20000\n  moduli: {}\n  strains:\n    bins: 20\n"
+         "measure:\n  targets: " +
+         targets +
+         "\n  phi:\n    points: 20000\n  moduli: {}\n  strains:\n    bins: 20\n"
          "  snapshot: true\n"
-         "checkpoint:\n  every_seconds: " + std::to_string(every_seconds) + "\n  every_strain: 0.005\n  keep: 3\n";
+         "checkpoint:\n  every_seconds: " +
+         std::to_string(every_seconds) + "\n  every_strain: 0.005\n  keep: 3\n";
 }
 
 inline fs::path write_campaign(const fs::path& dir, const std::string& text, const std::string& name = "tiny.yaml") {
@@ -118,12 +125,16 @@ inline bool same_final_states(const fs::path& w1, const fs::path& w2, std::strin
     if (j.row.kind != gp::store::JobKind::compact) continue;
     const auto a = gp::checkpoint::CheckpointSet(w1 / "checkpoints", j.row.id).latest_good();
     const auto b = gp::checkpoint::CheckpointSet(w2 / "checkpoints", j.row.id).latest_good();
-    if (!a.found() || !b.found()) { *why = "no checkpoint of " + j.row.id; return false; }
+    if (!a.found() || !b.found()) {
+      *why = "no checkpoint of " + j.row.id;
+      return false;
+    }
     const gp::System &x = a.checkpoint->system, &y = b.checkpoint->system;
     if (x.step != y.step || !same_bits(x.particles.x, y.particles.x) || !same_bits(x.particles.v, y.particles.v) ||
         !same_bits(x.particles.f, y.particles.f) || !same_bits(x.bonds.e_p, y.bonds.e_p) ||
         !same_bits(x.bonds.activated, y.bonds.activated) || std::memcmp(&x.box, &y.box, sizeof x.box) != 0) {
-      *why = "final state of " + j.row.id + " differs (steps " + std::to_string(x.step) + ", " + std::to_string(y.step) + ")";
+      *why = "final state of " + j.row.id + " differs (steps " + std::to_string(x.step) + ", " +
+             std::to_string(y.step) + ")";
       return false;
     }
     ++compared;

@@ -91,7 +91,8 @@ inline DomainScene domain_scene(const std::string& name) {
       }
     std::vector<BondPair> pairs;
     for (const BondPair& b : full.bonds.pairs())
-      if (index[b.i] >= 0 && index[b.j] >= 0) pairs.push_back({std::uint32_t(index[b.i]), std::uint32_t(index[b.j]), b.r0});
+      if (index[b.i] >= 0 && index[b.j] >= 0)
+        pairs.push_back({std::uint32_t(index[b.i]), std::uint32_t(index[b.j]), b.r0});
     s.bonds = Bonds::from_pairs(s.size(), pairs);
     DomainScene d{std::move(s), {}};
     d.integ = compaction(d.system, 2e-3);

@@ -77,8 +77,9 @@ double pressure_at(const Curve& c, double strain) {
 
 }  // namespace
 
-TEST_CASE("The adaptive rate gives the target inertial number within its bounds - rate_min at zero or negative pressure",
-          "[adaptive][integrate]") {
+TEST_CASE(
+    "The adaptive rate gives the target inertial number within its bounds - rate_min at zero or negative pressure",
+    "[adaptive][integrate]") {
   const AdaptiveRate a = bounds(1e-4, 1e-9, 1e-4);
   const double rho = 1.23, d = 1.0;
   // I = rate d sqrt(rho / P) = 1e-4 at P = 0.01: rate = 1e-4 sqrt(0.01 / 1.23) (to round-off)
@@ -99,7 +100,10 @@ TEST_CASE("The adaptive rate gives the target inertial number within its bounds 
   // At zero pressure it reaches rate_min from rate_max in ceil(ln(1e5) / ln(1.25)) = 52 rows and sits there.
   double r = 1e-4;
   int rows = 0;
-  while (r > 1e-9) { r = a.next(r, 0.0, rho, d); ++rows; }
+  while (r > 1e-9) {
+    r = a.next(r, 0.0, rho, d);
+    ++rows;
+  }
   CHECK(rows == 52);
   for (int k = 0; k < 10; ++k) CHECK(a.next(r, 0.0, rho, d) == 1e-9);
 }
@@ -140,8 +144,9 @@ TEST_CASE("At zero pressure the adaptive rate sits at rate_min", "[adaptive][int
   }
 }
 
-TEST_CASE("On a bulk solid the adaptive rate reproduces the slow constant-rate curve in fewer steps - within its bounds",
-          "[adaptive][integrate]") {
+TEST_CASE(
+    "On a bulk solid the adaptive rate reproduces the slow constant-rate curve in fewer steps - within its bounds",
+    "[adaptive][integrate]") {
   // The appendix's scene at the tests' size (a 6 d cube of the bonded solid,
   // 266 particles, elastic bonds), to a per-edge strain of 0.01. Rates 1e-5
   // and 1e-6 differ by the dynamic part of P (the damping's share grows with
@@ -168,12 +173,16 @@ TEST_CASE("On a bulk solid the adaptive rate reproduces the slow constant-rate c
   by_rate = std::sqrt(by_rate / samples);
   by_adaptive = std::sqrt(by_adaptive / samples);
   INFO("RMS difference from the 1e-6 curve: 1e-5 " << by_rate << ", adaptive " << by_adaptive << "; steps: 1e-6 "
-                                                    << slow.steps << ", adaptive " << adapt.steps << ", 1e-5 " << fast.steps);
+                                                   << slow.steps << ", adaptive " << adapt.steps << ", 1e-5 "
+                                                   << fast.steps);
   CHECK(by_rate > 0);
   CHECK(by_adaptive <= by_rate);
   CHECK(adapt.steps < slow.steps / 3);
   double lo = 1, hi = 0;
-  for (const Row& r : adapt.rows) { lo = std::min(lo, r.rate); hi = std::max(hi, r.rate); }
+  for (const Row& r : adapt.rows) {
+    lo = std::min(lo, r.rate);
+    hi = std::max(hi, r.rate);
+  }
   CHECK(lo >= 1e-9);
   CHECK(hi <= 1e-5);
   CHECK(lo == 1e-9);  // at step 0, at rest

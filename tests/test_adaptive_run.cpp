@@ -35,8 +35,10 @@ std::string rates_of(const fs::path& db) {
 
 }  // namespace
 
-TEST_CASE("An adaptive segment records its rate at every row within its bounds - and a kill inside it resumes to the same bits and rows",
-          "[adaptive][run][resume]") {
+TEST_CASE(
+    "An adaptive segment records its rate at every row within its bounds - and a kill inside it resumes to the same "
+    "bits and rows",
+    "[adaptive][run][resume]") {
   const fs::path dir = scratch_dir("adaptive");
   const fs::path file = write_campaign(dir, adaptive_text());
   const fs::path ref = dir / "ref";
@@ -48,12 +50,14 @@ TEST_CASE("An adaptive segment records its rate at every row within its bounds -
   // at step 0 the cube is at rest (P ~ 0): the rate of the steps after it is rate_min
   CHECK(count(db, "SELECT COUNT(*) FROM timeseries WHERE step = 0 AND rate = 1.0e-5") == 1);
   // it climbs by at most 1.25 per row (a margin of round-off: the text of a REAL)
-  CHECK(count(db, "SELECT COUNT(*) FROM timeseries a JOIN timeseries b ON b.job_id = a.job_id AND b.step = a.step + 50 "
-                  "WHERE b.rate > 1.25 * a.rate * (1 + 1e-12) OR b.rate < a.rate / 1.25 * (1 - 1e-12)") == 0);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM timeseries a JOIN timeseries b ON b.job_id = a.job_id AND b.step = a.step + 50 "
+              "WHERE b.rate > 1.25 * a.rate * (1 + 1e-12) OR b.rate < a.rate / 1.25 * (1 - 1e-12)") == 0);
   CHECK(count(db, "SELECT COUNT(*) FROM timeseries WHERE rate > 1.0e-4") > 0);  // it did adapt
   // The rows see it: the strain between two rows is the row's rate x 50 x dt (to round-off of the strain).
-  CHECK(count(db, "SELECT COUNT(*) FROM timeseries a JOIN timeseries b ON b.job_id = a.job_id AND b.step = a.step + 50 "
-                  "WHERE abs((b.strain - a.strain) - a.rate * 5.0) > 1e-12") == 0);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM timeseries a JOIN timeseries b ON b.job_id = a.job_id AND b.step = a.step + 50 "
+              "WHERE abs((b.strain - a.strain) - a.rate * 5.0) > 1e-12") == 0);
   // Fewer steps than the bounds' worst: the stop (per-edge 0.03) at rate_min would take 30000.
   const std::int64_t steps = count(db, "SELECT MAX(step) FROM timeseries");
   CHECK(steps < 15000);
@@ -88,13 +92,15 @@ TEST_CASE("A target is measured within its stated phi error of the target", "[ad
   const fs::path dir = scratch_dir("target_error");
   const fs::path file = write_campaign(dir, text);
   REQUIRE(grainpress("run " + file.string() + " --workdir " + (dir / "w").string() + " --threads 2") == 0);
-  gp::store::Store db =
-      gp::store::Store::open((dir / "w" / "results.sqlite").string(), gp::store::OpenMode::read_only);
-  const auto m = db.query("SELECT m.target_phi, m.phi, m.phi_err, m.step FROM measurements m ORDER BY m.target_phi").rows;
+  gp::store::Store db = gp::store::Store::open((dir / "w" / "results.sqlite").string(), gp::store::OpenMode::read_only);
+  const auto m =
+      db.query("SELECT m.target_phi, m.phi, m.phi_err, m.step FROM measurements m ORDER BY m.target_phi").rows;
   REQUIRE(m.size() == 2);
   // the change of phi per row: a straight fit over the 151 rows' tracked phi (0.650 to 0.70 in 150 rows)
-  const auto fit = db.query("SELECT (COUNT(*) * SUM(step * phi) - SUM(step) * SUM(phi)) / "
-                            "(COUNT(*) * SUM(step * step) - SUM(step) * SUM(step)) * 10 FROM timeseries").rows;
+  const auto fit = db.query(
+                         "SELECT (COUNT(*) * SUM(step * phi) - SUM(step) * SUM(phi)) / "
+                         "(COUNT(*) * SUM(step * step) - SUM(step) * SUM(step)) * 10 FROM timeseries")
+                       .rows;
   const double per_row = std::stod(fit.at(0).at(0).value);
   CHECK(per_row > 0);
   CHECK(per_row < 1e-3);
@@ -109,11 +115,13 @@ TEST_CASE("A target is measured within its stated phi error of the target", "[ad
   }
   // The crossings are logged with the phi they were judged on.
   CHECK(count(dir / "w" / "results.sqlite",
-              "SELECT COUNT(*) FROM events WHERE message LIKE 'target phi % crossed at step %: phi % from 1000000 points%'") == 2);
+              "SELECT COUNT(*) FROM events WHERE message LIKE 'target phi % crossed at step %: phi % from 1000000 "
+              "points%'") == 2);
 }
 
-TEST_CASE("A database of schema version 3 gains timeseries.rate when opened read-write - and reads it as not known before",
-          "[adaptive][store]") {
+TEST_CASE(
+    "A database of schema version 3 gains timeseries.rate when opened read-write - and reads it as not known before",
+    "[adaptive][store]") {
   const fs::path dir = scratch_dir("store_v3");
   const fs::path old_db = dir / "v3.sqlite";
   {
@@ -123,11 +131,12 @@ TEST_CASE("A database of schema version 3 gains timeseries.rate when opened read
     schema.erase(at, schema.find('\n', at) + 1 - at);
     gp::store::Database d(old_db.string());
     d.exec(schema);
-    d.exec("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
-           "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('j', 1, 'compact', '{}');"
-           "INSERT INTO timeseries (job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, "
-           "e_kinetic, e_bond, e_contact, contacts, frac_plastic, max_strain) "
-           "VALUES ('j', 0, 0, 0, 0.6, 1e-3, 1e-3, 1e-3, 1e-3, 0, 0, 0, 0, 0, 0, 12, 0, 0.01)");
+    d.exec(
+        "INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
+        "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('j', 1, 'compact', '{}');"
+        "INSERT INTO timeseries (job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, "
+        "e_kinetic, e_bond, e_contact, contacts, frac_plastic, max_strain) "
+        "VALUES ('j', 0, 0, 0, 0.6, 1e-3, 1e-3, 1e-3, 1e-3, 0, 0, 0, 0, 0, 0, 12, 0, 0.01)");
   }
   {
     gp::store::Store s = gp::store::Store::open(old_db.string(), gp::store::OpenMode::read_only);

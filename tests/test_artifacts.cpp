@@ -83,7 +83,8 @@ TEST_CASE("A run whose database is outside its work directory records every file
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
   const fs::path work = dir / "work", db = dir / "elsewhere" / "r.sqlite";
   fs::create_directories(db.parent_path());
-  REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --db " + db.string() + " --threads 1") == 0);
+  REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --db " + db.string() +
+                     " --threads 1") == 0);
 
   const std::vector<ArtifactRow> arts = artifacts_of(db);
   // The recorded files are exactly the files the run left in its work
@@ -101,7 +102,7 @@ TEST_CASE("A run whose database is outside its work directory records every file
   CHECK(per_kind[ArtifactKind::checkpoint] == 2 * 3);  // two compactions, checkpoint.keep = 3
   CHECK(per_kind[ArtifactKind::target] == 2 * 2);      // two compactions x two targets
   CHECK(per_kind[ArtifactKind::snapshot] == 2 * 2);
-  CHECK(per_kind[ArtifactKind::branch] == 1);          // eps_p 0.02 branches off the elastic trunk
+  CHECK(per_kind[ArtifactKind::branch] == 1);  // eps_p 0.02 branches off the elastic trunk
   CHECK(per_kind[ArtifactKind::ladder] >= 1);
   // More checkpoints were written than kept, so pruning did remove rows.
   CHECK(count(db, "SELECT COUNT(*) FROM checkpoints c JOIN jobs j ON j.id = c.job_id WHERE j.kind = 'compact'") > 6);
@@ -123,7 +124,8 @@ TEST_CASE("A run whose database is outside its work directory records every file
 
   // export finds a target state and the newest checkpoint through the table
   // (the database's own directory holds none of them).
-  const std::string trunk = s.query("SELECT id FROM jobs WHERE kind = 'compact' AND eps_p = 1.0").rows.at(0).at(0).value;
+  const std::string trunk =
+      s.query("SELECT id FROM jobs WHERE kind = 'compact' AND eps_p = 1.0").rows.at(0).at(0).value;
   const fs::path target = work / "targets" / (trunk + ".phi0.68.h5");
   const std::string ex = output_of(std::string(GP_BINARY) + " export --job " + trunk + " --target 0.68 --db " +
                                    db.string() + " --out " + (dir / "t.dump").string());
@@ -131,7 +133,10 @@ TEST_CASE("A run whose database is outside its work directory records every file
   CHECK(ex.find("from " + target.string()) != std::string::npos);
   CHECK(fs::is_regular_file(dir / "t.dump"));
   const std::string newest = s.query("SELECT path FROM artifacts WHERE kind = 'checkpoint' AND job_id = '" + trunk +
-                                     "' ORDER BY step DESC LIMIT 1").rows.at(0).at(0).value;
+                                     "' ORDER BY step DESC LIMIT 1")
+                                 .rows.at(0)
+                                 .at(0)
+                                 .value;
   const std::string ec = output_of(std::string(GP_BINARY) + " export --job " + trunk + " --db " + db.string() +
                                    " --out " + (dir / "c.dump").string());
   INFO(ec);
@@ -141,13 +146,15 @@ TEST_CASE("A run whose database is outside its work directory records every file
   const std::string tools = std::string(GP_TEST_DIR) + "/../tools";
   const std::string py = "/usr/bin/python3";
   if (fs::exists(py)) {
-    const std::string found = output_of(
-        "PYTHONPATH=" + tools + " " + py + " -c \"from grainpress_analysis import queries as q; import sys; "
-        "c = q.connect(sys.argv[1]); print(sorted(p for e, t, p in q.snapshot_paths(c, sys.argv[1])))\" " + db.string());
+    const std::string found =
+        output_of("PYTHONPATH=" + tools + " " + py +
+                  " -c \"from grainpress_analysis import queries as q; import sys; "
+                  "c = q.connect(sys.argv[1]); print(sorted(p for e, t, p in q.snapshot_paths(c, sys.argv[1])))\" " +
+                  db.string());
     for (const ArtifactRow& a : arts)
       if (a.kind == ArtifactKind::snapshot) CHECK(found.find("'" + a.path + "'") != std::string::npos);
-    const std::string plot = output_of(py + " " + tools + "/plot " + db.string() + " " + (dir / "figs").string() +
-                                       " --only fig02 --dpi 40");
+    const std::string plot =
+        output_of(py + " " + tools + "/plot " + db.string() + " " + (dir / "figs").string() + " --only fig02 --dpi 40");
     INFO(plot);
     CHECK(fs::is_regular_file(dir / "figs" / "fig02_packing.png"));
   }
@@ -215,9 +222,11 @@ TEST_CASE("Under mpirun the workers' files are recorded as in a one-rank run", "
   const fs::path dir = scratch_dir("artifacts_mpi");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
   REQUIRE(grainpress("run " + file.string() + " --workdir " + (dir / "one").string() + " --threads 1") == 0);
-  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np 2 ";
+  const std::string mpirun =
+      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np 2 ";
   REQUIRE(std::system((mpirun + GP_BINARY + " run " + file.string() + " --workdir " + (dir / "two").string() + " >" +
-                       (dir / "mpi.log").string() + " 2>&1").c_str()) == 0);
+                       (dir / "mpi.log").string() + " 2>&1")
+                          .c_str()) == 0);
   const fs::path db = dir / "two" / "results.sqlite";
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE rank = 1 AND program_version IS NOT NULL") == 7);
   // The same files (paths relative to each database), recorded by rank 0 from rank 1's calls.
@@ -254,9 +263,10 @@ TEST_CASE("A schema-2 database gains jobs.program_version and the artifacts tabl
     v2.replace(v2.find("PRAGMA user_version = 5"), 23, "PRAGMA user_version = 2");
     gp::store::Database d(db.string());
     d.exec(v2);
-    d.exec("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
-           "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('j', 1, 'compact', '{}');"
-           "INSERT INTO campaign_jobs VALUES (1, 'j');");
+    d.exec(
+        "INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
+        "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('j', 1, 'compact', '{}');"
+        "INSERT INTO campaign_jobs VALUES (1, 'j');");
   }
   {
     gp::store::Store ro = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);

@@ -8,9 +8,9 @@
 
 #include <omp.h>
 
-#include "core/cpu/thread_ranges.hpp"
 #include "core/backend/backend.hpp"
 #include "core/cpu/forces.hpp"
+#include "core/cpu/thread_ranges.hpp"
 #include "core/integrate/deformation.hpp"
 #include "scenes.hpp"
 
@@ -29,8 +29,14 @@ System squeezed_solid(bool tilted) {
   random_velocities(s, 0.1, 8);
   s.model.eps_p = 0.05;
   Box to = s.box;
-  to.lx *= 0.92; to.ly *= 0.92; to.lz *= 0.92;
-  if (tilted) { to.xy = 0.2 * to.lx; to.xz = -0.1 * to.lx; to.yz = 0.15 * to.ly; }
+  to.lx *= 0.92;
+  to.ly *= 0.92;
+  to.lz *= 0.92;
+  if (tilted) {
+    to.xy = 0.2 * to.lx;
+    to.xz = -0.1 * to.lx;
+    to.yz = 0.15 * to.ly;
+  }
   remap_affine(s, s.box, to);
   s.box = to;
   s.contacts.cutoff = s.model.d;
@@ -55,7 +61,7 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
     System once = base, rows = base;
     // two calls each, the second from the first's plastic strains
     for (int call = 0; call < 2; ++call) {
-      compute_forces(once, false);                  // each bond once
+      compute_forces(once, false);                // each bond once
       cpu_forces(rows, {false, BondPath::rows});  // every row
     }
     REQUIRE(once.particles.f == rows.particles.f);
@@ -99,7 +105,8 @@ void check_same_bits(const Effects& fx, bool tilted, bool expect_yield) {
 
 }  // namespace
 
-TEST_CASE("Each bond computed once gives the bits of every row - the full model with yielding bonds", "[forces][threads]") {
+TEST_CASE("Each bond computed once gives the bits of every row - the full model with yielding bonds",
+          "[forces][threads]") {
   check_same_bits(Effects::paper(), false, true);
 }
 

@@ -32,7 +32,7 @@ double bond_force(System& s, double r) {
 }
 
 struct Leg {
-  double from, to;                      // strain e = (r - r0)/r0 at the ends
+  double from, to;                       // strain e = (r - r0)/r0 at the ends
   std::function<double(double)> closed;  // force / (k r0) along the leg
 };
 
@@ -65,7 +65,8 @@ TEST_CASE("A bond yields at eps_p and caps its force: Fig. 1 loop - cap relative
   CHECK(s.bonds.e_p[0] == s.bonds.e_p[1]);  // both copies of the bond agree to the bit
 }
 
-TEST_CASE("With the cap relative to r_eq (the paper's wording) - |(r - r_eq)/r_eq| never exceeds eps_p", "[plasticity]") {
+TEST_CASE("With the cap relative to r_eq (the paper's wording) - |(r - r_eq)/r_eq| never exceeds eps_p",
+          "[plasticity]") {
   const double eps_p = 0.1, r0 = 1.0;
   System s = two_particles(r0);
   s.model.eps_p = eps_p;

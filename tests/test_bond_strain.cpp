@@ -66,8 +66,12 @@ TEST_CASE("Bond-strain statistics of a hand-built configuration equal the known 
   s.bonds.activated[s.bonds.row_begin(1)] = 1;
 
   StrainHistogramOptions o;
-  o.log_min = 1e-6; o.log_max = 1.0; o.log_bins = 6;  // one bin per decade
-  o.linear_min = -0.4; o.linear_max = 0.4; o.linear_bins = 4;  // width 0.2
+  o.log_min = 1e-6;
+  o.log_max = 1.0;
+  o.log_bins = 6;  // one bin per decade
+  o.linear_min = -0.4;
+  o.linear_max = 0.4;
+  o.linear_bins = 4;  // width 0.2
   const BondStrainStats st = bond_strain_stats(s, o);
   require_consistent(st, 10);
   REQUIRE(st.compression_bonds == 4);
@@ -91,7 +95,11 @@ TEST_CASE("Bond-strain statistics of a hand-built configuration equal the known 
   // moments: every term is a dyadic number, so the sums are exact and only the
   // final division and square root round (relative 1 ulp)
   double sum = 0, sum_abs = 0, sum2 = 0;
-  for (double e : strains) { sum += e; sum_abs += std::abs(e); sum2 += e * e; }
+  for (double e : strains) {
+    sum += e;
+    sum_abs += std::abs(e);
+    sum2 += e * e;
+  }
   CHECK(st.mean == sum / 10);
   CHECK(st.mean_abs == sum_abs / 10);
   CHECK(st.rms == std::sqrt(sum2 / 10));
@@ -105,7 +113,8 @@ TEST_CASE("Bond-strain histogram counts add up to the number of bonds and the mo
   // linear bins narrowly about the mean, so both under- and overflow are used
   const double m = bond_strain_stats(s).mean;
   StrainHistogramOptions o;
-  o.linear_min = m - 0.1 * std::abs(m); o.linear_max = m + 0.1 * std::abs(m);
+  o.linear_min = m - 0.1 * std::abs(m);
+  o.linear_max = m + 0.1 * std::abs(m);
   const BondStrainStats st = bond_strain_stats(s, o);
   require_consistent(st, s.bonds.count());
   CHECK(st.linear.underflow > 0);
@@ -116,7 +125,10 @@ TEST_CASE("Bond-strain histogram counts add up to the number of bonds and the mo
   std::vector<std::uint64_t> comp(o.log_bins + 2, 0);
   for (const BondPair& p : s.bonds.pairs()) {
     const double e = (norm(s.box.minimum_image(s.particles.x[p.j] - s.particles.x[p.i])) - p.r0) / p.r0;
-    sum += e; sum_abs += std::abs(e); sum2 += e * e; mx = std::max(mx, std::abs(e));
+    sum += e;
+    sum_abs += std::abs(e);
+    sum2 += e * e;
+    mx = std::max(mx, std::abs(e));
     if (e < 0) ++comp[std::size_t(st.compression.bin_of(-e) + 1)];
   }
   const double nb = double(s.bonds.count());
@@ -190,7 +202,8 @@ TEST_CASE("Bad histogram ranges are refused with a message", "[strain]") {
   o.log_min = 0.0;
   CHECK_THROWS_WITH(bond_strain_stats(s, o), Catch::Contains("0 < min < max"));
   o = {};
-  o.linear_min = 0.1; o.linear_max = -0.1;
+  o.linear_min = 0.1;
+  o.linear_max = -0.1;
   CHECK_THROWS_WITH(bond_strain_stats(s, o), Catch::Contains("min < max"));
 }
 
@@ -227,8 +240,9 @@ TEST_CASE("grainpress measure strains reports the strains against the built leng
   REQUIRE(at != std::string::npos);
   CHECK(std::stod(out.substr(at + 7)) == Approx(0.01).epsilon(1e-12));  // round-off of 17-digit files
   // a missing reference: non-zero exit, the message names the file
-  const std::string err = run(std::string(GP_BINARY) + " measure strains --data " + cur +
-                                  " --reference /tmp/gp_no_such_file.data 2>&1", status);
+  const std::string err =
+      run(std::string(GP_BINARY) + " measure strains --data " + cur + " --reference /tmp/gp_no_such_file.data 2>&1",
+          status);
   CHECK(status != 0);
   CHECK(err.find("gp_no_such_file.data") != std::string::npos);
   std::remove(ref.c_str());

@@ -22,11 +22,11 @@
 #include "core/build/fire.hpp"
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
-#include "core/build/rng.hpp"
 #include "core/build/replicate.hpp"
+#include "core/build/rng.hpp"
 #include "core/build/sphere_packing.hpp"
-#include "core/state/parallel.hpp"
 #include "core/io/lammps_data.hpp"
+#include "core/state/parallel.hpp"
 #include "core/system/system.hpp"
 
 using namespace gp;
@@ -143,7 +143,10 @@ TEST_CASE("FIRE finds the equal spacing of three particles on a periodic ring of
   for (const Vec3& v : s.particles.v) REQUIRE(norm(v) == 0.0);
 }
 
-TEST_CASE("The amorphous solid has number density 1.23 / d^3 - is jammed at a small residual pressure - and bonds about 15 neighbours", "[build]") {
+TEST_CASE(
+    "The amorphous solid has number density 1.23 / d^3 - is jammed at a small residual pressure - and bonds about 15 "
+    "neighbours",
+    "[build]") {
   AmorphousOptions o;
   o.side = 8.0;
   o.seed = 11;
@@ -183,7 +186,8 @@ TEST_CASE("bond_within bonds every pair closer than 1.5 d and no other - through
   REQUIRE_THROWS_AS(bond_within(narrow, 1.5), std::invalid_argument);
 }
 
-TEST_CASE("The same seed gives the same amorphous packing bit for bit - for any thread count - another seed differs", "[build]") {
+TEST_CASE("The same seed gives the same amorphous packing bit for bit - for any thread count - another seed differs",
+          "[build]") {
   // Side 16 d: 5,038 particles, above parallel_min_particles, so the
   // quench's force calls and passes really run on two threads. A looser FIRE
   // tolerance than the default only shortens the quench: the claim is about
@@ -224,7 +228,10 @@ TEST_CASE("The damped quench with viscous drag also ends at rest - jammed at a s
   REQUIRE(same_positions(s, amorphous_packing(o)));
 }
 
-TEST_CASE("A grain of radius 4 d has 1.23 (4/3) pi R^3 particles - stays inside the smoothing wall - and bonds every pair within 1.5 d", "[build]") {
+TEST_CASE(
+    "A grain of radius 4 d has 1.23 (4/3) pi R^3 particles - stays inside the smoothing wall - and bonds every pair "
+    "within 1.5 d",
+    "[build]") {
   const double R = 4.0;
   BuildReport r;
   System g = grain(R, 1, &r);
@@ -264,7 +271,8 @@ TEST_CASE("The DEM packing of spheres reaches its target pressure", "[build]") {
   REQUIRE(p.phi < 0.70);
 }
 
-TEST_CASE("A packing of 16 grains of radius 3 d: no two grains closer than d - bonds never cross grains - ids 1..N", "[build]") {
+TEST_CASE("A packing of 16 grains of radius 3 d: no two grains closer than d - bonds never cross grains - ids 1..N",
+          "[build]") {
   GrainPackingReport r;
   System s = grain_packing(16, 3.0, 1, &r);
   REQUIRE(s.size() == r.particles);
@@ -301,8 +309,9 @@ TEST_CASE("A packing of 16 grains of radius 3 d: no two grains closer than d - b
   REQUIRE(r.expansion > 1.0);
   REQUIRE(r.expansion < 7.0 / 6.0);
   REQUIRE(r.phi == Approx(16 * 4.0 / 3.0 * M_PI * 27.0 / s.box.volume()).epsilon(1e-12));
-  std::printf("16 grains R = 3: %zu particles, %.3f bonds per particle, DEM phi %.4f, expansion %.5f, phi (hulls of R) %.4f\n",
-              s.size(), r.bonds_per_particle, r.dem_phi, r.expansion, r.phi);
+  std::printf(
+      "16 grains R = 3: %zu particles, %.3f bonds per particle, DEM phi %.4f, expansion %.5f, phi (hulls of R) %.4f\n",
+      s.size(), r.bonds_per_particle, r.dem_phi, r.expansion, r.phi);
 }
 
 TEST_CASE("Every builder's scene survives a LAMMPS data file round trip", "[build]") {
@@ -341,8 +350,9 @@ TEST_CASE("The same seed gives the same packing of grains bit for bit - another 
 
 TEST_CASE("grainpress build writes the scene and reports it as JSON", "[build]") {
   const std::string out = std::string("/tmp/gp_test_build_cli_") + std::to_string(::getpid());
-  const std::string cmd = std::string(GP_BINARY) + " build grain --radius 3 --seed 4 --json --phi-points 100000 --out " +
-                          out + ".data >" + out + ".json 2>" + out + ".err";
+  const std::string cmd = std::string(GP_BINARY) +
+                          " build grain --radius 3 --seed 4 --json --phi-points 100000 --out " + out + ".data >" + out +
+                          ".json 2>" + out + ".err";
   REQUIRE(std::system(cmd.c_str()) == 0);
   std::ifstream f(out + ".json");
   std::stringstream ss;
@@ -355,8 +365,8 @@ TEST_CASE("grainpress build writes the scene and reports it as JSON", "[build]")
   REQUIRE(json.find("\"particles\": " + std::to_string(s.size()) + ",") != std::string::npos);
   REQUIRE(json.find("\"bonds\": " + std::to_string(s.bonds.count()) + ",") != std::string::npos);
   // bad input: a clear error and a non-zero exit
-  const std::string bad = std::string(GP_BINARY) + " build bulk --side 6 --out /nonexistent-dir/x.data >/dev/null 2>" +
-                          out + ".err";
+  const std::string bad =
+      std::string(GP_BINARY) + " build bulk --side 6 --out /nonexistent-dir/x.data >/dev/null 2>" + out + ".err";
   REQUIRE(std::system(bad.c_str()) != 0);
   std::ifstream e(out + ".err");
   std::stringstream es;
@@ -365,7 +375,8 @@ TEST_CASE("grainpress build writes the scene and reports it as JSON", "[build]")
   for (const char* ext : {".data", ".json", ".err"}) std::remove((out + ext).c_str());
 }
 
-TEST_CASE("A solid repeated 2 x 2 x 2 has 8 times its particles and bonds - every bond as long as its original", "[build]") {
+TEST_CASE("A solid repeated 2 x 2 x 2 has 8 times its particles and bonds - every bond as long as its original",
+          "[build]") {
   const System one = bulk_solid(5.0, 1);
   const System big = replicated(one, 2);
   REQUIRE(big.size() == 8 * one.size());

@@ -10,8 +10,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -122,8 +122,8 @@ TEST_CASE("Every bad campaign fails with an error at the line - column and field
       ss >> line;
       std::getline(ss >> std::ws, path);
       for (const auto& e : errors)
-        matched |= e.path == path && e.message.rfind("YAML syntax error: ", 0) == 0 && e.line >= line &&
-                   e.line <= line + 3;
+        matched |=
+            e.path == path && e.message.rfind("YAML syntax error: ", 0) == 0 && e.line >= line && e.line <= line + 3;
     } else {
       std::getline(ss >> std::ws, path);
       int line = 0, col = 0;
@@ -171,7 +171,8 @@ TEST_CASE("Junk input of every kind is an error - never a crash", "[spec]") {
       {"number.yaml", "42\n"},
       {"list.yaml", "- 1\n- 2\n"},
       {"nested_lists.yaml", std::string(5000, '[') + std::string(5000, ']') + "\n"},
-      {"deep_maps.yaml", [] {
+      {"deep_maps.yaml",
+       [] {
          std::string s = "name: x\ndescription:\n";
          for (int i = 0; i < 100; ++i) s += std::string(2 * (i + 1), ' ') + "k:\n";
          return s;
@@ -343,7 +344,8 @@ name: b
   CHECK(canonical(compaction_job(cc, 0, 1, 0.1)) == ja);
 }
 
-TEST_CASE("A for_strain segment is read - enters the canonical string - and leaves schedules without it alone", "[spec]") {
+TEST_CASE("A for_strain segment is read - enters the canonical string - and leaves schedules without it alone",
+          "[spec]") {
   std::string t = minimal;
   const std::string open = "    - {rate: 1.0e-4}\n";
   t.replace(t.find(open), open.size(),
@@ -384,8 +386,9 @@ TEST_CASE("A for_strain segment is read - enters the canonical string - and leav
 
 TEST_CASE("Swept parameters become variants - checked like the fields they replace", "[spec]") {
   std::string t = minimal;
-  t.replace(t.find("sweep:\n  eps_p: [1.0, 0.1]\n"), 27,
-            "sweep:\n  eps_p: [1.0, 0.1]\n  parameters:\n    protocol.dt: [0.05, 0.1, 0.2]\n    model.k_cubic: [0, 50]\n");
+  t.replace(
+      t.find("sweep:\n  eps_p: [1.0, 0.1]\n"), 27,
+      "sweep:\n  eps_p: [1.0, 0.1]\n  parameters:\n    protocol.dt: [0.05, 0.1, 0.2]\n    model.k_cubic: [0, 50]\n");
   const CampaignSpec product = load_campaign(scratch("product.yaml", t).string());
   // 0.1 and 50 are the base values: the product has 3 x 2 distinct variants.
   CHECK(product.variants.size() == 6);

@@ -58,7 +58,9 @@ Scene make_scene() {
   const int n = 5;
   const double a = 0.95;
   s.box = Box::cube(n * a);
-  s.box.xy = 0.3; s.box.xz = 0.1; s.box.yz = -0.2;
+  s.box.xy = 0.3;
+  s.box.xz = 0.1;
+  s.box.yz = -0.2;
   std::mt19937_64 g(12345);
   std::int64_t id = 1;
   for (int z = 0; z < n; ++z)
@@ -78,7 +80,10 @@ Scene make_scene() {
       if (r < 1.5 * a) pairs.push_back({std::uint32_t(i), std::uint32_t(j), r});
     }
   // some bonds start with a plastic history
-  for (std::size_t b = 0; b < pairs.size(); b += 7) { pairs[b].e_p = 0.01 * (1.0 + uniform(g)); pairs[b].activated = true; }
+  for (std::size_t b = 0; b < pairs.size(); b += 7) {
+    pairs[b].e_p = 0.01 * (1.0 + uniform(g));
+    pairs[b].activated = true;
+  }
   s.bonds = Bonds::from_pairs(np, pairs);
   s.effects = Effects::paper();
   s.model.eps_p = 0.02;
@@ -276,7 +281,8 @@ TEST_CASE("A checkpoint file is laid out as H5MD 1.1", "[checkpoint]") {
   for (int k = 0; k < H5Pget_nfilters(dcpl); ++k) {
     unsigned flags = 0;
     size_t nelem = 0;
-    fletcher |= H5Pget_filter2(dcpl, unsigned(k), &flags, &nelem, nullptr, 0, nullptr, nullptr) == H5Z_FILTER_FLETCHER32;
+    fletcher |=
+        H5Pget_filter2(dcpl, unsigned(k), &flags, &nelem, nullptr, 0, nullptr, nullptr) == H5Z_FILTER_FLETCHER32;
   }
   CHECK(fletcher);
   H5Pclose(dcpl);

@@ -7,8 +7,8 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -130,8 +130,9 @@ TEST_CASE("A misspelt subcommand or option exits 2 and the message names it", "[
   CHECK(extra.err.find("unexpected argument 'b'") != std::string::npos);
 }
 
-TEST_CASE("grainpress md --help shows every default (dt 0.1 - eps_p 1 - cap r0 - skin 0.3) and none for a required option",
-          "[cli]") {
+TEST_CASE(
+    "grainpress md --help shows every default (dt 0.1 - eps_p 1 - cap r0 - skin 0.3) and none for a required option",
+    "[cli]") {
   const Ran h = run_cli("md --help");
   REQUIRE(h.status == 0);
   INFO(h.out);
@@ -157,7 +158,8 @@ TEST_CASE("grainpress --help-all shows the help of every subcommand - nested one
 TEST_CASE("The bash completion script lists every subcommand and each one's options", "[cli]") {
   const Ran c = run_cli("--completion bash");
   REQUIRE(c.status == 0);
-  CHECK(line_with(c.out, "[\"_\"]=").find("md build measure validate plan run status query export") != std::string::npos);
+  CHECK(line_with(c.out, "[\"_\"]=").find("md build measure validate plan run status query export") !=
+        std::string::npos);
   CHECK(line_with(c.out, "[\"_ md\"]=").find("--dt") != std::string::npos);
   CHECK(line_with(c.out, "[\"_ build bulk\"]=").find("--side") != std::string::npos);
   CHECK(line_with(c.out, "[\"_ run\"]=").find("--replace-plan") != std::string::npos);
@@ -166,7 +168,8 @@ TEST_CASE("The bash completion script lists every subcommand and each one's opti
   std::ofstream(dir / "c.bash") << c.out;
   const std::string cmd = "bash -c 'source " + (dir / "c.bash").string() +
                           "; COMP_WORDS=(grainpress build bulk --si); COMP_CWORD=3; _grainpress; "
-                          "echo \"${COMPREPLY[@]}\"' >" + (dir / "out").string();
+                          "echo \"${COMPREPLY[@]}\"' >" +
+                          (dir / "out").string();
   REQUIRE(std::system(cmd.c_str()) == 0);
   CHECK(slurp(dir / "out") == "--side\n");
 }
@@ -291,7 +294,8 @@ TEST_CASE("The job's ETA to its stop is the first stop condition met at the curr
   CHECK(gp::run::human_duration(NAN) == "-");
 }
 
-TEST_CASE("The campaign's remaining time is the planned particle-steps left over the speed measured in this run", "[run]") {
+TEST_CASE("The campaign's remaining time is the planned particle-steps left over the speed measured in this run",
+          "[run]") {
   gp::campaign::Plan plan;
   for (const char* id : {"a", "b", "c"}) {
     gp::campaign::PlannedJob j;
@@ -331,7 +335,8 @@ TEST_CASE("grainpress status lists the jobs in the order the run takes them (the
   const TinyRun& t = tiny_run();
   REQUIRE(t.status == 0);
   std::vector<std::string> plan_ids;
-  for (const auto& j : gp::campaign::make_plan(gp::campaign::load_campaign(t.file.string())).jobs) plan_ids.push_back(j.id);
+  for (const auto& j : gp::campaign::make_plan(gp::campaign::load_campaign(t.file.string())).jobs)
+    plan_ids.push_back(j.id);
   std::vector<std::string> sorted = plan_ids;
   std::sort(sorted.begin(), sorted.end());
   REQUIRE(sorted != plan_ids);  // else the order would not be tested
@@ -349,8 +354,9 @@ TEST_CASE("grainpress status lists the jobs in the order the run takes them (the
       if (pos != std::string::npos) ids.push_back(id);
     return ids;
   };
-  for (const std::string& args : {"status " + t.file.string() + " --db " + t.db.string(), "status --db " + t.db.string(),
-                                  "status --json " + t.file.string() + " --db " + t.db.string()}) {
+  for (const std::string& args :
+       {"status " + t.file.string() + " --db " + t.db.string(), "status --db " + t.db.string(),
+        "status --json " + t.file.string() + " --db " + t.db.string()}) {
     INFO(args);
     const Ran s = run_cli(args);
     REQUIRE(s.status == 0);

@@ -89,7 +89,9 @@ struct LatticeFile {
     ke_com = 0.5 * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) / double(x.size());
     char buf[200];
     std::ostringstream o;
-    o << "sc lattice\n\n" << x.size() << " atoms\n" << bonds.size() << " bonds\n1 atom types\n1 bond types\n\n"
+    o << "sc lattice\n\n"
+      << x.size() << " atoms\n"
+      << bonds.size() << " bonds\n1 atom types\n1 bond types\n\n"
       << "0 4 xlo xhi\n0 4 ylo yhi\n0 4 zlo zhi\n\nMasses\n\n1 1\n\nAtoms # bond\n\n";
     for (std::size_t a = 0; a < x.size(); ++a) {
       std::snprintf(buf, sizeof buf, "%zu 1 1 %.17g %.17g %.17g 0 0 0\n", a + 1, x[a][0], x[a][1], x[a][2]);
@@ -101,7 +103,8 @@ struct LatticeFile {
       o << buf;
     }
     o << "\nBonds\n\n";
-    for (std::size_t b = 0; b < bonds.size(); ++b) o << b + 1 << " 1 " << bonds[b].first << " " << bonds[b].second << "\n";
+    for (std::size_t b = 0; b < bonds.size(); ++b)
+      o << b + 1 << " 1 " << bonds[b].first << " " << bonds[b].second << "\n";
     text = o.str();
   }
 };
@@ -168,9 +171,9 @@ TEST_CASE("grainpress md runs a bonded lattice: damping dissipates all but the c
   // the energy falls but never below the centre-of-mass kinetic energy.
   const double e_first = first[10] + first[11] + first[12];
   const double e_last = last[10] + last[11] + last[12];
-  REQUIRE(e_last < 0.5 * e_first);  // damping ratio ~0.5 per bond: by t = 2 tau well over half is gone
+  REQUIRE(e_last < 0.5 * e_first);               // damping ratio ~0.5 per bond: by t = 2 tau well over half is gone
   REQUIRE(last[10] >= lat.ke_com * (1 - 1e-6));  // 7 printed digits
-  REQUIRE(last[15] < 0.1);  // strains stay small: elastic regime
+  REQUIRE(last[15] < 0.1);                       // strains stay small: elastic regime
   std::filesystem::remove_all(dir);
 }
 
@@ -196,8 +199,8 @@ TEST_CASE("grainpress md refuses a malformed data file naming the file and the l
     std::ofstream f(dir + "/bad.data");
     f << o.str();
   }
-  const int rc = run("md --data " + dir + "/bad.data --steps 20 --dump " + dir + "/out.dump", dir + "/out.txt",
-                     dir + "/err.txt");
+  const int rc =
+      run("md --data " + dir + "/bad.data --steps 20 --dump " + dir + "/out.dump", dir + "/out.txt", dir + "/err.txt");
   const std::string err = slurp(dir + "/err.txt");
   INFO(err);
   REQUIRE(rc != 0);
@@ -230,9 +233,9 @@ TEST_CASE("grainpress md stops a too-large timestep within a few steps naming it
       std::ofstream f(dir + "/out.dump");
       f << previous;
     }
-    const int rc = run("md --data " + dir + "/sc.data --steps 500 --dt " + dt + " --thermo 1 --threads 1 --dump " +
-                           dir + "/out.dump",
-                       dir + "/out.txt", dir + "/err.txt");
+    const int rc = run(
+        "md --data " + dir + "/sc.data --steps 500 --dt " + dt + " --thermo 1 --threads 1 --dump " + dir + "/out.dump",
+        dir + "/out.txt", dir + "/err.txt");
     const std::string err = slurp(dir + "/err.txt");
     INFO(err);
     CHECK(rc == 3);

@@ -6,15 +6,15 @@
 // prints a non-finite row.
 #include <sys/wait.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <limits>
-#include <stdexcept>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -41,7 +41,8 @@ struct Result {
 
 // Runs grainpress with the arguments (a shell line), stdout and stderr to files.
 Result grainpress(const fs::path& dir, const std::string& args) {
-  const std::string cmd = std::string(GP_BINARY) + " " + args + " >" + (dir / "out").string() + " 2>" + (dir / "err").string();
+  const std::string cmd =
+      std::string(GP_BINARY) + " " + args + " >" + (dir / "out").string() + " 2>" + (dir / "err").string();
   const int rc = std::system(cmd.c_str());
   Result r;
   r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -151,7 +152,8 @@ TEST_CASE("A NaN numeric option is refused naming the option and the value - exi
   refused("measure moduli --data " + d + " --samples nan", "--samples", "nan");  // CLI::Range let NaN through
   refused("build bulk --side nan --out " + (files().dir / "x.data").string(), "--side", "nan");
   refused("build grain --radius nan --out " + (files().dir / "x.data").string(), "--radius", "nan");
-  refused("build packing --grains 2 --radius 3 --pressure nan --out " + (files().dir / "x.data").string(), "--pressure", "nan");
+  refused("build packing --grains 2 --radius 3 --pressure nan --out " + (files().dir / "x.data").string(), "--pressure",
+          "nan");
   refused("export --job j --out x.dump --target nan", "--target", "nan");
   CHECK(!fs::exists(files().dir / "x.data"));
 }
@@ -218,7 +220,8 @@ TEST_CASE("A state with two particles at the same place gives no NaN result: mea
     INFO(phi.err);
     CHECK(phi.status == 0);
     CHECK(phi.out.find("nan") == std::string::npos);
-    const Result st = grainpress(files().dir, "measure strains --threads 1 --data " + b + " --reference " + files().good.string());
+    const Result st =
+        grainpress(files().dir, "measure strains --threads 1 --data " + b + " --reference " + files().good.string());
     INFO(st.err);
     CHECK(st.status == 0);
     CHECK(st.out.find("nan") == std::string::npos);

@@ -32,7 +32,8 @@ std::string slurp(const fs::path& p) {
 Ran run_cli(const std::string& args) {
   const fs::path dir = fs::temp_directory_path() / ("gp_cli_usage_" + std::to_string(getpid()));
   fs::create_directories(dir);
-  const std::string cmd = std::string(GP_BINARY) + " " + args + " >" + (dir / "out").string() + " 2>" + (dir / "err").string();
+  const std::string cmd =
+      std::string(GP_BINARY) + " " + args + " >" + (dir / "out").string() + " 2>" + (dir / "err").string();
   const int rc = std::system(cmd.c_str());
   Ran r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(dir / "out"), slurp(dir / "err")};
   fs::remove_all(dir);
@@ -54,7 +55,8 @@ TEST_CASE("grainpress with no subcommand names the cause and lists the subcomman
   CHECK(r.status == 2);
   INFO(r.err);
   CHECK(r.err.rfind("grainpress: no subcommand given (expected one of md, build, measure, validate, plan, run, "
-                    "status, query, export)\n", 0) == 0);
+                    "status, query, export)\n",
+                    0) == 0);
   CHECK(r.err.find("Usage: grainpress [OPTIONS] SUBCOMMAND") != std::string::npos);
   CHECK(r.err.find("Run the full model on a LAMMPS data file") != std::string::npos);  // md's line in the list
   CHECK(r.err.find("A subcommand is required") == std::string::npos);                  // CLI11's own words

@@ -61,7 +61,9 @@ void check_against_brute_force(System& s) {
 
 Box tilted(double side) {
   Box b = Box::cube(side);
-  b.xy = 0.45 * side; b.xz = -0.3 * side; b.yz = 0.2 * side;
+  b.xy = 0.45 * side;
+  b.xz = -0.3 * side;
+  b.yz = 0.2 * side;
   return b;
 }
 
@@ -86,7 +88,9 @@ TEST_CASE("The contact list equals brute force in flat boxes thinner than the co
     check_against_brute_force(s);
   }
   Box b{{0, 0, 0}, 8.0, 6.0, 0.8};
-  b.xy = 3.5; b.xz = 0.3; b.yz = -0.35;
+  b.xy = 3.5;
+  b.xz = 0.3;
+  b.yz = -0.35;
   System s = random_gas(100, b, 74);
   check_against_brute_force(s);
 }

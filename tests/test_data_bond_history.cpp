@@ -79,9 +79,15 @@ System with_history() {
     b.r0 *= 1 + 0.02 * (test::uniform(g) - 0.5);
     switch (k % 4) {
       case 0: b.e_p = 0.0; break;
-      case 1: b.e_p = 0.01 * (test::uniform(g) - 0.5); b.activated = true; break;
+      case 1:
+        b.e_p = 0.01 * (test::uniform(g) - 0.5);
+        b.activated = true;
+        break;
       case 2: b.e_p = -0.0; break;
-      case 3: b.e_p = 0.0; b.activated = true; break;  // moved, and back at 0
+      case 3:
+        b.e_p = 0.0;
+        b.activated = true;
+        break;  // moved, and back at 0
     }
   }
   s.bonds = Bonds::from_pairs(s.size(), pairs);
@@ -228,7 +234,8 @@ TEST_CASE("A malformed bond history or edge comment is refused naming the file t
     std::vector<std::string> lines = good;
     lines[19] = "1 1 1 2";
     const std::string path = file(lines);
-    REQUIRE_THROWS_WITH(read_lammps_data(path), Catch::StartsWith(path + ":21: expected no comment on any Bonds line, as on line 20"));
+    REQUIRE_THROWS_WITH(read_lammps_data(path),
+                        Catch::StartsWith(path + ":21: expected no comment on any Bonds line, as on line 20"));
   }
 }
 
@@ -238,6 +245,7 @@ TEST_CASE("A data file that cannot be written says why", "[io]") {
   REQUIRE_THROWS_WITH(write_lammps_data(s, "/dev/full"),
                       Catch::StartsWith("/dev/full: writing the data file failed: disk full"));
   const std::string missing = (scratch() / "no_such_dir" / "x.data").string();
-  REQUIRE_THROWS_WITH(write_lammps_data(s, missing),
-                      Catch::StartsWith(missing + ": cannot open the data file for writing: No such file or directory"));
+  REQUIRE_THROWS_WITH(
+      write_lammps_data(s, missing),
+      Catch::StartsWith(missing + ": cannot open the data file for writing: No such file or directory"));
 }

@@ -73,9 +73,9 @@ std::string tally_difference(const std::string& a, const std::string& b) {
   if (a.size() != b.size()) return "tally sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
   const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
   if (at == a.size()) return "";
-  const char* field[gp::test::tally_words] = {"e_bond", "e_contact", "e_wall", "virial xx", "virial yy", "virial zz",
-                                              "virial xy", "virial xz", "virial yz", "contact_entries",
-                                              "yield_entries", "max_bond_strain"};
+  const char* field[gp::test::tally_words] = {"e_bond",    "e_contact",       "e_wall",        "virial xx",
+                                              "virial yy", "virial zz",       "virial xy",     "virial xz",
+                                              "virial yz", "contact_entries", "yield_entries", "max_bond_strain"};
   const std::size_t w = at / sizeof(double);
   return std::string(field[w % gp::test::tally_words]) + " of stretch " + std::to_string(w / gp::test::tally_words);
 }
@@ -100,10 +100,11 @@ Probe probe(int np, const std::string& scene, std::int64_t steps, std::int64_t s
   const fs::path dir = scratch_dir("domain_" + scene + "_" + std::to_string(np) + "_" + grid);
   const fs::path out = dir / "state.bin";
   // as root, Open MPI needs to be told; --oversubscribe: more ranks than the machine's cores
-  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x OMP_NUM_THREADS -np " +
-                          std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
-                          std::to_string(stretch) + " " + out.string() + " " + grid + " >" + (dir / "log").string() +
-                          " 2>&1";
+  const std::string cmd =
+      "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x "
+      "OMP_NUM_THREADS -np " +
+      std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
+      std::to_string(stretch) + " " + out.string() + " " + grid + " >" + (dir / "log").string() + " 2>&1";
   Probe p;
   p.status = std::system(cmd.c_str());
   p.bytes = read_bytes(out);
@@ -131,8 +132,9 @@ std::vector<double> counts_of(const std::string& stats, const std::string& word)
 
 }  // namespace
 
-TEST_CASE("Domain decomposition gives one process's bits and tallies - compaction of a yielding solid on 1 2 3 4 and 8 ranks",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits and tallies - compaction of a yielding solid on 1 2 3 4 and 8 ranks",
+    "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 50;
   const Serial one = serial("solid", steps, stretch);
   // the run yields bonds and rebuilds the contact list (it migrates)
@@ -156,8 +158,10 @@ TEST_CASE("Domain decomposition gives one process's bits and tallies - compactio
   }
 }
 
-TEST_CASE("Domain decomposition gives one process's bits and tallies - a sheared tilted box that flips on 1 2 3 4 and 8 ranks",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits and tallies - a sheared tilted box that flips on 1 2 3 4 and 8 "
+    "ranks",
+    "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 60;
   const gp::test::DomainScene start = gp::test::domain_scene("tilted");
   const Serial one = serial("tilted", steps, stretch);
@@ -188,7 +192,8 @@ TEST_CASE("Domain decomposition gives one process's bits - particles crossing se
     longest = std::max(longest, u.x - start.system.particles.x[i].x);
   }
   REQUIRE(longest > 6.0);
-  for (auto [np, grid] : {std::pair{4, std::string("4x1x1")}, std::pair{2, std::string("")}, std::pair{3, std::string("1x3x1")}}) {
+  for (auto [np, grid] :
+       {std::pair{4, std::string("4x1x1")}, std::pair{2, std::string("")}, std::pair{3, std::string("1x3x1")}}) {
     INFO("np = " << np << " grid " << grid);
     const Probe p = probe(np, "drifting", steps, steps, grid);
     INFO(p.log);
@@ -210,8 +215,8 @@ TEST_CASE("Domain decomposition gives one process's bits - bonds across a period
   int across = 0;
   for (const gp::BondPair& b : s.bonds.pairs()) {
     const double ai = s.box.to_fractional(s.particles.x[b.i]).x, aj = s.box.to_fractional(s.particles.x[b.j]).x;
-    const bool periodic = std::fabs(ai - aj) > 0.5;            // the bond's minimum image crosses a = 0
-    const bool two_ranks = (ai < 0.5) != (aj < 0.5);           // its ends on different sub-boxes
+    const bool periodic = std::fabs(ai - aj) > 0.5;   // the bond's minimum image crosses a = 0
+    const bool two_ranks = (ai < 0.5) != (aj < 0.5);  // its ends on different sub-boxes
     across += periodic && two_ranks;
   }
   REQUIRE(across > 50);
@@ -242,7 +247,8 @@ TEST_CASE("Domain decomposition refuses a grid thinner than the communication di
   const Probe p = probe(7, "solid", 10, 10, "7x1x1");
   CHECK(p.status != 0);
   CHECK(p.bytes.empty());
-  CHECK_THAT(p.log, Catch::Contains("grid 7x1x1 is too fine for this scene") && Catch::Contains("at most 216 ranks fit"));
+  CHECK_THAT(p.log,
+             Catch::Contains("grid 7x1x1 is too fine for this scene") && Catch::Contains("at most 216 ranks fit"));
   // a grid of another size than the communicator
   const Probe q = probe(2, "solid", 10, 10, "2x2x1");
   CHECK(q.status != 0);
@@ -255,7 +261,8 @@ TEST_CASE("Domain decomposition stops with the bond that outgrew the communicati
   REQUIRE(norm(one.s.particles.x[1] - one.s.particles.x[0]) > 3.0);
   const Probe p = probe(2, "tearing", 100, 100, "2x1x1");
   CHECK(p.status != 0);
-  CHECK_THAT(p.log, Catch::Contains("the bond between particles 1 and 2 has outgrown the communication distance 1.6 d"));
+  CHECK_THAT(p.log,
+             Catch::Contains("the bond between particles 1 and 2 has outgrown the communication distance 1.6 d"));
 }
 
 TEST_CASE("The processor grid has the least surface among those that fit", "[domain]") {
@@ -283,21 +290,25 @@ TEST_CASE("A processor grid is read from PxQxR", "[domain]") {
     CHECK_THROWS_WITH(gp::parse_grid(bad), Catch::Contains("expected PxQxR"));
 }
 
-TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks and refuses a grid too fine and stops an unstable run as one process does",
-          "[mpi][domain][cli]") {
+TEST_CASE(
+    "grainpress md under mpirun writes one process's dump on 2 and 3 ranks and refuses a grid too fine and stops an "
+    "unstable run as one process does",
+    "[mpi][domain][cli]") {
   const fs::path dir = scratch_dir("domain_md");
   const std::string data = (dir / "bulk.data").string();
   REQUIRE(grainpress("build bulk --side 8 --seed 3 --phi-points 0 --threads 1 --out " + data) == 0);
   const std::string md = std::string(GP_BINARY) + " md --data " + data +
                          " --steps 300 --thermo 100 --eps-p 0.01 --rate 1e-3 --threads 1 --dump ";
-  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  const std::string mpirun =
+      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
   REQUIRE(std::system((md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>&1").c_str()) == 0);
   const std::string one = read_bytes(dir / "one.dump");
   REQUIRE(one.size() > 10000);
   for (int np : {2, 3}) {
     INFO("np = " << np);
     const fs::path dump = dir / ("np" + std::to_string(np) + ".dump"), log = dir / ("np" + std::to_string(np) + ".txt");
-    const int rc = std::system((mpirun + std::to_string(np) + " " + md + dump.string() + " >" + log.string() + " 2>&1").c_str());
+    const int rc =
+        std::system((mpirun + std::to_string(np) + " " + md + dump.string() + " >" + log.string() + " 2>&1").c_str());
     INFO(read_bytes(log));
     REQUIRE(rc == 0);
     // the dump holds x, v, f to the bit (%.17g): one process's
@@ -309,13 +320,16 @@ TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks
   }
   // 4 sub-boxes of 2 d along a: thinner than the 2.1 d the scene needs (bonds of up to 1.5 d plus two skins)
   const fs::path log = dir / "refused.txt";
-  const int rc = std::system((mpirun + "4 " + md + (dir / "refused.dump").string() + " --grid 4x1x1 >" + log.string() + " 2>&1").c_str());
+  const int rc = std::system(
+      (mpirun + "4 " + md + (dir / "refused.dump").string() + " --grid 4x1x1 >" + log.string() + " 2>&1").c_str());
   CHECK(rc != 0);
-  CHECK_THAT(read_bytes(log), Catch::Contains("grid 4x1x1 is too fine for this scene") && Catch::Contains("ranks fit this scene"));
+  CHECK_THAT(read_bytes(log),
+             Catch::Contains("grid 4x1x1 is too fine for this scene") && Catch::Contains("ranks fit this scene"));
   CHECK(!fs::exists(dir / "refused.dump"));
   // a run that blows up (dt 0.5 tau, beyond the bonds' limit of about 0.18)
   // stops at one process's step with its diagnosis, printed once, exit 3
-  const std::string unstable = std::string(GP_BINARY) + " md --data " + data + " --steps 300 --dt 0.5 --rate 1e-2 --threads 1";
+  const std::string unstable =
+      std::string(GP_BINARY) + " md --data " + data + " --steps 300 --dt 0.5 --rate 1e-2 --threads 1";
   const fs::path u1 = dir / "unstable1.txt", u2 = dir / "unstable2.txt";
   const int rc1 = std::system((unstable + " >" + u1.string() + " 2>&1").c_str());
   const int rc2 = std::system((mpirun + "2 " + unstable + " >" + u2.string() + " 2>&1").c_str());
@@ -330,10 +344,13 @@ TEST_CASE("grainpress md under mpirun writes one process's dump on 2 and 3 ranks
   CHECK(two_text.find("unstable at step") == two_text.rfind("unstable at step"));
 }
 
-TEST_CASE("grainpress md under mpirun prints one process's thermo table to the bit on 1 2 3 4 and 8 ranks - a yielding solid under compaction and a sheared tilted box",
-          "[mpi][domain][cli]") {
+TEST_CASE(
+    "grainpress md under mpirun prints one process's thermo table to the bit on 1 2 3 4 and 8 ranks - a yielding solid "
+    "under compaction and a sheared tilted box",
+    "[mpi][domain][cli]") {
   const fs::path dir = scratch_dir("domain_md_thermo");
-  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  const std::string mpirun =
+      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
   // the scenes' yielding solid (moving: it rebuilds its contact list and
   // migrates) and its sheared tilted box (xy = 0.45 lx, xz = 0.1 lx), as data files
   const std::string bulk = (dir / "bulk.data").string(), tilted = (dir / "tilted.data").string();

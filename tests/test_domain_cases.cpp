@@ -84,14 +84,14 @@ struct Run {
 
 Run run_probe(int np, int threads, const std::string& scene, std::int64_t steps, std::int64_t stretch,
               const std::string& grid = "") {
-  const fs::path dir = scratch_dir("domain_cases_" + scene + "_" + std::to_string(np) + "_" +
-                                   std::to_string(threads) + "_" + std::to_string(steps) + "_" + grid);
+  const fs::path dir = scratch_dir("domain_cases_" + scene + "_" + std::to_string(np) + "_" + std::to_string(threads) +
+                                   "_" + std::to_string(steps) + "_" + grid);
   const fs::path out = dir / "state.bin";
   const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=" + std::to_string(threads) +
                           " mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x OMP_NUM_THREADS -np " +
-                          std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) +
-                          " " + std::to_string(stretch) + " " + out.string() + " " + grid + " >" +
-                          (dir / "log").string() + " 2>&1";
+                          std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
+                          std::to_string(stretch) + " " + out.string() + " " + grid + " >" + (dir / "log").string() +
+                          " 2>&1";
   Run r;
   r.status = std::system(cmd.c_str());
   r.bytes = file_bytes(out);
@@ -121,8 +121,10 @@ std::string grid_line(const std::string& stats) { return stats.substr(0, stats.f
 
 }  // namespace
 
-TEST_CASE("Domain decomposition gives one process's bits and tallies - compaction of a packing of grains on 1 2 3 and 4 ranks",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits and tallies - compaction of a packing of grains on 1 2 3 and 4 "
+    "ranks",
+    "[mpi][domain]") {
   const std::int64_t steps = 400, stretch = 100;
   const OneProcess one = one_process("packing", steps, stretch);
   // the grains met: the last stretch's tally counts contacts, and more
@@ -141,8 +143,10 @@ TEST_CASE("Domain decomposition gives one process's bits and tallies - compactio
   }
 }
 
-TEST_CASE("Domain decomposition gives one process's bits while the chosen grid changes between calls - a box sheared and compacted on 2 ranks",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits while the chosen grid changes between calls - a box sheared and "
+    "compacted on 2 ranks",
+    "[mpi][domain]") {
   const std::int64_t steps = 400, stretch = 50;
   const OneProcess one = one_process("sheared_long", steps, stretch);
   // the first call's grid cuts a (the longest width), the last call's
@@ -159,8 +163,10 @@ TEST_CASE("Domain decomposition gives one process's bits while the chosen grid c
   CHECK(r.tally == one.tally);
 }
 
-TEST_CASE("Domain decomposition gives one process's bits while the chosen grid changes within one call - a box sheared and compacted on 2 ranks",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits while the chosen grid changes within one call - a box sheared and "
+    "compacted on 2 ranks",
+    "[mpi][domain]") {
   // the whole run in one call: the grid is chosen afresh between two steps
   const std::int64_t steps = 400;
   const OneProcess one = one_process("sheared_long", steps, steps);
@@ -176,8 +182,10 @@ TEST_CASE("Domain decomposition gives one process's bits while the chosen grid c
   CHECK(builds[0] == double(one.s.contacts.builds) - 1);
 }
 
-TEST_CASE("Domain decomposition stops a compaction whose sub-boxes become thinner than the communication distance - a chosen grid and a given one alike",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition stops a compaction whose sub-boxes become thinner than the communication distance - a chosen "
+    "grid and a given one alike",
+    "[mpi][domain]") {
   // one process runs the whole compaction
   const std::int64_t steps = 400, stretch = 50;
   const OneProcess one = one_process("thinning", steps, stretch);
@@ -201,8 +209,10 @@ TEST_CASE("Domain decomposition stops a compaction whose sub-boxes become thinne
   }
 }
 
-TEST_CASE("Domain decomposition gives one process's bits with two threads on each of two ranks - a solid above parallel_min_particles per rank",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits with two threads on each of two ranks - a solid above "
+    "parallel_min_particles per rank",
+    "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 100;
   const OneProcess one = one_process("threads", steps, stretch);
   REQUIRE(one.s.bonds.count_activated() > 100);
@@ -217,8 +227,10 @@ TEST_CASE("Domain decomposition gives one process's bits with two threads on eac
   for (double n : owned_min) CHECK(n >= double(gp::parallel_min_particles));
 }
 
-TEST_CASE("Domain decomposition gives one process's tallies too - bonds across a periodic face that is a sub-box face and sub-boxes with no particles",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's tallies too - bonds across a periodic face that is a sub-box face and "
+    "sub-boxes with no particles",
+    "[mpi][domain]") {
   // the scenes of tests/test_domain.cpp's two cases, whose bits are
   // compared there: here each stretch's tally (energies, virial, counts,
   // largest bond strain) as well
@@ -240,16 +252,20 @@ TEST_CASE("Domain decomposition gives one process's tallies too - bonds across a
   CHECK(owned_min[3] == 0);
 }
 
-TEST_CASE("grainpress md under mpirun gives one process's thermo table and dump to the bit on 2 3 and 4 ranks - compaction of a packing of grains",
-          "[mpi][domain][cli]") {
+TEST_CASE(
+    "grainpress md under mpirun gives one process's thermo table and dump to the bit on 2 3 and 4 ranks - compaction "
+    "of a packing of grains",
+    "[mpi][domain][cli]") {
   const fs::path dir = scratch_dir("domain_cases_md_packing");
   const std::string data = (dir / "packing.data").string();
   REQUIRE(grainpress("build packing --grains 8 --radius 3 --seed 1 --phi-points 0 --threads 1 --out " + data) == 0);
   // compacted at 5e-3 / tau for 400 steps: the grains meet and bonds yield
   const std::string md = std::string(GP_BINARY) + " md --data " + data +
                          " --steps 400 --thermo 100 --eps-p 0.005 --rate 5e-3 --thermo-exact --threads 1 --dump ";
-  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
-  REQUIRE(std::system((md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>/dev/null").c_str()) == 0);
+  const std::string mpirun =
+      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  REQUIRE(std::system(
+              (md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>/dev/null").c_str()) == 0);
   const std::string table = file_bytes(dir / "one.txt"), dump = file_bytes(dir / "one.dump");
   INFO(table);
   REQUIRE(std::count(table.begin(), table.end(), '\n') == 6);  // header, step 0 and four rows
@@ -263,7 +279,8 @@ TEST_CASE("grainpress md under mpirun gives one process's thermo table and dump 
     INFO("np = " << np);
     const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
     const fs::path d = dir / ("np" + std::to_string(np) + ".dump");
-    const int rc = std::system((mpirun + std::to_string(np) + " " + md + d.string() + " >" + out.string() + " 2>" + err.string()).c_str());
+    const int rc = std::system(
+        (mpirun + std::to_string(np) + " " + md + d.string() + " >" + out.string() + " 2>" + err.string()).c_str());
     INFO(file_bytes(err));
     REQUIRE(rc == 0);
     CHECK(file_bytes(out) == table);

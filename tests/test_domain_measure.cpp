@@ -53,8 +53,8 @@ TEST_CASE("grainpress measure under mpirun gives one process's moduli phi and st
   // moduli's ramps rebuild (particles migrate between sub-boxes)
   const std::string data = (dir / "solid.data").string();
   gp::write_lammps_data(gp::test::yielding_solid(3), data);
-  const std::string moduli = "measure moduli --data " + data +
-                             " --eps-p 0.005 --steps 60 --samples 6 --relax 20 --threads 1 --json";
+  const std::string moduli =
+      "measure moduli --data " + data + " --eps-p 0.005 --steps 60 --samples 6 --relax 20 --threads 1 --json";
   const std::string phi = "measure phi --data " + data + " --points 200000 --threads 1 --json";
   const std::string strains = "measure strains --data " + data + " --threads 1 --json";
   for (const std::string& args : {moduli, phi, strains}) {
@@ -82,7 +82,8 @@ TEST_CASE("grainpress measure moduli under mpirun refuses a grid too fine and st
   const Output refused = run(dir, 7, "measure moduli --data " + data + " --steps 20 --samples 4 --threads 1");
   CHECK(refused.rc != 0);
   CHECK(refused.out.empty());
-  CHECK_THAT(refused.err, Catch::Contains("no grid of 7 ranks fits this scene") && Catch::Contains("at most 216 ranks fit"));
+  CHECK_THAT(refused.err,
+             Catch::Contains("no grid of 7 ranks fits this scene") && Catch::Contains("at most 216 ranks fit"));
   // two bonded particles at the same place: the reader's error, naming file
   // and line, on a rank stops them all
   gp::System broken = gp::test::yielding_solid(3);

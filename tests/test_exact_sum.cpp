@@ -108,12 +108,12 @@ TEST_CASE("An exact sum is the correctly rounded sum of the terms", "[forces][ex
     CHECK(exact_sum({0x1p1000, 0x1p-1000, -0x1p1000, 0x1p-1000}) == 0x1p-999);
   }
   SECTION("round to nearest even, with the bits below the last kept one") {
-    CHECK(exact_sum({1.0, 0x1p-53}) == 1.0);                              // a tie: to even
-    CHECK(exact_sum({1.0, 0x1p-53, 0x1p-200}) == 1.0 + 0x1p-52);          // above the tie
-    CHECK(exact_sum({1.0 + 0x1p-52, 0x1p-53}) == 1.0 + 0x1p-51);          // a tie to the even above
-    CHECK(exact_sum({1.0, 0x1p-53, -0x1p-1074}) == 1.0);                  // below the tie
-    CHECK(exact_sum({-1.0, -0x1p-53, -0x1p-200}) == -(1.0 + 0x1p-52));    // negative totals alike
-    CHECK(exact_sum({0x1p53 - 1.0, 0.5}) == 0x1p53);                      // the carry of the rounding
+    CHECK(exact_sum({1.0, 0x1p-53}) == 1.0);                            // a tie: to even
+    CHECK(exact_sum({1.0, 0x1p-53, 0x1p-200}) == 1.0 + 0x1p-52);        // above the tie
+    CHECK(exact_sum({1.0 + 0x1p-52, 0x1p-53}) == 1.0 + 0x1p-51);        // a tie to the even above
+    CHECK(exact_sum({1.0, 0x1p-53, -0x1p-1074}) == 1.0);                // below the tie
+    CHECK(exact_sum({-1.0, -0x1p-53, -0x1p-200}) == -(1.0 + 0x1p-52));  // negative totals alike
+    CHECK(exact_sum({0x1p53 - 1.0, 0.5}) == 0x1p53);                    // the carry of the rounding
   }
   SECTION("subnormals and the least subnormal") {
     const double tiny = std::numeric_limits<double>::denorm_min();
@@ -279,7 +279,6 @@ TEST_CASE("The force tally kinetic tensor and bond strain sums have the same bit
   require_same_bits(ta, compute_forces(c, true));
 }
 
-
 TEST_CASE("A tally's flat form summed element-wise over parts gives the merged tally", "[forces][exact]") {
   // as the MPI layer reduces it: MPI_Allreduce of TallySums::to_flat with
   // MPI_INT64_T and MPI_SUM, max_bond_strain apart with MPI_MAX
@@ -344,8 +343,8 @@ std::vector<double> window_terms(int n, int lo, int span, std::uint64_t seed, __
 TEST_CASE("An exact sum's buffered terms count at merge value and to_flat for every fill of the buffer",
           "[forces][exact]") {
   const int b = ExactSum::batch;
-  for (int n : {0, 1, 2, b - 1, b, b + 1, 2 * b - 1, 3 * b + 7, ExactSum::carry_interval - 1,
-                ExactSum::carry_interval, ExactSum::carry_interval + 1, 5 * ExactSum::carry_interval + b / 2}) {
+  for (int n : {0, 1, 2, b - 1, b, b + 1, 2 * b - 1, 3 * b + 7, ExactSum::carry_interval - 1, ExactSum::carry_interval,
+                ExactSum::carry_interval + 1, 5 * ExactSum::carry_interval + b / 2}) {
     __float128 q;
     const std::vector<double> t = window_terms(n, -20, 40, std::uint64_t(n) + 3, q);
     const double ref = double(q);  // exact: 40 + 53 + 13 bits
@@ -387,9 +386,8 @@ TEST_CASE("An exact sum's batch pass and term by term pass give the same limbs",
   // Exponents from -62 over 100 binades fill the batch pass's whole window
   // of digits; from 994 they reach the top digit.
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
-    for (const auto& [lo, span] : {std::pair{-3, 6}, std::pair{-40, 70}, std::pair{-1074, 30},
-                                   std::pair{960, 30}, std::pair{-30, 48},
-                                    std::pair{-62, 100}, std::pair{994, 29}}) {
+    for (const auto& [lo, span] : {std::pair{-3, 6}, std::pair{-40, 70}, std::pair{-1074, 30}, std::pair{960, 30},
+                                   std::pair{-30, 48}, std::pair{-62, 100}, std::pair{994, 29}}) {
       __float128 q;
       const std::vector<double> t = window_terms(3000, lo, span, seed, q);
       ExactSum narrow, mixed;
@@ -467,8 +465,7 @@ TEST_CASE("An exact sum sees NaN infinities and signed zeros held in a partial b
   }
 }
 
-TEST_CASE("An exact tensor sum's held terms count at merge value and to_flat as six exact sums do",
-          "[forces][exact]") {
+TEST_CASE("An exact tensor sum's held terms count at merge value and to_flat as six exact sums do", "[forces][exact]") {
   // ExactSym6::add_outer holds its six terms under one count of its own:
   // the same terms added one by one into six exact sums are the reference
   const int b = ExactSum::batch;
@@ -483,8 +480,12 @@ TEST_CASE("An exact tensor sum's held terms count at merge value and to_flat as 
       const double s = i % 7 ? uniform(g) : -1.0;
       t.add_outer(x, y, s);
       (i % 3 ? a : c).add_outer(x, y, s);
-      ref[0].add(s * x.x * y.x); ref[1].add(s * x.y * y.y); ref[2].add(s * x.z * y.z);
-      ref[3].add(s * x.x * y.y); ref[4].add(s * x.x * y.z); ref[5].add(s * x.y * y.z);
+      ref[0].add(s * x.x * y.x);
+      ref[1].add(s * x.y * y.y);
+      ref[2].add(s * x.z * y.z);
+      ref[3].add(s * x.x * y.y);
+      ref[4].add(s * x.x * y.z);
+      ref[5].add(s * x.y * y.z);
     }
     const Sym6 v = t.value();
     std::vector<std::int64_t> flat(ExactSym6::flat_words), part(ExactSym6::flat_words);

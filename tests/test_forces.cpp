@@ -72,7 +72,9 @@ TEST_CASE("Contact forces with the cubic term are minus the gradient of the cont
 
 TEST_CASE("Contacts in a tilted box are minus the gradient too", "[forces]") {
   Box b = Box::cube(5.0);
-  b.xy = 1.7; b.xz = -1.1; b.yz = 2.2;
+  b.xy = 1.7;
+  b.xz = -1.1;
+  b.yz = 2.2;
   System s = random_gas(150, b, 5);
   s.effects.contacts = true;
   s.effects.contact_cubic = true;
@@ -118,7 +120,9 @@ TEST_CASE("The virial pressure of a uniformly strained bonded lattice equals its
     s.effects.bonds = true;
     s.effects.contacts = true;  // every pair within 1.5 is bonded: no contact may appear
     const double f = 1.0 + e;
-    s.box.lx *= f; s.box.ly *= f; s.box.lz *= f;
+    s.box.lx *= f;
+    s.box.ly *= f;
+    s.box.lz *= f;
     for (Vec3& x : s.particles.x) x *= f;
     s.contacts.build(s.particles, &s.bonds, s.box);
     const Thermo th = measure_thermo(s, compute_forces(s, true));

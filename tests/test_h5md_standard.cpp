@@ -109,7 +109,8 @@ std::string run(const std::string& cmd, int& status) {
 
 }  // namespace
 
-TEST_CASE("A checkpoint's H5MD rows are in id order - with positions relative to the box origin", "[checkpoint][h5md]") {
+TEST_CASE("A checkpoint's H5MD rows are in id order - with positions relative to the box origin",
+          "[checkpoint][h5md]") {
   const System s = scene();
   const std::size_t n = s.size();
   bool reordered = false;
@@ -230,7 +231,8 @@ TEST_CASE("An exported data file holds the checkpoint's particles and bonds and 
   const fs::path ck = dir / "c.h5", data = dir / "c.data";
   write_checkpoint(ck, s, {});
   int status = -1;
-  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + data.string() + " >/dev/null", status);
+  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + data.string() + " >/dev/null",
+      status);
   REQUIRE(status == 0);
   DataFileInfo info;
   const System d = read_lammps_data(data.string(), &info);
@@ -281,14 +283,14 @@ TEST_CASE("grainpress md on an export of a yielded checkpoint has its forces and
   const fs::path ck = dir / "c.h5", data = dir / "c.data";
   write_checkpoint(ck, s, {});
   int status = -1;
-  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + data.string() + " >/dev/null", status);
+  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + data.string() + " >/dev/null",
+      status);
   REQUIRE(status == 0);
 
   // md's model: the paper's effects, --eps-p as the scene's, --dt 0.1 and
   // the default cap and skin, which are the scene's too; --rate compacts
   // at the scene's rate, so bonds go on yielding
-  const std::string md =
-      std::string(GP_BINARY) + " md --data " + data.string() + " --eps-p 0.005 --dt 0.1 --rate 5e-3";
+  const std::string md = std::string(GP_BINARY) + " md --data " + data.string() + " --eps-p 0.005 --dt 0.1 --rate 5e-3";
   // The checkpoint continued by the path md runs (campaign/cli/md.cpp):
   // paper effects, eps_p, sort_spatially, compaction from the current box
   // and time, setup, forces, run. md's clock starts at step 0, time 0 (a data
@@ -393,13 +395,17 @@ TEST_CASE("export picks the format from --out and refuses a state named twice", 
   const fs::path ck = dir / "c.h5";
   write_checkpoint(ck, scene(), {});
   int status = -1;
-  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + (dir / "a.data").string() + " >/dev/null", status);
+  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --out " + (dir / "a.data").string() +
+          " >/dev/null",
+      status);
   CHECK(status == 0);
   std::ifstream a(dir / "a.data");
   std::string first;
   std::getline(a, first);
   CHECK(first.rfind("LAMMPS data file written by grainpress " + version_string(), 0) == 0);
-  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --format dump --out " + (dir / "b.data").string() + " >/dev/null", status);
+  run(std::string(GP_BINARY) + " export --checkpoint " + ck.string() + " --format dump --out " +
+          (dir / "b.data").string() + " >/dev/null",
+      status);
   CHECK(status == 0);
   std::ifstream b(dir / "b.data");
   std::getline(b, first);

@@ -12,22 +12,22 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
-#include <optional>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <random>
 #include <vector>
 
+#include "core/backend/backend.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/fire.hpp"
 #include "core/build/grain_packing.hpp"
-#include "core/backend/backend.hpp"
-#include "core/state/parallel.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
 #include "core/measure/nonaffine.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/measure/thermo.hpp"
+#include "core/state/parallel.hpp"
 #include "scenes.hpp"
 
 using namespace gp;
@@ -192,13 +192,17 @@ void check_dense_run(const DenseRun& run) {
 
 }  // namespace
 
-TEST_CASE("Elastic grains compacted to phi 0.99 keep a finite rising pressure and the cubic term keeps unbonded particles apart",
-          "[hard][long]") {
+TEST_CASE(
+    "Elastic grains compacted to phi 0.99 keep a finite rising pressure and the cubic term keeps unbonded particles "
+    "apart",
+    "[hard][long]") {
   check_dense_run(compact_to_dense(1.0));
 }
 
-TEST_CASE("Soft plastic grains eps_p 0.01 compacted to phi 0.99 keep a finite rising pressure and the cubic term keeps unbonded particles apart",
-          "[hard][long]") {
+TEST_CASE(
+    "Soft plastic grains eps_p 0.01 compacted to phi 0.99 keep a finite rising pressure and the cubic term keeps "
+    "unbonded particles apart",
+    "[hard][long]") {
   check_dense_run(compact_to_dense(0.01));
 }
 
@@ -316,8 +320,10 @@ void tune_pressure(System& s, double target) {
   for (int it = 0; it < 8 && std::abs(p1 - target) > 0.1 * std::abs(target); ++it) {
     const double e2 = e1 + (target - p1) * (e1 - e0) / (p1 - p0);
     scale(s, (1 + e2) / (1 + e1) - 1);
-    e0 = e1; p0 = p1;
-    e1 = e2; p1 = code_pressure(s);
+    e0 = e1;
+    p0 = p1;
+    e1 = e2;
+    p1 = code_pressure(s);
   }
 }
 
@@ -360,7 +366,7 @@ namespace {
 System lanes(const Box& box) {
   System s;
   s.box = box;
-  s.effects.contacts = true;  // the contact list's rebuilds are what wrap positions
+  s.effects.contacts = true;                             // the contact list's rebuilds are what wrap positions
   const double lane_speed[4] = {9.7, -13.1, 7.3, 21.9};  // along a, d/tau
   const Vec3 common{0.0, -6.1, 3.3};
   const Vec3 a_hat = (1.0 / norm(box.a())) * box.a();
@@ -375,14 +381,14 @@ System lanes(const Box& box) {
 }
 
 struct Crossings {
-  std::uint64_t crossings = 0;   // sum over particles of |image change| per axis
-  long double worst_wrapped = 0;    // largest |(unwrapped - x0) - v t| from image flags, in long double, d
-  long double bound_wrapped = 0;    // its round-off bound, d
-  double worst_unwrap_api = 0;      // the same through Box::unwrap in double, d
+  std::uint64_t crossings = 0;    // sum over particles of |image change| per axis
+  long double worst_wrapped = 0;  // largest |(unwrapped - x0) - v t| from image flags, in long double, d
+  long double bound_wrapped = 0;  // its round-off bound, d
+  double worst_unwrap_api = 0;    // the same through Box::unwrap in double, d
   double bound_unwrap_api = 0;
-  double worst_nonaffine = 0;       // |nonaffine - v t|, d
+  double worst_nonaffine = 0;  // |nonaffine - v t|, d
   double bound_nonaffine = 0;
-  double outside = 0;               // how far a wrapped fractional coordinate left [0, 1)
+  double outside = 0;  // how far a wrapped fractional coordinate left [0, 1)
 };
 
 Crossings fly(const Box& box, std::int64_t steps) {
@@ -435,11 +441,15 @@ Crossings fly(const Box& box, std::int64_t steps) {
       // their sum, the sum with x: three roundings of at most u |unwrapped|
       // each), at both ends
       c.worst_unwrap_api = std::max(c.worst_unwrap_api, double(std::fabs(LD(unwrapped[a] - start[a]) - exact)));
-      c.bound_unwrap_api = std::max(c.bound_unwrap_api, double(c.bound_wrapped) + 3 * u_double * (std::abs(unwrapped[a]) + std::abs(start[a])) + u_double * std::abs(unwrapped[a] - start[a]));
+      c.bound_unwrap_api = std::max(
+          c.bound_unwrap_api, double(c.bound_wrapped) + 3 * u_double * (std::abs(unwrapped[a]) + std::abs(start[a])) +
+                                  u_double * std::abs(unwrapped[a] - start[a]));
       // the non-affine integral adds fl(dt v) to a running sum that grows to
       // |dt v| K: step k rounds at most u |dt v| k, K^2 u |dt v| / 2 in all
       c.worst_nonaffine = std::max(c.worst_nonaffine, double(std::fabs(LD(s.nonaffine[i][a]) - exact)));
-      c.bound_nonaffine = std::max(c.bound_nonaffine, double(K * (K + 1) / 2 * LD(u_double) * std::fabs(LD(integ.dt) * LD(v[a]))) + double(K) * u_double * std::abs(integ.dt * v[a]));
+      c.bound_nonaffine =
+          std::max(c.bound_nonaffine, double(K * (K + 1) / 2 * LD(u_double) * std::fabs(LD(integ.dt) * LD(v[a]))) +
+                                          double(K) * u_double * std::abs(integ.dt * v[a]));
     }
   }
   return c;
@@ -461,17 +471,22 @@ void check_crossings(const Crossings& c) {
 
 }  // namespace
 
-TEST_CASE("Millions of boundary crossings leave positions wrapped and displacements equal to v t to round-off - orthogonal box",
-          "[hard]") {
+TEST_CASE(
+    "Millions of boundary crossings leave positions wrapped and displacements equal to v t to round-off - orthogonal "
+    "box",
+    "[hard]") {
   // 8 particles crossing ~4 faces per step together: 3e5 steps for > 1e6 crossings
   check_crossings(fly(Box::cube(4.0), 300000));
 }
 
-TEST_CASE("Millions of boundary crossings leave positions wrapped and displacements equal to v t to round-off - tilted box",
-          "[hard]") {
+TEST_CASE(
+    "Millions of boundary crossings leave positions wrapped and displacements equal to v t to round-off - tilted box",
+    "[hard]") {
   Box box = Box::cube(4.0);
   box.lo = {-2.0, -2.0, -2.0};
-  box.xy = 1.3; box.xz = -0.7; box.yz = 0.6;  // within half an edge: no flips
+  box.xy = 1.3;
+  box.xz = -0.7;
+  box.yz = 0.6;  // within half an edge: no flips
   check_crossings(fly(box, 300000));
 }
 
@@ -598,7 +613,8 @@ TEST_CASE("A velocity made NaN by a NaN force is caught from the step's own kick
   CHECK(found.non_finite);
 }
 
-TEST_CASE("The guard blames the compaction when it rams unbonded particles into stiff overlaps at a sound timestep", "[hard][guard]") {
+TEST_CASE("The guard blames the compaction when it rams unbonded particles into stiff overlaps at a sound timestep",
+          "[hard][guard]") {
   // Compacting the lattice at 0.03 per tau (300 times the quick start's
   // rate): at a per-edge strain of ~0.9 (spacing 0.41 d) the unbonded
   // body-diagonal neighbours, built sqrt(3) d apart, are 0.71 d apart, and
@@ -634,7 +650,7 @@ constexpr double K_paper = 1.24;  // k/d, the grain material's bulk modulus (pap
 constexpr int bulk_points = 6;    // true volumetric strains 0.05, 0.10, ..., 0.30
 
 struct BulkCurve {
-  double p_over_k[bulk_points];   // P/K at 3 eps = 0.05 (k + 1)
+  double p_over_k[bulk_points];  // P/K at 3 eps = 0.05 (k + 1)
   double frac_plastic[bulk_points];
 };
 
@@ -684,7 +700,8 @@ void check_rate_independent(double eps_p, BulkCurve* slow_out) {
   const double by_rate = rms_difference(fast, slow), by_sample = rms_difference(fast, other);
   for (int k = 0; k < bulk_points; ++k)
     UNSCOPED_INFO("3 eps " << 0.05 * (k + 1) << ": P/K at 1e-5 " << fast.p_over_k[k] << ", at 1e-6 " << slow.p_over_k[k]
-                           << ", seed 2 at 1e-5 " << other.p_over_k[k] << "; plastic fraction " << slow.frac_plastic[k]);
+                           << ", seed 2 at 1e-5 " << other.p_over_k[k] << "; plastic fraction "
+                           << slow.frac_plastic[k]);
   INFO("RMS difference of P/K: between the rates " << by_rate << ", between samples " << by_sample);
   CHECK(by_sample > 0);
   CHECK(by_rate < 0.5 * by_sample);
@@ -693,8 +710,10 @@ void check_rate_independent(double eps_p, BulkCurve* slow_out) {
 
 }  // namespace
 
-TEST_CASE("Bulk solid - elastic bonds: rates 1e-5 and 1e-6 give virtually the same curve and P = K 3 eps steepening by about 10% at 0.3",
-          "[hard][long]") {
+TEST_CASE(
+    "Bulk solid - elastic bonds: rates 1e-5 and 1e-6 give virtually the same curve and P = K 3 eps steepening by about "
+    "10% at 0.3",
+    "[hard][long]") {
   BulkCurve c{};
   check_rate_independent(1.0, &c);
   for (int k = 0; k < bulk_points; ++k) CHECK(c.frac_plastic[k] == 0.0);
@@ -710,8 +729,10 @@ TEST_CASE("Bulk solid - elastic bonds: rates 1e-5 and 1e-6 give virtually the sa
   CHECK(c.p_over_k[5] < 1.2 * 0.30);
 }
 
-TEST_CASE("Bulk solid - eps_p 0.05: rates 1e-5 and 1e-6 give virtually the same curve - elastic up to yield then a near plateau",
-          "[hard][long]") {
+TEST_CASE(
+    "Bulk solid - eps_p 0.05: rates 1e-5 and 1e-6 give virtually the same curve - elastic up to yield then a near "
+    "plateau",
+    "[hard][long]") {
   BulkCurve c{};
   check_rate_independent(0.05, &c);
   // below yield (no bond has moved its e_p at 3 eps = 0.05) the elastic

@@ -5,9 +5,9 @@
 // (tests/fuzz/regressions/) are replayed through the readers they broke.
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -74,7 +74,8 @@ std::string data_error(const fs::path& path) {
 }
 
 std::string small_header(const std::string& atoms_line) {
-  return "hostile header\n\n" + atoms_line + "\n1 atom types\n\n0 4 xlo xhi\n0 4 ylo yhi\n0 4 zlo zhi\n\n"
+  return "hostile header\n\n" + atoms_line +
+         "\n1 atom types\n\n0 4 xlo xhi\n0 4 ylo yhi\n0 4 zlo zhi\n\n"
          "Atoms # bond\n\n1 1 1 0.5 0.5 0.5\n";
 }
 
@@ -130,8 +131,9 @@ TEST_CASE("A data file with a 64 MiB line is refused at that line within 16 MiB 
   // At most 400 characters: the reader before the limit quoted the whole line.
   const std::string shown = msg.substr(0, 400);
   INFO(shown);
-  CHECK(shown == p.string() + ":3: line longer than 65536 bytes (no line of a data file is longer than a few "
-                            "hundred; is this a data file?)");
+  CHECK(shown == p.string() +
+                     ":3: line longer than 65536 bytes (no line of a data file is longer than a few "
+                     "hundred; is this a data file?)");
   // The work is the memory held, checked below (reading the whole line cost
   // 2.4 GB, a 1 GiB one ended in std::bad_alloc); the clock guards a hang.
   CHECK(seconds < hang_seconds);
@@ -178,8 +180,9 @@ TEST_CASE("A data file header with counts beyond the file or beyond 64 bits is r
   const fs::path p = scratch("bonds.data", small_header("1 atoms\n9223372036854775807 bonds\n1 bond types"));
   const std::string msg = data_error(p);
   INFO(msg);
-  CHECK(msg == p.string() + ":4: expected at most 14 bonds (one entry per line, and the file has 14 lines), got "
-                            "9223372036854775807");
+  CHECK(msg == p.string() +
+                   ":4: expected at most 14 bonds (one entry per line, and the file has 14 lines), got "
+                   "9223372036854775807");
 }
 
 TEST_CASE("A 500-byte YAML alias bomb is refused by validate and plan in well under a second", "[spec][hostile]") {
@@ -229,7 +232,8 @@ TEST_CASE("Campaign counts near 2^64 are refused naming their field - never wrap
     std::string name, text, path;
   };
   const std::vector<Case> cases = {
-      {"count", "name: big\nscene:\n  grains:\n    count: 18446744073709551615\n    radius: 3\nsweep:\n  eps_p: [1.0]\n" + tail,
+      {"count",
+       "name: big\nscene:\n  grains:\n    count: 18446744073709551615\n    radius: 3\nsweep:\n  eps_p: [1.0]\n" + tail,
        "scene.grains.count"},
       {"replicas", head + "sweep:\n  eps_p: [1.0]\n  replicas: 18446744073709551615\n" + tail, "sweep.replicas"},
       {"seed", head + "sweep:\n  eps_p: [1.0]\n  seeds: [18446744073709551616]\n" + tail, "sweep.seeds[0]"},
@@ -256,7 +260,8 @@ TEST_CASE("Campaign counts near 2^64 are refused naming their field - never wrap
   }
 }
 
-TEST_CASE("A long list of seeds is checked for repeats - the repeat at its end named with its first place", "[spec][hostile]") {
+TEST_CASE("A long list of seeds is checked for repeats - the repeat at its end named with its first place",
+          "[spec][hostile]") {
   // 19000 distinct seeds (just under the node budget), then the same with a
   // repeat of the first at the end. The repeat check once compared every
   // pair: 1.8e8 comparisons of integers at this size, about 0.2 s (an
@@ -266,19 +271,22 @@ TEST_CASE("A long list of seeds is checked for repeats - the repeat at its end n
   std::string seeds = "[";
   for (int k = 0; k < 19000; ++k) seeds += std::string(k ? "," : "") + std::to_string(k);
   seeds += "]";
-  const fs::path p = scratch("many_seeds.yaml", "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
-                                                "  eps_p: [1.0]\n  seeds: " + seeds +
-                                                    "\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n    phi: 0.9\n");
+  const fs::path p = scratch("many_seeds.yaml",
+                             "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                             "  eps_p: [1.0]\n  seeds: " +
+                                 seeds + "\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n    phi: 0.9\n");
   const auto t0 = std::chrono::steady_clock::now();
   const auto errors = gp::campaign::validate_campaign(p.string());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& e : errors) UNSCOPED_INFO(e.str());
   CHECK(errors.empty());
   CHECK(seconds < hang_seconds);
-  const fs::path q = scratch("repeated_seed.yaml", "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
-                                                   "  eps_p: [1.0]\n  seeds: " + seeds.substr(0, seeds.size() - 1) +
-                                                       ",0]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
-                                                       "    phi: 0.9\n");
+  const fs::path q = scratch("repeated_seed.yaml",
+                             "name: many\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                             "  eps_p: [1.0]\n  seeds: " +
+                                 seeds.substr(0, seeds.size() - 1) +
+                                 ",0]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
+                                 "    phi: 0.9\n");
   const auto repeated = gp::campaign::validate_campaign(q.string());
   REQUIRE(repeated.size() == 1);
   CHECK(repeated.front().path == "sweep.seeds[19000]");
@@ -291,10 +299,12 @@ TEST_CASE("A swept parameter with 400 values is checked without the cubic cost",
   // the time grew with the cube of the count (400 values: 35 s).
   std::string values;
   for (int k = 0; k < 400; ++k) values += std::string(k ? "," : "") + std::to_string(0.001 + 1e-9 * k);
-  const fs::path p = scratch("many_values.yaml", "name: t\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
-                                                 "  eps_p: [1.0]\n  parameters:\n    protocol.dt: [" + values +
-                                                     "]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
-                                                     "    phi: 0.9\n");
+  const fs::path p = scratch("many_values.yaml",
+                             "name: t\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                             "  eps_p: [1.0]\n  parameters:\n    protocol.dt: [" +
+                                 values +
+                                 "]\nprotocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n"
+                                 "    phi: 0.9\n");
   const auto t0 = std::chrono::steady_clock::now();
   const auto errors = gp::campaign::validate_campaign(p.string());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -349,8 +359,9 @@ TEST_CASE("Every crash input the fuzz targets found is refused with located erro
   const fs::path utf8 = dir / "campaign/valijson_utf8_continuation_bytes.yaml";
   const auto errors = gp::campaign::validate_campaign(utf8.string());
   REQUIRE(!errors.empty());
-  CHECK(errors.front().str() == utf8.string() + ":3:7: name: expected UTF-8 text, got the byte 0x9D at byte 2 that "
-                                                "starts no valid character");
+  CHECK(errors.front().str() == utf8.string() +
+                                    ":3:7: name: expected UTF-8 text, got the byte 0x9D at byte 2 that "
+                                    "starts no valid character");
 }
 
 TEST_CASE("grainpress run stops at a SIGTERM while it loads a large sweep and runs nothing", "[spec][hostile]") {
@@ -362,12 +373,13 @@ TEST_CASE("grainpress run stops at a SIGTERM while it loads a large sweep and ru
     for (int i = 0; i < 10; ++i) v += std::string(i ? "," : "") + std::to_string(a + (b - a) * i / 9);
     return v + "]";
   };
-  const fs::path p = scratch("big_sweep.yaml", "name: big\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
-                                               "  eps_p: [1.0]\n  parameters:\n    protocol.dt: " + values(0.01, 0.02) +
-                                                   "\n    model.k: " + values(1, 2) + "\n    model.gamma: " +
-                                                   values(0.1, 0.2) + "\n    protocol.thermo_every: " +
-                                                   "[100,101,102,103,104,105,106,107,108,109]\n"
-                                                   "protocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n    phi: 0.9\n");
+  const fs::path p = scratch("big_sweep.yaml",
+                             "name: big\nscene:\n  grains:\n    count: 8\n    radius: 3\nsweep:\n"
+                             "  eps_p: [1.0]\n  parameters:\n    protocol.dt: " +
+                                 values(0.01, 0.02) + "\n    model.k: " + values(1, 2) +
+                                 "\n    model.gamma: " + values(0.1, 0.2) + "\n    protocol.thermo_every: " +
+                                 "[100,101,102,103,104,105,106,107,108,109]\n"
+                                 "protocol:\n  schedule:\n    - {rate: 1.0e-4}\n  stop:\n    phi: 0.9\n");
   const fs::path out = scratch_dir() / "big_sweep.out";
   const fs::path workdir = scratch_dir() / "big_sweep_work";
   const pid_t pid = ::fork();

@@ -39,9 +39,7 @@ Vec3 momentum(const System& s) {
   return p;
 }
 
-double energy(const System& s, const ForceTally& t) {
-  return measure_thermo(s, t).e_kinetic + t.e_bond + t.e_contact;
-}
+double energy(const System& s, const ForceTally& t) { return measure_thermo(s, t).e_kinetic + t.e_bond + t.e_contact; }
 
 }  // namespace
 
@@ -157,7 +155,8 @@ TEST_CASE("A piecewise rate schedule integrates to the strain of its segments", 
   REQUIRE(sch.rate_at(11.0) == 1e-2);
 }
 
-TEST_CASE("1 thread and 2 threads give identical bits after 1000 steps of a bonded solid with contacts and plasticity", "[integrate][threads]") {
+TEST_CASE("1 thread and 2 threads give identical bits after 1000 steps of a bonded solid with contacts and plasticity",
+          "[integrate][threads]") {
   auto run = [](int threads) {
     omp_set_num_threads(threads);
     // above parallel_min_particles, so that 2 threads really split the blocks
@@ -282,8 +281,10 @@ TEST_CASE("A run fusing the end of each step with the start of the next gives th
   REQUIRE(stepped.bonds.count_activated() > 0);
 }
 
-TEST_CASE("A step's start folded into the force call moves every block before a sweep reads it - the bits of stepping one at a time",
-          "[integrate][threads]") {
+TEST_CASE(
+    "A step's start folded into the force call moves every block before a sweep reads it - the bits of stepping one at "
+    "a time",
+    "[integrate][threads]") {
   // Large enough that each of two threads has blocks that no other thread
   // touches (these move inside the sweep, each just before its first
   // reader), as well as those at the threads' boundaries and across the
@@ -317,9 +318,10 @@ TEST_CASE("A step's start folded into the force call moves every block before a 
   if (threads == 2) REQUIRE(first_moved > 5);
 }
 
-TEST_CASE("A step's start made by the force call after its sweep (blocks no other thread reads first) gives the bits of "
-          "stepping one at a time",
-          "[integrate][threads]") {
+TEST_CASE(
+    "A step's start made by the force call after its sweep (blocks no other thread reads first) gives the bits of "
+    "stepping one at a time",
+    "[integrate][threads]") {
   // The size of the test above: each of two threads has blocks that no
   // other thread reads (these move as soon as its own sweep ends) and
   // blocks at the boundaries and the periodic faces (these move after the

@@ -104,8 +104,10 @@ bool any_temporary(const fs::path& dir) {
 
 }  // namespace
 
-TEST_CASE("A checkpoint write to a full disk throws naming the file and the cause - keeps the older file and leaves no temporary",
-          "[checkpoint][io]") {
+TEST_CASE(
+    "A checkpoint write to a full disk throws naming the file and the cause - keeps the older file and leaves no "
+    "temporary",
+    "[checkpoint][io]") {
   const fs::path dir = scratch_dir("io_faults_ckpt");
   const fs::path file = dir / "a.h5";
   System s = small_solid();
@@ -135,7 +137,8 @@ TEST_CASE("A checkpoint write to a full disk throws naming the file and the caus
   CHECK(read_checkpoint(file).system.step == 7);
 }
 
-TEST_CASE("The ENOSPC - EDQUOT and EFBIG errors are reported as a full disk - a quota and a file-size limit", "[checkpoint][io]") {
+TEST_CASE("The ENOSPC - EDQUOT and EFBIG errors are reported as a full disk - a quota and a file-size limit",
+          "[checkpoint][io]") {
   CHECK(io_error_text(ENOSPC) == "disk full (" + std::string(std::strerror(ENOSPC)) + ")");
   CHECK(io_error_text(EDQUOT).rfind("disk quota exceeded", 0) == 0);
   CHECK(io_error_text(EFBIG).find(std::strerror(EFBIG)) != std::string::npos);
@@ -153,8 +156,9 @@ TEST_CASE("A checkpoint's temporary is named after the host and the process", "[
   CHECK(host.find('.') == std::string::npos);
 }
 
-TEST_CASE("prune removes stale temporaries - old names - dead or own processes - old files - and keeps a live process's",
-          "[checkpoint][io]") {
+TEST_CASE(
+    "prune removes stale temporaries - old names - dead or own processes - old files - and keeps a live process's",
+    "[checkpoint][io]") {
   const fs::path dir = scratch_dir("io_faults_prune");
   const CheckpointSet set(dir, "job1");
   System s = small_solid();
@@ -186,8 +190,10 @@ TEST_CASE("prune removes stale temporaries - old names - dead or own processes -
   CHECK(set.list().size() == 1);
 }
 
-TEST_CASE("A campaign on a full disk fails its job with the cause - no crash - and the rerun with room completes with the same rows",
-          "[run][io]") {
+TEST_CASE(
+    "A campaign on a full disk fails its job with the cause - no crash - and the rerun with room completes with the "
+    "same rows",
+    "[run][io]") {
   using gp_test::results_of;
   const fs::path dir = scratch_dir("io_faults_run");
   const fs::path file = gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0]", "[0.665]"));
@@ -213,7 +219,8 @@ TEST_CASE("A campaign on a full disk fails its job with the cause - no crash - a
   CHECK(results_of(ref / "results.sqlite") == results_of(work / "results.sqlite"));
 }
 
-TEST_CASE("grainpress build --out on a full disk exits 2 naming the file and the cause and keeps the older file", "[cli][io]") {
+TEST_CASE("grainpress build --out on a full disk exits 2 naming the file and the cause and keeps the older file",
+          "[cli][io]") {
   const fs::path dir = scratch_dir("io_faults_build");
   const std::string bin = GP_BINARY;
   const fs::path out = dir / "b.data";
@@ -231,13 +238,14 @@ TEST_CASE("grainpress build --out on a full disk exits 2 naming the file and the
   CHECK(!any_temporary(dir));
   SECTION("a new file is not created at all") {
     const fs::path fresh = dir / "new.data";
-    CHECK(run_limited(bin + " build bulk --side 4 --phi-points 0 --threads 1 --out " + fresh.string(), 4096, dir / "out",
-                      dir / "err") == 2);
+    CHECK(run_limited(bin + " build bulk --side 4 --phi-points 0 --threads 1 --out " + fresh.string(), 4096,
+                      dir / "out", dir / "err") == 2);
     CHECK(!fs::exists(fresh));
   }
 }
 
-TEST_CASE("grainpress md --dump on a full disk fails naming the file and the cause and keeps the older dump", "[cli][io]") {
+TEST_CASE("grainpress md --dump on a full disk fails naming the file and the cause and keeps the older dump",
+          "[cli][io]") {
   const fs::path dir = scratch_dir("io_faults_md");
   const std::string bin = GP_BINARY;
   REQUIRE(run_limited(bin + " build bulk --side 4 --phi-points 0 --threads 1 --out " + (dir / "b.data").string(), 0,
@@ -246,8 +254,9 @@ TEST_CASE("grainpress md --dump on a full disk fails naming the file and the cau
   const std::string previous = "ITEM: TIMESTEP\n0\n(the dump of an earlier run)\n";
   std::ofstream(dump) << previous;
   // the table on stdout (three rows) fits in 4 kB, the dump of 79 particles (some 16 kB) does not
-  const int rc = run_limited(bin + " md --data " + (dir / "b.data").string() + " --steps 4 --threads 1 --dump " + dump.string(),
-                             4096, dir / "out", dir / "err");
+  const int rc =
+      run_limited(bin + " md --data " + (dir / "b.data").string() + " --steps 4 --threads 1 --dump " + dump.string(),
+                  4096, dir / "out", dir / "err");
   const std::string err = slurp(dir / "err");
   INFO(err);
   CHECK(rc == 2);

@@ -80,8 +80,13 @@ struct Lattice {
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
         for (int l = 0; l < n; ++l, ++k) {
-          const Vec3 s{(i + 0.5) / n + jitter(rng) / n, (j + 0.5) / n + jitter(rng) / n, (l + 0.5) / n + jitter(rng) / n};
-          atoms.push_back({ids[k], 1 + k % 2, 1 + (k / 3) % 2, box.to_cartesian(s), {vel(rng), vel(rng), vel(rng)},
+          const Vec3 s{(i + 0.5) / n + jitter(rng) / n, (j + 0.5) / n + jitter(rng) / n,
+                       (l + 0.5) / n + jitter(rng) / n};
+          atoms.push_back({ids[k],
+                           1 + k % 2,
+                           1 + (k / 3) % 2,
+                           box.to_cartesian(s),
+                           {vel(rng), vel(rng), vel(rng)},
                            {img(rng), img(rng), img(rng)}});
         }
     for (std::size_t a = 0; a < atoms.size(); ++a)
@@ -92,7 +97,8 @@ struct Lattice {
   std::string data_file(bool velocities = true) const {
     std::ostringstream o;
     o << "test lattice   # title line, always skipped\n\n"
-      << atoms.size() << " atoms\n" << bonds.size() << " bonds\n2 atom types\n1 bond types\n"
+      << atoms.size() << " atoms\n"
+      << bonds.size() << " bonds\n2 atom types\n1 bond types\n"
       << "0 angles   # counts we do not use are accepted\n\n";
     o << g17(box.lo.x) << " " << g17(box.lo.x + box.lx) << " xlo xhi\n";
     o << g17(box.lo.y) << " " << g17(box.lo.y + box.ly) << " ylo yhi\n";
@@ -122,14 +128,15 @@ std::map<std::int64_t, std::size_t> index_of(const System& s) {
 // Bonds as (smaller id, larger id) -> r0.
 std::map<std::pair<std::int64_t, std::int64_t>, double> bonds_by_id(const System& s) {
   std::map<std::pair<std::int64_t, std::int64_t>, double> m;
-  for (const gp::BondPair& b : s.bonds.pairs())
-    m[std::minmax(s.particles.id[b.i], s.particles.id[b.j])] = b.r0;
+  for (const gp::BondPair& b : s.bonds.pairs()) m[std::minmax(s.particles.id[b.i], s.particles.id[b.j])] = b.r0;
   return m;
 }
 
 // Bitwise equality of two doubles (== would call -0 and 0 equal).
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-bool same_bits(const Vec3& a, const Vec3& b) { return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z); }
+bool same_bits(const Vec3& a, const Vec3& b) {
+  return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z);
+}
 
 void require_same_box(const Box& a, const Box& b) {
   REQUIRE(same_bits(a.lo, b.lo));
@@ -243,7 +250,8 @@ TEST_CASE("A data file read - written and read again gives the same system to th
       double best = INFINITY;
       for (int i = -1; i <= 1; ++i)
         for (int j = -1; j <= 1; ++j)
-          for (int k = -1; k <= 1; ++k) best = std::min(best, norm(d + s.box.h_times({double(i), double(j), double(k)})));
+          for (int k = -1; k <= 1; ++k)
+            best = std::min(best, norm(d + s.box.h_times({double(i), double(j), double(k)})));
       REQUIRE(r0 == Approx(best).epsilon(1e-14));  // round-off of the image shift, a few ulp
       REQUIRE(r0 < 1.5);
     }
@@ -342,9 +350,10 @@ TEST_CASE("A triclinic box survives the data file and its dump bounds are LAMMPS
 TEST_CASE("A dump wraps positions into the cell and keeps the unwrapped position in its image flags", "[io]") {
   const std::string dir = fresh_dir();
   const Box box{{0, 0, 0}, 5, 5, 5, 1.0, 0.5, -1.5};
-  write_text(dir + "/out.data", "two atoms outside the cell\n\n2 atoms\n1 atom types\n"
-                                "0 5 xlo xhi\n0 5 ylo yhi\n0 5 zlo zhi\n1 0.5 -1.5 xy xz yz\n\n"
-                                "Atoms # molecular\n\n1 3 1 -0.7 2.0 6.1 0 1 0\n2 3 1 12.25 -3.5 -0.2 -1 0 2\n");
+  write_text(dir + "/out.data",
+             "two atoms outside the cell\n\n2 atoms\n1 atom types\n"
+             "0 5 xlo xhi\n0 5 ylo yhi\n0 5 zlo zhi\n1 0.5 -1.5 xy xz yz\n\n"
+             "Atoms # molecular\n\n1 3 1 -0.7 2.0 6.1 0 1 0\n2 3 1 12.25 -3.5 -0.2 -1 0 2\n");
   const System s = gp::read_lammps_data(dir + "/out.data");
   require_same_box(s.box, box);
   gp::write_lammps_dump(s, dir + "/out.dump");
@@ -352,7 +361,8 @@ TEST_CASE("A dump wraps positions into the cell and keeps the unwrapped position
   REQUIRE(f.rows.size() == 2);
   for (std::size_t i = 0; i < 2; ++i) {
     const auto& r = f.rows[i];
-    const Vec3 x{std::strtod(r[3].c_str(), nullptr), std::strtod(r[4].c_str(), nullptr), std::strtod(r[5].c_str(), nullptr)};
+    const Vec3 x{std::strtod(r[3].c_str(), nullptr), std::strtod(r[4].c_str(), nullptr),
+                 std::strtod(r[5].c_str(), nullptr)};
     const std::array<int, 3> im{std::stoi(r[6]), std::stoi(r[7]), std::stoi(r[8])};
     const Vec3 u = box.to_fractional(x);
     for (int k = 0; k < 3; ++k) {
@@ -450,14 +460,27 @@ TEST_CASE("Every kind of malformed data file is refused naming the file and the 
   struct Case {
     const char* what;
     std::function<std::size_t(std::vector<std::string>&)> breakit;  // returns the 1-based line at fault
-    const char* says;                                                // part of the message
+    const char* says;                                               // part of the message
   };
   auto set = [](std::size_t line, std::string text) {
-    return [line, text](std::vector<std::string>& l) { l[line - 1] = text; return line; };
+    return [line, text](std::vector<std::string>& l) {
+      l[line - 1] = text;
+      return line;
+    };
   };
   const std::vector<Case> cases = {
-      {"no atoms count", [](auto& l) { l.erase(l.begin() + 2); return std::size_t(16); }, "'N atoms'"},
-      {"no box edge", [](auto& l) { l.erase(l.begin() + 8); return std::size_t(1); }, "'ylo yhi'"},
+      {"no atoms count",
+       [](auto& l) {
+         l.erase(l.begin() + 2);
+         return std::size_t(16);
+       },
+       "'N atoms'"},
+      {"no box edge",
+       [](auto& l) {
+         l.erase(l.begin() + 8);
+         return std::size_t(1);
+       },
+       "'ylo yhi'"},
       {"header count not a number", set(4, "three bonds"), "'three'"},
       {"box with hi <= lo", set(9, "2 2 ylo yhi"), "yhi > ylo"},
       {"wrong column count", set(20, "2 1 2 1.5 0.5"), "got 5"},
@@ -466,19 +489,38 @@ TEST_CASE("Every kind of malformed data file is refused naming the file and the 
       {"fractional image flag", set(19, "1 1 1 0.5 0.5 0.5 0 0.5 0"), "image flag"},
       {"duplicate atom id", set(21, "2 2 1 0.5 1.5 0.5 0 0 0"), "line 20"},
       {"atom type beyond the header's", set(20, "2 1 3 1.5 0.5 0.5 0 0 0"), "[1, 2]"},
-      {"fewer atoms than declared", [](auto& l) { l[2] = "5 atoms"; return std::size_t(23); }, "got 4 before"},
-      {"more atoms than declared", [](auto& l) { l[2] = "3 atoms"; return std::size_t(22); }, "end after 3"},
+      {"fewer atoms than declared",
+       [](auto& l) {
+         l[2] = "5 atoms";
+         return std::size_t(23);
+       },
+       "got 4 before"},
+      {"more atoms than declared",
+       [](auto& l) {
+         l[2] = "3 atoms";
+         return std::size_t(22);
+       },
+       "end after 3"},
       {"bond naming a missing atom", set(34, "2 1 3 9"), "id 9"},
       {"bond of an atom to itself", set(34, "2 1 3 3"), "two different atoms"},
       {"the same pair bonded twice", set(35, "3 1 2 1"), "line 33"},
       {"bond type beyond the header's", set(33, "1 2 1 2"), "bond type"},
-      {"bonds section shorter than declared", [](auto& l) { l.pop_back(); return std::size_t(35); }, "end of the file"},
+      {"bonds section shorter than declared",
+       [](auto& l) {
+         l.pop_back();
+         return std::size_t(35);
+       },
+       "end of the file"},
       {"different masses in use", set(15, "2 2.0"), "same mass"},
       {"velocity of a missing atom", set(27, "7 0 0 0"), "got 7"},
       {"velocity with too few columns", set(28, "3 0 0"), "got 3"},
       {"unknown section", set(31, "Bondz"), "'Bondz'"},
       {"unknown atom style", set(17, "Atoms # ellipsoid"), "'ellipsoid'"},
-      {"tilt beyond half an edge", [](auto& l) { l.insert(l.begin() + 10, "2.5 0 0 xy xz yz"); return std::size_t(11); },
+      {"tilt beyond half an edge",
+       [](auto& l) {
+         l.insert(l.begin() + 10, "2.5 0 0 xy xz yz");
+         return std::size_t(11);
+       },
        "|xy|"},
       {"unrecognisable column count without a style",
        [](auto& l) {
@@ -488,7 +530,12 @@ TEST_CASE("Every kind of malformed data file is refused naming the file and the 
          return std::size_t(19);
        },
        "got 12"},
-      {"a second atoms count", [](auto& l) { l.insert(l.begin() + 3, "4 atoms"); return std::size_t(4); }, "line 3"},
+      {"a second atoms count",
+       [](auto& l) {
+         l.insert(l.begin() + 3, "4 atoms");
+         return std::size_t(4);
+       },
+       "line 3"},
   };
   for (const Case& c : cases) {
     DYNAMIC_SECTION(c.what) {
@@ -520,7 +567,7 @@ TEST_CASE("A system built in memory is written and read back to the bit when its
   s.particles.add(5, {0.5, 1.0, -1.0}, 1, 1);
   s.particles.add(2, {1.5, 1.0, -1.0}, 1, 1);
   s.particles.add(9, {1.6, 1.8, 1.8}, 2, 1);  // bonded to 5 through a periodic boundary
-  s.particles.v[2] = {-0.0, 1e-310, 3.0};    // a negative zero and a subnormal must survive too
+  s.particles.v[2] = {-0.0, 1e-310, 3.0};     // a negative zero and a subnormal must survive too
   const std::string dir = fresh_dir();
   auto round_trip = [&](const Box& box) {
     s.box = box;

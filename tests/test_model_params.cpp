@@ -2,11 +2,11 @@
 // drives: the campaign schema's model properties agree with it, the job
 // strings and ids it writes are those written before it existed, and the
 // checkpoint and the campaign reader carry every row.
-#include <catch2/catch.hpp>
 #include <algorithm>
-#include <iterator>
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
+#include <iterator>
 #include <map>
 #include <set>
 #include <string>
@@ -57,9 +57,10 @@ Model every_parameter_moved() {
 
 }  // namespace
 
-TEST_CASE("The schema's model properties are the parameter table's rows: names - types - defaults - bounds - "
-          "descriptions",
-          "[spec]") {
+TEST_CASE(
+    "The schema's model properties are the parameter table's rows: names - types - defaults - bounds - "
+    "descriptions",
+    "[spec]") {
   const YAML::Node props = CampaignSchema::get().root()["properties"]["model"]["properties"];
   REQUIRE(props.IsMap());
   std::vector<std::string> schema_names, table_names;
@@ -102,7 +103,8 @@ TEST_CASE("The schema's model properties are the parameter table's rows: names -
   const ModelParam* eps_p = find_model_param("eps_p");
   REQUIRE(eps_p);
   CHECK(!eps_p->in_campaign);
-  const YAML::Node items = CampaignSchema::get().root()["properties"]["sweep"]["properties"]["eps_p"]["anyOf"][0]["items"];
+  const YAML::Node items =
+      CampaignSchema::get().root()["properties"]["sweep"]["properties"]["eps_p"]["anyOf"][0]["items"];
   CHECK(eps_p->lower_open);
   CHECK(number_of(items["exclusiveMinimum"]) == eps_p->lower);
   CHECK(number_of(items["maximum"]) == eps_p->upper);
@@ -150,8 +152,7 @@ TEST_CASE("The compaction ids of the shipped campaigns are those computed before
       {"paper.yaml",
        {"50c264d8fcb56639", "d4273ea0f300470f", "789425e562432bad", "86efd42daf28b232", "44699384a119f15e",
         "9668f7a0407150e2", "51d00e862b648bdd"}},
-      {"quickstart.yaml",
-       {"c1c137f4c06714e7", "376323d9c31fa82c", "580257dfd7dc4b26"}},
+      {"quickstart.yaml", {"c1c137f4c06714e7", "376323d9c31fa82c", "580257dfd7dc4b26"}},
   };
   const fs::path campaigns = fs::path(GP_SOURCE_DIR) / "campaigns";
   std::set<std::string> files;
@@ -177,8 +178,19 @@ TEST_CASE("The compaction ids of the shipped campaigns are those computed before
 // trajectory).
 TEST_CASE("The model part of the job string is the one written before the parameter table", "[spec]") {
   Model m;
-  m.k = 2; m.k_contact = 0.5; m.k_cubic = 10; m.gamma = 0.25; m.damping_weight = false; m.d = 1.5; m.mass = 3;
-  m.eps_p = 0.07; m.cap = PlasticCap::r_eq; m.drag = 0.3; m.wall_radius = 5; m.k_wall = 2; m.wall_centre = {1, 2, 3};
+  m.k = 2;
+  m.k_contact = 0.5;
+  m.k_cubic = 10;
+  m.gamma = 0.25;
+  m.damping_weight = false;
+  m.d = 1.5;
+  m.mass = 3;
+  m.eps_p = 0.07;
+  m.cap = PlasticCap::r_eq;
+  m.drag = 0.3;
+  m.wall_radius = 5;
+  m.k_wall = 2;
+  m.wall_centre = {1, 2, 3};
   CHECK(canonical_model(m) ==
         "model{k=2;k_contact=0.5;k_cubic=10;gamma=0.25;damping_weight=false;d=1.5;mass=3;eps_p=0.070000000000000007;"
         "cap=r_eq}");
@@ -207,8 +219,7 @@ TEST_CASE("A checkpoint carries every row of the parameter table away from its d
   }
 }
 
-TEST_CASE("The campaign reader reads every row of the model section and defaults each to the table's value",
-          "[spec]") {
+TEST_CASE("The campaign reader reads every row of the model section and defaults each to the table's value", "[spec]") {
   const Model moved = every_parameter_moved();
   std::string model = "model:\n";
   for (const ModelParam& p : model_params) {
@@ -230,8 +241,8 @@ TEST_CASE("The campaign reader reads every row of the model section and defaults
   for (const ModelParam& p : model_params) {
     if (!p.in_campaign) continue;
     INFO(p.name);
-    const double want = p.kind == ParamKind::number ? std::strtod(std::to_string(moved.*p.number).c_str(), nullptr)
-                                                    : encoded(moved, p);
+    const double want =
+        p.kind == ParamKind::number ? std::strtod(std::to_string(moved.*p.number).c_str(), nullptr) : encoded(moved, p);
     CHECK(encoded(written.variants.at(0).model, p) == want);
     CHECK(encoded(defaulted.variants.at(0).model, p) == p.value);
   }

@@ -27,7 +27,8 @@ System fcc_nn(int n, double a) {
   for (int z = 0; z < n; ++z)
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x)
-        for (const Vec3& b : basis) s.particles.add(id++, {(x + b.x + 0.25) * c, (y + b.y + 0.25) * c, (z + b.z + 0.25) * c});
+        for (const Vec3& b : basis)
+          s.particles.add(id++, {(x + b.x + 0.25) * c, (y + b.y + 0.25) * c, (z + b.z + 0.25) * c});
   std::vector<BondPair> pairs;
   for (std::size_t i = 0; i < s.size(); ++i)
     for (std::size_t j = i + 1; j < s.size(); ++j) {
@@ -59,8 +60,8 @@ TEST_CASE("K_P and G_P of an FCC lattice with nearest-neighbour springs are its 
   o.samples = 30;
   const ModuliResult m = measure_moduli(s, o);
   const double K = 2 * std::sqrt(2.0) / 3 * k / a, G = k / (std::sqrt(2.0) * a);
-  std::printf("FCC k=%g a=%g: K_P = %.8f +- %.1e (bond sum %.8f), G_P = %.8f +- %.1e (C44 %.8f), nu_P = %.6f\n", k,
-              a, m.K_P, m.K_P_err, K, m.G_P, m.G_P_err, G, m.nu_P);
+  std::printf("FCC k=%g a=%g: K_P = %.8f +- %.1e (bond sum %.8f), G_P = %.8f +- %.1e (C44 %.8f), nu_P = %.6f\n", k, a,
+              m.K_P, m.K_P_err, K, m.G_P, m.G_P_err, G, m.nu_P);
   // The pressure of harmonic springs under per-edge strain eps (volumetric
   // x = 3 eps) is P = 2 sqrt2 k/a (1 - e^-eps) e^2eps = K x (1 + x/2 + O(x^2)),
   // so a line fitted over 0..X, X = 6e-4, has a slope K (1 + X/2): 3e-4 above
@@ -122,10 +123,11 @@ TEST_CASE("The elastic bulk solid has the paper's bulk modulus K = 1.24 k/d and 
   o.rate = 1e-5;
   o.samples = 40;
   const ModuliResult m = measure_moduli(s, o);
-  std::printf("bulk solid L=20 (%zu particles, %.2f bonds/particle): K_P = %.4f +- %.4f k/d (paper 1.24), "
-              "G_P = %.4f +- %.4f, nu_P = %.4f +- %.4f (paper 1/4), %lld + %lld steps\n",
-              rep.particles, rep.bonds_per_particle, m.K_P, m.K_P_err, m.G_P, m.G_P_err, m.nu_P, m.nu_P_err,
-              static_cast<long long>(m.steps_bulk), static_cast<long long>(m.steps_shear));
+  std::printf(
+      "bulk solid L=20 (%zu particles, %.2f bonds/particle): K_P = %.4f +- %.4f k/d (paper 1.24), "
+      "G_P = %.4f +- %.4f, nu_P = %.4f +- %.4f (paper 1/4), %lld + %lld steps\n",
+      rep.particles, rep.bonds_per_particle, m.K_P, m.K_P_err, m.G_P, m.G_P_err, m.nu_P, m.nu_P_err,
+      static_cast<long long>(m.steps_bulk), static_cast<long long>(m.steps_shear));
   // the paper's calibrated value, within the 10% the issue allows (different
   // packing protocol, finite size and rate)
   CHECK(m.K_P == Approx(1.24).epsilon(0.10));

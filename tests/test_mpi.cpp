@@ -13,9 +13,10 @@ TEST_CASE("A two-rank MPI run stores the same results as a one-rank run", "[mpi]
   // As root, Open MPI needs to be told; --oversubscribe for machines with fewer slots.
   // Open MPI's own allocations are never freed (LeakSanitizer in the debug
   // build reports them, none in grainpress): leak checks off for this run.
-  const std::string mpirun = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np 2 ";
-  const std::string cmd = mpirun + GP_BINARY + " run " + file.string() + " --workdir " + (dir / "two").string() +
-                          " >" + (dir / "mpi.log").string() + " 2>&1";
+  const std::string mpirun =
+      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np 2 ";
+  const std::string cmd = mpirun + GP_BINARY + " run " + file.string() + " --workdir " + (dir / "two").string() + " >" +
+                          (dir / "mpi.log").string() + " 2>&1";
   REQUIRE(std::system(cmd.c_str()) == 0);
   const fs::path db = dir / "two" / "results.sqlite";
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done' AND rank = 1") == 7);

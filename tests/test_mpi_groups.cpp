@@ -30,8 +30,8 @@ int exit_status(int rc) { return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1; }
 // decomposition adds every rank's unrounded exact sums and rounds once
 // (domain/decomposition.hpp), so they too are one process's bits; they are
 // compared on their own so that a failure names them.
-const std::vector<std::string> tally_columns = {"pressure", "pxx", "pyy", "pzz", "pxy", "pxz",
-                                                "pyz",      "e_bond", "e_contact"};
+const std::vector<std::string> tally_columns = {"pressure", "pxx", "pyy",    "pzz",      "pxy",
+                                                "pxz",      "pyz", "e_bond", "e_contact"};
 
 // Everything results_of compares, the time series without the tally columns.
 std::string exact_part(const fs::path& db) {
@@ -88,11 +88,13 @@ TEST_CASE("Groups of two ranks store the rows of a one-process run - tallies inc
     // groups, led by ranks 0 (which also schedules) and 2.
     INFO("mpirun -np " << np << " --ranks-per-job 2");
     const fs::path work = ref.dir / ("np" + std::to_string(np));
-    REQUIRE(exit_status(std::system(run_line(np, ref.file, work, "2", ref.dir / ("np" + std::to_string(np) + ".log")).c_str())) == 0);
+    REQUIRE(exit_status(std::system(
+                run_line(np, ref.file, work, "2", ref.dir / ("np" + std::to_string(np) + ".log")).c_str())) == 0);
     const fs::path db = work / "results.sqlite";
     CHECK(exact_part(db) == exact);
     CHECK(tally_of(db) == tally);
-    CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done' AND rank IN " + std::string(np == 2 ? "(0)" : "(0, 2)")) == 7);
+    CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status = 'done' AND rank IN " +
+                        std::string(np == 2 ? "(0)" : "(0, 2)")) == 7);
     std::string why;
     CHECK(same_final_states(ref.dir / "one", work, &why));
     INFO(why);
@@ -110,11 +112,13 @@ TEST_CASE("With two groups of two ranks a branch starts in the other group befor
   CHECK(exact_part(db) == exact_part(ref.db));
   CHECK(tally_of(db) == tally_of(ref.db));
   // the groups' leaders are ranks 0 and 2
-  CHECK(count(db, "SELECT COUNT(*) FROM jobs b, jobs t WHERE b.branched_from = t.id AND b.started < t.finished "
-                  "AND b.rank <> t.rank") == 1);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM jobs b, jobs t WHERE b.branched_from = t.id AND b.started < t.finished "
+              "AND b.rank <> t.rank") == 1);
 }
 
-TEST_CASE("A SIGKILL of mpirun and its ranks mid-run then a rerun store the rows of an uninterrupted run", "[mpi][groups][resume]") {
+TEST_CASE("A SIGKILL of mpirun and its ranks mid-run then a rerun store the rows of an uninterrupted run",
+          "[mpi][groups][resume]") {
   const Serial ref = serial_run("groups_kill");
   const fs::path whole = ref.dir / "whole";
   REQUIRE(exit_status(std::system(run_line(4, ref.file, whole, "2", ref.dir / "whole.log").c_str())) == 0);
@@ -147,20 +151,21 @@ TEST_CASE("A SIGKILL of mpirun and its ranks mid-run then a rerun store the rows
     const fs::path work = ref.dir / "tree";
     const fs::path pidfile = ref.dir / "mpirun.pid";
     // in the background; killed as soon as a checkpoint past step 0 exists
-    REQUIRE(std::system(("(" + run_line(4, ref.file, work, "2", ref.dir / "tree1.log") + ") & echo $! >" +
-                         pidfile.string()).c_str()) == 0);
+    REQUIRE(
+        std::system(("(" + run_line(4, ref.file, work, "2", ref.dir / "tree1.log") + ") & echo $! >" + pidfile.string())
+                        .c_str()) == 0);
     std::string pid;
     std::ifstream(pidfile) >> pid;
     REQUIRE(!pid.empty());
     const auto past_zero = [&] {
       std::error_code ec;
       for (const auto& e : fs::directory_iterator(work / "checkpoints", ec))
-        if (e.path().filename().string().find(".000000000000.") == std::string::npos &&
-            e.path().extension() == ".h5")
+        if (e.path().filename().string().find(".000000000000.") == std::string::npos && e.path().extension() == ".h5")
           return true;
       return false;
     };
-    for (int i = 0; i < 6000 && !past_zero() && !gone(pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int i = 0; i < 6000 && !past_zero() && !gone(pid); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     // mpirun's children are the ranks; all of them at once, as a node failing
     std::system(("kill -KILL $(pgrep -P " + pid + ") " + pid + " 2>/dev/null").c_str());
     for (int i = 0; i < 2000 && !gone(pid); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -189,14 +194,16 @@ TEST_CASE("A --ranks-per-job that does not fit the world is refused with exit st
   CHECK(exit_status(std::system(run_line(2, file, dir / "w", "0", log).c_str())) == 2);
   CHECK(exit_status(std::system(run_line(2, file, dir / "w", "two", log).c_str())) == 2);
   // no MPI
-  CHECK(exit_status(std::system((std::string(GP_BINARY) + " run " + file.string() + " --workdir " + (dir / "w").string() +
-                                 " --ranks-per-job 2 >" + log.string() + " 2>&1").c_str())) == 2);
+  CHECK(exit_status(std::system((std::string(GP_BINARY) + " run " + file.string() + " --workdir " +
+                                 (dir / "w").string() + " --ranks-per-job 2 >" + log.string() + " 2>&1")
+                                    .c_str())) == 2);
   CHECK(said().find("--ranks-per-job 2 needs MPI") != std::string::npos);
   // nothing ran
   CHECK(!fs::exists(dir / "w" / "results.sqlite"));
 }
 
-TEST_CASE("A scene too small for the group's ranks fails its compaction with the decomposition's message - not the run", "[mpi][groups]") {
+TEST_CASE("A scene too small for the group's ranks fails its compaction with the decomposition's message - not the run",
+          "[mpi][groups]") {
   const fs::path dir = scratch_dir("groups_too_small");
   // a bulk cube of 4 d: sub-boxes of 2 ranks would be 2 d thick, below the communication distance (2.1 d)
   std::string text = tiny_campaign_text("[1.0]");
@@ -207,6 +214,7 @@ TEST_CASE("A scene too small for the group's ranks fails its compaction with the
   CHECK(exit_status(std::system(run_line(2, file, work, "2", dir / "run.log").c_str())) == 1);
   const fs::path db = work / "results.sqlite";
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'build' AND status = 'done'") == 1);
-  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'compact' AND status = 'failed' AND error LIKE "
-                  "'no grid of 2 ranks fits this scene%'") == 1);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM jobs WHERE kind = 'compact' AND status = 'failed' AND error LIKE "
+              "'no grid of 2 ranks fits this scene%'") == 1);
 }

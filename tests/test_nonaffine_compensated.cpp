@@ -33,7 +33,7 @@ struct Errors {
 Errors travel(std::int64_t K, bool fused) {
   System s = gp::test::cubic_lattice(2, 2.0);
   s.effects = Effects{};
-  const double speeds[8][3] = {{1, 0.3, -0.7}, {-1.0 / 3, 0.9, 0.1}, {0.7, -0.7, 0.7}, {std::sqrt(0.5), 0, 0.2},
+  const double speeds[8][3] = {{1, 0.3, -0.7},     {-1.0 / 3, 0.9, 0.1},     {0.7, -0.7, 0.7}, {std::sqrt(0.5), 0, 0.2},
                                {-0.99, 0.01, 0.5}, {0.123456789, -1.1, 0.3}, {0.6, 0.6, -0.6}, {-0.25, 0.75, 1.0 / 7}};
   for (std::size_t i = 0; i < s.size(); ++i) s.particles.v[i] = {speeds[i][0], speeds[i][1], speeds[i][2]};
   start_nonaffine_tracking(s);
@@ -50,7 +50,7 @@ Errors travel(std::int64_t K, bool fused) {
     const Vec3 u = nonaffine_displacement(s, i);
     for (int a = 0; a < 3; ++a) {
       const double v = s.particles.v[i][a];
-      REQUIRE(v == speeds[i][a]);  // no force: the velocity never changed
+      REQUIRE(v == speeds[i][a]);                 // no force: the velocity never changed
       const LD exact = LD(K) * LD(integ.dt * v);  // fl(dt v) added K times, the product in long double (64 bits)
       e.plain = std::max(e.plain, double(std::fabs(LD(s.nonaffine[i][a]) - exact)));
       e.compensated = std::max(e.compensated, double(std::fabs(LD(u[a]) - exact)));
@@ -66,8 +66,8 @@ Errors travel(std::int64_t K, bool fused) {
 TEST_CASE("The non-affine displacement over 1e5 d of travel is summed to an ulp - the plain sum is off by more",
           "[nonaffine]") {
   const Errors e = travel(1000000, true);
-  INFO("after 1e6 steps: plain sum off by " << e.plain << " d, compensated by " << e.compensated << " d (bound " << e.bound
-                                            << ")");
+  INFO("after 1e6 steps: plain sum off by " << e.plain << " d, compensated by " << e.compensated << " d (bound "
+                                            << e.bound << ")");
   CHECK(e.compensated <= e.bound);
   // The plain sum loses ~1 ulp of the sum per step (ulp(1e5) = 1.5e-11): more than a thousand of the bound.
   CHECK(e.plain > 1000 * e.bound);
@@ -75,13 +75,14 @@ TEST_CASE("The non-affine displacement over 1e5 d of travel is summed to an ulp 
 
 TEST_CASE("The plain step path sums the non-affine displacement with compensation too", "[nonaffine]") {
   const Errors e = travel(100000, false);
-  INFO("after 1e5 steps: plain sum off by " << e.plain << " d, compensated by " << e.compensated << " d (bound " << e.bound
-                                            << ")");
+  INFO("after 1e5 steps: plain sum off by " << e.plain << " d, compensated by " << e.compensated << " d (bound "
+                                            << e.bound << ")");
   CHECK(e.compensated <= e.bound);
   CHECK(e.plain > 10 * e.bound);
 }
 
-TEST_CASE("A checkpoint keeps the non-affine compensation - a resumed sum goes on with the same bits", "[nonaffine][checkpoint]") {
+TEST_CASE("A checkpoint keeps the non-affine compensation - a resumed sum goes on with the same bits",
+          "[nonaffine][checkpoint]") {
   System s = gp::test::cubic_lattice(2, 2.0);
   s.effects = Effects{};
   for (std::size_t i = 0; i < s.size(); ++i) s.particles.v[i] = {0.1 * double(i) + 1.0 / 3, -0.7, 1.0 / 7};
@@ -92,7 +93,8 @@ TEST_CASE("A checkpoint keeps the non-affine compensation - a resumed sum goes o
   bool any = false;
   for (const Vec3& c : s.nonaffine_comp) any |= c.x != 0 || c.y != 0 || c.z != 0;
   REQUIRE(any);  // there is something to keep
-  const std::filesystem::path p = std::filesystem::temp_directory_path() / ("gp_nonaffine_comp_" + std::to_string(::getpid()) + ".h5");
+  const std::filesystem::path p =
+      std::filesystem::temp_directory_path() / ("gp_nonaffine_comp_" + std::to_string(::getpid()) + ".h5");
   gp::checkpoint::CheckpointExtra x;
   x.job_params = "test";
   gp::checkpoint::write_checkpoint(p, s, x);

@@ -1,8 +1,8 @@
 // The packing fraction phi by Monte Carlo integration (paper Sec. 3.1):
 // closed forms (lattices, a cube and an octahedron as grain hulls), brute
 // force, and the honesty of the reported statistical error.
-#include <catch2/catch.hpp>
 #include <omp.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstring>
@@ -40,12 +40,13 @@ void add(gp::System& s, const Vec3& x, int grain = 0) {
 // with tilt factors (xy, xz, yz) in units of the edge.
 gp::System sc_lattice(int n, double a, double txy = 0, double txz = 0, double tyz = 0) {
   gp::Box box = gp::Box::cube(n * a);
-  box.xy = txy * n * a; box.xz = txz * n * a; box.yz = tyz * n * a;
+  box.xy = txy * n * a;
+  box.xz = txz * n * a;
+  box.yz = tyz * n * a;
   gp::System s = make_system(box);
   for (int k = 0; k < n; ++k)
     for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        add(s, box.to_cartesian({(i + 0.5) / n, (j + 0.5) / n, (k + 0.5) / n}));
+      for (int i = 0; i < n; ++i) add(s, box.to_cartesian({(i + 0.5) / n, (j + 0.5) / n, (k + 0.5) / n}));
   return s;
 }
 
@@ -93,8 +94,14 @@ TEST_CASE("The Sobol points are Joe and Kuo's and form a digital net of strength
   const gp::Sobol3 sob;
   // The first 8 points in Gray-code order as published (scipy.stats.qmc.Sobol,
   // scramble=False, which uses the same Joe-Kuo direction numbers).
-  const double ref[8][3] = {{0, 0, 0},         {0.5, 0.5, 0.5},     {0.75, 0.25, 0.25}, {0.25, 0.75, 0.75},
-                            {0.375, 0.375, 0.625}, {0.875, 0.875, 0.125}, {0.625, 0.125, 0.875}, {0.125, 0.625, 0.375}};
+  const double ref[8][3] = {{0, 0, 0},
+                            {0.5, 0.5, 0.5},
+                            {0.75, 0.25, 0.25},
+                            {0.25, 0.75, 0.75},
+                            {0.375, 0.375, 0.625},
+                            {0.875, 0.875, 0.125},
+                            {0.625, 0.125, 0.875},
+                            {0.125, 0.625, 0.375}};
   gp::Sobol3::Point x = sob.gray(0);
   for (int i = 0; i < 8; ++i) {
     if (i > 0) sob.step(x, i);
@@ -137,7 +144,8 @@ TEST_CASE("phi of a simple cubic lattice of spheres is (pi/6)/a^3", "[phi]") {
   REQUIRE(min_distance(s) > 1.0);
   for (auto sm : {PhiOptions::Sampler::random, PhiOptions::Sampler::sobol}) {
     const gp::PhiResult r = gp::measure_phi(s, opts(1'000'000, sm, 7));
-    INFO("tilted " << tilted << " sampler " << int(sm) << " phi " << r.phi << " +- " << r.phi_err << " exact " << exact);
+    INFO("tilted " << tilted << " sampler " << int(sm) << " phi " << r.phi << " +- " << r.phi_err << " exact "
+                   << exact);
     CHECK(r.points == 1'000'000);
     CHECK(r.phi_err > 0);
     CHECK(std::abs(r.phi - exact) < 3 * r.phi_err);  // 3 standard errors (statistics)
@@ -154,12 +162,14 @@ TEST_CASE("phi counts the convex hull of a grain: a cube across the periodic bou
   const double side = 3.0, exact_v = side * side * side + 7.0 * v_sphere;
   const bool tilted = GENERATE(false, true);
   gp::Box box = gp::Box::cube(6.0);
-  if (tilted) { box.xy = 1.5; box.yz = -1.0; }
+  if (tilted) {
+    box.xy = 1.5;
+    box.yz = -1.0;
+  }
   gp::System s = make_system(box);
   const Rotation rot(0.3, 0.7, -0.4);
   add(s, {0, 0, 0}, 1);  // first member: the grain is unwrapped around the centre
-  for (int m = 0; m < 8; ++m)
-    add(s, rot({(m & 1 ? 1.5 : -1.5), (m & 2 ? 1.5 : -1.5), (m & 4 ? 1.5 : -1.5)}), 1);
+  for (int m = 0; m < 8; ++m) add(s, rot({(m & 1 ? 1.5 : -1.5), (m & 2 ? 1.5 : -1.5), (m & 4 ? 1.5 : -1.5)}), 1);
   const double exact = exact_v / box.volume();
 
   // Every verdict against the closed-form geometry (points within 1e-9 of a
@@ -174,12 +184,14 @@ TEST_CASE("phi counts the convex hull of a grain: a cube across the periodic bou
     // The vertex spheres reach 2.6 + 0.5 > 3 = half the cell: look at all 27 images.
     double cube = 1e300, sph = 1e300;  // signed distances-like, < 0 inside
     for (int im = 0; im < 27; ++im) {
-      const Vec3 x = box.to_cartesian(f) - box.lo + box.h_times({double(im % 3 - 1), double(im / 3 % 3 - 1), double(im / 9 - 1)});
+      const Vec3 x =
+          box.to_cartesian(f) - box.lo + box.h_times({double(im % 3 - 1), double(im / 3 % 3 - 1), double(im / 9 - 1)});
       const Vec3 y = rot.inverse(x);
       cube = std::min(cube, std::max({std::abs(y.x), std::abs(y.y), std::abs(y.z)}) - 1.5);
       sph = std::min(sph, gp::norm(x) - 0.5);
       for (int m = 0; m < 8; ++m)
-        sph = std::min(sph, gp::norm(x - rot({(m & 1 ? 1.5 : -1.5), (m & 2 ? 1.5 : -1.5), (m & 4 ? 1.5 : -1.5)})) - 0.5);
+        sph =
+            std::min(sph, gp::norm(x - rot({(m & 1 ? 1.5 : -1.5), (m & 2 ? 1.5 : -1.5), (m & 4 ? 1.5 : -1.5)})) - 0.5);
     }
     if (std::abs(cube) < 1e-9 || std::abs(sph) < 1e-9) continue;
     const bool truth = cube < 0 || sph < 0;
@@ -250,7 +262,10 @@ TEST_CASE("phi of an octahedral grain with interior particles is its hull volume
   std::uniform_real_distribution<double> u(-L, L);
   for (int t = 0; t < 30;) {
     const Vec3 y{u(rng), u(rng), u(rng)};
-    if (std::abs(y.x) + std::abs(y.y) + std::abs(y.z) < 0.9 * L) { add(s, c + rot(y), 4); ++t; }
+    if (std::abs(y.x) + std::abs(y.y) + std::abs(y.z) < 0.9 * L) {
+      add(s, c + rot(y), 4);
+      ++t;
+    }
   }
   const double exact = 4.0 / 3.0 * L * L * L / box.volume();
   const gp::SolidIndex idx(s);
@@ -291,7 +306,8 @@ TEST_CASE("phi of overlapping random spheres agrees with a brute-force count", "
   // 3 combined standard errors. Every verdict of the grid is also compared
   // with the naive test on the same points.
   gp::Box box = gp::Box::cube(12.0);
-  box.xy = 3.0; box.yz = 2.0;
+  box.xy = 3.0;
+  box.yz = 2.0;
   gp::System s = make_system(box);
   std::mt19937_64 rng(2024);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -357,7 +373,7 @@ TEST_CASE("The reported error of phi matches the spread over seeds", "[phi]") {
     const double hi = sm == PhiOptions::Sampler::random ? 2.27 : 2.6;
     INFO("sampler " << int(sm) << " chi2/dof " << chi2 / 20);
     WARN("phi error honesty, sampler " << (sm == PhiOptions::Sampler::random ? "random" : "sobol")
-                                        << ": chi2/dof = " << chi2 / 20 << " over 20 seeds");
+                                       << ": chi2/dof = " << chi2 / 20 << " over 20 seeds");
     CHECK(chi2 / 20 >= lo);
     CHECK(chi2 / 20 <= hi);
   }
@@ -439,7 +455,7 @@ TEST_CASE("The error of phi falls as N^-1/2 for random points and faster for Sob
   INFO("slopes: random " << slope_r << ", sobol " << slope_s);
   CHECK(slope_r > -0.5 - 0.15);
   CHECK(slope_r < -0.5 + 0.15);
-  CHECK(slope_s < -0.5);            // faster than random points
+  CHECK(slope_s < -0.5);  // faster than random points
   CHECK(slope_s > -2.0 / 3.0 - 0.15);
   CHECK(slope_s < -2.0 / 3.0 + 0.15);
   // The stated error is an honest standard error: the rms deviation of 16

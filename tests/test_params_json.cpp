@@ -24,7 +24,8 @@ namespace {
 
 // The tiny campaign's plan (tests/campaign_fixture.hpp): builds, compactions, measurements.
 campaign::Plan tiny_plan(const fs::path& dir) {
-  return campaign::make_plan(campaign::load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]")).string()));
+  return campaign::make_plan(
+      campaign::load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]")).string()));
 }
 
 // The schema as version 3 had it: today's without jobs.canonical (4) and
@@ -68,20 +69,23 @@ std::string one(store::Store& s, const std::string& sql) {
 }  // namespace
 
 TEST_CASE("A canonical string becomes nested JSON - tags as format - none as null and infinities as 1e999", "[store]") {
-  CHECK(store::canonical_json("gp-x-v1{a=1;b=model{k=0.10000000000000001;cap=r0};c=[seg{r=inf;u=none},seg{r=-inf;u=true}];"
-                              "d=[];e=[bonds,contacts];content_fnv1a64=0123456789012345}") ==
+  CHECK(store::canonical_json(
+            "gp-x-v1{a=1;b=model{k=0.10000000000000001;cap=r0};c=[seg{r=inf;u=none},seg{r=-inf;u=true}];"
+            "d=[];e=[bonds,contacts];content_fnv1a64=0123456789012345}") ==
         "{\"format\":\"gp-x-v1\",\"a\":1,\"b\":{\"k\":0.10000000000000001,\"cap\":\"r0\"},"
         "\"c\":[{\"r\":1e999,\"u\":null},{\"r\":-1e999,\"u\":true}],\"d\":[],\"e\":[\"bonds\",\"contacts\"],"
         "\"content_fnv1a64\":\"0123456789012345\"}");
   // numbers as JSON writes them stay numbers; other words are strings
   CHECK(store::canonical_json("t{a=-0.5e-3;b=1E+5;c=01;d=1.;e=.5;f=1e;g=-;h=0x10;i=0}") ==
-        "{\"a\":-0.5e-3,\"b\":1E+5,\"c\":\"01\",\"d\":\"1.\",\"e\":\".5\",\"f\":\"1e\",\"g\":\"-\",\"h\":\"0x10\",\"i\":0}");
+        "{\"a\":-0.5e-3,\"b\":1E+5,\"c\":\"01\",\"d\":\"1.\",\"e\":\".5\",\"f\":\"1e\",\"g\":\"-\",\"h\":\"0x10\","
+        "\"i\":0}");
   CHECK(store::canonical_json("00ab|gp-measure-v1{phi_points=20}") ==
         "{\"parent\":\"00ab\",\"format\":\"gp-measure-v1\",\"phi_points\":20}");
-  for (const char* bad : {"", "eps_p=0.1", "gp-x{a=1", "gp-x{a=1}}", "gp-x{a=1;a=2}", "gp-x{=1}", "gp-x{a=}", "gp-x{format=1}",
-                          "a{b=[1,2}", "x|y"})
+  for (const char* bad : {"", "eps_p=0.1", "gp-x{a=1", "gp-x{a=1}}", "gp-x{a=1;a=2}", "gp-x{=1}", "gp-x{a=}",
+                          "gp-x{format=1}", "a{b=[1,2}", "x|y"})
     CHECK_THROWS_AS(store::canonical_json(bad), std::invalid_argument);
-  CHECK_THROWS_WITH(store::canonical_json("gp-x{a=1;a=2}"), Catch::Contains("the key 'a' twice") && Catch::Contains("gp-x{a=1;a=2}"));
+  CHECK_THROWS_WITH(store::canonical_json("gp-x{a=1;a=2}"),
+                    Catch::Contains("the key 'a' twice") && Catch::Contains("gp-x{a=1;a=2}"));
   CHECK(store::json_with("{}", "variant", "3") == "{\"variant\":3}");
   CHECK(store::json_with("{\"a\":1}", "variant", "3") == "{\"a\":1,\"variant\":3}");
 }
@@ -126,8 +130,10 @@ TEST_CASE("The planner's jobs keep their canonical string and ids - and SQL read
   for (const campaign::PlannedJob& j : plan.jobs) CHECK_FALSE(s.insert_job_if_absent(campaign::job_row(j, cid)));
 }
 
-TEST_CASE("A schema-3 database gets jobs.canonical and nested params when opened read-write - as the planner writes them today",
-          "[store]") {
+TEST_CASE(
+    "A schema-3 database gets jobs.canonical and nested params when opened read-write - as the planner writes them "
+    "today",
+    "[store]") {
   const fs::path dir = gp_test::scratch_dir("params_json_v3");
   const campaign::Plan plan = tiny_plan(dir);
   const fs::path db = dir / "v3.sqlite";
@@ -136,16 +142,21 @@ TEST_CASE("A schema-3 database gets jobs.canonical and nested params when opened
     d.exec(schema_v3());
     d.exec("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'tiny', 'tiny.yaml', 'spec')");
     for (const campaign::PlannedJob& j : plan.jobs) {
-      store::Statement ins = d.prepare("INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed) "
-                                       "VALUES (?1, 1, ?2, ?3, ?4, ?5, 3)");
-      ins.bind(1, j.id).bind(2, store::to_string(j.kind)).bind(3, j.parent.empty() ? std::optional<std::string>() : j.parent);
+      store::Statement ins = d.prepare(
+          "INSERT INTO jobs (id, campaign_id, kind, parent_id, params, eps_p, seed) "
+          "VALUES (?1, 1, ?2, ?3, ?4, ?5, 3)");
+      ins.bind(1, j.id)
+          .bind(2, store::to_string(j.kind))
+          .bind(3, j.parent.empty() ? std::optional<std::string>() : j.parent);
       ins.bind(4, params_v3(j)).bind(5, j.kind == store::JobKind::build ? std::optional<double>() : j.eps_p);
       ins.run();
       d.prepare("INSERT INTO campaign_jobs VALUES (1, ?1)").bind(1, j.id).run();
     }
     // a hand-made row whose string is not of the canonical grammar, and one without any
-    d.exec("INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('odd', 1, 'compact', '{\"canonical\": \"eps_p=0.1\", \"variant\": 7}');"
-           "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('bare', 1, 'compact', '{}');");
+    d.exec(
+        "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('odd', 1, 'compact', '{\"canonical\": \"eps_p=0.1\", "
+        "\"variant\": 7}');"
+        "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('bare', 1, 'compact', '{}');");
   }
   // Read-only (status, query): unchanged, and the canonical string still found in params.
   {
@@ -165,7 +176,8 @@ TEST_CASE("A schema-3 database gets jobs.canonical and nested params when opened
     CHECK(one(s, "SELECT canonical" + where) == j.canonical);
     // byte for byte what the planner stores in a new database
     CHECK(one(s, "SELECT params" + where) == campaign::params_json(j));
-    if (j.kind == store::JobKind::compact) CHECK(one(s, "SELECT json_extract(params, '$.protocol.dt')" + where) == "0.1");
+    if (j.kind == store::JobKind::compact)
+      CHECK(one(s, "SELECT json_extract(params, '$.protocol.dt')" + where) == "0.1");
   }
   CHECK(one(s, "SELECT canonical FROM jobs WHERE id = 'odd'") == "eps_p=0.1");
   CHECK(one(s, "SELECT params FROM jobs WHERE id = 'odd'") == "{\"variant\":7}");

@@ -32,8 +32,10 @@ TEST_CASE("FNV-1a 64 matches its published test vectors", "[plan]") {
 
 TEST_CASE("A campaign with one more eps_p keeps every job id of the original", "[plan]") {
   const auto dir = gp_test::scratch_dir("plan_extend");
-  const Plan a = make_plan(load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]"), "a.yaml")));
-  const Plan b = make_plan(load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[0.05, 1.0, 0.02]"), "b.yaml")));
+  const Plan a =
+      make_plan(load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]"), "a.yaml")));
+  const Plan b = make_plan(
+      load_campaign(gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[0.05, 1.0, 0.02]"), "b.yaml")));
   // 1 build + 2 compactions x (1 + 2 targets); the extension adds one compaction and its 2 measurements.
   CHECK(a.jobs.size() == 7);
   CHECK(b.jobs.size() == 10);
@@ -72,7 +74,8 @@ TEST_CASE("The cost of a compaction follows its rate schedule and stop strain", 
   }
 }
 
-TEST_CASE("Variants that differ only in what they measure share one compaction and each get their measurements", "[plan]") {
+TEST_CASE("Variants that differ only in what they measure share one compaction and each get their measurements",
+          "[plan]") {
   const auto dir = gp_test::scratch_dir("plan_measure_variants");
   // Two eps_p (so also a shared trajectory) and a sweep of the phi points
   // and of the targets: one compaction per eps_p, measured three ways.

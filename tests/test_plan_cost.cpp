@@ -61,8 +61,9 @@ std::vector<const campaign::PlannedJob*> of_kind(const campaign::Plan& plan, sto
 
 }  // namespace
 
-TEST_CASE("The plan's cost comes from the campaign's finished compactions in the database - the run's default one or --db",
-          "[plan][cost]") {
+TEST_CASE(
+    "The plan's cost comes from the campaign's finished compactions in the database - the run's default one or --db",
+    "[plan][cost]") {
   const fs::path dir = gp_test::scratch_dir("plan_cost_db");
   const fs::path file = gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]"));
   const campaign::CampaignSpec c = campaign::load_campaign(file.string());
@@ -110,8 +111,9 @@ TEST_CASE("The plan's cost comes from the campaign's finished compactions in the
   }
 }
 
-TEST_CASE("A database with no finished compaction of the campaign gives no figure - the probe's is used and the reason said",
-          "[plan][cost]") {
+TEST_CASE(
+    "A database with no finished compaction of the campaign gives no figure - the probe's is used and the reason said",
+    "[plan][cost]") {
   const fs::path dir = gp_test::scratch_dir("plan_cost_none");
   const fs::path file = gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0]"));
   const campaign::CampaignSpec c = campaign::load_campaign(file.string());
@@ -132,8 +134,9 @@ TEST_CASE("A database with no finished compaction of the campaign gives no figur
         "default figure, not measured (--no-probe) (no finished compaction of campaign tiny in DB r.sqlite)");
 }
 
-TEST_CASE("Without a database the plan's cost is timed by a probe of the scene on this machine - a figure within reason",
-          "[plan][cost]") {
+TEST_CASE(
+    "Without a database the plan's cost is timed by a probe of the scene on this machine - a figure within reason",
+    "[plan][cost]") {
   const fs::path dir = gp_test::scratch_dir("plan_cost_probe");
   gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0, 0.02]"));
   const Output o = grainpress_in(dir, "plan tiny.yaml --threads 1");
@@ -141,7 +144,9 @@ TEST_CASE("Without a database the plan's cost is timed by a probe of the scene o
   REQUIRE(o.status == 0);
   const auto [ns, source] = cost_line(o.text);
   // The tiny campaign's scene is a bulk solid of side 6 d (~270 particles): probed as itself.
-  const std::regex re("from a ([0-9.]+) s probe of a ([0-9]+)-particle bulk solid \\(the scene\\), 1 thread \\(([0-9]+) steps timed, median of ([0-9]+) rounds\\)");
+  const std::regex re(
+      "from a ([0-9.]+) s probe of a ([0-9]+)-particle bulk solid \\(the scene\\), 1 thread \\(([0-9]+) steps timed, "
+      "median of ([0-9]+) rounds\\)");
   std::smatch m;
   REQUIRE(std::regex_match(source, m, re));
   // Within reason: bench_core's full model runs at 40-50 ns per
@@ -152,14 +157,15 @@ TEST_CASE("Without a database the plan's cost is timed by a probe of the scene o
   // counted per particle (x 270) falls outside.
   CHECK(ns > 20);
   CHECK(ns < 5000);
-  CHECK(std::stod(m[1]) < 10);  // the probe's whole time, building included: seconds
-  CHECK(std::abs(std::stod(m[2]) - 266) < 10);  // the scene's particles (the planner's estimate: 266)
+  CHECK(std::stod(m[1]) < 10);                      // the probe's whole time, building included: seconds
+  CHECK(std::abs(std::stod(m[2]) - 266) < 10);      // the scene's particles (the planner's estimate: 266)
   CHECK(std::stoi(m[3]) == campaign::probe_steps);  // 300 steps of 270 particles: far inside the time budget
   CHECK(std::stoi(m[4]) == campaign::probe_steps / campaign::probe_round_steps);
   CHECK(o.text.find("on one rank at " + std::to_string(int(ns)) + " ns/particle-step") != std::string::npos);
 }
 
-TEST_CASE("With --no-probe and no database the plan's cost is the default figure - said to be unmeasured", "[plan][cost]") {
+TEST_CASE("With --no-probe and no database the plan's cost is the default figure - said to be unmeasured",
+          "[plan][cost]") {
   const fs::path dir = gp_test::scratch_dir("plan_cost_default");
   gp_test::write_campaign(dir, gp_test::tiny_campaign_text("[1.0]"));
   const Output o = grainpress_in(dir, "plan tiny.yaml --no-probe");

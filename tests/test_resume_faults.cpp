@@ -62,17 +62,22 @@ bool same_state(const fs::path& a, const fs::path& b) {
 
 }  // namespace
 
-TEST_CASE("A trunk resumed after its branch point keeps its ladder states - a branch added later gets the rows of a run from step 0", "[resume][run]") {
+TEST_CASE(
+    "A trunk resumed after its branch point keeps its ladder states - a branch added later gets the rows of a run from "
+    "step 0",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_watch");
   const fs::path ref = dir / "ref", work = dir / "work";
   REQUIRE(run(dir, ref, campaign_text("[1.0, 0.02, 0.002]", false), "ref") == 0);
   const std::string trunk = compaction_id(ref / "results.sqlite", "1.0");
   // Killed at step 800: past the 0.02 branch point (~450), where the trunk
   // stopped watching, and past its checkpoint at step 750.
-  REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "before", "GRAINPRESS_TEST_KILL_AT=step:800@" + trunk) == -1);
+  REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "before", "GRAINPRESS_TEST_KILL_AT=step:800@" + trunk) ==
+          -1);
   std::map<std::string, std::int64_t> ladder;
   for (const auto& e : fs::directory_iterator(work / "branches"))
-    if (e.path().filename().string().find(".strain") != std::string::npos) ladder[e.path().string()] = step_of(e.path());
+    if (e.path().filename().string().find(".strain") != std::string::npos)
+      ladder[e.path().string()] = step_of(e.path());
   REQUIRE(ladder.size() == 3);
   REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "before") == 0);
   for (const auto& [f, step] : ladder) {
@@ -85,7 +90,10 @@ TEST_CASE("A trunk resumed after its branch point keeps its ladder states - a br
   CHECK(value_of(db, "SELECT branched_from FROM jobs WHERE kind = 'compact' AND eps_p = 0.002") == trunk);
 }
 
-TEST_CASE("A damaged branch state is reported and the branch recomputed below its eps_p - with the rows of an uninterrupted run", "[resume][run]") {
+TEST_CASE(
+    "A damaged branch state is reported and the branch recomputed below its eps_p - with the rows of an uninterrupted "
+    "run",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_branch_damaged");
   const fs::path ref = dir / "ref", work = dir / "work";
   REQUIRE(run(dir, ref, campaign_text("[1.0, 0.02]", false), "ref") == 0);
@@ -107,7 +115,10 @@ TEST_CASE("A damaged branch state is reported and the branch recomputed below it
                                         "AND u.step <= t.step AND u.max_strain > 0.01)")));
 }
 
-TEST_CASE("A target inserted below where the compaction is fails its measurement with the reason - the other targets keep the rows of an uninterrupted run", "[resume][run]") {
+TEST_CASE(
+    "A target inserted below where the compaction is fails its measurement with the reason - the other targets keep "
+    "the rows of an uninterrupted run",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_targets");
   const fs::path ref = dir / "ref", work = dir / "work";
   REQUIRE(run(dir, ref, campaign_text("[1.0]", false, "[0.665, 0.68, 0.69]"), "ref") == 0);
@@ -116,16 +127,18 @@ TEST_CASE("A target inserted below where the compaction is fails its measurement
   // Killed at step 1100, resumed from step 1000: 0.68 is behind it, 0.69 ahead.
   REQUIRE(std::stod(value_of(rdb, "SELECT MAX(phi) FROM timeseries WHERE step <= 1000")) >= 0.68);
   REQUIRE(std::stod(value_of(rdb, "SELECT MAX(phi) FROM timeseries WHERE step <= 1000")) < 0.69);
-  REQUIRE(run(dir, work, campaign_text("[1.0]", false, "[0.665, 0.69]"), "a", "GRAINPRESS_TEST_KILL_AT=step:1100@" + id) == -1);
+  REQUIRE(run(dir, work, campaign_text("[1.0]", false, "[0.665, 0.69]"), "a",
+              "GRAINPRESS_TEST_KILL_AT=step:1100@" + id) == -1);
   REQUIRE(run(dir, work, campaign_text("[1.0]", false, "[0.665, 0.68, 0.69]"), "b") == 1);  // one job failed
   const fs::path db = work / "results.sqlite";
   auto rows = [](const fs::path& d) {
     gp::store::Store s = gp::store::Store::open(d.string(), gp::store::OpenMode::read_only);
     return gp::cli::to_csv(s.query("SELECT * FROM timeseries ORDER BY job_id, step")) +
            gp::cli::to_csv(s.query("SELECT job_id, target_phi, step, strain, phi, phi_err, pressure, K_P, G_P, nu_P, "
-                                     "frac_plastic, mean_strain, rms_strain, max_strain FROM measurements "
-                                     "WHERE target_phi <> 0.68 ORDER BY job_id, target_phi")) +
-           gp::cli::to_csv(s.query("SELECT * FROM histograms WHERE target_phi <> 0.68 ORDER BY job_id, target_phi, kind, bin_lo"));
+                                   "frac_plastic, mean_strain, rms_strain, max_strain FROM measurements "
+                                   "WHERE target_phi <> 0.68 ORDER BY job_id, target_phi")) +
+           gp::cli::to_csv(
+               s.query("SELECT * FROM histograms WHERE target_phi <> 0.68 ORDER BY job_id, target_phi, kind, bin_lo"));
   };
   CHECK(rows(db) == rows(rdb));
   CHECK(count(db, "SELECT COUNT(*) FROM measurements WHERE target_phi = 0.68") == 0);
@@ -137,10 +150,12 @@ TEST_CASE("A target inserted below where the compaction is fails its measurement
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'measure' AND status = 'done'") == 2);
 }
 
-TEST_CASE("A changed rate schedule or stop makes the compaction another job - the checkpoint policy does not", "[resume][plan]") {
+TEST_CASE("A changed rate schedule or stop makes the compaction another job - the checkpoint policy does not",
+          "[resume][plan]") {
   const fs::path dir = scratch_dir("resume_schedule");
   auto compaction = [&](const std::string& text, const std::string& name) {
-    for (const auto& j : gp::campaign::make_plan(gp::campaign::load_campaign(write_campaign(dir, text, name).string())).jobs)
+    for (const auto& j :
+         gp::campaign::make_plan(gp::campaign::load_campaign(write_campaign(dir, text, name).string())).jobs)
       if (j.kind == gp::store::JobKind::compact) return j.id;
     return std::string();
   };
@@ -152,15 +167,19 @@ TEST_CASE("A changed rate schedule or stop makes the compaction another job - th
     return t.replace(at, from.size(), to);
   };
   const std::string id = compaction(base, "base.yaml");
-  CHECK(compaction(edited("- {rate: 2.0e-4}", "- {rate: 2.0e-4, until_strain: 0.01}\n    - {rate: 1.0e-4}"), "seg.yaml") != id);
-  CHECK(compaction(edited("- {rate: 2.0e-4}", "- {rate: 2.0e-4, until_phi: 0.67}\n    - {rate: 1.0e-4}"), "phi.yaml") != id);
+  CHECK(compaction(edited("- {rate: 2.0e-4}", "- {rate: 2.0e-4, until_strain: 0.01}\n    - {rate: 1.0e-4}"),
+                   "seg.yaml") != id);
+  CHECK(compaction(edited("- {rate: 2.0e-4}", "- {rate: 2.0e-4, until_phi: 0.67}\n    - {rate: 1.0e-4}"), "phi.yaml") !=
+        id);
   CHECK(compaction(edited("volumetric_strain: 0.09", "volumetric_strain: 0.08"), "stop.yaml") != id);
   CHECK(compaction(edited("thermo_every: 50", "thermo_every: 100"), "rows.yaml") != id);
   // every_strain only moves where checkpoints are written, never the bits
   CHECK(compaction(edited("every_strain: 0.005", "every_strain: 0.01"), "ckpt.yaml") == id);
 }
 
-TEST_CASE("A damaged or lost target state is recomputed by its measurement - with the bits and rows of an uninterrupted run", "[resume][run]") {
+TEST_CASE(
+    "A damaged or lost target state is recomputed by its measurement - with the bits and rows of an uninterrupted run",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_target_lost");
   const fs::path ref = dir / "ref", work = dir / "work";
   const std::string text = campaign_text("[1.0]", false);
@@ -199,14 +218,18 @@ TEST_CASE("A damaged scene file is rebuilt with the same bits when a compaction 
   CHECK(same_state(scene, ref / "scenes" / scene.filename()));
 }
 
-TEST_CASE("Branches added while a resumed trunk no longer watches start from its kept states - with the rows of runs from step 0", "[resume][run]") {
+TEST_CASE(
+    "Branches added while a resumed trunk no longer watches start from its kept states - with the rows of runs from "
+    "step 0",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_added_midway");
   const fs::path ref = dir / "ref", work = dir / "work";
   REQUIRE(run(dir, ref, campaign_text("[1.0, 0.02, 0.002, 0.05]", false), "ref") == 0);
   const std::string trunk = compaction_id(ref / "results.sqlite", "1.0");
   // Killed past the 0.02 branch point, where the watch stopped; resumed with
   // one branch below and one above the watched maximum it had then.
-  REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "before", "GRAINPRESS_TEST_KILL_AT=step:800@" + trunk) == -1);
+  REQUIRE(run(dir, work, campaign_text("[1.0, 0.02]", true), "before", "GRAINPRESS_TEST_KILL_AT=step:800@" + trunk) ==
+          -1);
   REQUIRE(run(dir, work, campaign_text("[1.0, 0.02, 0.002, 0.05]", true), "after") == 0);
   const fs::path db = work / "results.sqlite";
   CHECK(results_of(db, false) == results_of(ref / "results.sqlite", false));
@@ -214,7 +237,9 @@ TEST_CASE("Branches added while a resumed trunk no longer watches start from its
   CHECK(value_of(db, "SELECT branched_from FROM jobs WHERE kind = 'compact' AND eps_p = 0.05") == trunk);
 }
 
-TEST_CASE("A lost target state is recomputed from the compaction's newest checkpoint before its row - with the same bits", "[resume][run]") {
+TEST_CASE(
+    "A lost target state is recomputed from the compaction's newest checkpoint before its row - with the same bits",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_target_from_checkpoint");
   const fs::path ref = dir / "ref", work = dir / "work";
   std::string text = campaign_text("[1.0]", false);
@@ -232,11 +257,16 @@ TEST_CASE("A lost target state is recomputed from the compaction's newest checkp
   CHECK(same_state(lost, ref / "targets" / lost.filename()));
   // from the checkpoint at the last multiple of 250 steps before the target's row
   const std::int64_t from = (row - 1) / 250 * 250;
-  CHECK(count(db, "SELECT COUNT(*) FROM events WHERE instr(message, 'recomputing the state at target phi 0.680000 from "
-                  "the checkpoint at step " + std::to_string(from) + "') > 0") == 1);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM events WHERE instr(message, 'recomputing the state at target phi 0.680000 from "
+              "the checkpoint at step " +
+                  std::to_string(from) + "') > 0") == 1);
 }
 
-TEST_CASE("A damaged branch state is written again by a trunk resumed before the branch point - with the rows of an uninterrupted run", "[resume][run]") {
+TEST_CASE(
+    "A damaged branch state is written again by a trunk resumed before the branch point - with the rows of an "
+    "uninterrupted run",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_branch_rewritten");
   const fs::path ref = dir / "ref", work = dir / "work";
   REQUIRE(run(dir, ref, campaign_text("[1.0, 0.02]", false), "ref") == 0);
@@ -258,7 +288,10 @@ TEST_CASE("A damaged branch state is written again by a trunk resumed before the
   CHECK(value_of(db, "SELECT branch_step FROM jobs WHERE id = '" + branch + "'") == std::to_string(branch_step));
 }
 
-TEST_CASE("Checkpoints taken by the clock at every stretch resume with the watch - a branch added later gets the rows of a run from step 0", "[resume][run]") {
+TEST_CASE(
+    "Checkpoints taken by the clock at every stretch resume with the watch - a branch added later gets the rows of a "
+    "run from step 0",
+    "[resume][run]") {
   const fs::path dir = scratch_dir("resume_watch_clock");
   const fs::path ref = dir / "ref", work = dir / "work";
   auto text = [](const std::string& eps_p) {

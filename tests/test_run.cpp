@@ -40,7 +40,8 @@ TEST_CASE("A campaign run to completion runs nothing again", "[run]") {
   CHECK(count(db, "SELECT COUNT(*) FROM timeseries") == 2 * 31);
   // every row's tracked phi with its binomial error sqrt(phi (1 - phi) / N), N = tracking_points (to round-off)
   CHECK(count(db, "SELECT COUNT(*) FROM timeseries WHERE phi_points = " + std::to_string(gp::run::tracking_points) +
-                      " AND abs(phi_err * phi_err * phi_points - phi * (1 - phi)) < 1e-12 * phi * (1 - phi)") == 2 * 31);
+                      " AND abs(phi_err * phi_err * phi_points - phi * (1 - phi)) < 1e-12 * phi * (1 - phi)") ==
+        2 * 31);
   CHECK(count(db, "SELECT COUNT(*) FROM measurements WHERE K_P > 0 AND G_P > 0") == 4);
   const std::int64_t attempts = count(db, "SELECT SUM(attempts) FROM jobs");
   CHECK(attempts == 7);
@@ -123,14 +124,17 @@ TEST_CASE("A damaged newest checkpoint is detected - an older one used - and a w
     }
     resume_and_compare(file, work);
     CHECK(count(work / "results.sqlite",
-                "SELECT COUNT(*) FROM events WHERE level = 'warn' AND message LIKE '%000000001000.h5 is damaged%'") == 1);
+                "SELECT COUNT(*) FROM events WHERE level = 'warn' AND message LIKE '%000000001000.h5 is damaged%'") ==
+          1);
     // It resumed from the previous one (step 750); the rewritten step-1000 checkpoint is recorded good again.
     CHECK(count(work / "results.sqlite",
-                "SELECT COUNT(*) FROM events WHERE message LIKE 'resumed from checkpoint at step 750 (fell back%'") == 1);
+                "SELECT COUNT(*) FROM events WHERE message LIKE 'resumed from checkpoint at step 750 (fell back%'") ==
+          1);
   }
 }
 
-TEST_CASE("An exploding compaction fails within a few steps naming the timestep - its last good checkpoint untouched", "[run]") {
+TEST_CASE("An exploding compaction fails within a few steps naming the timestep - its last good checkpoint untouched",
+          "[run]") {
   const fs::path dir = scratch_dir("explode");
   std::string text = tiny_campaign_text("[1.0]");
   const std::string dt = "dt: 0.1";
@@ -139,8 +143,9 @@ TEST_CASE("An exploding compaction fails within a few steps naming the timestep 
   const fs::path work = dir / "w";
   const fs::path db = work / "results.sqlite";
   CHECK(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1") == 1);
-  CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'compact' AND status = 'failed' AND "
-                  "error LIKE 'unstable at step %likely cause: timestep too large%'") == 1);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM jobs WHERE kind = 'compact' AND status = 'failed' AND "
+              "error LIKE 'unstable at step %likely cause: timestep too large%'") == 1);
   // Detected within a few steps: the unstable mode grows ~(omega dt)^2 ~ 20x per step.
   gp::store::Store s = gp::store::Store::open(db.string(), gp::store::OpenMode::read_only);
   const std::string err = s.query("SELECT error FROM jobs WHERE kind = 'compact'").rows.at(0).at(0).value;
@@ -171,17 +176,22 @@ TEST_CASE("A sweep of what is measured measures the one compaction every way it 
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE status <> 'done'") == 0);
   CHECK(count(db, "SELECT COUNT(*) FROM jobs WHERE kind = 'compact'") == 1);
   // The base: rows keyed by the compaction, 2e4 points.
-  CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
-                  "WHERE j.kind = 'compact' AND m.phi_points = 20000") == 2);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
+              "WHERE j.kind = 'compact' AND m.phi_points = 20000") == 2);
   // The other variants: keyed by their measurement jobs, 1e5 points at the
   // base targets, and the third variant's own target 0.67.
-  CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
-                  "WHERE j.kind = 'measure' AND m.phi_points = 100000") == 2);
-  CHECK(count(db, "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
-                  "WHERE j.kind = 'measure' AND m.target_phi = 0.67 AND m.phi_points = 20000") == 1);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
+              "WHERE j.kind = 'measure' AND m.phi_points = 100000") == 2);
+  CHECK(count(db,
+              "SELECT COUNT(*) FROM measurements m JOIN jobs j ON j.id = m.job_id "
+              "WHERE j.kind = 'measure' AND m.target_phi = 0.67 AND m.phi_points = 20000") == 1);
 }
 
-TEST_CASE("A for_strain segment after an until_phi one lasts its strain from the crossing row - and resumes to the same bits", "[run]") {
+TEST_CASE(
+    "A for_strain segment after an until_phi one lasts its strain from the crossing row - and resumes to the same bits",
+    "[run]") {
   // The tiny cube: 2e-4 until the tracked phi reaches 0.665 (a row near step
   // 400), then 1e-4 for a per-edge strain of 0.006 (600 steps), then 2e-4 to
   // the volumetric stop. The segment is longer than every_strain (0.005), so
@@ -224,7 +234,8 @@ TEST_CASE("A for_strain segment after an until_phi one lasts its strain from the
   // the difference.
   const auto per_row = [&](std::int64_t step) {
     const auto r = db.query("SELECT strain FROM timeseries WHERE step IN (" + std::to_string(step) + ", " +
-                            std::to_string(step + 50) + ") ORDER BY step").rows;
+                            std::to_string(step + 50) + ") ORDER BY step")
+                       .rows;
     REQUIRE(r.size() == 2);
     return std::stod(r[1][0].value) - std::stod(r[0][0].value);
   };

@@ -29,7 +29,8 @@ TEST_CASE("The built-in campaign schema is schemas/campaign.schema.json byte for
   CHECK(gp::campaign::campaign_schema_json() == file);
 }
 
-TEST_CASE("Without GRAINPRESS_SCHEMA the schema is the built-in one - a GRAINPRESS_SCHEMA naming no file is an error", "[spec]") {
+TEST_CASE("Without GRAINPRESS_SCHEMA the schema is the built-in one - a GRAINPRESS_SCHEMA naming no file is an error",
+          "[spec]") {
   const char* env = std::getenv("GRAINPRESS_SCHEMA");
   const std::string saved = env ? env : "";
   unsetenv("GRAINPRESS_SCHEMA");
@@ -39,7 +40,8 @@ TEST_CASE("Without GRAINPRESS_SCHEMA the schema is the built-in one - a GRAINPRE
   setenv("GRAINPRESS_SCHEMA", "/nonexistent/campaign.schema.json", 1);
   CHECK_THROWS_WITH(gp::campaign::schema_path(),
                     Catch::Matchers::Contains("GRAINPRESS_SCHEMA=/nonexistent/campaign.schema.json: no such file"));
-  if (env) setenv("GRAINPRESS_SCHEMA", saved.c_str(), 1); else unsetenv("GRAINPRESS_SCHEMA");
+  if (env) setenv("GRAINPRESS_SCHEMA", saved.c_str(), 1);
+  else unsetenv("GRAINPRESS_SCHEMA");
 }
 
 TEST_CASE("A campaign schema that is not JSON is an error naming it", "[spec]") {

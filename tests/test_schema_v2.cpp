@@ -43,19 +43,22 @@ std::vector<std::string> columns_of(store::Database& db, const std::string& tabl
 
 }  // namespace
 
-TEST_CASE("A database of schema version 1 gains timeseries.phi_err and phi_points when opened read-write - its rows read back",
-          "[store]") {
+TEST_CASE(
+    "A database of schema version 1 gains timeseries.phi_err and phi_points when opened read-write - its rows read "
+    "back",
+    "[store]") {
   const fs::path dir = gp_test::scratch_dir("store_v1");
   const fs::path old_db = dir / "v1.sqlite";
   {
     store::Database db(old_db.string());
     db.exec(schema_v1());
-    db.exec("INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
-            "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('j', 1, 'compact', '{}');"
-            "INSERT INTO campaign_jobs VALUES (1, 'j');"
-            "INSERT INTO timeseries (job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, "
-            "e_kinetic, e_bond, e_contact, contacts, frac_plastic, max_strain) "
-            "VALUES ('j', 0, 0, 0, 0.6, 1e-3, 1e-3, 1e-3, 1e-3, 0, 0, 0, 0, 0, 0, 12, 0, 0.01)");
+    db.exec(
+        "INSERT INTO campaigns (id, name, file, spec) VALUES (1, 'c', 'c.yaml', 'spec');"
+        "INSERT INTO jobs (id, campaign_id, kind, params) VALUES ('j', 1, 'compact', '{}');"
+        "INSERT INTO campaign_jobs VALUES (1, 'j');"
+        "INSERT INTO timeseries (job_id, step, time, strain, phi, pressure, pxx, pyy, pzz, pxy, pxz, pyz, "
+        "e_kinetic, e_bond, e_contact, contacts, frac_plastic, max_strain) "
+        "VALUES ('j', 0, 0, 0, 0.6, 1e-3, 1e-3, 1e-3, 1e-3, 0, 0, 0, 0, 0, 0, 12, 0, 0.01)");
     const auto cols = columns_of(db, "timeseries");
     REQUIRE(std::find(cols.begin(), cols.end(), "phi_err") == cols.end());
   }
@@ -110,7 +113,8 @@ TEST_CASE("A database of schema version 1 gains timeseries.phi_err and phi_point
   CHECK(columns_of(again.database(), "timeseries") == before);
 }
 
-TEST_CASE("The analysis table tools/analyse writes is defined in schemas/results.sql - as the Python defines it", "[store]") {
+TEST_CASE("The analysis table tools/analyse writes is defined in schemas/results.sql - as the Python defines it",
+          "[store]") {
   std::ifstream in(std::string(GP_SOURCE_DIR) + "/tools/grainpress_analysis/analysis.py");
   REQUIRE(in);
   std::stringstream ss;

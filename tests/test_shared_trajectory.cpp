@@ -51,7 +51,7 @@ TEST_CASE("The watched bond strain is the running maximum of |r - r0|/r0 over ev
   double running = 0;
   for (int k = 0; k < 40; ++k) {
     jiggle(s, 0.01, 100 + std::uint64_t(k));  // a new state with strains up to ~1%
-    compute_forces(s, k % 2 == 0);           // with and without the tally
+    compute_forces(s, k % 2 == 0);            // with and without the tally
     running = std::max(running, largest_strain(s));
     // Independent pass vs the force pass: the same r up to a few ulps of the
     // minimum image and sqrt, so a relative 1e-12 on strains of ~1e-2.
@@ -65,7 +65,8 @@ TEST_CASE("The watched bond strain is the running maximum of |r - r0|/r0 over ev
   CHECK(off.watched_bond_strain == 0.0);
 }
 
-TEST_CASE("A run whose eps_p stays above the watched strain is the watching run bit for bit - one just below it yields", "[shared]") {
+TEST_CASE("A run whose eps_p stays above the watched strain is the watching run bit for bit - one just below it yields",
+          "[shared]") {
   // The watching run: eps_p = 1.0 (never reached), strain watched.
   System w = compacting_solid();
   w.watch_bond_strain = true;
@@ -133,7 +134,9 @@ std::string grain_campaign(bool share, const std::string& eps_p = "[1.0, 0.1, 0.
   return std::string("name: branchy\n") + (share ? "" : "share_trajectories: false\n") +
          "scene:\n  grains:\n    count: 8\n    radius: 2.0\n"
          "effects: [bonds, plasticity, contacts, contact_cubic, damping]\n"
-         "sweep:\n  eps_p: " + eps_p + "\n  seeds: [1]\n"
+         "sweep:\n  eps_p: " +
+         eps_p +
+         "\n  seeds: [1]\n"
          "protocol:\n  dt: 0.1\n  schedule:\n    - {rate: 2.0e-4}\n  stop:\n    phi: 0.85\n  thermo_every: 100\n"
          "measure:\n  targets: [0.6, 0.75]\n  phi:\n    points: 20000\n  moduli: {}\n  strains:\n    bins: 20\n"
          "checkpoint:\n  every_seconds: 900\n  every_strain: 0.01\n  keep: 3\n";
@@ -145,7 +148,8 @@ struct Ran {
 
 Ran run_campaign(const fs::path& dir, const std::string& name, bool share, const std::string& env = "",
                  const std::string& eps_p = "[1.0, 0.1, 0.02]", const std::string& file_name = "") {
-  const fs::path file = write_campaign(dir, grain_campaign(share, eps_p), (file_name.empty() ? name : file_name) + ".yaml");
+  const fs::path file =
+      write_campaign(dir, grain_campaign(share, eps_p), (file_name.empty() ? name : file_name) + ".yaml");
   Ran r{dir / name, dir / name / "results.sqlite"};
   const int rc = grainpress("run " + file.string() + " --workdir " + r.work.string() + " --threads 1", env);
   if (env.empty()) REQUIRE(rc == 0);
@@ -199,14 +203,19 @@ TEST_CASE("Branched compactions end with the bits and rows of compactions run fr
   // The shared steps are not computed again: fewer particle-steps in all.
   CHECK(count(br.db, "SELECT SUM(particle_steps) FROM jobs WHERE kind = 'compact'") <
         count(ref.db, "SELECT SUM(particle_steps) FROM jobs WHERE kind = 'compact'"));
-  CHECK(count(br.db, "SELECT COUNT(*) FROM jobs j WHERE kind = 'compact' AND branch_step IS NOT NULL AND "
-                     "(SELECT COUNT(*) FROM timeseries WHERE job_id = j.id AND shared_from IS NOT NULL) = "
-                     "(SELECT COUNT(*) FROM timeseries WHERE job_id = j.id AND step <= j.branch_step)") == 2);
-  CHECK(count(br.db, "SELECT COUNT(*) FROM timeseries t JOIN jobs j ON j.id = t.job_id "
-                     "WHERE t.shared_from IS NOT NULL AND t.step > j.branch_step") == 0);
+  CHECK(count(br.db,
+              "SELECT COUNT(*) FROM jobs j WHERE kind = 'compact' AND branch_step IS NOT NULL AND "
+              "(SELECT COUNT(*) FROM timeseries WHERE job_id = j.id AND shared_from IS NOT NULL) = "
+              "(SELECT COUNT(*) FROM timeseries WHERE job_id = j.id AND step <= j.branch_step)") == 2);
+  CHECK(count(br.db,
+              "SELECT COUNT(*) FROM timeseries t JOIN jobs j ON j.id = t.job_id "
+              "WHERE t.shared_from IS NOT NULL AND t.step > j.branch_step") == 0);
 }
 
-TEST_CASE("A branch added to the sweep after its trunk finished starts from the trunk's state below its eps_p - with the bits of a run from step 0", "[shared][run]") {
+TEST_CASE(
+    "A branch added to the sweep after its trunk finished starts from the trunk's state below its eps_p - with the "
+    "bits of a run from step 0",
+    "[shared][run]") {
   const fs::path dir = scratch_dir("shared_added");
   const Ran ref = run_campaign(dir, "unbranched", false, "", "[1.0, 0.1, 0.05]");
   // the sweep run first without 0.05, then with it, in the same work directory
@@ -227,13 +236,14 @@ TEST_CASE("A branch added to the sweep after its trunk finished starts from the 
   CHECK(step > 0);
   // every row of the trunk up to the branch step had its largest bond strain
   // <= 0.03 (the watched maximum, over every force call, is at least that)
-  const long long last_below = count(added.db, "SELECT MAX(step) FROM timeseries t WHERE job_id = '" + trunk +
-                                                   "' AND NOT EXISTS (SELECT 1 FROM timeseries u WHERE u.job_id = t.job_id "
-                                                   "AND u.step <= t.step AND u.max_strain > 0.03)");
+  const long long last_below =
+      count(added.db, "SELECT MAX(step) FROM timeseries t WHERE job_id = '" + trunk +
+                          "' AND NOT EXISTS (SELECT 1 FROM timeseries u WHERE u.job_id = t.job_id "
+                          "AND u.step <= t.step AND u.max_strain > 0.03)");
   CHECK(step <= last_below);
   CHECK(count(added.db, "SELECT COUNT(*) FROM timeseries WHERE job_id = '" + id + "' AND shared_from = '" + trunk +
-                        "'") == count(added.db, "SELECT COUNT(*) FROM timeseries WHERE job_id = '" + id +
-                                                    "' AND step <= " + std::to_string(step)));
+                            "'") == count(added.db, "SELECT COUNT(*) FROM timeseries WHERE job_id = '" + id +
+                                                        "' AND step <= " + std::to_string(step)));
   // fewer particle-steps than the same job run from step 0
   CHECK(count(added.db, "SELECT particle_steps FROM jobs WHERE id = '" + id + "'") <
         count(ref.db, "SELECT particle_steps FROM jobs WHERE kind = 'compact' AND eps_p = 0.05"));
@@ -268,17 +278,21 @@ TEST_CASE("A branch killed after its own checkpoints resumes to the same bits", 
   // The eps_p = 0.02 branch starts near step 8,000 and checkpoints every 0.01
   // of strain (~500 steps): killed at 12,345 it has checkpoints of its own.
   gp::store::Store s = gp::store::Store::open(ref.db.string(), gp::store::OpenMode::read_only);
-  const std::string branch = s.query("SELECT id FROM jobs WHERE kind = 'compact' AND eps_p = 0.02").rows.at(0).at(0).value;
+  const std::string branch =
+      s.query("SELECT id FROM jobs WHERE kind = 'compact' AND eps_p = 0.02").rows.at(0).at(0).value;
   REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1",
                      "GRAINPRESS_TEST_KILL_AT=step:12345@" + branch) == -1);
   const fs::path db = work / "results.sqlite";
-  REQUIRE(count(db, "SELECT COUNT(*) FROM checkpoints WHERE job_id = '" + branch + "' AND step > "
-                    "(SELECT branch_step FROM jobs WHERE id = '" + branch + "')") > 0);
+  REQUIRE(count(db, "SELECT COUNT(*) FROM checkpoints WHERE job_id = '" + branch +
+                        "' AND step > "
+                        "(SELECT branch_step FROM jobs WHERE id = '" +
+                        branch + "')") > 0);
   REQUIRE(grainpress("run " + file.string() + " --workdir " + work.string() + " --threads 1") == 0);
   require_same_as_unbranched({work, db}, ref);
 }
 
-TEST_CASE("grainpress plan shows the branch structure - status shows the branches waiting for their trunk", "[shared][cli]") {
+TEST_CASE("grainpress plan shows the branch structure - status shows the branches waiting for their trunk",
+          "[shared][cli]") {
   const fs::path dir = scratch_dir("shared_cli");
   const fs::path file = write_campaign(dir, grain_campaign(true), "branchy.yaml");
   const std::string plan = output_of("plan " + file.string());
@@ -305,15 +319,17 @@ TEST_CASE("grainpress plan shows the branch structure - status shows the branche
   CHECK(status.find("waiting for the trunk") != std::string::npos);
 }
 
-TEST_CASE("Under mpirun a branch starts on another rank once its branch point is reached - with the same bits", "[shared][mpi]") {
+TEST_CASE("Under mpirun a branch starts on another rank once its branch point is reached - with the same bits",
+          "[shared][mpi]") {
   const fs::path dir = scratch_dir("shared_mpi");
   const Ran ref = run_campaign(dir, "unbranched", false);
   const fs::path file = write_campaign(dir, grain_campaign(true), "mpi.yaml");
   const fs::path work = dir / "mpi";
   // Rank 0 schedules, ranks 1 and 2 run jobs (see tests/test_mpi.cpp for the options).
-  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np 3 " +
-                          std::string(GP_BINARY) + " run " + file.string() + " --workdir " + work.string() + " >" +
-                          (dir / "mpi.log").string() + " 2>&1";
+  const std::string cmd =
+      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np 3 " +
+      std::string(GP_BINARY) + " run " + file.string() + " --workdir " + work.string() + " >" +
+      (dir / "mpi.log").string() + " 2>&1";
   REQUIRE(std::system(cmd.c_str()) == 0);
   const fs::path db = work / "results.sqlite";
   require_same_as_unbranched({work, db}, ref);

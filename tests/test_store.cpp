@@ -114,7 +114,8 @@ TEST_CASE("A transaction that ends in an exception leaves no rows", "[store]") {
   // a failing row inside append_timeseries rolls back the rows before it
   const std::int64_t c = st.upsert_campaign({"c", "c.yaml", ""});
   st.insert_job_if_absent(compact_job(c, "j1", 0.1, 1));
-  std::vector<TimeseriesRow> rows = {sample(1, 0.1, 0.6, 0.0), sample(2, 0.2, 0.61, 0.001), sample(2, 0.3, 0.62, 0.002)};
+  std::vector<TimeseriesRow> rows = {sample(1, 0.1, 0.6, 0.0), sample(2, 0.2, 0.61, 0.001),
+                                     sample(2, 0.3, 0.62, 0.002)};
   CHECK_THROWS_AS(st.append_timeseries("j1", rows), SqlError);
   CHECK(count(st, "SELECT count(*) FROM timeseries") == 0);
   // and a committed one stays
@@ -243,7 +244,8 @@ TEST_CASE("The views give P/E_eff - moduli and P/K against 3 eps from the stored
   CHECK(count(st, "SELECT count(*) FROM bulk_pressure_vs_strain") == 2);
 }
 
-TEST_CASE("Copied time series are marked with the job they come from - and rewind drops rows after a checkpoint", "[store]") {
+TEST_CASE("Copied time series are marked with the job they come from - and rewind drops rows after a checkpoint",
+          "[store]") {
   Store st = Store::open(fresh_db("share"));
   const std::int64_t c = st.upsert_campaign({"c", "c.yaml", ""});
   for (const char* id : {"elastic", "plastic1", "plastic2"}) st.insert_job_if_absent(compact_job(c, id, 0.1, 1));
@@ -301,7 +303,8 @@ TEST_CASE("Query results format as CSV and JSON with quoting and exact reals", "
   const QueryResult r = st.query("SELECT 1 AS n, 0.1 AS x, 'a,\"b\"' AS s, NULL AS z, 'line\nbreak' AS t");
   REQUIRE(r.rows.size() == 1);
   CHECK(gp::cli::to_csv(r) == "n,x,s,z,t\n1,0.1,\"a,\"\"b\"\"\",,\"line\nbreak\"\n");
-  CHECK(gp::cli::to_json(r) == "[\n {\"n\": 1, \"x\": 0.1, \"s\": \"a,\\\"b\\\"\", \"z\": null, \"t\": \"line\\nbreak\"}\n]\n");
+  CHECK(gp::cli::to_json(r) ==
+        "[\n {\"n\": 1, \"x\": 0.1, \"s\": \"a,\\\"b\\\"\", \"z\": null, \"t\": \"line\\nbreak\"}\n]\n");
   // reals are printed so that they read back to the same double
   const QueryResult third = st.query("SELECT 1.0 / 3.0");
   CHECK(std::stod(third.rows[0][0].value) == 1.0 / 3.0);

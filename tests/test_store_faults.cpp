@@ -7,9 +7,9 @@
 
 #include <set>
 
-#include "campaign_fixture.hpp"
 #include "campaign/checkpoint/checkpoint.hpp"
 #include "campaign/store/run_lock.hpp"
+#include "campaign_fixture.hpp"
 
 using namespace gp_test;
 
@@ -25,7 +25,8 @@ Outcome grainpress_output(const std::string& args, const std::string& env = "") 
   static int n = 0;
   static const fs::path logs = scratch_dir("logs");
   const fs::path log = logs / ("log" + std::to_string(++n) + ".txt");
-  const std::string cmd = env + (env.empty() ? "" : " ") + std::string(GP_BINARY) + " " + args + " >" + log.string() + " 2>&1";
+  const std::string cmd =
+      env + (env.empty() ? "" : " ") + std::string(GP_BINARY) + " " + args + " >" + log.string() + " 2>&1";
   const int rc = std::system(cmd.c_str());
   Outcome o;
   o.rc = !WIFEXITED(rc) ? -1 : WEXITSTATUS(rc) == 128 + SIGKILL ? -1 : WEXITSTATUS(rc);
@@ -53,9 +54,11 @@ const fs::path& reference() {
 
 // Compaction ids in the order the reference ran them.
 std::vector<std::string> compactions_in_order() {
-  gp::store::Store s = gp::store::Store::open((reference() / "results.sqlite").string(), gp::store::OpenMode::read_only);
+  gp::store::Store s =
+      gp::store::Store::open((reference() / "results.sqlite").string(), gp::store::OpenMode::read_only);
   std::vector<std::string> ids;
-  for (const auto& r : s.query("SELECT id FROM jobs WHERE kind = 'compact' ORDER BY started").rows) ids.push_back(r[0].value);
+  for (const auto& r : s.query("SELECT id FROM jobs WHERE kind = 'compact' ORDER BY started").rows)
+    ids.push_back(r[0].value);
   return ids;
 }
 
@@ -79,7 +82,10 @@ void remove_database(const fs::path& db) {
 
 // ---------------------------------------------------------------- item 4
 
-TEST_CASE("A rerun after the database was lost refuses naming the jobs and rows missing - --recompute-lost gives the rows of an uninterrupted run", "[run][faults]") {
+TEST_CASE(
+    "A rerun after the database was lost refuses naming the jobs and rows missing - --recompute-lost gives the rows of "
+    "an uninterrupted run",
+    "[run][faults]") {
   const fs::path dir = scratch_dir("lost_between");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
   const std::string first = compactions_in_order().at(0);
@@ -146,7 +152,8 @@ TEST_CASE("A database deleted during a run stops it with an error - its checkpoi
   CHECK(readable >= 1);
 }
 
-TEST_CASE("After a SIGKILL the .sqlite file alone holds the rows of every job finished before the kill", "[run][faults]") {
+TEST_CASE("After a SIGKILL the .sqlite file alone holds the rows of every job finished before the kill",
+          "[run][faults]") {
   const fs::path dir = scratch_dir("wal");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]"));
   const fs::path work = dir / "work";
@@ -155,8 +162,7 @@ TEST_CASE("After a SIGKILL the .sqlite file alone holds the rows of every job fi
   const fs::path alone = dir / "alone.sqlite";  // the main file without its -wal
   fs::copy_file(work / "results.sqlite", alone);
   const fs::path ref = reference() / "results.sqlite";
-  const std::set<std::string> finished =
-      column_set(alone, "SELECT id FROM jobs WHERE status = 'done' ORDER BY id");
+  const std::set<std::string> finished = column_set(alone, "SELECT id FROM jobs WHERE status = 'done' ORDER BY id");
   // the build, the first compaction and its two measurements
   CHECK(finished.size() == 4);
   for (const std::string& id : finished) {
@@ -168,7 +174,8 @@ TEST_CASE("After a SIGKILL the .sqlite file alone holds the rows of every job fi
   }
 }
 
-TEST_CASE("A write to a database file deleted - replaced or emptied under its connection throws naming the file", "[store][faults]") {
+TEST_CASE("A write to a database file deleted - replaced or emptied under its connection throws naming the file",
+          "[store][faults]") {
   const fs::path dir = scratch_dir("store_lost");
   for (const char* how : {"deleted", "replaced", "emptied"}) {
     const fs::path db = dir / (std::string(how) + ".sqlite");
@@ -180,13 +187,18 @@ TEST_CASE("A write to a database file deleted - replaced or emptied under its co
     else fs::resize_file(db, 0);
     INFO(how);
     CHECK_THROWS_WITH(s.log_event(gp::store::Level::info, "after"),
-                      Catch::Contains(db.string()) && Catch::Contains(std::string("was ") + (std::string(how) == "deleted" ? "deleted" : std::string(how) == "replaced" ? "replaced" : "emptied")));
+                      Catch::Contains(db.string()) &&
+                          Catch::Contains(std::string("was ") + (std::string(how) == "deleted"    ? "deleted"
+                                                                 : std::string(how) == "replaced" ? "replaced"
+                                                                                                  : "emptied")));
   }
 }
 
 // ---------------------------------------------------------------- item 5
 
-TEST_CASE("Rerunning an edited campaign refuses naming the jobs it would orphan - --replace-plan shows only the new plan", "[run][faults]") {
+TEST_CASE(
+    "Rerunning an edited campaign refuses naming the jobs it would orphan - --replace-plan shows only the new plan",
+    "[run][faults]") {
   const fs::path dir = scratch_dir("edit");
   const fs::path work = dir / "work";
   const fs::path db = work / "results.sqlite";
@@ -238,7 +250,8 @@ TEST_CASE("Rerunning an edited campaign refuses naming the jobs it would orphan 
   CHECK(grainpress(run_args(more, work)) == 0);
 }
 
-TEST_CASE("A target taken out of the list retires its measurements - the views show only the targets planned", "[run][faults]") {
+TEST_CASE("A target taken out of the list retires its measurements - the views show only the targets planned",
+          "[run][faults]") {
   const fs::path dir = scratch_dir("edit_targets");
   const fs::path work = dir / "work";
   const fs::path db = work / "results.sqlite";
@@ -259,7 +272,10 @@ TEST_CASE("A target taken out of the list retires its measurements - the views s
 
 // ---------------------------------------------------------------- item 6
 
-TEST_CASE("A second run on the same database or work directory refuses at once naming the first - a killed run leaves no lock", "[run][faults]") {
+TEST_CASE(
+    "A second run on the same database or work directory refuses at once naming the first - a killed run leaves no "
+    "lock",
+    "[run][faults]") {
   const fs::path dir = scratch_dir("lock");
   const fs::path file = write_campaign(dir, tiny_campaign_text("[1.0, 0.02]", "[0.665, 0.68]", 900, "2.0e-5"));
   const fs::path work = dir / "work";
@@ -305,7 +321,8 @@ TEST_CASE("A second run on the same database or work directory refuses at once n
   CHECK(grainpress(run_args(file, work)) == 0);
 }
 
-TEST_CASE("A run lock is refused to a second holder with the first one's pid - and free again once released", "[store][faults]") {
+TEST_CASE("A run lock is refused to a second holder with the first one's pid - and free again once released",
+          "[store][faults]") {
   const fs::path dir = scratch_dir("lock_unit");
   const std::string f = (dir / "x.lock").string();
   {

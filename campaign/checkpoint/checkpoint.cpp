@@ -54,11 +54,14 @@ std::array<double, 9> box_fields(const Box& b) { return {b.lo.x, b.lo.y, b.lo.z,
 Box box_from(const std::vector<double>& v) {
   Box b;
   b.lo = {v[0], v[1], v[2]};
-  b.lx = v[3]; b.ly = v[4]; b.lz = v[5];
-  b.xy = v[6]; b.xz = v[7]; b.yz = v[8];
+  b.lx = v[3];
+  b.ly = v[4];
+  b.lz = v[5];
+  b.xy = v[6];
+  b.xz = v[7];
+  b.yz = v[8];
   return b;
 }
-
 
 std::string join(const std::vector<std::string>& v) {
   std::string s;
@@ -79,11 +82,13 @@ std::vector<std::string> split(const std::string& s) {
 
 void fsync_path(const std::filesystem::path& p, bool directory, const std::string& what) {
   const int fd = ::open(p.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
-  if (fd < 0) throw CheckpointError("checkpoint '" + what + "': cannot open " + p.string() + " to sync: " + std::strerror(errno));
+  if (fd < 0)
+    throw CheckpointError("checkpoint '" + what + "': cannot open " + p.string() + " to sync: " + std::strerror(errno));
   const int rc = ::fsync(fd);
   const int err = errno;
   ::close(fd);
-  if (rc != 0) throw CheckpointError("checkpoint '" + what + "': fsync of " + p.string() + " failed: " + std::strerror(err));
+  if (rc != 0)
+    throw CheckpointError("checkpoint '" + what + "': fsync of " + p.string() + " failed: " + std::strerror(err));
 }
 
 // The H5MD author: $USER, else the passwd entry of the effective user
@@ -179,7 +184,8 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   // bonds, each once, in the order of Bonds::pairs(); both copies must agree
   const std::vector<BondPair> pairs = s.bonds.pairs();
   const hsize_t nb = pairs.size();
-  if (2 * nb != s.bonds.partner.size()) w.fail("bond rows hold " + std::to_string(s.bonds.partner.size()) + " entries, not twice " + std::to_string(nb));
+  if (2 * nb != s.bonds.partner.size())
+    w.fail("bond rows hold " + std::to_string(s.bonds.partner.size()) + " entries, not twice " + std::to_string(nb));
   std::vector<std::int64_t> ends(2 * nb);
   std::vector<double> r0(nb), e_p(nb);
   std::vector<std::uint8_t> activated(nb);
@@ -187,14 +193,18 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
     const BondPair& q = pairs[b];
     ends[2 * b] = p.id[q.i];
     ends[2 * b + 1] = p.id[q.j];
-    r0[b] = q.r0; e_p[b] = q.e_p; activated[b] = q.activated;
+    r0[b] = q.r0;
+    e_p[b] = q.e_p;
+    activated[b] = q.activated;
     // the copy in row j
-    const auto first = s.bonds.partner.begin() + s.bonds.offset[q.j], last = s.bonds.partner.begin() + s.bonds.offset[q.j + 1];
+    const auto first = s.bonds.partner.begin() + s.bonds.offset[q.j],
+               last = s.bonds.partner.begin() + s.bonds.offset[q.j + 1];
     const auto it = std::lower_bound(first, last, q.i);
     const std::size_t k = std::size_t(it - s.bonds.partner.begin());
-    if (it == last || *it != q.i || std::memcmp(&s.bonds.r0[k], &q.r0, 8) != 0 || std::memcmp(&s.bonds.e_p[k], &q.e_p, 8) != 0 ||
-        (s.bonds.activated[k] != 0) != q.activated)
-      w.fail("the two copies of bond " + std::to_string(p.id[q.i]) + "-" + std::to_string(p.id[q.j]) + " disagree (r0, e_p or activated)");
+    if (it == last || *it != q.i || std::memcmp(&s.bonds.r0[k], &q.r0, 8) != 0 ||
+        std::memcmp(&s.bonds.e_p[k], &q.e_p, 8) != 0 || (s.bonds.activated[k] != 0) != q.activated)
+      w.fail("the two copies of bond " + std::to_string(p.id[q.i]) + "-" + std::to_string(p.id[q.j]) +
+             " disagree (r0, e_p or activated)");
   }
   w.group("/connectivity");
   w.dataset("/connectivity/all_bonds", ends, {nb, 2});
@@ -202,8 +212,8 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
     hobj_ref_t ref;
     w.check(H5Rcreate(&ref, w.file, "/particles/all", H5R_OBJECT, -1), "reference to", "/particles/all");
     Hid space(w.check(H5Screate(H5S_SCALAR), "dataspace"), H5Sclose);
-    Hid a(w.check(H5Acreate_by_name(w.file, "/connectivity/all_bonds", "particles_group", H5T_STD_REF_OBJ, space, H5P_DEFAULT,
-                                    H5P_DEFAULT, H5P_DEFAULT),
+    Hid a(w.check(H5Acreate_by_name(w.file, "/connectivity/all_bonds", "particles_group", H5T_STD_REF_OBJ, space,
+                                    H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                   "attribute particles_group"),
           H5Aclose);
     w.check(H5Awrite(a, H5T_STD_REF_OBJ, &ref), "cannot write", "particles_group");
@@ -212,7 +222,9 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   // what an exact restart needs
   w.group("/grainpress");
   w.attr<std::int32_t>("/grainpress", "format_version", format_version);
-  w.attr_strings("/grainpress", "units", {"reduced: length d (particle diameter), mass m, force k d (k bond stiffness), time tau = sqrt(m/k)"}, false);
+  w.attr_strings("/grainpress", "units",
+                 {"reduced: length d (particle diameter), mass m, force k d (k bond stiffness), time tau = sqrt(m/k)"},
+                 false);
   w.group("/grainpress/clock");
   w.attr("/grainpress/clock", "step", s.step);
   w.attr("/grainpress/clock", "time", s.time);
@@ -276,7 +288,9 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   std::vector<std::int8_t> cimg(3 * m);
   for (std::size_t k = 0; k < m; ++k) {
     cj[k] = c.entries[k].j;
-    cimg[3 * k] = c.entries[k].ix; cimg[3 * k + 1] = c.entries[k].iy; cimg[3 * k + 2] = c.entries[k].iz;
+    cimg[3 * k] = c.entries[k].ix;
+    cimg[3 * k + 1] = c.entries[k].iy;
+    cimg[3 * k + 2] = c.entries[k].iz;
   }
   w.dataset("/grainpress/contacts/offset", c.offset, {c.offset.size()});
   w.dataset("/grainpress/contacts/partner", cj, {m});
@@ -295,7 +309,10 @@ void write_file(Writer& w, const System& s, const CheckpointExtra& x) {
   w.attr_array("/grainpress/deformation", "u_xy_xz_yz", u, 3);
   const auto& segs = d.compaction.segments();
   std::vector<double> seg(2 * segs.size());
-  for (std::size_t k = 0; k < segs.size(); ++k) { seg[2 * k] = segs[k].rate; seg[2 * k + 1] = segs[k].until_strain; }
+  for (std::size_t k = 0; k < segs.size(); ++k) {
+    seg[2 * k] = segs[k].rate;
+    seg[2 * k + 1] = segs[k].until_strain;
+  }
   w.dataset("/grainpress/deformation/segments", seg, {segs.size(), 2});
 
   w.group("/grainpress/job");
@@ -389,15 +406,16 @@ Checkpoint read_file(Reader& r) {
     if (!v.empty()) std::memcpy(static_cast<void*>(dst.data()), v.data(), v.size() * sizeof(double));
   };
   const hsize_t nna = r.length("/grainpress/nonaffine");
-  if (nna != 0 && nna != n) r.fail("/grainpress/nonaffine has " + std::to_string(nna) + " rows, expected 0 or " + std::to_string(n));
+  if (nna != 0 && nna != n)
+    r.fail("/grainpress/nonaffine has " + std::to_string(nna) + " rows, expected 0 or " + std::to_string(n));
   s.nonaffine.resize(nna);
   vec3s(r.dataset<double>("/grainpress/nonaffine", {nna, 3}), s.nonaffine);
   // absent before issue 24 (and when not tracked): zero
   s.nonaffine_comp.assign(nna, Vec3{0, 0, 0});
   if (nna != 0 && r.exists("/grainpress/nonaffine_compensation")) {
     if (r.length("/grainpress/nonaffine_compensation") != nna)
-      r.fail("/grainpress/nonaffine_compensation has " + std::to_string(r.length("/grainpress/nonaffine_compensation")) +
-             " rows, expected " + std::to_string(nna));
+      r.fail("/grainpress/nonaffine_compensation has " +
+             std::to_string(r.length("/grainpress/nonaffine_compensation")) + " rows, expected " + std::to_string(nna));
     vec3s(r.dataset<double>("/grainpress/nonaffine_compensation", {nna, 3}), s.nonaffine_comp);
   }
 
@@ -409,15 +427,18 @@ Checkpoint read_file(Reader& r) {
   const auto activated = r.dataset<std::uint8_t>("/grainpress/bonds/activated", {nb});
   const auto rows = r.attr<std::int64_t>("/grainpress/bonds", "rows");
   if (rows != 0 || nb != 0) {
-    if (rows != std::int64_t(n) + 1) r.fail("bond rows " + std::to_string(rows) + " do not match " + std::to_string(n) + " particles");
+    if (rows != std::int64_t(n) + 1)
+      r.fail("bond rows " + std::to_string(rows) + " do not match " + std::to_string(n) + " particles");
     std::unordered_map<std::int64_t, std::uint32_t> local;
     local.reserve(n);
     for (std::size_t i = 0; i < n; ++i)
-      if (!local.emplace(p.id[i], std::uint32_t(i)).second) r.fail("particle id " + std::to_string(p.id[i]) + " appears twice");
+      if (!local.emplace(p.id[i], std::uint32_t(i)).second)
+        r.fail("particle id " + std::to_string(p.id[i]) + " appears twice");
     std::vector<BondPair> pairs(nb);
     for (std::size_t b = 0; b < nb; ++b) {
       auto i = local.find(ends[2 * b]), j = local.find(ends[2 * b + 1]);
-      if (i == local.end() || j == local.end()) r.fail("bond " + std::to_string(b) + " names a particle id not in the file");
+      if (i == local.end() || j == local.end())
+        r.fail("bond " + std::to_string(b) + " names a particle id not in the file");
       pairs[b] = {i->second, j->second, r0[b], e_p[b], activated[b] != 0};
     }
     try {
@@ -486,7 +507,9 @@ Checkpoint read_file(Reader& r) {
   d.shear_rate_xz = r.attr<double>("/grainpress/deformation", "shear_rate_xz");
   d.shear_rate_yz = r.attr<double>("/grainpress/deformation", "shear_rate_yz");
   const auto u = r.attr_array<std::int32_t>("/grainpress/deformation", "u_xy_xz_yz", 3);
-  d.u_xy = u[0]; d.u_xz = u[1]; d.u_yz = u[2];
+  d.u_xy = u[0];
+  d.u_xz = u[1];
+  d.u_yz = u[2];
   const hsize_t nseg = r.length("/grainpress/deformation/segments");
   const auto seg = r.dataset<double>("/grainpress/deformation/segments", {nseg, 2});
   std::vector<RateSegment> segs(nseg);
@@ -500,7 +523,8 @@ Checkpoint read_file(Reader& r) {
   x.job_params = r.text("/grainpress/job/params");
   x.rng_state = r.text("/grainpress/job/rng_state");
   x.max_bond_strain = r.attr<double>("/grainpress/job", "max_bond_strain");
-  for (const std::string& name : r.attribute_names("/grainpress/values")) x.values[name] = r.attr<double>("/grainpress/values", name);
+  for (const std::string& name : r.attribute_names("/grainpress/values"))
+    x.values[name] = r.attr<double>("/grainpress/values", name);
 
   const auto stored = r.attr_array<std::uint64_t>("/grainpress", "content_checksum", 1, false)[0];
   if (stored != r.checksum) r.fail("content checksum mismatch: the file is damaged");
@@ -555,7 +579,8 @@ void write_checkpoint(const std::filesystem::path& path, const System& s, const 
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
   quiet_hdf5();
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw CheckpointError("checkpoint '" + path.string() + "': no such file");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw CheckpointError("checkpoint '" + path.string() + "': no such file");
   try {
     Reader r(path.string());
     return read_file(r);

@@ -52,10 +52,11 @@ class CheckpointError : public std::runtime_error {
 
 // What the campaign runner saves beside the System.
 struct CheckpointExtra {
-  std::string job_params;       // the job's canonical parameter string (campaign/spec/canonical.cpp; not JSON), to check a resume is the same job
-  Deformation deformation;      // the strain schedule and its position (reference box, flips)
-  std::string rng_state;        // random generator state as text (e.g. operator<< of std::mt19937_64); no NUL bytes
-  double max_bond_strain = 0.0; // issue 7: running max over the history of |bond strain|
+  std::string job_params;   // the job's canonical parameter string (campaign/spec/canonical.cpp; not JSON), to check a
+                            // resume is the same job
+  Deformation deformation;  // the strain schedule and its position (reference box, flips)
+  std::string rng_state;    // random generator state as text (e.g. operator<< of std::mt19937_64); no NUL bytes
+  double max_bond_strain = 0.0;          // issue 7: running max over the history of |bond strain|
   std::map<std::string, double> values;  // anything else by name (targets reached, ...)
 };
 

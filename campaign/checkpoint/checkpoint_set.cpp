@@ -16,8 +16,10 @@ constexpr int step_digits = 12;  // zero padding of the step in file names: name
 constexpr const char* suffix = ".h5";
 }  // namespace
 
-CheckpointSet::CheckpointSet(std::filesystem::path dir, std::string job_id) : dir_(std::move(dir)), job_id_(std::move(job_id)) {
-  if (job_id_.empty() || job_id_.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
+CheckpointSet::CheckpointSet(std::filesystem::path dir, std::string job_id)
+    : dir_(std::move(dir)), job_id_(std::move(job_id)) {
+  if (job_id_.empty() || job_id_.find_first_not_of(
+                             "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
     throw std::invalid_argument("checkpoint set: job id '" + job_id_ + "' must be letters, digits, '_' or '-'");
   std::filesystem::create_directories(dir_);
 }
@@ -41,7 +43,8 @@ std::vector<CheckpointSet::Entry> CheckpointSet::list() const {
   for (const auto& e : std::filesystem::directory_iterator(dir_)) {
     if (!e.is_regular_file()) continue;
     const std::string name = e.path().filename().string();
-    if (name.size() <= prefix.size() + 3 || name.compare(0, prefix.size(), prefix) != 0 || !name.ends_with(suffix)) continue;
+    if (name.size() <= prefix.size() + 3 || name.compare(0, prefix.size(), prefix) != 0 || !name.ends_with(suffix))
+      continue;
     const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - 3);
     if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
     out.push_back({std::stoll(digits), e.path()});
@@ -90,7 +93,8 @@ bool stale_temporary(const std::filesystem::path& p, const std::string& name) {
   if (at == std::string::npos) return false;
   const std::string rest = name.substr(at + 8);  // <host>.<pid>
   const std::size_t dot = rest.rfind('.');
-  if (dot == std::string::npos || dot + 1 == rest.size() || rest.find_first_not_of("0123456789", dot + 1) != std::string::npos)
+  if (dot == std::string::npos || dot + 1 == rest.size() ||
+      rest.find_first_not_of("0123456789", dot + 1) != std::string::npos)
     return false;  // not a name write_checkpoint makes
   const std::string host = rest.substr(0, dot);
   const long long pid = std::stoll(rest.substr(dot + 1));
@@ -116,7 +120,8 @@ std::vector<std::filesystem::path> CheckpointSet::prune(std::size_t keep) const 
   const std::string prefix = job_id_ + ".";
   for (const auto& e : std::filesystem::directory_iterator(dir_)) {
     const std::string name = e.path().filename().string();
-    if (name.compare(0, prefix.size(), prefix) == 0 && stale_temporary(e.path(), name) && std::filesystem::remove(e.path()))
+    if (name.compare(0, prefix.size(), prefix) == 0 && stale_temporary(e.path(), name) &&
+        std::filesystem::remove(e.path()))
       removed.push_back(e.path());
   }
   return removed;

@@ -32,7 +32,7 @@ class CheckpointSet {
     std::optional<Checkpoint> checkpoint;  // empty if no file could be read
     std::filesystem::path path;            // the file it came from
     std::int64_t step = -1;
-    std::vector<Rejected> rejected;        // newer files that failed to read: log a warning for each
+    std::vector<Rejected> rejected;  // newer files that failed to read: log a warning for each
     bool found() const { return checkpoint.has_value(); }
   };
 

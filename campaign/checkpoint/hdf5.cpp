@@ -69,7 +69,8 @@ Writer::Writer(const std::string& name, const std::string& path) : File(path) {
   check(H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18), "libver", path);
   check(H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG), "fclose degree", path);
   check(H5Pset_fapl_core(fapl, image_increment, false), "core driver", path);
-  H5FD_file_image_callbacks_t cb = {image_malloc, image_memcpy, image_realloc, image_free, udata_copy, udata_free, &image_};
+  H5FD_file_image_callbacks_t cb = {image_malloc, image_memcpy, image_realloc, image_free,
+                                    udata_copy,   udata_free,   &image_};
   check(H5Pset_file_image_callbacks(fapl, &cb), "file image callbacks", path);
   file = Hid(check(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "cannot create"), H5Fclose);
 }
@@ -103,7 +104,9 @@ std::pair<const unsigned char*, std::size_t> Writer::finish() {
 
 void* Writer::image_malloc(std::size_t n, H5FD_file_image_op_t, void*) { return std::malloc(n); }
 
-void* Writer::image_memcpy(void* d, const void* s, std::size_t n, H5FD_file_image_op_t, void*) { return std::memcpy(d, s, n); }
+void* Writer::image_memcpy(void* d, const void* s, std::size_t n, H5FD_file_image_op_t, void*) {
+  return std::memcpy(d, s, n);
+}
 
 void* Writer::image_realloc(void* p, std::size_t n, H5FD_file_image_op_t, void*) { return std::realloc(p, n); }
 
@@ -119,7 +122,9 @@ void* Writer::udata_copy(void* u) { return u; }  // the property list's copies s
 herr_t Writer::udata_free(void*) { return 0; }
 
 Hid Writer::group(const std::string& name) {
-  return Hid(check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create group " + name), H5Gclose);
+  return Hid(
+      check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create group " + name),
+      H5Gclose);
 }
 
 void Writer::text(const std::string& name, const std::string& s) {
@@ -132,14 +137,16 @@ void Writer::text(const std::string& name, const std::string& s) {
   Hid dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "property list"), H5Pclose);
   check(H5Pset_chunk(dcpl, 1, &one), "chunking of", name);
   check(H5Pset_fletcher32(dcpl), "Fletcher32 filter of", name);
-  Hid ds(check(H5Dcreate2(file, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name), H5Dclose);
+  Hid ds(check(H5Dcreate2(file, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name),
+         H5Dclose);
   std::string buf = s;
   buf.resize(std::max<std::size_t>(1, s.size()), '\0');
   check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "cannot write", name);
   checksum += field_hash(name, s.data(), s.size());
 }
 
-void Writer::attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& v, bool hash) {
+void Writer::attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& v,
+                          bool hash) {
   std::size_t len = 1;
   for (const auto& s : v) len = std::max(len, s.size());
   std::string buf(len * v.size(), '\0');
@@ -203,7 +210,8 @@ std::string Reader::text(const std::string& name) {
   H5Tset_size(type, len);
   H5Tset_strpad(type, H5T_STR_NULLPAD);
   std::string buf(len, '\0');
-  check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "cannot read (checksum mismatch or truncated file?)", name);
+  check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()),
+        "cannot read (checksum mismatch or truncated file?)", name);
   buf.resize(std::strlen(buf.c_str()));
   checksum += field_hash(name, buf.data(), buf.size());
   return buf;
@@ -211,7 +219,9 @@ std::string Reader::text(const std::string& name) {
 
 std::vector<std::string> Reader::attr_strings(const std::string& object, const std::string& name) {
   const std::string full = object + "@" + name;
-  Hid a(check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "missing attribute " + full), H5Aclose);
+  Hid a(
+      check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "missing attribute " + full),
+      H5Aclose);
   Hid ftype(check(H5Aget_type(a), "type of " + full), H5Tclose);
   if (H5Tget_class(ftype) != H5T_STRING || H5Tis_variable_str(ftype) > 0) fail(full + " is not a fixed-length string");
   const std::size_t len = H5Tget_size(ftype);
@@ -252,7 +262,8 @@ void write_image(const std::filesystem::path& path, const std::filesystem::path&
   auto fail = [&](const char* what, int err) {
     std::error_code ec;
     std::filesystem::remove(tmp, ec);
-    throw CheckpointError("checkpoint '" + path.string() + "': " + what + " " + tmp.string() + ": " + io_error_text(err));
+    throw CheckpointError("checkpoint '" + path.string() + "': " + what + " " + tmp.string() + ": " +
+                          io_error_text(err));
   };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fail("cannot create", errno);

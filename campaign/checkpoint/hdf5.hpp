@@ -57,22 +57,66 @@ class Hid {
 // visit the same fields with the same bytes.
 std::uint64_t field_hash(const std::string& name, const void* data, std::size_t bytes);
 
-template <class T> hid_t mem_type();
-template <> inline hid_t mem_type<double>() { return H5T_NATIVE_DOUBLE; }
-template <> inline hid_t mem_type<std::int64_t>() { return H5T_NATIVE_INT64; }
-template <> inline hid_t mem_type<std::uint64_t>() { return H5T_NATIVE_UINT64; }
-template <> inline hid_t mem_type<std::int32_t>() { return H5T_NATIVE_INT32; }
-template <> inline hid_t mem_type<std::uint32_t>() { return H5T_NATIVE_UINT32; }
-template <> inline hid_t mem_type<std::int8_t>() { return H5T_NATIVE_INT8; }
-template <> inline hid_t mem_type<std::uint8_t>() { return H5T_NATIVE_UINT8; }
-template <class T> hid_t file_type();
-template <> inline hid_t file_type<double>() { return H5T_IEEE_F64LE; }
-template <> inline hid_t file_type<std::int64_t>() { return H5T_STD_I64LE; }
-template <> inline hid_t file_type<std::uint64_t>() { return H5T_STD_U64LE; }
-template <> inline hid_t file_type<std::int32_t>() { return H5T_STD_I32LE; }
-template <> inline hid_t file_type<std::uint32_t>() { return H5T_STD_U32LE; }
-template <> inline hid_t file_type<std::int8_t>() { return H5T_STD_I8LE; }
-template <> inline hid_t file_type<std::uint8_t>() { return H5T_STD_U8LE; }
+template <class T>
+hid_t mem_type();
+template <>
+inline hid_t mem_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
+template <>
+inline hid_t mem_type<std::int64_t>() {
+  return H5T_NATIVE_INT64;
+}
+template <>
+inline hid_t mem_type<std::uint64_t>() {
+  return H5T_NATIVE_UINT64;
+}
+template <>
+inline hid_t mem_type<std::int32_t>() {
+  return H5T_NATIVE_INT32;
+}
+template <>
+inline hid_t mem_type<std::uint32_t>() {
+  return H5T_NATIVE_UINT32;
+}
+template <>
+inline hid_t mem_type<std::int8_t>() {
+  return H5T_NATIVE_INT8;
+}
+template <>
+inline hid_t mem_type<std::uint8_t>() {
+  return H5T_NATIVE_UINT8;
+}
+template <class T>
+hid_t file_type();
+template <>
+inline hid_t file_type<double>() {
+  return H5T_IEEE_F64LE;
+}
+template <>
+inline hid_t file_type<std::int64_t>() {
+  return H5T_STD_I64LE;
+}
+template <>
+inline hid_t file_type<std::uint64_t>() {
+  return H5T_STD_U64LE;
+}
+template <>
+inline hid_t file_type<std::int32_t>() {
+  return H5T_STD_I32LE;
+}
+template <>
+inline hid_t file_type<std::uint32_t>() {
+  return H5T_STD_U32LE;
+}
+template <>
+inline hid_t file_type<std::int8_t>() {
+  return H5T_STD_I8LE;
+}
+template <>
+inline hid_t file_type<std::uint8_t>() {
+  return H5T_STD_U8LE;
+}
 
 // "[2,3]": a dataset's shape for messages.
 std::string shape(const std::vector<hsize_t>& d);
@@ -138,9 +182,16 @@ class Writer : public File {
     for (hsize_t d : dims) count *= d;
     std::vector<hsize_t> maxdims = dims, chunk = dims;
     for (std::size_t k = 0; k < dims.size(); ++k)
-      if (dims[k] == 0) { maxdims[k] = H5S_UNLIMITED; chunk[k] = 1; }
+      if (dims[k] == 0) {
+        maxdims[k] = H5S_UNLIMITED;
+        chunk[k] = 1;
+      }
     // chunks of at most about 1 MiB: halve the largest dimension until they fit
-    auto chunk_bytes = [&] { std::size_t b = sizeof(T); for (hsize_t c : chunk) b *= c; return b; };
+    auto chunk_bytes = [&] {
+      std::size_t b = sizeof(T);
+      for (hsize_t c : chunk) b *= c;
+      return b;
+    };
     while (chunk_bytes() > (1u << 20)) {
       auto big = std::max_element(chunk.begin(), chunk.end());
       *big = (*big + 1) / 2;
@@ -149,7 +200,9 @@ class Writer : public File {
     Hid dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "property list"), H5Pclose);
     check(H5Pset_chunk(dcpl, int(chunk.size()), chunk.data()), "chunking of", name);
     check(H5Pset_fletcher32(dcpl), "Fletcher32 filter of", name);
-    Hid ds(check(H5Dcreate2(file, name.c_str(), file_type<T>(), space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name), H5Dclose);
+    Hid ds(check(H5Dcreate2(file, name.c_str(), file_type<T>(), space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                 "cannot create " + name),
+           H5Dclose);
     if (count > 0) check(H5Dwrite(ds, mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "cannot write", name);
     if (hash) checksum += field_hash(name, data, count * sizeof(T));
   }
@@ -164,7 +217,8 @@ class Writer : public File {
   template <class T>
   void attr_array(const std::string& object, const std::string& name, const T* v, hsize_t n, bool hash = true) {
     Hid space(check(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr), "dataspace"), H5Sclose);
-    Hid a(check(H5Acreate_by_name(file, object.c_str(), name.c_str(), file_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+    Hid a(check(H5Acreate_by_name(file, object.c_str(), name.c_str(), file_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT,
+                                  H5P_DEFAULT),
                 "cannot create attribute " + object + "@" + name),
           H5Aclose);
     check(H5Awrite(a, mem_type<T>(), v), "cannot write attribute", object + "@" + name);
@@ -175,7 +229,8 @@ class Writer : public File {
     attr_array(object, name, &v, 1, hash);
   }
   // Fixed-length string attribute(s); one string is a scalar attribute.
-  void attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& v, bool hash = true);
+  void attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& v,
+                    bool hash = true);
 
   // `name` as a second hard link to the object at `target` (H5MD's shared step and time).
   void link(const std::string& target, const std::string& name);
@@ -214,7 +269,9 @@ class Reader : public File {
   template <class T>
   std::vector<T> attr_array(const std::string& object, const std::string& name, hsize_t n, bool hash = true) {
     const std::string full = object + "@" + name;
-    Hid a(check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "missing attribute " + full), H5Aclose);
+    Hid a(check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                "missing attribute " + full),
+          H5Aclose);
     Hid space(check(H5Aget_space(a), "dataspace of " + full), H5Sclose);
     const hssize_t have = H5Sget_simple_extent_npoints(space);
     if (have != hssize_t(n)) fail(full + " has " + std::to_string(have) + " values, expected " + std::to_string(n));

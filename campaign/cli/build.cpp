@@ -32,8 +32,8 @@
 #include "core/build/bulk_solid.hpp"
 #include "core/build/grain.hpp"
 #include "core/build/grain_packing.hpp"
-#include "core/io/lammps_data.hpp"
 #include "core/io/io_error.hpp"
+#include "core/io/lammps_data.hpp"
 #include "core/measure/packing_fraction.hpp"
 #include "core/system/system.hpp"
 
@@ -49,9 +49,23 @@ struct BuildCommon {
   std::size_t phi_points = 1'000'000;
 };
 
-struct BulkCmd { BuildCommon c; double side = 10.0; };
-struct GrainCmd { BuildCommon c; double radius = 4.0; double wall_radius = 0.0; };
-struct PackingCmd { BuildCommon c; std::size_t grains = 16; double radius = 4.0; std::size_t templates = 4; double p_target = 1e-4; double wall_radius = 0.0; };
+struct BulkCmd {
+  BuildCommon c;
+  double side = 10.0;
+};
+struct GrainCmd {
+  BuildCommon c;
+  double radius = 4.0;
+  double wall_radius = 0.0;
+};
+struct PackingCmd {
+  BuildCommon c;
+  std::size_t grains = 16;
+  double radius = 4.0;
+  std::size_t templates = 4;
+  double p_target = 1e-4;
+  double wall_radius = 0.0;
+};
 
 // A number for JSON: the shortest round-trip form, null if not finite.
 std::string num(double x) { return json_number(x); }
@@ -81,8 +95,8 @@ void write_out(const System& s, const std::string& out) {
 }
 
 // Writes the scene, measures phi if asked, prints the summary.
-void finish(const char* kind, const BuildCommon& c, const System& s, const BuildReport& r, const std::string& extra_json,
-            const std::string& extra_text) {
+void finish(const char* kind, const BuildCommon& c, const System& s, const BuildReport& r,
+            const std::string& extra_json, const std::string& extra_text) {
   write_out(s, c.out);
   double phi = r.phi, phi_err = 0.0;
   std::string method = r.phi_method;
@@ -97,11 +111,11 @@ void finish(const char* kind, const BuildCommon& c, const System& s, const Build
     method = "Monte Carlo, " + std::to_string(pr.points) + " random points";
   }
   if (c.json) {
-    std::printf("{\"kind\": \"%s\", \"particles\": %zu, \"bonds\": %zu, \"bonds_per_particle\": %s, \"phi\": %s, "
-                "\"phi_err\": %s, \"phi_estimate\": %s, \"pressure\": %s, \"seed\": %llu%s}\n",
-                kind, r.particles, r.bonds, num(r.bonds_per_particle).c_str(), num(phi).c_str(), num(phi_err).c_str(),
-                num(r.phi).c_str(), num(r.pressure).c_str(), static_cast<unsigned long long>(c.seed),
-                extra_json.c_str());
+    std::printf(
+        "{\"kind\": \"%s\", \"particles\": %zu, \"bonds\": %zu, \"bonds_per_particle\": %s, \"phi\": %s, "
+        "\"phi_err\": %s, \"phi_estimate\": %s, \"pressure\": %s, \"seed\": %llu%s}\n",
+        kind, r.particles, r.bonds, num(r.bonds_per_particle).c_str(), num(phi).c_str(), num(phi_err).c_str(),
+        num(r.phi).c_str(), num(r.pressure).c_str(), static_cast<unsigned long long>(c.seed), extra_json.c_str());
   } else {
     std::printf("built %s (seed %llu) -> %s\n", kind, static_cast<unsigned long long>(c.seed), c.out.c_str());
     std::printf("  particles           %zu\n", r.particles);
@@ -155,7 +169,8 @@ void guarded(const char* name, const BuildCommon& c, F&& f) {
 }  // namespace
 
 void setup_build(CLI::App& app) {
-  CLI::App* build = app.add_subcommand("build", "Build a scene (bulk solid, grain, packing of grains) as a LAMMPS data file");
+  CLI::App* build =
+      app.add_subcommand("build", "Build a scene (bulk solid, grain, packing of grains) as a LAMMPS data file");
   build->require_subcommand(1);
 
   auto bulk = std::make_shared<BulkCmd>();
@@ -175,9 +190,11 @@ void setup_build(CLI::App& app) {
   auto grain_cmd = std::make_shared<GrainCmd>();
   CLI::App* g = build->add_subcommand("grain", "One grain: a sphere cut from the amorphous solid, smoothed, bonded");
   // radii and counts at most the campaign schema's (scene.grains: R <= 1000 d, N <= 1e6)
-  g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")->required()->check(finite_positive(1000.0));
+  g->add_option("--radius", grain_cmd->radius, "grain radius R, units of d")
+      ->required()
+      ->check(finite_positive(1000.0));
   g->add_option("--wall-radius", grain_cmd->wall_radius,
-                 "smoothing wall radius, units of d (default R + d/2: centres stay within R, density kept)")
+                "smoothing wall radius, units of d (default R + d/2: centres stay within R, density kept)")
       ->check(finite_positive(1001.0));
   common_options(g, grain_cmd->c);
   g->callback([grain_cmd]() {
@@ -196,8 +213,7 @@ void setup_build(CLI::App& app) {
   CLI::App* p = build->add_subcommand("packing", "Jammed packing of N grains, expanded until no two grains touch");
   p->add_option("--grains", pk->grains, "number of grains N")->required()->check(count(1, 1000000));
   p->add_option("--radius", pk->radius, "grain radius R, units of d")->required()->check(finite_positive(1000.0));
-  p->add_option("--templates", pk->templates, "distinct grains built and copied (at most N)")
-      ->check(count(1, 1000000));
+  p->add_option("--templates", pk->templates, "distinct grains built and copied (at most N)")->check(count(1, 1000000));
   p->add_option("--pressure", pk->p_target, "target pressure of the DEM sphere packing, k_sphere/(2R)")
       ->check(finite_positive());
   p->add_option("--wall-radius", pk->wall_radius, "smoothing wall radius of the grains, units of d (default R + d/2)")

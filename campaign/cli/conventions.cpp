@@ -10,7 +10,8 @@ namespace {
 
 std::vector<const CLI::App*> visible_subcommands(const CLI::App& app) {
   std::vector<const CLI::App*> out;
-  for (const CLI::App* s : app.get_subcommands([](const CLI::App* a) { return !a->get_group().empty(); })) out.push_back(s);
+  for (const CLI::App* s : app.get_subcommands([](const CLI::App* a) { return !a->get_group().empty(); }))
+    out.push_back(s);
   return out;
 }
 
@@ -71,7 +72,8 @@ bool no_subcommand(CLI::App& app) {
 }
 
 std::string usage_cause(CLI::App& app) {
-  if (no_subcommand(app)) return "no subcommand given (expected one of " + names_of(visible_subcommands(*chosen(app))) + ")";
+  if (no_subcommand(app))
+    return "no subcommand given (expected one of " + names_of(visible_subcommands(*chosen(app))) + ")";
   const std::vector<std::string> extras = app.remaining(true);
   if (extras.empty()) return {};
   const CLI::App* sub = chosen(app);
@@ -105,7 +107,8 @@ int exit_usage(CLI::App& app, const CLI::ParseError& e) {
 
 std::string help_all(const CLI::App& app) {
   std::string out = app.help();
-  const std::function<void(const CLI::App&, const std::string&)> walk = [&](const CLI::App& a, const std::string& path) {
+  const std::function<void(const CLI::App&, const std::string&)> walk = [&](const CLI::App& a,
+                                                                            const std::string& path) {
     for (const CLI::App* s : visible_subcommands(a)) {
       // a heading line ("grainpress build bulk:", a section for help2man),
       // then the description and, after a blank line, the usage and options
@@ -127,7 +130,8 @@ std::string bash_completion(const CLI::App& app) {
   // One entry per command path ("_", "_ build", "_ build bulk"): the words
   // that may follow it (its subcommands and options).
   std::string table;
-  const std::function<void(const CLI::App&, const std::string&)> walk = [&](const CLI::App& a, const std::string& path) {
+  const std::function<void(const CLI::App&, const std::string&)> walk = [&](const CLI::App& a,
+                                                                            const std::string& path) {
     std::string words;
     for (const CLI::App* s : visible_subcommands(a)) words += (words.empty() ? "" : " ") + s->get_name();
     for (const CLI::Option* o : a.get_options()) {
@@ -140,7 +144,9 @@ std::string bash_completion(const CLI::App& app) {
   };
   walk(app, "_");
   return "# bash completion for grainpress (made by `grainpress --completion bash`)\n"
-         "declare -gA _grainpress_words=(\n" + table + ")\n"
+         "declare -gA _grainpress_words=(\n" +
+         table +
+         ")\n"
          "_grainpress() {\n"
          "  local cur=${COMP_WORDS[COMP_CWORD]} path=_ i\n"
          "  for ((i = 1; i < COMP_CWORD; i++)); do\n"

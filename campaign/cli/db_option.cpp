@@ -18,7 +18,8 @@ std::string resolve_db(const std::string& db, const std::string& campaign_file) 
   if (!campaign_file.empty()) {
     const auto c = campaign::load_campaign(campaign_file);
     const std::string p = run::default_db(run::default_workdir(c.name));
-    if (!fs::exists(p)) throw std::runtime_error("no database " + p + " (has `grainpress run " + campaign_file + "` run here?)");
+    if (!fs::exists(p))
+      throw std::runtime_error("no database " + p + " (has `grainpress run " + campaign_file + "` run here?)");
     return p;
   }
   std::vector<std::string> found;

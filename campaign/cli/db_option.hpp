@@ -7,4 +7,4 @@
 namespace gp::cli {
 // Throws std::runtime_error when it cannot decide.
 std::string resolve_db(const std::string& db, const std::string& campaign_file);
-}
+}  // namespace gp::cli

@@ -72,17 +72,17 @@ fs::path state_file(const ExportOptions& o) {
   }
   // The artifacts the run recorded (none with --workdir: the layout there is asked for).
   const std::vector<store::ArtifactRow> recorded =
-      o.workdir.empty() ? db.artifacts(o.job, std::isfinite(o.target) ? store::ArtifactKind::target
-                                                                      : store::ArtifactKind::checkpoint)
-                        : std::vector<store::ArtifactRow>{};
+      o.workdir.empty()
+          ? db.artifacts(o.job, std::isfinite(o.target) ? store::ArtifactKind::target : store::ArtifactKind::checkpoint)
+          : std::vector<store::ArtifactRow>{};
   if (std::isfinite(o.target)) {
     // the target as the file names it (campaign/plan/plan.hpp), as the layout below does
     for (const store::ArtifactRow& a : recorded)
       if (campaign::target_file_name(o.job, a.target_phi) == campaign::target_file_name(o.job, o.target)) {
         const fs::path p = db.resolve_artifact(a.path);
         if (!fs::exists(p))
-          throw std::runtime_error("the state of " + o.job + " at phi " + std::to_string(o.target) + " is recorded in " +
-                                   dbp + " as " + p.string() + ", which does not exist");
+          throw std::runtime_error("the state of " + o.job + " at phi " + std::to_string(o.target) +
+                                   " is recorded in " + dbp + " as " + p.string() + ", which does not exist");
         return p;
       }
   } else if (!recorded.empty()) {
@@ -102,7 +102,9 @@ fs::path state_file(const ExportOptions& o) {
   }
   if (std::isfinite(o.target)) {
     const fs::path from = run::target_path(workdir, o.job, o.target);
-    if (!fs::exists(from)) throw std::runtime_error("no state of " + o.job + " at phi " + std::to_string(o.target) + " (" + from.string() + ")");
+    if (!fs::exists(from))
+      throw std::runtime_error("no state of " + o.job + " at phi " + std::to_string(o.target) + " (" + from.string() +
+                               ")");
     return from;
   }
   const checkpoint::CheckpointSet set(run::checkpoint_dir(workdir), o.job);
@@ -132,11 +134,12 @@ void write_data_file(const System& s, const std::string& out) {
 }
 
 void run_export(const ExportOptions& o) {
-  if (o.checkpoint.empty() == o.job.empty()) throw std::runtime_error("name the state by --job ID or by --checkpoint FILE (one of them)");
+  if (o.checkpoint.empty() == o.job.empty())
+    throw std::runtime_error("name the state by --job ID or by --checkpoint FILE (one of them)");
   if (!o.checkpoint.empty() && (std::isfinite(o.target) || !o.db.empty() || !o.file.empty() || !o.workdir.empty()))
-    throw std::runtime_error("--checkpoint names the file itself: --target, --db, --campaign and --workdir go with --job");
-  const std::string format =
-      !o.format.empty() ? o.format : (fs::path(o.out).extension() == ".data" ? "data" : "dump");
+    throw std::runtime_error(
+        "--checkpoint names the file itself: --target, --db, --campaign and --workdir go with --job");
+  const std::string format = !o.format.empty() ? o.format : (fs::path(o.out).extension() == ".data" ? "data" : "dump");
   const fs::path from = state_file(o);
   const checkpoint::Checkpoint c = checkpoint::read_checkpoint(from);
   if (format == "data") write_data_file(c.system, o.out);

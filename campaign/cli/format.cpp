@@ -81,7 +81,8 @@ std::string to_table(const QueryResult& r) {
   std::vector<std::size_t> w(r.columns.size());
   for (std::size_t i = 0; i < w.size(); ++i) w[i] = r.columns[i].size();
   for (const auto& row : r.rows)
-    for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::max(w[i], row[i].type == Cell::null ? 4 : row[i].value.size());
+    for (std::size_t i = 0; i < w.size(); ++i)
+      w[i] = std::max(w[i], row[i].type == Cell::null ? 4 : row[i].value.size());
   auto line = [&](auto get) {
     std::string l;
     for (std::size_t i = 0; i < w.size(); ++i) {
@@ -92,7 +93,8 @@ std::string to_table(const QueryResult& r) {
     return l + "\n";
   };
   std::string out = line([&](std::size_t i) { return r.columns[i]; });
-  for (const auto& row : r.rows) out += line([&](std::size_t i) { return row[i].type == Cell::null ? std::string("NULL") : row[i].value; });
+  for (const auto& row : r.rows)
+    out += line([&](std::size_t i) { return row[i].type == Cell::null ? std::string("NULL") : row[i].value; });
   return out;
 }
 

@@ -28,8 +28,8 @@
 
 #include <cmath>
 #include <cstdio>
-#include <iostream>
 #include <cstdlib>
+#include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -62,8 +62,8 @@ struct MdOptions {
 
 void print_header() {
   std::printf("%10s %12s %14s %14s %14s %14s %14s %14s %14s %14s %14s %14s %14s %9s %12s %12s\n", "step", "time",
-              "volume", "pressure", "pxx", "pyy", "pzz", "pxy", "pxz", "pyz", "ke", "e_bond", "e_contact",
-              "contacts", "frac_plastic", "max_strain");
+              "volume", "pressure", "pxx", "pyy", "pzz", "pxy", "pxz", "pyz", "ke", "e_bond", "e_contact", "contacts",
+              "frac_plastic", "max_strain");
 }
 
 // With `exact`, every double with 17 significant digits (%.17g: the bits
@@ -78,10 +78,12 @@ void print_row(const Thermo& t, bool exact) {
     std::fflush(stdout);
     return;
   }
-  std::printf("%10lld %12.6g %14.8g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %9llu %12.6g %12.6g\n",
-              static_cast<long long>(t.step), t.time, t.volume, t.pressure, t.stress.v[0], t.stress.v[1],
-              t.stress.v[2], t.stress.v[3], t.stress.v[4], t.stress.v[5], t.e_kinetic, t.e_bond, t.e_contact,
-              static_cast<unsigned long long>(t.contacts), t.frac_plastic, t.max_strain);
+  std::printf(
+      "%10lld %12.6g %14.8g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %14.7g %9llu %12.6g "
+      "%12.6g\n",
+      static_cast<long long>(t.step), t.time, t.volume, t.pressure, t.stress.v[0], t.stress.v[1], t.stress.v[2],
+      t.stress.v[3], t.stress.v[4], t.stress.v[5], t.e_kinetic, t.e_bond, t.e_contact,
+      static_cast<unsigned long long>(t.contacts), t.frac_plastic, t.max_strain);
   std::fflush(stdout);
 }
 
@@ -116,8 +118,8 @@ int run_md(const MdOptions& o, const World& w) {
     domain = std::make_unique<DomainBackend>(MPI_COMM_WORLD, grid);
     const ProcessorGrid g = domain->grid_for(s);  // refused here, before the run
     if (root)
-      std::fprintf(stderr, "grainpress md: %d ranks, grid %s, communication distance %g d\n", w.size,
-                   g.text().c_str(), communication_distance(s));
+      std::fprintf(stderr, "grainpress md: %d ranks, grid %s, communication distance %g d\n", w.size, g.text().c_str(),
+                   communication_distance(s));
     integ.backend = domain.get();
   }
   const Backend& backend = domain ? static_cast<const Backend&>(*domain) : cpu_backend();
@@ -138,10 +140,11 @@ int run_md(const MdOptions& o, const World& w) {
     }
     if (!root) return false;
     if (s.step == 0)
-      std::fprintf(stderr,
-                   "grainpress md: the state read from %s is non-finite at step 0 (pressure %g, bond energy %g, contact "
-                   "energy %g): overlapping particles, e.g. two at the same place, or a bond of zero length?\n",
-                   o.data.c_str(), th.pressure, th.e_bond, th.e_contact);
+      std::fprintf(
+          stderr,
+          "grainpress md: the state read from %s is non-finite at step 0 (pressure %g, bond energy %g, contact "
+          "energy %g): overlapping particles, e.g. two at the same place, or a bond of zero length?\n",
+          o.data.c_str(), th.pressure, th.e_bond, th.e_contact);
     else
       std::fprintf(stderr,
                    "grainpress md: the state became non-finite at step %lld (timestep %g too large, or "
@@ -167,8 +170,9 @@ int run_md(const MdOptions& o, const World& w) {
     if (want && !print_if_finite(measure_thermo(s, t))) return 3;
   }
   if (!o.dump.empty() && root) write_lammps_dump(s, o.dump);
-  if (root) std::fprintf(stderr, "grainpress md: %lld steps, %llu contact list builds\n", static_cast<long long>(o.steps),
-               static_cast<unsigned long long>(s.contacts.builds));
+  if (root)
+    std::fprintf(stderr, "grainpress md: %lld steps, %llu contact list builds\n", static_cast<long long>(o.steps),
+                 static_cast<unsigned long long>(s.contacts.builds));
   return 0;
 }
 
@@ -185,7 +189,8 @@ void setup_md(CLI::App& app) {
   sub->add_option("--eps-p", o->eps_p, "plastic yield strain eps_p")->check(finite_positive());
   sub->add_option("--cap", o->cap, "plastic cap relative to r0 (LAMMPS) or r_eq (paper's wording)")
       ->check(CLI::IsMember({"r0", "r_eq"}));
-  sub->add_option("--rate", o->rate, "per-edge true strain rate of isotropic compaction, 1/tau")->check(finite_number());
+  sub->add_option("--rate", o->rate, "per-edge true strain rate of isotropic compaction, 1/tau")
+      ->check(finite_number());
   // as the campaign schema's protocol.skin
   sub->add_option("--skin", o->skin, "neighbour skin, d (at most 5)")->check(finite_positive(5.0));
   sub->add_option("--threads", o->threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")

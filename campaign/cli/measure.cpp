@@ -86,8 +86,10 @@ std::string num(double x) { return json_number(x); }
 std::string quoted(const std::string& s) {
   std::string out = "\"";
   for (char ch : s) {
-    if (ch == '"' || ch == '\\') { out += '\\'; out += ch; }
-    else if (static_cast<unsigned char>(ch) < 0x20) {
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\u%04x", ch);
       out += buf;
@@ -130,16 +132,18 @@ int run_phi(const PhiCmd& o, const World& w) {
   require_finite("phi", r.phi, broken_state_cause());
   require_finite("the error of phi", r.phi_err, broken_state_cause());
   if (o.c.json) {
-    std::printf("{\"file\": %s, \"phi\": %s, \"phi_err\": %s, \"points\": %zu, \"sampler\": %s, \"seed\": %llu, "
-                "\"hulls\": %zu}\n",
-                quoted(o.c.data).c_str(), num(r.phi).c_str(), num(r.phi_err).c_str(), r.points,
-                quoted(o.sampler).c_str(), static_cast<unsigned long long>(o.seed), r.hulls);
+    std::printf(
+        "{\"file\": %s, \"phi\": %s, \"phi_err\": %s, \"points\": %zu, \"sampler\": %s, \"seed\": %llu, "
+        "\"hulls\": %zu}\n",
+        quoted(o.c.data).c_str(), num(r.phi).c_str(), num(r.phi_err).c_str(), r.points, quoted(o.sampler).c_str(),
+        static_cast<unsigned long long>(o.seed), r.hulls);
   } else {
     std::printf("%s: phi = %.6f +- %.6f (%zu %s points, seed %llu, %zu grain hulls)\n", o.c.data.c_str(), r.phi,
                 r.phi_err, r.points, o.sampler.c_str(), static_cast<unsigned long long>(o.seed), r.hulls);
   }
   if (r.flat_grains > 0)
-    std::fprintf(stderr, "grainpress measure phi: %zu grains have fewer than 4 non-coplanar particles (no hull volume)\n",
+    std::fprintf(stderr,
+                 "grainpress measure phi: %zu grains have fewer than 4 non-coplanar particles (no hull volume)\n",
                  r.flat_grains);
   return 0;
 }
@@ -183,23 +187,23 @@ int run_moduli(const ModuliCmd& o, const World& w) {
   require_finite("nu_P", r.nu_P, cause);
   require_finite("the error of nu_P", r.nu_P_err, cause);
   if (o.c.json) {
-    std::printf("{\"file\": %s, \"eps_p\": %s, \"K_P\": %s, \"K_P_err\": %s, \"G_P\": %s, \"G_P_err\": %s, "
-                "\"nu_P\": %s, \"nu_P_err\": %s, \"P0\": %s, \"bulk_strain\": %s, \"shear_strain\": %s, "
-                "\"steps_bulk\": %lld, \"steps_shear\": %lld, \"yielded_bonds\": %llu}\n",
-                quoted(o.c.data).c_str(), num(o.eps_p).c_str(), num(r.K_P).c_str(), num(r.K_P_err).c_str(),
-                num(r.G_P).c_str(), num(r.G_P_err).c_str(), num(r.nu_P).c_str(), num(r.nu_P_err).c_str(),
-                num(r.P0).c_str(), num(o.m.bulk_strain).c_str(), num(o.m.shear_strain).c_str(),
-                static_cast<long long>(r.steps_bulk), static_cast<long long>(r.steps_shear),
-                static_cast<unsigned long long>(r.yielded_bonds));
+    std::printf(
+        "{\"file\": %s, \"eps_p\": %s, \"K_P\": %s, \"K_P_err\": %s, \"G_P\": %s, \"G_P_err\": %s, "
+        "\"nu_P\": %s, \"nu_P_err\": %s, \"P0\": %s, \"bulk_strain\": %s, \"shear_strain\": %s, "
+        "\"steps_bulk\": %lld, \"steps_shear\": %lld, \"yielded_bonds\": %llu}\n",
+        quoted(o.c.data).c_str(), num(o.eps_p).c_str(), num(r.K_P).c_str(), num(r.K_P_err).c_str(), num(r.G_P).c_str(),
+        num(r.G_P_err).c_str(), num(r.nu_P).c_str(), num(r.nu_P_err).c_str(), num(r.P0).c_str(),
+        num(o.m.bulk_strain).c_str(), num(o.m.shear_strain).c_str(), static_cast<long long>(r.steps_bulk),
+        static_cast<long long>(r.steps_shear), static_cast<unsigned long long>(r.yielded_bonds));
   } else {
     std::printf("%s (eps_p = %g, P = %.6g k/d):\n", o.c.data.c_str(), o.eps_p, r.P0);
-    std::printf("  K_P  = %.6g +- %.2g k/d   (volumetric strain %g in %lld steps)\n", r.K_P, r.K_P_err,
-                o.m.bulk_strain, static_cast<long long>(r.steps_bulk));
+    std::printf("  K_P  = %.6g +- %.2g k/d   (volumetric strain %g in %lld steps)\n", r.K_P, r.K_P_err, o.m.bulk_strain,
+                static_cast<long long>(r.steps_bulk));
     std::printf("  G_P  = %.6g +- %.2g k/d   (xy shear %g in %lld steps)\n", r.G_P, r.G_P_err, o.m.shear_strain,
                 static_cast<long long>(r.steps_shear));
     std::printf("  nu_P = %.6g +- %.2g\n", r.nu_P, r.nu_P_err);
-    if (r.yielded_bonds > 0) std::printf("  (%llu bonds yielded during the measurement)\n",
-                                         static_cast<unsigned long long>(r.yielded_bonds));
+    if (r.yielded_bonds > 0)
+      std::printf("  (%llu bonds yielded during the measurement)\n", static_cast<unsigned long long>(r.yielded_bonds));
   }
   return 0;
 }
@@ -227,37 +231,45 @@ int run_strains(const StrainsCmd& o, const World& w) {
   System s = load(o.c, &info);
   if (!o.reference.empty()) take_r0_from(s, o.reference);
   else if (!info.bond_history)
-    std::fprintf(stderr, "grainpress measure strains: no --reference and no recorded r0 in %s: r0 is each bond's length there, so "
-                 "every strain is 0\n",
-                 o.c.data.c_str());
+    std::fprintf(
+        stderr,
+        "grainpress measure strains: no --reference and no recorded r0 in %s: r0 is each bond's length there, so "
+        "every strain is 0\n",
+        o.c.data.c_str());
   s.model.eps_p = o.eps_p;
   const BondStrainStats st = bond_strain_stats(s, o.h);
   // per-particle excess strain above eps_p (the paper's Fig. 2 colouring)
   const std::vector<double> excess = per_particle_excess_strain(s);
   double ex_mean = 0, ex_max = 0;
-  for (double e : excess) { ex_mean += e; ex_max = std::max(ex_max, e); }
+  for (double e : excess) {
+    ex_mean += e;
+    ex_max = std::max(ex_max, e);
+  }
   if (!excess.empty()) ex_mean /= double(excess.size());
-  for (const auto& [name, x] : {std::pair{"the mean bond strain", st.mean}, std::pair{"the mean |bond strain|", st.mean_abs},
-                                std::pair{"the rms bond strain", st.rms}, std::pair{"the largest |bond strain|", st.max},
-                                std::pair{"frac_plastic", st.frac_plastic}, std::pair{"the mean excess strain", ex_mean},
-                                std::pair{"the largest excess strain", ex_max}})
-    require_finite(name, x, "a bond of zero length (two bonded particles at the same place in --reference?) or a broken state");
+  for (const auto& [name, x] :
+       {std::pair{"the mean bond strain", st.mean}, std::pair{"the mean |bond strain|", st.mean_abs},
+        std::pair{"the rms bond strain", st.rms}, std::pair{"the largest |bond strain|", st.max},
+        std::pair{"frac_plastic", st.frac_plastic}, std::pair{"the mean excess strain", ex_mean},
+        std::pair{"the largest excess strain", ex_max}})
+    require_finite(name, x,
+                   "a bond of zero length (two bonded particles at the same place in --reference?) or a broken state");
   if (o.c.json) {
-    std::printf("{\"file\": %s, \"bonds\": %llu, \"compression_bonds\": %llu, \"tension_bonds\": %llu, "
-                "\"frac_plastic\": %s, \"mean\": %s, \"mean_abs\": %s, \"rms\": %s, \"max\": %s, \"eps_p\": %s, "
-                "\"excess_mean\": %s, \"excess_max\": %s, \"compression\": %s, \"tension\": %s, \"linear\": %s}\n",
-                quoted(o.c.data).c_str(), static_cast<unsigned long long>(st.bonds),
-                static_cast<unsigned long long>(st.compression_bonds), static_cast<unsigned long long>(st.tension_bonds),
-                num(st.frac_plastic).c_str(), num(st.mean).c_str(), num(st.mean_abs).c_str(), num(st.rms).c_str(),
-                num(st.max).c_str(), num(o.eps_p).c_str(), num(ex_mean).c_str(), num(ex_max).c_str(),
-                histogram_json(st.compression).c_str(), histogram_json(st.tension).c_str(),
-                histogram_json(st.linear).c_str());
+    std::printf(
+        "{\"file\": %s, \"bonds\": %llu, \"compression_bonds\": %llu, \"tension_bonds\": %llu, "
+        "\"frac_plastic\": %s, \"mean\": %s, \"mean_abs\": %s, \"rms\": %s, \"max\": %s, \"eps_p\": %s, "
+        "\"excess_mean\": %s, \"excess_max\": %s, \"compression\": %s, \"tension\": %s, \"linear\": %s}\n",
+        quoted(o.c.data).c_str(), static_cast<unsigned long long>(st.bonds),
+        static_cast<unsigned long long>(st.compression_bonds), static_cast<unsigned long long>(st.tension_bonds),
+        num(st.frac_plastic).c_str(), num(st.mean).c_str(), num(st.mean_abs).c_str(), num(st.rms).c_str(),
+        num(st.max).c_str(), num(o.eps_p).c_str(), num(ex_mean).c_str(), num(ex_max).c_str(),
+        histogram_json(st.compression).c_str(), histogram_json(st.tension).c_str(), histogram_json(st.linear).c_str());
   } else {
     std::printf("%s: %llu bonds (%llu in compression, %llu in tension), bond strain e = (r - r0)/r0\n",
                 o.c.data.c_str(), static_cast<unsigned long long>(st.bonds),
-                static_cast<unsigned long long>(st.compression_bonds), static_cast<unsigned long long>(st.tension_bonds));
-    std::printf("  mean %.6g  mean |e| %.6g  rms %.6g  max |e| %.6g  frac_plastic %.6g\n", st.mean, st.mean_abs,
-                st.rms, st.max, st.frac_plastic);
+                static_cast<unsigned long long>(st.compression_bonds),
+                static_cast<unsigned long long>(st.tension_bonds));
+    std::printf("  mean %.6g  mean |e| %.6g  rms %.6g  max |e| %.6g  frac_plastic %.6g\n", st.mean, st.mean_abs, st.rms,
+                st.max, st.frac_plastic);
     std::printf("  excess strain above eps_p = %g per particle: mean %.6g  max %.6g\n", o.eps_p, ex_mean, ex_max);
     print_histogram("compression, |e| (log-spaced)", st.compression);
     print_histogram("tension, e (log-spaced)", st.tension);
@@ -290,8 +302,10 @@ void guarded(const char* name, const std::string& file, F&& f) {
     rc = 2;
   } catch (const std::exception& e) {
     const std::string what = e.what();
-    const std::string rank = w.size > 1 ? " (rank " + std::to_string(w.rank) + " of " + std::to_string(w.size) + ")" : "";
-    if (what.find(file) != std::string::npos) std::fprintf(stderr, "grainpress measure %s%s: %s\n", name, rank.c_str(), e.what());
+    const std::string rank =
+        w.size > 1 ? " (rank " + std::to_string(w.rank) + " of " + std::to_string(w.size) + ")" : "";
+    if (what.find(file) != std::string::npos)
+      std::fprintf(stderr, "grainpress measure %s%s: %s\n", name, rank.c_str(), e.what());
     else std::fprintf(stderr, "grainpress measure %s%s: %s: %s\n", name, rank.c_str(), file.c_str(), e.what());
     rc = 2;
     if (w.size > 1) {

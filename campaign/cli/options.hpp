@@ -19,8 +19,12 @@ CLI::Validator finite_range(double lo, double hi, bool lo_open = false);
 inline CLI::Validator finite_number() {
   return finite_range(-std::numeric_limits<double>::max(), std::numeric_limits<double>::max());
 }
-inline CLI::Validator finite_positive(double hi = std::numeric_limits<double>::max()) { return finite_range(0.0, hi, true); }
-inline CLI::Validator finite_non_negative(double hi = std::numeric_limits<double>::max()) { return finite_range(0.0, hi); }
+inline CLI::Validator finite_positive(double hi = std::numeric_limits<double>::max()) {
+  return finite_range(0.0, hi, true);
+}
+inline CLI::Validator finite_non_negative(double hi = std::numeric_limits<double>::max()) {
+  return finite_range(0.0, hi);
+}
 
 // A whole number n (digits only, no sign, no exponent) with lo <= n <= hi.
 CLI::Validator count(std::uint64_t lo, std::uint64_t hi);
@@ -28,7 +32,7 @@ CLI::Validator count(std::uint64_t lo, std::uint64_t hi);
 // Bounds used by several subcommands.
 constexpr std::uint64_t max_steps = 1'000'000'000'000'000;  // 1e15: years at a million steps a second
 constexpr std::uint64_t max_threads = 1024;                 // OpenMP threads of one process
-constexpr std::uint64_t max_ranks_per_job = 1u << 20;     // ranks of one job (--ranks-per-job)
+constexpr std::uint64_t max_ranks_per_job = 1u << 20;       // ranks of one job (--ranks-per-job)
 constexpr std::uint64_t max_points = 1'000'000'000'000;     // 1e12 Monte Carlo points, as schemas/campaign.schema.json
 constexpr std::uint64_t max_seed = std::numeric_limits<std::uint64_t>::max();
 

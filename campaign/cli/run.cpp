@@ -19,7 +19,8 @@ void setup_run(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("run", "Run (or resume) every pending job of a campaign; works under mpirun");
   sub->add_option("file", o->file, "campaign YAML file")->required();
   sub->add_option("--db", o->db, "results database (default: <workdir>/results.sqlite)");
-  sub->add_option("--workdir", o->workdir, "work directory for scenes and checkpoints (default: ./grainpress-work/<name>)");
+  sub->add_option("--workdir", o->workdir,
+                  "work directory for scenes and checkpoints (default: ./grainpress-work/<name>)");
   sub->add_option("--threads", o->threads, "OpenMP threads per rank (default: all cores; 1 under mpirun)")
       ->check(count(0, max_threads));
   sub->add_flag("--replace-plan", o->replace_plan,

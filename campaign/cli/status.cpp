@@ -66,13 +66,16 @@ int run_status(const StatusOptions& o) {
         db.has_column("jobs", "program_version") ? "j.program_version" : "NULL AS program_version";
     store::QueryResult r = db.query(
         "SELECT j.id, j.kind, j.status, j.eps_p, j.seed, j.attempts, j.wall_seconds, j.particle_steps, j.error, "
-        "j.branched_from, j.branch_step, " + version + ", "
+        "j.branched_from, j.branch_step, " +
+        version +
+        ", "
         "t.step, t.strain, t.phi, t.p_over_eeff FROM jobs j LEFT JOIN timeseries t ON t.job_id = j.id AND t.step = "
         "(SELECT MAX(step) FROM timeseries WHERE job_id = j.id) "
         "WHERE EXISTS (SELECT 1 FROM campaign_jobs cj WHERE cj.job_id = j.id) ORDER BY j.rowid");
-    std::stable_sort(r.rows.begin(), r.rows.end(), [&](const std::vector<store::Cell>& a, const std::vector<store::Cell>& b) {
-      return position(a[0].value) < position(b[0].value);
-    });
+    std::stable_sort(r.rows.begin(), r.rows.end(),
+                     [&](const std::vector<store::Cell>& a, const std::vector<store::Cell>& b) {
+                       return position(a[0].value) < position(b[0].value);
+                     });
     std::printf("%s\n", to_json(r).c_str());
     return 0;
   }
@@ -88,7 +91,8 @@ int run_status(const StatusOptions& o) {
     progress[r[0].value] = b;
   }
   std::size_t counts[6] = {};
-  std::printf("%-16s %-8s %-11s %8s %5s %4s %9s  %s\n", "id", "kind", "status", "eps_p", "seed", "att", "wall", "progress");
+  std::printf("%-16s %-8s %-11s %8s %5s %4s %9s  %s\n", "id", "kind", "status", "eps_p", "seed", "att", "wall",
+              "progress");
   std::vector<store::JobInfo> current = db.current_jobs();
   std::stable_sort(current.begin(), current.end(), [&](const store::JobInfo& a, const store::JobInfo& b) {
     return position(a.row.id) < position(b.row.id);
@@ -102,7 +106,8 @@ int run_status(const StatusOptions& o) {
     if (j.status == store::JobStatus::waiting)
       prog = "waiting for the trunk of its shared trajectory to reach its eps_p" + (prog.empty() ? "" : "; " + prog);
     if (j.branched_from && j.branch_step)
-      prog += (prog.empty() ? "" : "; ") + ("branched from " + *j.branched_from + " at step " + std::to_string(*j.branch_step));
+      prog += (prog.empty() ? "" : "; ") +
+              ("branched from " + *j.branched_from + " at step " + std::to_string(*j.branch_step));
     if (j.error) prog += (prog.empty() ? "" : "; ") + ("error: " + *j.error);
     std::printf("%-16s %-8s %-11s %8s %5lld %4lld %8.1fs  %s\n", j.row.id.c_str(),
                 std::string(store::to_string(j.row.kind)).c_str(), std::string(store::to_string(j.status)).c_str(), eps,
@@ -112,7 +117,8 @@ int run_status(const StatusOptions& o) {
   std::printf("%zu pending, %zu running, %zu interrupted, %zu done, %zu failed, %zu waiting\n", counts[0], counts[1],
               counts[2], counts[3], counts[4], counts[5]);
   if (retired > 0)
-    std::printf("%zu retired job(s) not shown (no longer in any campaign's plan; their rows stay in the tables)\n", retired);
+    std::printf("%zu retired job(s) not shown (no longer in any campaign's plan; their rows stay in the tables)\n",
+                retired);
   return 0;
 }
 

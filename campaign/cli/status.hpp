@@ -13,4 +13,4 @@ void setup_status(CLI::App& app);
 // order): the plan of `campaign_file` if not empty, then every other job of
 // the database in the order it was first planned.
 std::vector<std::string> run_order(store::Store& db, const std::string& campaign_file);
-}
+}  // namespace gp::cli

@@ -34,7 +34,8 @@ int run_validate(const std::vector<std::string>& files) {
 
 void setup_validate(CLI::App& app) {
   auto files = std::make_shared<std::vector<std::string>>();
-  CLI::App* sub = app.add_subcommand("validate", "Check campaign files against the campaign schema; prints \"ok\" or the errors");
+  CLI::App* sub =
+      app.add_subcommand("validate", "Check campaign files against the campaign schema; prints \"ok\" or the errors");
   // No ExistingFile check: a missing file is reported like any other error.
   sub->add_option("files", *files, "campaign YAML files")->required();
   sub->callback([files]() {

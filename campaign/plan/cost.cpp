@@ -61,7 +61,8 @@ Cost probe_cost(const CampaignSpec& c, const Plan& plan, const ProbeOptions& o) 
   for (const auto& [k, w] : work)
     if (w > work[v]) v = k;
   for (const PlannedJob& j : plan.jobs)
-    if (j.kind == store::JobKind::compact && j.variant == v && (!costliest || j.particle_steps > costliest->particle_steps))
+    if (j.kind == store::JobKind::compact && j.variant == v &&
+        (!costliest || j.particle_steps > costliest->particle_steps))
       costliest = &j;
   const Variant& var = c.variants[v];
   const std::uint64_t seed = c.seeds.empty() ? 1 : c.seeds.front();
@@ -153,10 +154,11 @@ Cost probe_cost(const CampaignSpec& c, const Plan& plan, const ProbeOptions& o) 
   Cost cost;
   cost.ns_per_particle_step = 1e9 * (step_seconds_each + row_seconds / double(every)) / double(n);
   char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "from a %.1f s probe of a %s-particle bulk solid%s, %d thread%s (%lld steps timed, median of %zu rounds)",
-                seconds_since(t_start), with_commas(double(n)).c_str(), itself ? " (the scene)" : "", threads,
-                threads == 1 ? "" : "s", static_cast<long long>(steps), m);
+  std::snprintf(
+      buf, sizeof buf,
+      "from a %.1f s probe of a %s-particle bulk solid%s, %d thread%s (%lld steps timed, median of %zu rounds)",
+      seconds_since(t_start), with_commas(double(n)).c_str(), itself ? " (the scene)" : "", threads,
+      threads == 1 ? "" : "s", static_cast<long long>(steps), m);
   cost.source = buf;
   return cost;
 }

@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
-#include <tuple>
 #include <ostream>
 #include <sstream>
+#include <tuple>
 
 #include "campaign/store/params_json.hpp"
 
@@ -104,7 +104,8 @@ std::string duration(double s) {
 double estimate_particles(const SceneSpec& scene) {
   switch (scene.kind) {
     case SceneKind::grains:
-      return double(scene.grains.count) * std::round(number_density * 4.0 / 3.0 * pi * std::pow(scene.grains.radius, 3));
+      return double(scene.grains.count) *
+             std::round(number_density * 4.0 / 3.0 * pi * std::pow(scene.grains.radius, 3));
     case SceneKind::bulk: return std::round(number_density * std::pow(scene.bulk.side, 3));
     case SceneKind::from_data: return data_file_atoms(scene.from_data.path);
   }
@@ -327,12 +328,15 @@ void print_plan(const CampaignSpec& c, const Plan& plan, std::ostream& out) {
     std::snprintf(line, sizeof line,
                   "share_trajectories: on: %zu compaction(s) branch off the largest eps_p of their group "
                   "where their own eps_p is first reached, saving ~%s particle-steps (%.0f%% of the compactions)\n",
-                  branches, human(saved).c_str(), 100 * saved / std::max(1.0, saved + [&] {
-                    double cps = 0;
-                    for (const PlannedJob& j : plan.jobs)
-                      if (j.kind == store::JobKind::compact) cps += j.particle_steps;
-                    return cps;
-                  }()));
+                  branches, human(saved).c_str(),
+                  100 * saved /
+                      std::max(
+                          1.0, saved + [&] {
+                            double cps = 0;
+                            for (const PlannedJob& j : plan.jobs)
+                              if (j.kind == store::JobKind::compact) cps += j.particle_steps;
+                            return cps;
+                          }()));
     out << line;
     for (const PlannedJob& j : plan.jobs) {
       if (j.branches.empty()) continue;

@@ -39,10 +39,9 @@
 //    compaction from the rate schedule and the stop condition, assuming
 //    phi = phi0 exp(3 eps) (eps = per-edge true strain) with phi0 =
 //    0.64 (R / (R + d/2))^3 for a packing of grains (the builder's output,
-//    see plan.cpp) and 0.644 for a bulk solid (the solid's density); a pressure-only stop is costed as phi = 0.95. That law
-//    overestimates the strain once the packing is dense (phi saturates), so
-//    the estimate is an upper bound there. Measurement: the moduli's two
-//    deformations (strain / rate 1e-5 / dt steps each) plus phi points.
+//    see plan.cpp) and 0.644 for a bulk solid (the solid's density); a pressure-only stop is costed as phi = 0.95. That
+//    law overestimates the strain once the packing is dense (phi saturates), so the estimate is an upper bound there.
+//    Measurement: the moduli's two deformations (strain / rate 1e-5 / dt steps each) plus phi points.
 //  - Wall time = particle-steps x the cost of a particle-step: the default
 //    figure (below) from make_plan; `grainpress plan` measures it instead
 //    (campaign/plan/cost.hpp: from the database's finished jobs, or a probe)
@@ -90,14 +89,14 @@ std::string job_id_of(const std::string& canonical);  // 16 hex digits of fnv1a6
 struct PlannedJob {
   std::string id;
   store::JobKind kind = store::JobKind::compact;
-  std::string parent;        // build job of a compaction, compaction of a measurement; empty for builds
-  std::string canonical;     // what the id hashes (for a measurement: parent id + "|" + its string)
+  std::string parent;     // build job of a compaction, compaction of a measurement; empty for builds
+  std::string canonical;  // what the id hashes (for a measurement: parent id + "|" + its string)
   std::size_t variant = 0;
   std::uint64_t seed = 1;
-  double eps_p = std::numeric_limits<double>::quiet_NaN();      // compact and measure
-  double target_phi = std::numeric_limits<double>::quiet_NaN(); // measure only
-  std::size_t target_index = 0;                                 // measure only
-  std::string trajectory;             // compact: id of the canonical string without eps_p
+  double eps_p = std::numeric_limits<double>::quiet_NaN();       // compact and measure
+  double target_phi = std::numeric_limits<double>::quiet_NaN();  // measure only
+  std::size_t target_index = 0;                                  // measure only
+  std::string trajectory;                                        // compact: id of the canonical string without eps_p
   std::string trunk;                  // compact branch: the job it branches from (empty: from step 0)
   std::vector<std::string> branches;  // compact trunk: the jobs branching off it, eps_p ascending
   std::vector<double> targets;        // compact: phi targets it writes states at (union over the variants sharing it)
@@ -106,11 +105,11 @@ struct PlannedJob {
   // Estimates
   double particles = 0;
   double memory_bytes = 0;
-  double strain = 0;          // compaction: per-edge true strain to the stop condition
+  double strain = 0;  // compaction: per-edge true strain to the stop condition
   double steps = 0;
   double particle_steps = 0;
   double wall_seconds = 0;
-  double shared_steps = 0;    // branch: steps taken from the trunk instead of computed (estimate)
+  double shared_steps = 0;  // branch: steps taken from the trunk instead of computed (estimate)
 };
 
 struct Plan {

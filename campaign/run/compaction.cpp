@@ -87,7 +87,8 @@ store::TimeseriesRow make_row(const Thermo& th, double strain, const PhiResult& 
 }
 
 bool finite(const Thermo& t) {
-  return std::isfinite(t.pressure) && std::isfinite(t.e_kinetic) && std::isfinite(t.e_bond) && std::isfinite(t.e_contact);
+  return std::isfinite(t.pressure) && std::isfinite(t.e_kinetic) && std::isfinite(t.e_bond) &&
+         std::isfinite(t.e_contact);
 }
 
 // The scene a compaction starts from at step 0. A missing or damaged scene
@@ -105,7 +106,8 @@ System load_scene(const JobContext& ctx, const campaign::PlannedJob& job) {
     if (!build || !ctx.writes()) throw;  // a group's leader, first, rebuilds it (Compaction::run)
     why = e.what();
   }
-  ctx.sink->log_event(store::Level::warn, "scene file " + p.string() + " is unusable (" + why + "); rebuilding it", job.id);
+  ctx.sink->log_event(store::Level::warn, "scene file " + p.string() + " is unusable (" + why + "); rebuilding it",
+                      job.id);
   run_build(ctx, *build);
   return checkpoint::read_checkpoint(p).system;
 }
@@ -182,8 +184,12 @@ JobOutcome Compaction::run() {
   if (group_) {
     // The leader first (it may rebuild a scene, mark a damaged checkpoint,
     // share a trunk's targets), then the others read the same files.
-    together([&] { if (writes_) begin(); });
-    together([&] { if (!writes_) begin(); });
+    together([&] {
+      if (writes_) begin();
+    });
+    together([&] {
+      if (!writes_) begin();
+    });
   } else {
     begin();
   }
@@ -206,8 +212,9 @@ JobOutcome Compaction::run() {
     hold();
   });
   if (!run_stretches()) {
-    if (writes_) progress_.finish("interrupted at step " + std::to_string(s_.step) +
-                     (rc_ ? " (recomputing a target state: the next run starts it again)" : ", checkpoint written"));
+    if (writes_)
+      progress_.finish("interrupted at step " + std::to_string(s_.step) +
+                       (rc_ ? " (recomputing a target state: the next run starts it again)" : ", checkpoint written"));
     out_.status = store::JobStatus::interrupted;
     return out_;
   }
@@ -226,12 +233,13 @@ JobOutcome Compaction::run() {
 Compaction::Start Compaction::start() {
   auto latest = set_.latest_good([&](const Checkpoint& c) {
     // a recomputation: only a checkpoint before the target's row (its step unknown: none, from step 0)
-    return c.extra.job_params == job_.canonical && (!rc_ || (rc_->before_step >= 0 && c.system.step < rc_->before_step));
+    return c.extra.job_params == job_.canonical &&
+           (!rc_ || (rc_->before_step >= 0 && c.system.step < rc_->before_step));
   });
   for (const auto& rej : latest.rejected) {
-    ctx_.sink->log_event(store::Level::warn,
-                         "checkpoint " + rej.path.string() + " is damaged (" + rej.reason + "); falling back to an older one",
-                         job_.id);
+    ctx_.sink->log_event(
+        store::Level::warn,
+        "checkpoint " + rej.path.string() + " is damaged (" + rej.reason + "); falling back to an older one", job_.id);
     for (const auto& e : set_.list())
       if (e.path == rej.path) ctx_.sink->mark_checkpoint_bad(job_.id, e.step);
   }
@@ -242,14 +250,17 @@ Compaction::Start Compaction::start() {
   if (latest.found()) {
     restore(*latest.checkpoint);
     if (rc_) {
-      ctx_.sink->log_event(store::Level::info, "recomputing the state at target phi " + std::to_string(rc_->target) +
-                                                   " from the checkpoint at step " + std::to_string(s_.step), job_.id);
+      ctx_.sink->log_event(store::Level::info,
+                           "recomputing the state at target phi " + std::to_string(rc_->target) +
+                               " from the checkpoint at step " + std::to_string(s_.step),
+                           job_.id);
     } else {
       ctx_.sink->rewind_job(job_.id, s_.step);
       // recorded again: a kill between its write and its record left it out of the index
       record_artifact(*ctx_.sink, store::ArtifactKind::checkpoint, job_.id, latest.path, nan, s_.step);
-      ctx_.sink->log_event(store::Level::info, "resumed from checkpoint at step " + std::to_string(s_.step) +
-                                                   (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
+      ctx_.sink->log_event(store::Level::info,
+                           "resumed from checkpoint at step " + std::to_string(s_.step) +
+                               (latest.rejected.empty() ? "" : " (fell back past a damaged one)"),
                            job_.id);
       report_passed();
     }
@@ -285,7 +296,8 @@ Compaction::Start Compaction::start() {
   if (!rc_) ctx_.sink->rewind_job(job_.id, -1);
   else
     ctx_.sink->log_event(store::Level::info,
-                         "recomputing the state at target phi " + std::to_string(rc_->target) + " from step 0", job_.id);
+                         "recomputing the state at target phi " + std::to_string(rc_->target) + " from step 0",
+                         job_.id);
   return Start::scene;
 }
 
@@ -331,8 +343,9 @@ void Compaction::report_passed() const {
 // ---------------------------------------------------------------- a row
 void Compaction::take_row(const ForceTally& tally) {
   const Thermo th = measure_thermo(s_, tally);
-  if (!finite(th)) throw std::runtime_error("the state became non-finite at step " + std::to_string(s_.step) +
-                                            " (timestep too large or rate too fast?)");
+  if (!finite(th))
+    throw std::runtime_error("the state became non-finite at step " + std::to_string(s_.step) +
+                             " (timestep too large or rate too fast?)");
   PhiOptions po;
   po.points = tracking_points;
   po.seed = tracking_seed(job_.trajectory.empty() ? job_.id : job_.trajectory, s_.step);
@@ -388,9 +401,10 @@ void Compaction::take_row(const ForceTally& tally) {
     written_[t] = s_.step;
     if (!rc_)
       ctx_.sink->log_event(store::Level::info,
-                           "target phi " + std::to_string(t) + " crossed at step " + std::to_string(s_.step) + ": phi " +
-                               std::to_string(judged.phi) + " +- " + std::to_string(judged.phi_err) + " from " +
-                               std::to_string(judged.points) + " points (tracked " + std::to_string(tracked.phi) + ")",
+                           "target phi " + std::to_string(t) + " crossed at step " + std::to_string(s_.step) +
+                               ": phi " + std::to_string(judged.phi) + " +- " + std::to_string(judged.phi_err) +
+                               " from " + std::to_string(judged.points) + " points (tracked " +
+                               std::to_string(tracked.phi) + ")",
                            job_.id);
     ++next_target_;
     if (rc_) {
@@ -413,8 +427,8 @@ void Compaction::take_row(const ForceTally& tally) {
     finished_ = true;
   if (writes_)
     progress_.update(s_.step, tracked.phi, th.pressure / e_eff(),
-                   integ_.deformation.compaction.rate_at(s_.time - integ_.deformation.t_reference), prot_.dt,
-                   next_target_ < targets_.size() ? targets_[next_target_] : nan, strain, st);
+                     integ_.deformation.compaction.rate_at(s_.time - integ_.deformation.t_reference), prot_.dt,
+                     next_target_ < targets_.size() ? targets_[next_target_] : nan, strain, st);
 }
 
 void Compaction::flush() {
@@ -501,7 +515,8 @@ bool Compaction::run_stretches() {
   // checkpoint due by the clock waits no longer than that). Within a stretch
   // Integrator::run joins each step's end to the next one's start, with the
   // bits of stepping one at a time and the guard judging every step.
-  const std::int64_t max_stretch = std::clamp<std::int64_t>(std::int64_t(5e7 / double(std::max<std::size_t>(n, 1))), 4, 64);
+  const std::int64_t max_stretch =
+      std::clamp<std::int64_t>(std::int64_t(5e7 / double(std::max<std::size_t>(n, 1))), 4, 64);
   integ_.setup(s_);  // the clock's origin, which the strain of the steps ahead is computed from
   auto strain_after = [&](std::int64_t step) {
     return integ_.deformation.strain_at(s_.time_origin + double(step - s_.step_origin) * integ_.dt);
@@ -511,7 +526,10 @@ bool Compaction::run_stretches() {
     std::int64_t k = std::min(every - s_.step % every, max_stretch);
     if (kill_.step > s_.step && kill_here) k = std::min(k, kill_.step - s_.step);
     for (std::int64_t j = 1; j < k; ++j)
-      if (strain_after(s_.step + j) >= next_strain_ckpt_) { k = j; break; }
+      if (strain_after(s_.step + j) >= next_strain_ckpt_) {
+        k = j;
+        break;
+      }
     if (group_) k = group_->leader_says(int(k));  // the kill hook's step is the leader's (its environment)
     const bool want = (s_.step + k) % every == 0;
     // throws InstabilityError at the step the guard objects to, before it reaches a row or a checkpoint

@@ -89,7 +89,7 @@ class Compaction {
 
   System s_;
   Integrator integ_;
-  int phi_segment_ = -1;  // spec index of the pending segment whose end the rows judge (until_phi or adaptive)
+  int phi_segment_ = -1;           // spec index of the pending segment whose end the rows judge (until_phi or adaptive)
   double pending_end_ = INFINITY;  // the strain at which a pending adaptive segment ends (infinity: none)
   // Targets by value, never by index (the list may change between runs):
   // the largest phi judged at any row so far (jobs.cpp, "phi near a threshold") decides which targets are

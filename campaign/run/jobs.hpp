@@ -39,7 +39,7 @@ class JobGroup {
 struct JobContext {
   const campaign::CampaignSpec* spec = nullptr;
   const campaign::Plan* plan = nullptr;  // the trunk of shared trajectories looks up its branches here
-  std::filesystem::path workdir;  // scenes/, checkpoints/, targets/, snapshots/ live here
+  std::filesystem::path workdir;         // scenes/, checkpoints/, targets/, snapshots/ live here
   ResultSink* sink = nullptr;
   const volatile std::sig_atomic_t* stop = nullptr;  // set by SIGINT/SIGTERM (signals.hpp)
   int rank = 0;
@@ -59,10 +59,12 @@ JobOutcome run_job(const JobContext& ctx, const campaign::PlannedJob& job);
 // Files of the work directory.
 std::filesystem::path scene_path(const std::filesystem::path& workdir, const std::string& build_id);
 std::filesystem::path checkpoint_dir(const std::filesystem::path& workdir);
-std::filesystem::path target_path(const std::filesystem::path& workdir, const std::string& compact_id, double target_phi);
+std::filesystem::path target_path(const std::filesystem::path& workdir, const std::string& compact_id,
+                                  double target_phi);
 // The state a branch of a shared trajectory starts from, written by its trunk.
 std::filesystem::path branch_path(const std::filesystem::path& workdir, const std::string& branch_id);
-std::filesystem::path snapshot_path(const std::filesystem::path& workdir, const std::string& compact_id, double target_phi);
+std::filesystem::path snapshot_path(const std::filesystem::path& workdir, const std::string& compact_id,
+                                    double target_phi);
 
 // The seed of the cheap phi estimate of a compaction's row at `step`: depends
 // on the job's trajectory id (the job without its eps_p) and the step only, so

@@ -16,7 +16,8 @@ bool colour_allowed(int fd) {
 std::shared_ptr<spdlog::logger> logger() {
   if (auto l = spdlog::get("campaign")) return l;
   // `automatic` also asks whether TERM names a colour terminal
-  auto l = spdlog::stderr_color_mt("campaign", colour_allowed(2) ? spdlog::color_mode::automatic : spdlog::color_mode::never);
+  auto l = spdlog::stderr_color_mt("campaign",
+                                   colour_allowed(2) ? spdlog::color_mode::automatic : spdlog::color_mode::never);
   l->set_level(spdlog::level::info);
   l->flush_on(spdlog::level::info);
   return l;

@@ -11,4 +11,4 @@ std::shared_ptr<spdlog::logger> logger();
 // Whether output to file descriptor `fd` may be coloured: a terminal, and
 // NO_COLOR unset or empty.
 bool colour_allowed(int fd);
-}
+}  // namespace gp::run

@@ -53,7 +53,8 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
       Checkpoint c = checkpoint::read_checkpoint(in);
       if (comp && c.extra.job_params != comp->canonical) why = "the state of another job";
       else if (written_at >= 0 && c.system.step != written_at)
-        why = "the state at step " + std::to_string(c.system.step) + ", not the target's step " + std::to_string(written_at);
+        why = "the state at step " + std::to_string(c.system.step) + ", not the target's step " +
+              std::to_string(written_at);
       else input = std::move(c);
     } catch (const checkpoint::CheckpointError& e) {
       why = e.what();
@@ -75,7 +76,9 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
         return fail("compaction " + job.parent + " never reached phi " + target +
                     " (its stop condition came first, or the target was added after it finished: no state to measure)");
     }
-    if (!comp) return fail("target state " + in.string() + " is " + why + " and compaction " + job.parent + " is not in the plan");
+    if (!comp)
+      return fail("target state " + in.string() + " is " + why + " and compaction " + job.parent +
+                  " is not in the plan");
     // The compaction wrote this state and it is lost: computed again, with
     // the bits of the first time (the trajectory is deterministic), from the
     // compaction's newest checkpoint before that row or from step 0.
@@ -90,7 +93,8 @@ JobOutcome run_measurement(const JobContext& ctx, const PlannedJob& job) {
     out.particle_steps += r.particle_steps;
     if (r.status != store::JobStatus::done) return r;
     if (!rc.written)
-      return fail("recomputing compaction " + job.parent + " did not reach phi " + target + " again: no state to measure");
+      return fail("recomputing compaction " + job.parent + " did not reach phi " + target +
+                  " again: no state to measure");
     input = checkpoint::read_checkpoint(in);
   }
   const Checkpoint& c = *input;

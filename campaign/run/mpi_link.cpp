@@ -11,7 +11,19 @@ namespace gp::run {
 
 namespace {
 
-enum Op : std::uint8_t { op_ts = 1, op_rewind, op_ckpt, op_bad, op_meas, op_hist, op_log, op_release, op_share, op_artifact, op_unartifact };
+enum Op : std::uint8_t {
+  op_ts = 1,
+  op_rewind,
+  op_ckpt,
+  op_bad,
+  op_meas,
+  op_hist,
+  op_log,
+  op_release,
+  op_share,
+  op_artifact,
+  op_unartifact
+};
 
 struct Writer {
   std::vector<char> b;
@@ -138,8 +150,15 @@ void MpiSink::rewind_job(const std::string& job, std::int64_t step) {
 }
 void MpiSink::insert_checkpoint(const store::CheckpointRow& c) {
   Writer w;
-  call(w.pod(op_ckpt).str(c.job_id).pod(c.step).pod(c.time).pod(c.strain).pod(c.max_strain).str(c.path)
-           .pod(std::uint8_t(c.checksum_ok)).b);
+  call(w.pod(op_ckpt)
+           .str(c.job_id)
+           .pod(c.step)
+           .pod(c.time)
+           .pod(c.strain)
+           .pod(c.max_strain)
+           .str(c.path)
+           .pod(std::uint8_t(c.checksum_ok))
+           .b);
 }
 void MpiSink::mark_checkpoint_bad(const std::string& job, std::int64_t step) {
   Writer w;
@@ -176,8 +195,15 @@ void MpiSink::share_trunk_rows(const std::string& trunk, const std::string& bran
 
 std::vector<char> encode_insert_artifact(const store::ArtifactRow& a) {
   Writer w;
-  return w.pod(op_artifact).pod(int(a.kind)).str(a.job_id).pod(a.target_phi).opt(a.step).str(a.path).pod(a.size)
-      .str(a.checksum).b;
+  return w.pod(op_artifact)
+      .pod(int(a.kind))
+      .str(a.job_id)
+      .pod(a.target_phi)
+      .opt(a.step)
+      .str(a.path)
+      .pod(a.size)
+      .str(a.checksum)
+      .b;
 }
 std::vector<char> encode_remove_artifact(const std::string& path) {
   Writer w;
@@ -282,7 +308,8 @@ void apply_sink_call(const std::vector<char>& msg, ResultSink& local) {
     case op_artifact: {
       store::ArtifactRow a;
       const int kind = r.pod<int>();
-      if (kind < 0 || kind > int(store::ArtifactKind::ladder)) throw std::runtime_error("MPI message: unknown artifact kind");
+      if (kind < 0 || kind > int(store::ArtifactKind::ladder))
+        throw std::runtime_error("MPI message: unknown artifact kind");
       a.kind = store::ArtifactKind(kind);
       a.job_id = r.str();
       a.target_phi = r.pod<double>();

@@ -46,7 +46,8 @@ double seconds_to_stop(const campaign::StopSpec& stop, double phi, double p, dou
   return best;
 }
 
-Progress::Progress(std::string job, int rank) : job_(std::move(job)), rank_(rank), tty_(isatty(2) != 0), last_(clock::now()) {}
+Progress::Progress(std::string job, int rank)
+    : job_(std::move(job)), rank_(rank), tty_(isatty(2) != 0), last_(clock::now()) {}
 
 Progress::~Progress() {
   if (tty_ && printed_) std::fprintf(stderr, "\n");

@@ -79,7 +79,8 @@ class CampaignEta {
   // One line: "campaign: 5 of 12 jobs left, ~3.2 h (estimate: ...)". `st`
   // every job's status in the database, `attempted` the jobs started in
   // this run (a failed one is not retried again).
-  std::string remaining(const std::map<std::string, store::JobStatus>& st, const std::set<std::string>& attempted) const;
+  std::string remaining(const std::map<std::string, store::JobStatus>& st,
+                        const std::set<std::string>& attempted) const;
 
  private:
   const campaign::Plan* plan_;

@@ -13,8 +13,8 @@
 #include <map>
 #include <memory>
 #include <set>
-#include <thread>
 #include <sstream>
+#include <thread>
 
 #include "campaign/checkpoint/checkpoint_set.hpp"
 #include "campaign/plan/plan.hpp"
@@ -176,7 +176,8 @@ std::string what_differs(const std::string& old_canonical, store::JobKind kind, 
 
 // The jobs the database holds in this campaign's plan that the file no
 // longer plans (only jobs that disappear: added ones are no conflict).
-std::vector<store::JobInfo> orphaned_jobs(store::Store& db, const campaign::CampaignSpec& c, const campaign::Plan& plan) {
+std::vector<store::JobInfo> orphaned_jobs(store::Store& db, const campaign::CampaignSpec& c,
+                                          const campaign::Plan& plan) {
   std::vector<store::JobInfo> out;
   const std::optional<std::int64_t> cid = db.campaign_id(c.name);
   if (!cid) return out;
@@ -188,8 +189,8 @@ std::vector<store::JobInfo> orphaned_jobs(store::Store& db, const campaign::Camp
 std::string describe_orphans(store::Store& db, const std::string& db_path, const campaign::CampaignSpec& c,
                              const campaign::Plan& plan, const std::vector<store::JobInfo>& orphans) {
   std::ostringstream m;
-  m << "campaign '" << c.name << "' in the results database " << db_path << " was planned differently: "
-    << orphans.size() << " of its jobs are not in " << c.file
+  m << "campaign '" << c.name << "' in the results database " << db_path
+    << " was planned differently: " << orphans.size() << " of its jobs are not in " << c.file
     << " any more (the campaign is the plan: its old jobs would stay beside the new ones in the views):";
   constexpr std::size_t shown = 12;
   for (std::size_t k = 0; k < orphans.size() && k < shown; ++k) {
@@ -210,8 +211,8 @@ std::string describe_orphans(store::Store& db, const std::string& db_path, const
 // lost or replaced since (a resume would leave a gap before that step).
 struct LostJob {
   const PlannedJob* job = nullptr;
-  std::int64_t step = 0;                  // newest checkpoint on disk
-  std::int64_t rows = 0, expected = 0;    // rows on the grid up to it: stored, and taken
+  std::int64_t step = 0;                // newest checkpoint on disk
+  std::int64_t rows = 0, expected = 0;  // rows on the grid up to it: stored, and taken
 };
 
 std::vector<LostJob> lost_jobs(store::Store& db, const campaign::CampaignSpec& c, const campaign::Plan& plan,
@@ -223,7 +224,8 @@ std::vector<LostJob> lost_jobs(store::Store& db, const campaign::CampaignSpec& c
     // By name: the newest file's step. Its rows were committed before it was
     // written (store.hpp), so with the database intact they are all there,
     // whichever file a resume ends up reading.
-    const std::vector<checkpoint::CheckpointSet::Entry> files = checkpoint::CheckpointSet(checkpoint_dir(workdir), j.id).list();
+    const std::vector<checkpoint::CheckpointSet::Entry> files =
+        checkpoint::CheckpointSet(checkpoint_dir(workdir), j.id).list();
     if (files.empty()) continue;
     const std::int64_t every = std::max<std::int64_t>(1, c.variants.at(j.variant).protocol.thermo_every);
     LostJob l{&j, files.front().step, 0, files.front().step / every + 1};
@@ -264,7 +266,8 @@ void remove_prefixed(const fs::path& dir, const std::string& prefix) {
 // the work directory goes, so nothing of the old trajectory is resumed or
 // shared before the new rows exist (a trunk's branch files would release
 // its branches at once, and they would copy rows not yet computed).
-void recompute_lost(store::Store& db, const campaign::Plan& plan, const fs::path& workdir, const std::vector<LostJob>& lost) {
+void recompute_lost(store::Store& db, const campaign::Plan& plan, const fs::path& workdir,
+                    const std::vector<LostJob>& lost) {
   for (const LostJob& l : lost) {
     const PlannedJob& j = *l.job;
     remove_prefixed(checkpoint_dir(workdir), j.id + ".");
@@ -437,10 +440,11 @@ int run_campaign(const RunOptions& o) {
     std::string why;
     if (k < 1) why = "--ranks-per-job " + kk + ": at least 1";
     else if (!mpi) why = "--ranks-per-job " + kk + " needs MPI: run under mpirun -np N with N a multiple of " + kk;
-    else if (k > size) why = "--ranks-per-job " + kk + " is more than the " + std::to_string(size) + " ranks of the run";
+    else if (k > size)
+      why = "--ranks-per-job " + kk + " is more than the " + std::to_string(size) + " ranks of the run";
     else if (size % k != 0)
-      why = "--ranks-per-job " + kk + " does not divide the " + std::to_string(size) + " ranks of the run into groups of " +
-            kk + " (mpirun -np N with N a multiple of " + kk + ")";
+      why = "--ranks-per-job " + kk + " does not divide the " + std::to_string(size) +
+            " ranks of the run into groups of " + kk + " (mpirun -np N with N a multiple of " + kk + ")";
     if (!why.empty()) {
       if (rank == 0) std::fprintf(stderr, "grainpress run: %s\n", why.c_str());
       if (mpi) MPI_Finalize();
@@ -488,7 +492,8 @@ int run_campaign(const RunOptions& o) {
         std::vector<std::string> ids;
         for (const store::JobInfo& j : orphans) ids.push_back(j.row.id);
         const std::int64_t n = db.retire_jobs(*db.campaign_id(c.name), ids);
-        logger()->info("campaign {}: {} job(s) no longer in the plan taken out of it ({} retired)", c.name, ids.size(), n);
+        logger()->info("campaign {}: {} job(s) no longer in the plan taken out of it ({} retired)", c.name, ids.size(),
+                       n);
       }
       if (!lost.empty()) recompute_lost(db, plan, workdir, lost);
       db.database().checkpoint_wal();
@@ -497,7 +502,8 @@ int run_campaign(const RunOptions& o) {
                        plan.jobs.size(), workdir.string(), size, groups, k,
                        groups == 1 || zero_runs_jobs ? "" : " (the first only schedules: no MPI_THREAD_MULTIPLE)");
       else
-        logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(), workdir.string(), size);
+        logger()->info("campaign {}: {} jobs, work directory {}, {} rank(s)", c.name, plan.jobs.size(),
+                       workdir.string(), size);
       if (k == 1) rc = size > 1 ? run_scheduler(plan, db, size - 1) : run_serial(c, plan, db, workdir);
       else if (groups == 1) rc = run_serial(c, plan, db, workdir, group.get());
       else if (!zero_runs_jobs) rc = run_scheduler(plan, db, groups - 1);

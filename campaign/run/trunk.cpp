@@ -156,8 +156,8 @@ Trunk::Trunk(const JobContext& ctx, const PlannedJob& job, double watched, bool 
       } catch (const checkpoint::CheckpointError& e) {
         why = e.what();
       }
-      ctx.sink->log_event(store::Level::warn, "branch state " + bp.string() + " of " + id + " is unusable (" + why + ")",
-                          job.id);
+      ctx.sink->log_event(store::Level::warn,
+                          "branch state " + bp.string() + " of " + id + " is unusable (" + why + ")", job.id);
     }
     pending_.push_back(b);
   }
@@ -166,7 +166,8 @@ Trunk::Trunk(const JobContext& ctx, const PlannedJob& job, double watched, bool 
     for (const PlannedJob* b : pending_) ctx.sink->release_branch(b->id, job.id, -1);
     ctx.sink->log_event(store::Level::info,
                         "the watched bond strain is not known past step " + std::to_string(step) + ": " +
-                            std::to_string(pending_.size()) + " branch(es) released to start from a kept state or step 0",
+                            std::to_string(pending_.size()) +
+                            " branch(es) released to start from a kept state or step 0",
                         job.id);
     pending_.clear();
   }
@@ -227,7 +228,8 @@ void Trunk::branch_off(const PlannedJob& b, const System& from, CheckpointExtra 
   const fs::path bp = branch_path(ctx_->workdir, b.id);
   fs::create_directories(bp.parent_path());
   checkpoint::write_checkpoint(bp, c.system, c.extra);
-  record_artifact(*ctx_->sink, store::ArtifactKind::branch, b.id, bp, NAN, c.system.step);  // indexed before the branch may start
+  record_artifact(*ctx_->sink, store::ArtifactKind::branch, b.id, bp, NAN,
+                  c.system.step);  // indexed before the branch may start
   ctx_->sink->release_branch(b.id, job_->id, c.system.step);
 }
 
@@ -244,8 +246,7 @@ void Trunk::keep_for_ladder(double l, const System& from, const CheckpointExtra&
     record_artifact(*ctx_->sink, store::ArtifactKind::ladder, job_->id, lp, NAN, from.step);
   } catch (const std::exception& e) {
     ctx_->sink->log_event(store::Level::warn,
-                          "could not keep " + lp.string() + " for branches added later: " + e.what(),
-                          job_->id);
+                          "could not keep " + lp.string() + " for branches added later: " + e.what(), job_->id);
   }
 }
 

@@ -25,9 +25,9 @@ struct SolidSpec {
 };
 
 struct GrainsSpec {
-  std::int64_t count = 0;    // number of grains
-  double radius = 0.0;       // grain radius R, d
-  bool smooth = true;        // spherical-wall smoothing of each grain's surface
+  std::int64_t count = 0;  // number of grains
+  double radius = 0.0;     // grain radius R, d
+  bool smooth = true;      // spherical-wall smoothing of each grain's surface
   SolidSpec solid;
   double jamming_pressure = 1e-6;    // DEM jamming threshold, P R / k_DEM (dimensionless)
   double jamming_expansion = 1.002;  // linear expansion of the jammed box to break contacts
@@ -39,8 +39,8 @@ struct BulkSpec {
 };
 
 struct FromDataSpec {
-  std::string path;          // absolute path of the LAMMPS data file
-  std::string written_path;  // as written in the campaign (relative to it)
+  std::string path;                // absolute path of the LAMMPS data file
+  std::string written_path;        // as written in the campaign (relative to it)
   std::uint64_t content_hash = 0;  // FNV-1a 64 of the file's bytes: enters job ids instead of the name
 };
 
@@ -48,9 +48,9 @@ enum class SceneKind { grains, bulk, from_data };
 
 struct SceneSpec {
   SceneKind kind = SceneKind::grains;
-  GrainsSpec grains;      // when kind == grains
-  BulkSpec bulk;          // when kind == bulk
-  FromDataSpec from_data; // when kind == from_data
+  GrainsSpec grains;       // when kind == grains
+  BulkSpec bulk;           // when kind == bulk
+  FromDataSpec from_data;  // when kind == from_data
 };
 
 // One segment of the strain-rate schedule. Exactly one of until_strain,
@@ -64,7 +64,7 @@ struct SceneSpec {
 // rate (rate is NaN) but the bounds and target of `adaptive`; its ends are
 // judged at the rows.
 struct RateStep {
-  double rate = 0.0;  // true per-edge strain rate, 1/tau, rate_scale already applied (NaN: adaptive)
+  double rate = 0.0;                     // true per-edge strain rate, 1/tau, rate_scale already applied (NaN: adaptive)
   std::optional<AdaptiveRate> adaptive;  // rate_scale already applied to its target and bounds
   double until_strain = std::numeric_limits<double>::infinity();  // accumulated per-edge true strain
   double until_phi = std::numeric_limits<double>::quiet_NaN();    // packing fraction (NaN: not used)
@@ -117,7 +117,7 @@ struct MeasureSpec {
 };
 
 struct CheckpointSpec {
-  double every_seconds = 900;  // wall seconds
+  double every_seconds = 900;                                     // wall seconds
   double every_strain = std::numeric_limits<double>::infinity();  // per-edge true strain (inf: none)
   int keep = 3;
 };
@@ -136,11 +136,11 @@ struct Variant {
 
 struct CampaignSpec {
   std::string name, description;
-  std::string file;  // the campaign file, as given
-  std::string dir;   // its directory (relative paths resolve here)
-  std::vector<double> eps_p;           // the sweep, in the file's order (range expanded)
-  std::vector<std::uint64_t> seeds;    // default {1}
-  std::vector<Variant> variants;       // at least one; [0] is the base when combine = one_at_a_time
+  std::string file;                  // the campaign file, as given
+  std::string dir;                   // its directory (relative paths resolve here)
+  std::vector<double> eps_p;         // the sweep, in the file's order (range expanded)
+  std::vector<std::uint64_t> seeds;  // default {1}
+  std::vector<Variant> variants;     // at least one; [0] is the base when combine = one_at_a_time
   bool share_trajectories = true;
   CheckpointSpec checkpoint;
 };

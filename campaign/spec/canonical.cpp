@@ -20,7 +20,10 @@ namespace {
 
 class Canon {
  public:
-  explicit Canon(const char* tag) { s_ = tag; s_ += "{"; }
+  explicit Canon(const char* tag) {
+    s_ = tag;
+    s_ += "{";
+  }
   Canon& num(const char* key, double x) {
     char buf[40];
     if (std::isnan(x)) std::snprintf(buf, sizeof buf, "none");
@@ -116,7 +119,10 @@ std::string canonical(const SceneSpec& scene, std::uint64_t seed) {
           .str();
     case SceneKind::from_data:
       // The file's content, not its name; a data file has no seed.
-      return Canon("gp-scene-v1").word("kind", "from_data").raw("content_fnv1a64", hex64(scene.from_data.content_hash)).str();
+      return Canon("gp-scene-v1")
+          .word("kind", "from_data")
+          .raw("content_fnv1a64", hex64(scene.from_data.content_hash))
+          .str();
   }
   return {};
 }
@@ -143,8 +149,11 @@ std::string canonical(const CompactionJob& job) {
   }
   schedule += "]";
   const StopSpec& st = job.protocol.stop;
-  const std::string stop =
-      Canon("stop").num("phi", st.phi).num("pressure", st.pressure).num("volumetric_strain", st.volumetric_strain).str();
+  const std::string stop = Canon("stop")
+                               .num("phi", st.phi)
+                               .num("pressure", st.pressure)
+                               .num("volumetric_strain", st.volumetric_strain)
+                               .str();
   const std::string protocol = Canon("protocol")
                                    .num("dt", job.protocol.dt)
                                    .num("skin", job.protocol.skin)

@@ -58,8 +58,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::size_t max_file_bytes = 1u << 20;  // a campaign is a few kB; see the top of the file
-constexpr std::size_t max_scalar_chars = 4096;     // longer strings: junk (and std::regex recursion)
-constexpr int max_depth = 64;                      // the format nests 5 deep
+constexpr std::size_t max_scalar_chars = 4096;    // longer strings: junk (and std::regex recursion)
+constexpr int max_depth = 64;                     // the format nests 5 deep
 constexpr std::size_t max_variants = 100000;
 constexpr std::size_t max_nodes = 20000;  // with aliases expanded; campaigns/ has 54 to 214
 
@@ -213,8 +213,8 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
                      std::vector<SpecError>& errors, Location fallback) {
   const Location here = location_of(n, fallback);
   if (depth > max_depth) {
-    errors.push_back({file, here.line, here.column, to_string(p),
-                      "nested more than " + std::to_string(max_depth) + " levels deep"});
+    errors.push_back(
+        {file, here.line, here.column, to_string(p), "nested more than " + std::to_string(max_depth) + " levels deep"});
     return;
   }
   if (n.IsScalar() && n.Scalar().size() > max_scalar_chars) {
@@ -232,14 +232,14 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
     for (auto it = n.begin(); it != n.end(); ++it) {
       const Location kl = location_of(it->first, here);
       if (!it->first.IsScalar()) {
-        errors.push_back({file, kl.line, kl.column, to_string(p),
-                          "expected a key name, got " + describe_value(it->first)});
+        errors.push_back(
+            {file, kl.line, kl.column, to_string(p), "expected a key name, got " + describe_value(it->first)});
         continue;
       }
       const std::string key = it->first.Scalar();
       if (key.size() > max_scalar_chars) {
-        errors.push_back({file, kl.line, kl.column, to_string(p), "key longer than " +
-                                                                      std::to_string(max_scalar_chars) + " characters"});
+        errors.push_back({file, kl.line, kl.column, to_string(p),
+                          "key longer than " + std::to_string(max_scalar_chars) + " characters"});
         continue;
       }
       if (const std::size_t bad = bad_utf8_at(key); bad != std::string::npos) {
@@ -248,8 +248,9 @@ void check_structure(const YAML::Node& n, const Path& p, int depth, const std::s
       }
       auto [pos, fresh] = seen.emplace(key, kl);
       if (!fresh) {
-        errors.push_back({file, kl.line, kl.column, to_string(child(p, key)),
-                          "duplicate key '" + key + "' (first given at line " + std::to_string(pos->second.line) + ")"});
+        errors.push_back(
+            {file, kl.line, kl.column, to_string(child(p, key)),
+             "duplicate key '" + key + "' (first given at line " + std::to_string(pos->second.line) + ")"});
         continue;
       }
       check_structure(it->second, child(p, key), depth + 1, file, errors, kl);
@@ -427,7 +428,10 @@ Effects Reader::effects() {
     // this catches them drifting apart all the same.
     bool found = false;
     for (const EffectRow& row : effect_table)
-      if (row.name == n) { e.*row.flag = true; found = true; }
+      if (row.name == n) {
+        e.*row.flag = true;
+        found = true;
+      }
     if (!found) {
       error(p, "unknown effect '" + n + "'");
       return e;
@@ -513,13 +517,15 @@ ProtocolSpec Reader::protocol() {
     RateStep r;
     const bool fixed = has(child(seg, "rate")), adaptive = has(child(seg, "adaptive"));
     if (fixed == adaptive)
-      error(fixed ? child(seg, "adaptive") : seg,
-            fixed ? "give either rate or adaptive, not both" : "expected a rate or an adaptive rate (give rate or adaptive)");
+      error(fixed ? child(seg, "adaptive") : seg, fixed
+                                                      ? "give either rate or adaptive, not both"
+                                                      : "expected a rate or an adaptive rate (give rate or adaptive)");
     if (fixed) {
       r.rate = number(child(seg, "rate")) * scale;
       if (r.rate > 0.1)
-        error(child(seg, "rate"), "rate x protocol.rate_scale = " + fmt_num(r.rate) +
-                                      " per tau: expected at most 0.1 (that is no longer a compaction, it is an impact)");
+        error(child(seg, "rate"),
+              "rate x protocol.rate_scale = " + fmt_num(r.rate) +
+                  " per tau: expected at most 0.1 (that is no longer a compaction, it is an impact)");
     } else if (adaptive) {
       r.rate = std::nan("");
       r.adaptive = adaptive_rate(child(seg, "adaptive"), scale);
@@ -529,23 +535,23 @@ ProtocolSpec Reader::protocol() {
     if (int(us) + int(up) + int(fo) > 1) {
       error(child(seg, fo ? "for_strain" : "until_phi"),
             std::string("give one of until_strain, until_phi, for_strain, not ") +
-                (us && up && fo ? "all three" : us && up ? "both until_strain and until_phi"
-                                              : us       ? "both until_strain and for_strain"
-                                                         : "both until_phi and for_strain"));
+                (us && up && fo ? "all three"
+                 : us && up     ? "both until_strain and until_phi"
+                 : us           ? "both until_strain and for_strain"
+                                : "both until_phi and for_strain"));
     } else if (!us && !up && !fo && i + 1 < n) {
       error(seg, "only the last segment may run until the stop condition: give until_strain, until_phi or for_strain");
     }
     if (us) {
       r.until_strain = number(child(seg, "until_strain"));
       if (!(r.until_strain > last_strain))
-        error(child(seg, "until_strain"),
-              "expected a strain above " + last_end + " = " + fmt_num(last_strain) + ", got " +
-                  fmt_num(r.until_strain) + " (until_strain is the accumulated strain, it must increase)");
+        error(child(seg, "until_strain"), "expected a strain above " + last_end + " = " + fmt_num(last_strain) +
+                                              ", got " + fmt_num(r.until_strain) +
+                                              " (until_strain is the accumulated strain, it must increase)");
       if (pr.stop.has_volumetric_strain() && !(3.0 * r.until_strain < pr.stop.volumetric_strain))
-        error(child(seg, "until_strain"),
-              "expected a per-edge strain below protocol.stop.volumetric_strain / 3 = " +
-                  fmt_num(pr.stop.volumetric_strain / 3.0) + ", got " + fmt_num(r.until_strain) +
-                  " (compaction stops before this segment ends)");
+        error(child(seg, "until_strain"), "expected a per-edge strain below protocol.stop.volumetric_strain / 3 = " +
+                                              fmt_num(pr.stop.volumetric_strain / 3.0) + ", got " +
+                                              fmt_num(r.until_strain) + " (compaction stops before this segment ends)");
       last_strain = std::max(last_strain, r.until_strain);
       last_end = "the previous segment's until_strain";
     }
@@ -554,11 +560,10 @@ ProtocolSpec Reader::protocol() {
       last_strain = r.end_strain(last_strain);
       last_end = last_exact ? "the previous segment's end" : "the least strain at which the previous segment ends";
       if (pr.stop.has_volumetric_strain() && !(3.0 * last_strain < pr.stop.volumetric_strain))
-        error(child(seg, "for_strain"),
-              "expected the segment to end below protocol.stop.volumetric_strain / 3 = " +
-                  fmt_num(pr.stop.volumetric_strain / 3.0) + ", but it ends at a per-edge strain of " +
-                  (last_exact ? "" : "at least ") + fmt_num(last_strain) +
-                  " (compaction stops before this segment ends)");
+        error(child(seg, "for_strain"), "expected the segment to end below protocol.stop.volumetric_strain / 3 = " +
+                                            fmt_num(pr.stop.volumetric_strain / 3.0) +
+                                            ", but it ends at a per-edge strain of " + (last_exact ? "" : "at least ") +
+                                            fmt_num(last_strain) + " (compaction stops before this segment ends)");
     }
     if (up) {
       r.until_phi = number(child(seg, "until_phi"));
@@ -611,10 +616,11 @@ MeasureSpec Reader::measure(const ProtocolSpec& pr) {
     m.strain_lo = number(child(range, 0L));
     m.strain_hi = number(child(range, 1L));
     if (!(m.strain_lo < m.strain_hi))
-      error(child(range, 1L), "expected an upper edge above the lower edge " + fmt_num(m.strain_lo) + ", got " +
-                                  fmt_num(m.strain_hi));
+      error(child(range, 1L),
+            "expected an upper edge above the lower edge " + fmt_num(m.strain_lo) + ", got " + fmt_num(m.strain_hi));
     else if (m.strain_spacing == Spacing::log && !(m.strain_lo > 0))
-      error(child(range, 0L), "expected a positive lower edge with log spacing (bins of |e|), got " + fmt_num(m.strain_lo));
+      error(child(range, 0L),
+            "expected a positive lower edge with log spacing (bins of |e|), got " + fmt_num(m.strain_lo));
   } else if (m.strain_spacing == Spacing::log) {
     m.strain_lo = 1e-6;
     m.strain_hi = 1.0;
@@ -652,7 +658,8 @@ void Reader::sweep(CampaignSpec& c, const Variant& base) {
       const double x = number(ei);
       if (!std::isnan(x))
         if (auto [it, fresh] = first_eps_p.emplace(x, c.eps_p.size()); !fresh)
-          error(ei, "expected distinct values, got " + fmt_num(x) + " again (as in [" + std::to_string(it->second) + "])");
+          error(ei,
+                "expected distinct values, got " + fmt_num(x) + " again (as in [" + std::to_string(it->second) + "])");
       c.eps_p.push_back(x);
     }
   } else {
@@ -684,7 +691,8 @@ void Reader::sweep(CampaignSpec& c, const Variant& base) {
       const Path si = child(P({"sweep", "seeds"}), static_cast<long>(i));
       const auto seed = static_cast<std::uint64_t>(integer(si, 0));
       if (auto [it, fresh] = first_seed.emplace(seed, c.seeds.size()); !fresh)
-        error(si, "expected distinct seeds, got " + std::to_string(seed) + " again (as in [" + std::to_string(it->second) + "])");
+        error(si, "expected distinct seeds, got " + std::to_string(seed) + " again (as in [" +
+                      std::to_string(it->second) + "])");
       c.seeds.push_back(seed);
     }
   } else if (replicas) {
@@ -770,7 +778,8 @@ std::string read_file(const std::string& path, std::string& why) {
     in.read(buf, sizeof buf);
     text.append(buf, static_cast<std::size_t>(in.gcount()));
     if (text.size() > max_file_bytes) {
-      why = "file larger than " + std::to_string(max_file_bytes >> 20) + " MiB: not a campaign (a campaign is a few kB)";
+      why =
+          "file larger than " + std::to_string(max_file_bytes >> 20) + " MiB: not a campaign (a campaign is a few kB)";
       return {};
     }
   }
@@ -785,16 +794,15 @@ bool by_position(const SpecError& a, const SpecError& b) {
 
 void sort_unique(std::vector<SpecError>& e) {
   std::stable_sort(e.begin(), e.end(), by_position);
-  e.erase(std::unique(e.begin(), e.end(),
-                      [](const SpecError& a, const SpecError& b) { return a.str() == b.str(); }),
+  e.erase(std::unique(e.begin(), e.end(), [](const SpecError& a, const SpecError& b) { return a.str() == b.str(); }),
           e.end());
 }
 
 // SIGINT or SIGTERM under `grainpress run` (see the top of the file).
 void check_interrupt(const std::string& file) {
   if (*gp::run::stop_flag() != 0)
-    throw CampaignError({SpecError{file, 1, 1, "(top level)",
-                                   "interrupted while loading (SIGINT or SIGTERM): nothing was run"}});
+    throw CampaignError(
+        {SpecError{file, 1, 1, "(top level)", "interrupted while loading (SIGINT or SIGTERM): nothing was run"}});
 }
 
 // Stages 1 to 3 for one document; empty = valid.
@@ -832,7 +840,8 @@ CampaignSpec load_campaign(const std::string& path) {
     fail(1, 1, "(top level)", std::string("YAML error: ") + e.what());
   }
   if (docs.empty() || (docs.size() == 1 && docs[0].IsNull()))
-    fail(1, 1, "(top level)", "the file is empty: expected a campaign (a mapping with name, scene, sweep, protocol, ...)");
+    fail(1, 1, "(top level)",
+         "the file is empty: expected a campaign (a mapping with name, scene, sweep, protocol, ...)");
   if (docs.size() > 1) {
     const Location l = location_of(docs[1], Location{});
     fail(l.line, l.column, "(top level)",
@@ -886,10 +895,12 @@ CampaignSpec load_campaign(const std::string& path) {
                               "description, share_trajectories and checkpoint do not change results)"});
         continue;
       }
-      if (!sub.IsDefined() || std::any_of(target.begin(), target.end(), [](const PathStep& s) { return s.key.empty(); })) {
+      if (!sub.IsDefined() ||
+          std::any_of(target.begin(), target.end(), [](const PathStep& s) { return s.key.empty(); })) {
         const Location l = location_of(it->first, Location{});
-        errors.push_back({file, l.line, l.column, to_string(kp),
-                          "unknown parameter '" + key + "' (write the path of a field of this file, e.g. protocol.dt)"});
+        errors.push_back(
+            {file, l.line, l.column, to_string(kp),
+             "unknown parameter '" + key + "' (write the path of a field of this file, e.g. protocol.dt)"});
         continue;
       }
       std::vector<YAML::Node> values;
@@ -990,9 +1001,9 @@ CampaignSpec load_campaign(const std::string& path) {
         const Location vl = lookup(doc, vp).where;
         std::string with;
         for (const auto& [k, val] : v.overrides) with += (with.empty() ? "" : ", ") + k + " = " + val;
-        throw CampaignError({SpecError{file, vl.line, vl.column, to_string(vp),
-                                       "with " + with + ": " + combo_errors.front().path + ": " +
-                                           combo_errors.front().message}});
+        throw CampaignError(
+            {SpecError{file, vl.line, vl.column, to_string(vp),
+                       "with " + with + ": " + combo_errors.front().path + ": " + combo_errors.front().message}});
       }
     }
     // Identical variants (a value equal to the base's) would be identical jobs.

@@ -137,8 +137,7 @@ YAML::Node CampaignSchema::at(const Path& p, const YAML::Node* doc, bool* chosen
     std::vector<YAML::Node> candidates;
     if (s["anyOf"])
       for (const auto& b : s["anyOf"]) candidates.push_back(resolve(b));
-    else
-      candidates.push_back(s);
+    else candidates.push_back(s);
     YAML::Node next(YAML::NodeType::Undefined);
     for (const YAML::Node& c : candidates) {
       if (st.index >= 0) {
@@ -194,10 +193,14 @@ std::vector<std::string> types_of(const YAML::Node& s) {
 std::string range_text(const YAML::Node& s) {
   std::string lo, hi;
   bool lo_open = false, hi_open = false;
-  if (s["exclusiveMinimum"]) { lo = s["exclusiveMinimum"].Scalar(); lo_open = true; }
-  else if (s["minimum"]) lo = s["minimum"].Scalar();
-  if (s["exclusiveMaximum"]) { hi = s["exclusiveMaximum"].Scalar(); hi_open = true; }
-  else if (s["maximum"]) hi = s["maximum"].Scalar();
+  if (s["exclusiveMinimum"]) {
+    lo = s["exclusiveMinimum"].Scalar();
+    lo_open = true;
+  } else if (s["minimum"]) lo = s["minimum"].Scalar();
+  if (s["exclusiveMaximum"]) {
+    hi = s["exclusiveMaximum"].Scalar();
+    hi_open = true;
+  } else if (s["maximum"]) hi = s["maximum"].Scalar();
   if (!lo.empty() && !hi.empty())
     return std::string(" in ") + (lo_open ? "(" : "[") + lo + ", " + hi + (hi_open ? ")" : "]");
   if (!lo.empty()) return (lo_open ? " > " : " >= ") + lo;
@@ -236,8 +239,9 @@ std::string CampaignSchema::expected(const YAML::Node& sub) const {
         const bool whole = s["multipleOf"] && s["multipleOf"].Scalar() == "1";
         if (t == "number" || t == "integer") {
           const bool integer = t == "integer" || whole;
-          parts.push_back(std::string(integer ? (plural ? "integers" : "an integer") : (plural ? "numbers" : "a number")) +
-                          range_text(s));
+          parts.push_back(
+              std::string(integer ? (plural ? "integers" : "an integer") : (plural ? "numbers" : "a number")) +
+              range_text(s));
         } else if (t == "string") {
           std::string x = plural ? "strings" : "a string";
           if (s["pattern"]) x += " of letters, digits, '_', '-' and '.'";
@@ -250,10 +254,8 @@ std::string CampaignSchema::expected(const YAML::Node& sub) const {
           std::string x;
           if (s["minItems"] && s["maxItems"] && s["minItems"].Scalar() == s["maxItems"].Scalar())
             x = (plural ? "lists of " : "a list of ") + s["minItems"].Scalar();
-          else if (s["minItems"] && s["minItems"].Scalar() != "0")
-            x = plural ? "non-empty lists" : "a non-empty list";
-          else
-            x = plural ? "lists" : "a list";
+          else if (s["minItems"] && s["minItems"].Scalar() != "0") x = plural ? "non-empty lists" : "a non-empty list";
+          else x = plural ? "lists" : "a list";
           if (s["items"]) x += " of " + (*this)(s["items"], true);
           parts.push_back(x);
         } else if (t == "object") {
@@ -295,7 +297,10 @@ Path context_to_path(const YAML::Node& doc, const std::vector<std::string>& ctx)
     YAML::Node next;
     if (n.IsMap())
       for (auto it = n.begin(); it != n.end(); ++it)
-        if (it->first.IsScalar() && it->first.Scalar() == c) { next.reset(it->second); break; }
+        if (it->first.IsScalar() && it->first.Scalar() == c) {
+          next.reset(it->second);
+          break;
+        }
     n.reset(next);
   }
   return p;
@@ -333,14 +338,15 @@ void CampaignSchema::check_empty(const YAML::Node& doc, const YAML::Node& n, con
     const YAML::Node sub = at(p);
     if (!sub.IsDefined()) return;
     const Location where = lookup(doc, p).where;
-    out.push_back(SpecError{file, where.line, where.column, to_string(p), "expected " + expected(sub) + ", got nothing"});
+    out.push_back(
+        SpecError{file, where.line, where.column, to_string(p), "expected " + expected(sub) + ", got nothing"});
     return;
   }
   if (n.IsSequence() || n.IsMap()) {
     if (n.size() == 0) {
       bool branch = false;
       const YAML::Node sub = at(p, &doc, &branch);
-      if (!sub.IsDefined()) return;  // not in the schema: valijson reports the unknown key above it
+      if (!sub.IsDefined()) return;                    // not in the schema: valijson reports the unknown key above it
       const YAML::Node holder = branch ? at(p) : sub;  // the anyOf itself, to name every form
       const std::set<std::string> types = container_types(holder);
       const bool seq = n.IsSequence();
@@ -354,8 +360,7 @@ void CampaignSchema::check_empty(const YAML::Node& doc, const YAML::Node& n, con
         std::string msg;
         if (!seq && !wrong_kind && sub["minProperties"] && !names.empty() && !sub["required"])
           msg = "expected at least one of " + join(names) + ", got none";
-        else
-          msg = "expected " + expected(holder) + ", got " + describe_value(n);
+        else msg = "expected " + expected(holder) + ", got " + describe_value(n);
         out.push_back(SpecError{file, where.line, where.column, to_string(p), msg});
       }
       return;
@@ -427,11 +432,10 @@ std::vector<SpecError> CampaignSchema::validate(const YAML::Node& doc, const std
       const auto names = property_names(sub);
       std::vector<std::string> given;
       for (auto it = at.node.begin(); it != at.node.end(); ++it) given.push_back(it->first.Scalar());
-      const bool exactly_one = sub["minProperties"] && sub["maxProperties"] &&
-                               sub["minProperties"].Scalar() == "1" && sub["maxProperties"].Scalar() == "1";
+      const bool exactly_one = sub["minProperties"] && sub["maxProperties"] && sub["minProperties"].Scalar() == "1" &&
+                               sub["maxProperties"].Scalar() == "1";
       std::string msg;
-      if (names.empty())
-        msg = "expected a non-empty mapping, got " + describe_value(at.node);
+      if (names.empty()) msg = "expected a non-empty mapping, got " + describe_value(at.node);
       else
         msg = std::string(exactly_one ? "expected exactly one of " : "expected at least one of ") + join(names) +
               ", got " + (given.empty() ? std::string("none") : join(given));
@@ -444,7 +448,8 @@ std::vector<SpecError> CampaignSchema::validate(const YAML::Node& doc, const std
         continue;
       const Lookup second = lookup(doc, child(p, j));
       add(second.where, child(p, j),
-          "expected distinct entries, got " + describe_value(second.node) + " again (as in [" + std::to_string(i) + "])");
+          "expected distinct entries, got " + describe_value(second.node) + " again (as in [" + std::to_string(i) +
+              "])");
     } else if (starts_with(d, "Array should contain")) {
       if (!is_seq) continue;
       add(at.where, p, "expected " + expected(sub) + ", got " + describe_value(at.node));

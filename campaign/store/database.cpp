@@ -21,8 +21,7 @@ std::string message(sqlite3* db, const std::string& what, std::string_view sql) 
 // Database
 
 Database::Database(const std::string& path, OpenMode mode) : path_(path) {
-  const int flags = mode == OpenMode::read_only ? SQLITE_OPEN_READONLY
-                                                : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  const int flags = mode == OpenMode::read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   const int rc = sqlite3_open_v2(path.c_str(), &db_, flags | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     const std::string m = message(db_, "cannot open '" + path + "'", {});

@@ -16,7 +16,7 @@ std::string RunLock::holder_text() {
   gethostname(host, sizeof host - 1);
   char when[32] = {};
   const std::time_t now = std::time(nullptr);
-  std::tm tm {};
+  std::tm tm{};
   gmtime_r(&now, &tm);
   std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return "pid " + std::to_string(getpid()) + " on host " + host + " since " + when;
@@ -38,7 +38,8 @@ RunLock::RunLock(const std::string& lock_file, const std::string& guards) : path
     if (err != EWOULDBLOCK)
       throw std::runtime_error("cannot lock " + lock_file + " for " + guards + ": " + std::strerror(err));
     throw LockHeld(guards + " is being run by " + (holder.empty() ? std::string("another process") : holder) +
-                   " (lock file " + lock_file + "): one run at a time. Wait for it to end, or stop it; "
+                   " (lock file " + lock_file +
+                   "): one run at a time. Wait for it to end, or stop it; "
                    "`grainpress status` reads the database meanwhile");
   }
   const std::string text = holder_text() + "\n";

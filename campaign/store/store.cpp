@@ -30,7 +30,8 @@ E from_name(std::string_view s, const std::string_view (&names)[N], const char* 
     if (names[k] == s) return E(k);
   std::string known;
   for (auto n : names) known += (known.empty() ? "" : ", ") + std::string(n);
-  throw std::invalid_argument(std::string("unknown ") + what + " '" + std::string(s) + "' (expected one of " + known + ")");
+  throw std::invalid_argument(std::string("unknown ") + what + " '" + std::string(s) + "' (expected one of " + known +
+                              ")");
 }
 }  // namespace
 
@@ -40,7 +41,9 @@ std::string_view to_string(HistogramKind k) { return histogram_names[int(k)]; }
 JobKind job_kind_from(std::string_view s) { return from_name<JobKind>(s, kind_names, "job kind"); }
 JobStatus job_status_from(std::string_view s) { return from_name<JobStatus>(s, status_names, "job status"); }
 std::string_view to_string(ArtifactKind k) { return artifact_names[int(k)]; }
-ArtifactKind artifact_kind_from(std::string_view s) { return from_name<ArtifactKind>(s, artifact_names, "artifact kind"); }
+ArtifactKind artifact_kind_from(std::string_view s) {
+  return from_name<ArtifactKind>(s, artifact_names, "artifact kind");
+}
 
 // ---------------------------------------------------------------------------
 
@@ -69,7 +72,11 @@ void migrate_to_5(Database& db) { add_column(db, "timeseries", "rate", "REAL"); 
 // EXISTS cannot add to a table that exists. Added at the end of the table,
 // where the schema declares them, before the schema's views are made again.
 void add_missing_columns(Database& db) {
-  struct Added { const char* table; const char* column; const char* type; };
+  struct Added {
+    const char* table;
+    const char* column;
+    const char* type;
+  };
   static constexpr Added added[] = {{"timeseries", "phi_err", "REAL"},
                                     {"timeseries", "phi_points", "INTEGER"},
                                     {"jobs", "program_version", "TEXT"},
@@ -86,7 +93,9 @@ void move_canonical_out(Database& db) {
   Statement old = db.prepare(
       "SELECT id, json_extract(params, '$.canonical'), json_remove(params, '$.canonical') FROM jobs "
       "WHERE canonical = '' AND json_valid(params) AND json_type(params, '$.canonical') = 'text'");
-  struct Row { std::string id, canonical, rest; };
+  struct Row {
+    std::string id, canonical, rest;
+  };
   std::vector<Row> rows;  // read whole before the updates change what the query selects
   while (old.step()) rows.push_back({old.column_text(0), old.column_text(1), old.column_text(2)});
   Statement set = db.prepare("UPDATE jobs SET canonical = ?2, params = json_patch(?3, ?4) WHERE id = ?1");
@@ -153,11 +162,13 @@ bool Store::insert_job_if_absent(const JobRow& r) {
     Statement q = db_.prepare("SELECT canonical, kind, canonical IS ?2 FROM jobs WHERE id = ?1");
     q.bind(1, r.id).bind(2, r.canonical);
     if (q.step() && (q.column_int64(2) != 1 || q.column_text(1) != to_string(r.kind)))
-      throw std::logic_error("insert_job_if_absent: job '" + r.id + "' exists with other parameters (" + q.column_text(0) +
-                             ") than now (" + r.canonical + ")");
+      throw std::logic_error("insert_job_if_absent: job '" + r.id + "' exists with other parameters (" +
+                             q.column_text(0) + ") than now (" + r.canonical + ")");
   }
   db_.prepare("INSERT OR IGNORE INTO campaign_jobs (campaign_id, job_id) VALUES (?1, ?2)")
-      .bind(1, r.campaign_id).bind(2, r.id).run();
+      .bind(1, r.campaign_id)
+      .bind(2, r.id)
+      .run();
   t.commit();
   return inserted;
 }
@@ -231,8 +242,9 @@ std::vector<JobInfo> Store::jobs_with_status(std::span<const JobStatus> statuses
 
 std::vector<JobInfo> Store::campaign_jobs(std::int64_t cid) {
   std::vector<JobInfo> out;
-  Statement s = db_.prepare(std::string("SELECT ") + job_columns +
-                            " FROM jobs WHERE id IN (SELECT job_id FROM campaign_jobs WHERE campaign_id = ?1) ORDER BY created, id");
+  Statement s = db_.prepare(
+      std::string("SELECT ") + job_columns +
+      " FROM jobs WHERE id IN (SELECT job_id FROM campaign_jobs WHERE campaign_id = ?1) ORDER BY created, id");
   s.bind(1, cid);
   while (s.step()) out.push_back(job_from(s));
   return out;
@@ -296,7 +308,11 @@ void Store::start_job(std::string_view id, std::string_view host, int rank) {
   db_.prepare(
          "UPDATE jobs SET status = 'running', attempts = attempts + 1, host = ?2, rank = ?3, error = NULL, "
          "started = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), finished = NULL, program_version = ?4 WHERE id = ?1")
-      .bind(1, id).bind(2, host).bind(3, rank).bind(4, gp::version_string()).run();
+      .bind(1, id)
+      .bind(2, host)
+      .bind(3, rank)
+      .bind(4, gp::version_string())
+      .run();
   require_one(db_, id, "start_job");
   t.commit();
 }
@@ -304,7 +320,8 @@ void Store::start_job(std::string_view id, std::string_view host, int rank) {
 void Store::finish_job(std::string_view id, JobStatus st, double wall_seconds, std::int64_t particle_steps,
                        std::string_view error) {
   if (st != JobStatus::done && st != JobStatus::failed && st != JobStatus::interrupted)
-    throw std::invalid_argument("finish_job: status must be done, failed or interrupted, not " + std::string(to_string(st)));
+    throw std::invalid_argument("finish_job: status must be done, failed or interrupted, not " +
+                                std::string(to_string(st)));
   Transaction t(db_);
   Statement s = db_.prepare(
       "UPDATE jobs SET status = ?2, error = ?3, finished = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), "
@@ -320,7 +337,10 @@ void Store::finish_job(std::string_view id, JobStatus st, double wall_seconds, s
 void Store::set_branch(std::string_view id, std::string_view from_job, std::int64_t step) {
   Transaction t(db_);
   db_.prepare("UPDATE jobs SET branched_from = ?2, branch_step = ?3 WHERE id = ?1")
-      .bind(1, id).bind(2, from_job).bind(3, step).run();
+      .bind(1, id)
+      .bind(2, from_job)
+      .bind(3, step)
+      .run();
   require_one(db_, id, "set_branch");
   t.commit();
 }
@@ -349,9 +369,10 @@ constexpr const char* ts_columns =
 
 void Store::append_timeseries(std::string_view job_id, std::span<const TimeseriesRow> rows) {
   Transaction t(db_);
-  Statement s = db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns +
-                            ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, "
-                            "?19, ?20, ?21)");
+  Statement s =
+      db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns +
+                  ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, "
+                  "?19, ?20, ?21)");
   s.bind(1, job_id);
   for (const TimeseriesRow& r : rows) {
     s.bind(2, r.step).bind(3, r.time).bind(4, r.strain).bind(5, r.phi).bind(6, r.pressure);
@@ -369,9 +390,12 @@ void Store::append_timeseries(std::string_view job_id, std::span<const Timeserie
 
 std::int64_t Store::copy_timeseries(std::string_view from_job, std::string_view to_job, std::int64_t up_to_step) {
   Transaction t(db_);
-  db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns + ", shared_from) SELECT ?2, " +
-              ts_columns + ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
-      .bind(1, from_job).bind(2, to_job).bind(3, up_to_step).run();
+  db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns + ", shared_from) SELECT ?2, " + ts_columns +
+              ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
+      .bind(1, from_job)
+      .bind(2, to_job)
+      .bind(3, up_to_step)
+      .run();
   const std::int64_t n = db_.changes();
   t.commit();
   return n;
@@ -380,12 +404,18 @@ std::int64_t Store::copy_timeseries(std::string_view from_job, std::string_view 
 std::int64_t Store::share_trunk_rows(std::string_view trunk, std::string_view branch, std::int64_t step) {
   Transaction t(db_);
   db_.prepare("DELETE FROM timeseries WHERE job_id = ?1").bind(1, branch).run();
-  db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns + ", shared_from) SELECT ?2, " +
-              ts_columns + ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
-      .bind(1, trunk).bind(2, branch).bind(3, step).run();
+  db_.prepare(std::string("INSERT INTO timeseries (job_id, ") + ts_columns + ", shared_from) SELECT ?2, " + ts_columns +
+              ", COALESCE(shared_from, ?1) FROM timeseries WHERE job_id = ?1 AND step <= ?3")
+      .bind(1, trunk)
+      .bind(2, branch)
+      .bind(3, step)
+      .run();
   const std::int64_t n = db_.changes();
   db_.prepare("UPDATE jobs SET branched_from = ?2, branch_step = ?3 WHERE id = ?1")
-      .bind(1, branch).bind(2, trunk).bind(3, step).run();
+      .bind(1, branch)
+      .bind(2, trunk)
+      .bind(3, step)
+      .run();
   require_one(db_, branch, "share_trunk_rows");
   t.commit();
   return n;
@@ -460,9 +490,12 @@ void Store::forget_progress(std::string_view job_id, JobStatus status) {
   db_.prepare("DELETE FROM checkpoints WHERE job_id = ?1").bind(1, job_id).run();
   // the files of its trajectory, which the runner deletes (runner.cpp, recompute_lost)
   db_.prepare("DELETE FROM artifacts WHERE job_id = ?1 AND kind IN ('checkpoint', 'target', 'branch', 'ladder')")
-      .bind(1, job_id).run();
+      .bind(1, job_id)
+      .run();
   db_.prepare("UPDATE jobs SET status = ?2, branched_from = NULL, branch_step = NULL WHERE id = ?1")
-      .bind(1, job_id).bind(2, to_string(status)).run();
+      .bind(1, job_id)
+      .bind(2, to_string(status))
+      .run();
   require_one(db_, job_id, "forget_progress");
   t.commit();
 }
@@ -476,10 +509,24 @@ void Store::insert_measurement(const MeasurementRow& m) {
          "INSERT OR REPLACE INTO measurements (job_id, target_phi, step, strain, phi, phi_err, phi_points, pressure, "
          "K_P, K_P_err, G_P, G_P_err, nu_P, nu_P_err, frac_plastic, mean_strain, rms_strain, max_strain) "
          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)")
-      .bind(1, m.job_id).bind(2, m.target_phi).bind(3, m.step).bind(4, m.strain).bind(5, m.phi)
-      .bind(6, m.phi_err).bind(7, m.phi_points).bind(8, m.pressure).bind(9, m.K_P).bind(10, m.K_P_err)
-      .bind(11, m.G_P).bind(12, m.G_P_err).bind(13, m.nu_P).bind(14, m.nu_P_err).bind(15, m.frac_plastic)
-      .bind(16, m.mean_strain).bind(17, m.rms_strain).bind(18, m.max_strain)
+      .bind(1, m.job_id)
+      .bind(2, m.target_phi)
+      .bind(3, m.step)
+      .bind(4, m.strain)
+      .bind(5, m.phi)
+      .bind(6, m.phi_err)
+      .bind(7, m.phi_points)
+      .bind(8, m.pressure)
+      .bind(9, m.K_P)
+      .bind(10, m.K_P_err)
+      .bind(11, m.G_P)
+      .bind(12, m.G_P_err)
+      .bind(13, m.nu_P)
+      .bind(14, m.nu_P_err)
+      .bind(15, m.frac_plastic)
+      .bind(16, m.mean_strain)
+      .bind(17, m.rms_strain)
+      .bind(18, m.max_strain)
       .run();
   t.commit();
 }
@@ -492,11 +539,15 @@ void Store::insert_histogram(const HistogramRow& h) {
     if (!(h.edges[b] < h.edges[b + 1])) throw std::invalid_argument("insert_histogram: bin edges must increase");
   Transaction t(db_);
   db_.prepare("DELETE FROM histograms WHERE job_id = ?1 AND target_phi = ?2 AND kind = ?3")
-      .bind(1, h.job_id).bind(2, h.target_phi).bind(3, to_string(h.kind)).run();
+      .bind(1, h.job_id)
+      .bind(2, h.target_phi)
+      .bind(3, to_string(h.kind))
+      .run();
   Statement s = db_.prepare(
       "INSERT INTO histograms (job_id, target_phi, kind, bin_lo, bin_hi, count) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
   s.bind(1, h.job_id).bind(2, h.target_phi).bind(3, to_string(h.kind));
-  for (std::size_t b = 0; b < h.counts.size(); ++b) s.bind(4, h.edges[b]).bind(5, h.edges[b + 1]).bind(6, h.counts[b]).run();
+  for (std::size_t b = 0; b < h.counts.size(); ++b)
+    s.bind(4, h.edges[b]).bind(5, h.edges[b + 1]).bind(6, h.counts[b]).run();
   t.commit();
 }
 
@@ -505,7 +556,12 @@ void Store::insert_checkpoint(const CheckpointRow& c) {
   db_.prepare(
          "INSERT OR REPLACE INTO checkpoints (job_id, step, time, strain, max_strain, path, checksum_ok) "
          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
-      .bind(1, c.job_id).bind(2, c.step).bind(3, c.time).bind(4, c.strain).bind(5, c.max_strain).bind(6, c.path)
+      .bind(1, c.job_id)
+      .bind(2, c.step)
+      .bind(3, c.time)
+      .bind(4, c.strain)
+      .bind(5, c.max_strain)
+      .bind(6, c.path)
       .bind(7, c.checksum_ok ? 1 : 0)
       .run();
   t.commit();
@@ -513,7 +569,10 @@ void Store::insert_checkpoint(const CheckpointRow& c) {
 
 void Store::mark_checkpoint_bad(std::string_view job_id, std::int64_t step) {
   Transaction t(db_);
-  db_.prepare("UPDATE checkpoints SET checksum_ok = 0 WHERE job_id = ?1 AND step = ?2").bind(1, job_id).bind(2, step).run();
+  db_.prepare("UPDATE checkpoints SET checksum_ok = 0 WHERE job_id = ?1 AND step = ?2")
+      .bind(1, job_id)
+      .bind(2, step)
+      .run();
   t.commit();
 }
 
@@ -588,8 +647,14 @@ void Store::insert_artifact(const ArtifactRow& a) {
   db_.prepare(
          "INSERT OR REPLACE INTO artifacts (path, kind, job_id, target_phi, step, size, checksum, program_version) "
          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
-      .bind(1, stored_path(db_dir(db_), a.path)).bind(2, to_string(a.kind)).bind(3, a.job_id).bind(4, a.target_phi)
-      .bind(5, a.step).bind(6, a.size).bind(7, a.checksum).bind(8, gp::version_string())
+      .bind(1, stored_path(db_dir(db_), a.path))
+      .bind(2, to_string(a.kind))
+      .bind(3, a.job_id)
+      .bind(4, a.target_phi)
+      .bind(5, a.step)
+      .bind(6, a.size)
+      .bind(7, a.checksum)
+      .bind(8, gp::version_string())
       .run();
   t.commit();
 }
@@ -638,7 +703,10 @@ bool Store::has_column(std::string_view table, std::string_view column) {
 void Store::log_event(Level level, std::string_view message, std::optional<std::string_view> job_id) {
   Transaction t(db_);
   db_.prepare("INSERT INTO events (job_id, level, message) VALUES (?1, ?2, ?3)")
-      .bind(1, job_id).bind(2, level_names[int(level)]).bind(3, message).run();
+      .bind(1, job_id)
+      .bind(2, level_names[int(level)])
+      .bind(3, message)
+      .run();
   t.commit();
 }
 
@@ -657,7 +725,9 @@ std::vector<EventRow> Store::events(std::optional<std::string_view> job_id) {
 
 QueryResult Store::query(std::string_view sql) {
   Statement s = db_.prepare(sql);
-  if (!s.read_only()) throw SqlError("sqlite: query refused, it would change the database [SQL: " + std::string(sql) + "]", SQLITE_READONLY);
+  if (!s.read_only())
+    throw SqlError("sqlite: query refused, it would change the database [SQL: " + std::string(sql) + "]",
+                   SQLITE_READONLY);
   QueryResult r;
   for (int i = 0; i < s.column_count(); ++i) r.columns.push_back(s.column_name(i));
   while (s.step()) {

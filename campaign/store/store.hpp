@@ -71,15 +71,15 @@ struct CampaignRow {
 
 // What the planner knows about a job.
 struct JobRow {
-  std::string id;                   // hash of `canonical`
+  std::string id;  // hash of `canonical`
   std::int64_t campaign_id = 0;
   JobKind kind = JobKind::compact;
   std::optional<std::string> parent_id;
-  std::string params;               // the parameters as nested JSON (params_json.hpp), variant, target_phi
-  std::optional<double> eps_p;      // plastic yield strain
+  std::string params;           // the parameters as nested JSON (params_json.hpp), variant, target_phi
+  std::optional<double> eps_p;  // plastic yield strain
   std::optional<std::int64_t> seed;
   JobStatus status = JobStatus::pending;  // initial status (pending, or waiting for a branch point)
-  std::string canonical;            // the canonical string the id hashes (insert only; read with job_canonical)
+  std::string canonical;                  // the canonical string the id hashes (insert only; read with job_canonical)
 };
 
 // A job as stored, with its progress.
@@ -98,15 +98,15 @@ struct JobInfo {
 // One sample of a compaction. Units: see schemas/results.sql. NaN = not measured (NULL).
 struct TimeseriesRow {
   std::int64_t step = 0;
-  double time = 0;      // tau
-  double strain = 0;    // per-edge true strain
-  double phi = 0;       // packing fraction (NaN if not measured at this step)
-  double pressure = 0;  // k/d
-  double p[6] = {};     // pressure tensor xx yy zz xy xz yz, k/d
+  double time = 0;                                  // tau
+  double strain = 0;                                // per-edge true strain
+  double phi = 0;                                   // packing fraction (NaN if not measured at this step)
+  double pressure = 0;                              // k/d
+  double p[6] = {};                                 // pressure tensor xx yy zz xy xz yz, k/d
   double e_kinetic = 0, e_bond = 0, e_contact = 0;  // k d^2
   std::int64_t contacts = 0;
   double frac_plastic = 0;
-  double max_strain = 0;  // largest |bond strain| at this step
+  double max_strain = 0;        // largest |bond strain| at this step
   double phi_err = NAN;         // standard error of phi (NaN: not known, NULL)
   std::int64_t phi_points = 0;  // Monte Carlo points behind phi (0: not known, NULL)
   double rate = NAN;            // per-edge true strain rate of the step after the row, 1/tau (NaN: not known, NULL)
@@ -120,7 +120,7 @@ struct MeasurementRow {
   std::optional<std::int64_t> step;
   double strain = NAN, phi = NAN, phi_err = NAN;
   std::optional<std::int64_t> phi_points;
-  double pressure = NAN;  // k/d
+  double pressure = NAN;                                                                  // k/d
   double K_P = NAN, K_P_err = NAN, G_P = NAN, G_P_err = NAN, nu_P = NAN, nu_P_err = NAN;  // k/d
   double frac_plastic = NAN, mean_strain = NAN, rms_strain = NAN, max_strain = NAN;
 };
@@ -161,9 +161,9 @@ struct ArtifactRow {
   // the current directory); artifacts(): as stored, relative to the
   // database's directory when the file is below it, else absolute.
   std::string path;
-  std::int64_t size = 0;             // bytes
-  std::string checksum;              // file_checksum()
-  std::string program_version;       // read back only (insert_artifact records this build's)
+  std::int64_t size = 0;        // bytes
+  std::string checksum;         // file_checksum()
+  std::string program_version;  // read back only (insert_artifact records this build's)
 };
 
 // "fnv1a64:" and 16 hex digits: FNV-1a (64 bit) over the file's bytes, read

@@ -30,7 +30,11 @@ struct AmorphousOptions {
   // pressure of 4e-3 k/d, near the 6e-3 of DESIGN's damped LAMMPS quench
   // (2.3e-3 at 1e-10). The bonded solid is stress-free at any tolerance:
   // every pair within 1.5 d becomes a bond with r0 its built length.
-  FireOptions fire = [] { FireOptions f; f.f_tol = 1e-4; return f; }();
+  FireOptions fire = [] {
+    FireOptions f;
+    f.f_tol = 1e-4;
+    return f;
+  }();
   // Damped quench: drag coefficient (m/tau), stop when KE/N < ke_tol (k d^2),
   // error after max_steps (dt = 0.1 tau).
   double drag = 0.5;

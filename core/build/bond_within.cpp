@@ -13,8 +13,8 @@ void bond_within(System& s, double cutoff, bool same_grain_only) {
   const auto w = s.box.perpendicular_widths();
   for (int k = 0; k < 3; ++k)
     if (w[k] <= 2.0 * cutoff)
-      throw std::invalid_argument("bond_within: box width " + std::to_string(w[k]) + " d is not larger than twice the cutoff " +
-                                  std::to_string(cutoff) + " d");
+      throw std::invalid_argument("bond_within: box width " + std::to_string(w[k]) +
+                                  " d is not larger than twice the cutoff " + std::to_string(cutoff) + " d");
   // every pair within the cutoff, each seen from both ends
   ContactList pairs;
   pairs.cutoff = cutoff;
@@ -35,8 +35,6 @@ void bond_within(System& s, double cutoff, bool same_grain_only) {
   s.forces_current = false;
 }
 
-double bonds_per_particle(const System& s) {
-  return s.size() ? 2.0 * double(s.bonds.count()) / double(s.size()) : 0.0;
-}
+double bonds_per_particle(const System& s) { return s.size() ? 2.0 * double(s.bonds.count()) / double(s.size()) : 0.0; }
 
 }  // namespace gp

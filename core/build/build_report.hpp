@@ -12,9 +12,9 @@ struct BuildReport {
   double bonds_per_particle = 0.0;  // 2 x bonds / particles
   double phi = 0.0;                 // packing fraction estimate (phi_method says which)
   std::string phi_method;
-  double pressure = 0.0;            // residual pressure of the quench before bonding, units k/d
-  std::int64_t quench_steps = 0;    // steps of the quench (FIRE or damped)
-  double max_force = 0.0;           // largest |f_i| left by the quench, units k d
+  double pressure = 0.0;          // residual pressure of the quench before bonding, units k/d
+  std::int64_t quench_steps = 0;  // steps of the quench (FIRE or damped)
+  double max_force = 0.0;         // largest |f_i| left by the quench, units k d
 };
 
 }  // namespace gp

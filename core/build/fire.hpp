@@ -28,8 +28,8 @@ struct FireOptions {
   // 0.5 tau, still 5 x the MD step.
   double dt_start = 0.1;
   double dt_max = 0.5;
-  double max_move = 0.1;     // no particle moves more than this per step, units of d (LAMMPS's dmax)
-  double f_tol = 1e-10;      // converged when every |f_i| < f_tol, units of k d
+  double max_move = 0.1;  // no particle moves more than this per step, units of d (LAMMPS's dmax)
+  double f_tol = 1e-10;   // converged when every |f_i| < f_tol, units of k d
   std::int64_t max_steps = 2'000'000;
 };
 

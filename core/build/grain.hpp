@@ -19,7 +19,7 @@
 namespace gp {
 
 struct GrainOptions {
-  double radius = 4.0;       // R, units of d
+  double radius = 4.0;  // R, units of d
   std::uint64_t seed = 1;
   double cut_radius = 0.0;   // <= 0: R
   double wall_radius = 0.0;  // <= 0: R + d/2 (centres end within R, up to the wall's compliance)
@@ -27,7 +27,11 @@ struct GrainOptions {
   AmorphousOptions packing;  // side and seed are set from radius and seed
   // smoothing relaxation (FIRE) against the wall until every |f_i| < 1e-4 k d
   // (the surface is then flat to ~1e-4 d; see AmorphousOptions::fire)
-  FireOptions relax = [] { FireOptions f; f.f_tol = 1e-4; return f; }();
+  FireOptions relax = [] {
+    FireOptions f;
+    f.f_tol = 1e-4;
+    return f;
+  }();
 };
 
 System grain(double radius, std::uint64_t seed, BuildReport* report = nullptr);

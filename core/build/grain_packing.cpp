@@ -85,11 +85,13 @@ System grain_packing(const GrainPackingOptions& o, GrainPackingReport* report) {
   std::vector<std::size_t> first(o.grains + 1, 0);  // particles of grain g: [first[g], first[g+1])
   for (std::size_t g = 0; g < o.grains; ++g) first[g + 1] = first[g] + tpl[which[g]].offsets.size();
   for (std::size_t g = 0; g < o.grains; ++g)
-    for (std::size_t k = first[g]; k < first[g + 1]; ++k)
-      s.particles.add(std::int64_t(k + 1), {}, std::int32_t(g + 1));
+    for (std::size_t k = first[g]; k < first[g + 1]; ++k) s.particles.add(std::int64_t(k + 1), {}, std::int32_t(g + 1));
   std::vector<std::size_t> grain_of(first.back()), local_of(first.back());
   for (std::size_t g = 0; g < o.grains; ++g)
-    for (std::size_t k = first[g]; k < first[g + 1]; ++k) { grain_of[k] = g; local_of[k] = k - first[g]; }
+    for (std::size_t k = first[g]; k < first[g + 1]; ++k) {
+      grain_of[k] = g;
+      local_of[k] = k - first[g];
+    }
 
   // expand until no two particles of different grains (or of a grain and its
   // own periodic image) are closer than d

@@ -17,8 +17,8 @@
 namespace gp {
 
 struct GrainPackingOptions {
-  std::size_t grains = 16;    // N
-  double radius = 4.0;        // grain radius R, units of d
+  std::size_t grains = 16;  // N
+  double radius = 4.0;      // grain radius R, units of d
   std::uint64_t seed = 1;
   std::size_t templates = 4;  // distinct grains built (at most N)
   double p_target = 1e-4;     // DEM pressure, units k_sphere / (2R)

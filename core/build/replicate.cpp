@@ -13,7 +13,9 @@ System replicated(const System& one, int r) {
   System out;
   out.model = one.model;
   out.box = one.box;
-  out.box.lx *= r; out.box.ly *= r; out.box.lz *= r;
+  out.box.lx *= r;
+  out.box.ly *= r;
+  out.box.lz *= r;
   const std::size_t n = one.size();
   const Vec3 edge{one.box.lx, one.box.ly, one.box.lz};
   auto index = [&](std::size_t i, const int c[3]) {

@@ -47,7 +47,7 @@ SpherePacking jammed_sphere_packing(const SpherePackingOptions& o) {
   double P = pressure_now(s);
   // Bracket [phi_lo, phi_hi] with P(phi_lo) < target < P(phi_hi).
   double phi_lo = -1, P_lo = 0, phi_hi = -1, P_hi = 0;
-  int retained = 0;  // Illinois: the end kept at the last update (-1 lower, +1 upper)
+  int retained = 0;                     // Illinois: the end kept at the last update (-1 lower, +1 upper)
   constexpr double phi_j_guess = 0.63;  // below any random jamming point of monodisperse spheres
   while (std::abs(P / o.p_target - 1.0) > o.p_rel_tol) {
     if (out.iterations >= o.max_iterations)
@@ -57,10 +57,14 @@ SpherePacking jammed_sphere_packing(const SpherePackingOptions& o) {
     // regula falsi on g(phi) = P(phi) - target, Illinois variant
     if (P > o.p_target) {  // replace the upper end; the lower one is retained
       if (retained == -1) P_lo = 0.5 * (P_lo - o.p_target) + o.p_target;
-      phi_hi = phi; P_hi = P; retained = phi_lo > 0 ? -1 : 0;
+      phi_hi = phi;
+      P_hi = P;
+      retained = phi_lo > 0 ? -1 : 0;
     } else {  // replace the lower end; the upper one is retained
       if (retained == +1) P_hi = 0.5 * (P_hi - o.p_target) + o.p_target;
-      phi_lo = phi; P_lo = P; retained = phi_hi > 0 ? +1 : 0;
+      phi_lo = phi;
+      P_lo = P;
+      retained = phi_hi > 0 ? +1 : 0;
     }
     double next;
     if (phi_lo > 0 && phi_hi > 0) {

@@ -20,11 +20,11 @@ namespace gp {
 struct SpherePackingOptions {
   std::size_t n = 16;
   std::uint64_t seed = 1;
-  double p_target = 1e-4;    // target pressure, units k_sphere / D
-  double p_rel_tol = 0.1;    // |P / p_target - 1| below this ends the search
-  double phi_start = 0.70;   // insertion packing fraction (above random close packing 0.64)
-  int max_iterations = 80;   // volume changes before giving up (std::runtime_error)
-  FireOptions fire;          // f_tol is set to 1e-3 p_target D^2 unless given (> 0 here)
+  double p_target = 1e-4;   // target pressure, units k_sphere / D
+  double p_rel_tol = 0.1;   // |P / p_target - 1| below this ends the search
+  double phi_start = 0.70;  // insertion packing fraction (above random close packing 0.64)
+  int max_iterations = 80;  // volume changes before giving up (std::runtime_error)
+  FireOptions fire;         // f_tol is set to 1e-3 p_target D^2 unless given (> 0 here)
   double f_tol = 0.0;
 };
 

@@ -89,11 +89,19 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
   constexpr PlasticRule Rule = Law::rule;
   static_assert(Rule != PlasticRule::screened, "a screened law runs in bond_rows");
   if (m < chunk) {
-    for (std::size_t q = 0; q < m; ++q) { ch.r0[q] = r0s[q]; ch.e_p[q] = eps[q]; }
+    for (std::size_t q = 0; q < m; ++q) {
+      ch.r0[q] = r0s[q];
+      ch.e_p[q] = eps[q];
+    }
     for (std::size_t q = m; q < chunk; ++q) {
-      ch.dxy[2 * q] = 1.0; ch.dxy[2 * q + 1] = 0.0; ch.dz[q] = 0.0;
-      ch.dvxy[2 * q] = 0.0; ch.dvxy[2 * q + 1] = 0.0; ch.dvz[q] = 0.0;
-      ch.r0[q] = 1.0; ch.e_p[q] = 0.0;
+      ch.dxy[2 * q] = 1.0;
+      ch.dxy[2 * q + 1] = 0.0;
+      ch.dz[q] = 0.0;
+      ch.dvxy[2 * q] = 0.0;
+      ch.dvxy[2 * q + 1] = 0.0;
+      ch.dvz[q] = 0.0;
+      ch.r0[q] = 1.0;
+      ch.e_p[q] = 0.0;
     }
     r0s = ch.r0;
     eps = ch.e_p;
@@ -119,7 +127,9 @@ std::int64_t bond_chunk_forces(BondChunk& ch, std::size_t m, const double* r0s, 
     double ddv = 0.0;
     if constexpr (Damped) ddv = d.x * ch.dvxy[2 * q] + d.y * ch.dvxy[2 * q + 1] + d.z * ch.dvz[q];
     const double s = detail::bond_force_over_r<Damped>(law, damping, r, r_eq, ddv);
-    ch.fxy[2 * q] = s * d.x; ch.fxy[2 * q + 1] = s * d.y; ch.fz[q] = s * d.z;
+    ch.fxy[2 * q] = s * d.x;
+    ch.fxy[2 * q + 1] = s * d.y;
+    ch.fz[q] = s * d.z;
   }
   return any_flag;
 }
@@ -140,10 +150,14 @@ template <bool Damped>
                                                const Vec3* v) {
   const std::uint32_t oi = std::uint32_t(e), oj = std::uint32_t(e >> 32);
   const Vec3 &xi = at_offset(x, oi), &xj = at_offset(x, oj);
-  g.dxy[2 * q] = xi.x - xj.x; g.dxy[2 * q + 1] = xi.y - xj.y; g.dz[q] = xi.z - xj.z;
+  g.dxy[2 * q] = xi.x - xj.x;
+  g.dxy[2 * q + 1] = xi.y - xj.y;
+  g.dz[q] = xi.z - xj.z;
   if constexpr (Damped) {
     const Vec3 &vi = at_offset(v, oi), &vj = at_offset(v, oj);
-    g.dvxy[2 * q] = vi.x - vj.x; g.dvxy[2 * q + 1] = vi.y - vj.y; g.dvz[q] = vi.z - vj.z;
+    g.dvxy[2 * q] = vi.x - vj.x;
+    g.dvxy[2 * q + 1] = vi.y - vj.y;
+    g.dvz[q] = vi.z - vj.z;
   }
 }
 
@@ -198,12 +212,12 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
   double watched = 0.0;
   const std::size_t b0 = a.first[i0], b1 = a.first[i1];
   if (b1 <= b0) return;
-  auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
+  auto gather_one = [&](BondChunk & g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
     detail::gather_ends<Damped>(g, q, ends[b], x, v);
   };
-  auto forces = [&](BondChunk& ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
+  auto forces = [&](BondChunk & ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
     return bond_chunk_forces<Law, Damped, Triclinic, Watch>(ch, m, a.r0 + c, a.half_e_p + c, image, law, a.damping,
-                                                           watched);
+                                                            watched);
   };
   // the scatter in bond order, which is row order for every particle: bond
   // (p, j) adds to p after all bonds (p', p) with p' < p, and to j after
@@ -213,10 +227,14 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
     const std::uint64_t e = ends[c + q];
     const std::uint32_t oj = std::uint32_t(e >> 32);
     Vec3& fp = at_offset(f, std::uint32_t(e));
-    fp.x -= ch.fxy[2 * q]; fp.y -= ch.fxy[2 * q + 1]; fp.z -= ch.fz[q];
+    fp.x -= ch.fxy[2 * q];
+    fp.y -= ch.fxy[2 * q + 1];
+    fp.z -= ch.fz[q];
     if (a.all_own || oj < own_hi_off) {
       Vec3& fj = at_offset(f, oj);
-      fj.x += ch.fxy[2 * q]; fj.y += ch.fxy[2 * q + 1]; fj.z += ch.fz[q];
+      fj.x += ch.fxy[2 * q];
+      fj.y += ch.fxy[2 * q + 1];
+      fj.z += ch.fz[q];
     }
   };
   // the yielded bonds' copies of e_p
@@ -225,7 +243,8 @@ void bond_half_forces(const BondHalfArgs& a, const Box& box, std::size_t i0, std
       for (std::size_t q = 0; q < m; ++q) {
         if (!ch.flag[q]) continue;
         const double e_p = ch.e_p_new[q];
-        a.e_p[a.upper[c + q]] = e_p; a.half_e_p[c + q] = e_p;
+        a.e_p[a.upper[c + q]] = e_p;
+        a.half_e_p[c + q] = e_p;
         a.activated[a.upper[c + q]] = 1;
         if ((ends[c + q] >> 32) < own_hi_off) {  // else the upper end's thread moves its entry
           a.e_p[a.lower[c + q]] = e_p;
@@ -264,19 +283,21 @@ void bond_cross_list(const BondHalfArgs& a, const CrossBonds& cb, const Box& box
   const std::uint32_t* const entry = cb.entry.data();
   const double* const e_p = a.e_p;
   // e = x_i - x_j for the row's particle i and its partner j, as in the row
-  auto gather_one = [&](BondChunk& g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
+  auto gather_one = [&](BondChunk & g, std::size_t q, std::size_t b) __attribute__((always_inline)) {
     detail::gather_ends<Damped>(g, q, ends[b], x, v);
     g.e_p[q] = e_p[entry[b]];
   };
   double watched = 0.0;  // not watched here: the lower end's thread watches the bond
-  auto forces = [&](BondChunk& ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
+  auto forces = [&](BondChunk & ch, std::size_t c, std::size_t m) __attribute__((always_inline)) {
     return bond_chunk_forces<Law, Damped, Triclinic, false>(ch, m, cb.r0.data() + c, ch.e_p, image, law, a.damping,
-                                                           watched);
+                                                            watched);
   };
   // the row term is s d = -(s e), and f - (s e) = f + (s d) to the bit
   auto scatter_one = [&](const BondChunk& ch, std::size_t q, std::size_t c) __attribute__((always_inline)) {
     Vec3& fi = detail::at_offset(f, std::uint32_t(ends[c + q]));
-    fi.x -= ch.fxy[2 * q]; fi.y -= ch.fxy[2 * q + 1]; fi.z -= ch.fz[q];
+    fi.x -= ch.fxy[2 * q];
+    fi.y -= ch.fxy[2 * q + 1];
+    fi.z -= ch.fz[q];
   };
   auto yielded = [&](const BondChunk& ch, std::size_t c, std::size_t m) {
     if constexpr (Rule == PlasticRule::clamp) {

@@ -73,9 +73,22 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
     const std::size_t law = bond_law_index(fx, m);
     half_kernel = half_table[8 * law | (fx.damping ? 1 : 0) | (s.box.orthogonal() ? 0 : 2) | (watch ? 4 : 0)];
     cross_kernel = cross_table[4 * law | (fx.damping ? 1 : 0) | (s.box.orthogonal() ? 0 : 2)];
-    ha = {p.x.data(), p.v.data(), hl.first.data(), hl.ends.data(), hl.upper.data(), hl.lower.data(),
-          hl.r0.data(), s.bonds.e_p.data(), s.bonds.half.e_p.data(), s.bonds.activated.data(), p.f.data(), 0, 0, false,
-          &s.model, PairDamping{m.gamma}};
+    ha = {p.x.data(),
+          p.v.data(),
+          hl.first.data(),
+          hl.ends.data(),
+          hl.upper.data(),
+          hl.lower.data(),
+          hl.r0.data(),
+          s.bonds.e_p.data(),
+          s.bonds.half.e_p.data(),
+          s.bonds.activated.data(),
+          p.f.data(),
+          0,
+          0,
+          false,
+          &s.model,
+          PairDamping{m.gamma}};
   }
   const bool summed = tally || watch;
   // one exact sum per thread: merged in any order, the same totals
@@ -148,8 +161,10 @@ ForceTally cpu_forces(System& s, const ForceRequest& request) {
   std::vector<int> over_of(make_next && next->verdict ? std::size_t(omp_get_max_threads()) : 0, 0);
   double next_v2 = 0.0;
   int next_made = 0;
-#pragma omp parallel if (n >= parallel_min_particles) reduction(max : preview_next, next_v2) \
-    reduction(| : preview_over, next_made)
+#pragma omp parallel if (n >= parallel_min_particles) reduction(max                      \
+                                                                : preview_next, next_v2) \
+    reduction(|                                                                          \
+              : preview_over, next_made)
   {
     static thread_local TallySums scratch;  // untallied and unwatched: nothing is added to it
     TallySums& tb = summed ? sums[std::size_t(omp_get_thread_num())] : scratch;

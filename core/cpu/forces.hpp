@@ -35,8 +35,8 @@ struct KickPreview {
   double half = 0.0;      // dt / (2 m)
   double v2_limit = 0.0;  // largest |v|^2 allowed
   bool next = false;
-  bool sound = false;     // out
-  double v2_next = 0.0;   // out, with next
+  bool sound = false;    // out
+  double v2_next = 0.0;  // out, with next
 };
 
 // The start of this step, not yet made: the end of the last step and the
@@ -77,12 +77,12 @@ struct NextStart {
 
 // What one force call is to do.
 struct ForceRequest {
-  bool tally = false;                 // energies, virial and counts (else the tally is left zero)
+  bool tally = false;  // energies, virial and counts (else the tally is left zero)
   BondPath path = BondPath::once;
-  KickPreview* preview = nullptr;     // filled in
-  const FoldedStart* start = nullptr; // made first (where the bond pass computes each bond once,
-                                      // folded into the sweep; else as a pass of its own)
-  NextStart* next = nullptr;          // made last, where it can
+  KickPreview* preview = nullptr;      // filled in
+  const FoldedStart* start = nullptr;  // made first (where the bond pass computes each bond once,
+                                       // folded into the sweep; else as a pass of its own)
+  NextStart* next = nullptr;           // made last, where it can
 };
 
 // Computes forces into system.particles.f (and applies plasticity), as the

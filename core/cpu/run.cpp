@@ -31,18 +31,29 @@ struct StepStart {
   Vec3* x;
   Vec3* v;
   const Vec3* f;
-  Vec3* nonaffine;  // or null
+  Vec3* nonaffine;       // or null
   Vec3* nonaffine_comp;  // its compensation (null with it)
   double half, dt;
   // the map's constants, copied out of OrthogonalRemap so that the loop
   // need not reload them after each store to x and v
   double c0x, c0y, c0z, c1x, c1y, c1z, mx, my, mz;
   StepStart(System& s, double half_, double dt_, const OrthogonalRemap& map)
-      : x(s.particles.x.data()), v(s.particles.v.data()), f(s.particles.f.data()),
+      : x(s.particles.x.data()),
+        v(s.particles.v.data()),
+        f(s.particles.f.data()),
         nonaffine(s.nonaffine.empty() ? nullptr : s.nonaffine.data()),
-        nonaffine_comp(s.nonaffine.empty() ? nullptr : s.nonaffine_comp.data()), half(half_), dt(dt_),
-        c0x(map.c0.x), c0y(map.c0.y), c0z(map.c0.z), c1x(map.c1.x), c1y(map.c1.y), c1z(map.c1.z),
-        mx(map.fx), my(map.fy), mz(map.fz) {}
+        nonaffine_comp(s.nonaffine.empty() ? nullptr : s.nonaffine_comp.data()),
+        half(half_),
+        dt(dt_),
+        c0x(map.c0.x),
+        c0y(map.c0.y),
+        c0z(map.c0.z),
+        c1x(map.c1.x),
+        c1y(map.c1.y),
+        c1z(map.c1.z),
+        mx(map.fx),
+        my(map.fy),
+        mz(map.fz) {}
 };
 
 // How far ahead of its particle the pass below fetches x and v for writing,
@@ -73,13 +84,21 @@ double kick_remap_kick_drift(const StepStart& a, std::size_t i0, std::size_t i1)
     double vx = v[i].x + half * fx, vy = v[i].y + half * fy, vz = v[i].z + half * fz;
     double xx = x[i].x, xy = x[i].y, xz = x[i].z;
     if constexpr (Remap) {  // OrthogonalRemap
-      xx = c1x + mx * (xx - c0x); xy = c1y + my * (xy - c0y); xz = c1z + mz * (xz - c0z);
+      xx = c1x + mx * (xx - c0x);
+      xy = c1y + my * (xy - c0y);
+      xz = c1z + mz * (xz - c0z);
     }
     // the next step's first half kick and drift
-    vx = vx + half * fx; vy = vy + half * fy; vz = vz + half * fz;
+    vx = vx + half * fx;
+    vy = vy + half * fy;
+    vz = vz + half * fz;
     const double dx = dt * vx, dy = dt * vy, dz = dt * vz;
-    x[i].x = xx + dx; x[i].y = xy + dy; x[i].z = xz + dz;
-    v[i].x = vx; v[i].y = vy; v[i].z = vz;
+    x[i].x = xx + dx;
+    x[i].y = xy + dy;
+    x[i].z = xz + dz;
+    v[i].x = vx;
+    v[i].y = vy;
+    v[i].z = vz;
     if constexpr (Nonaffine) {
       add_compensated(na[i], nc[i], dx, dy, dz);
     }
@@ -106,8 +125,7 @@ double start_pass(System& s, const StepStart& a, StartRange range) {
   double v2_max = 0.0;
 #pragma omp parallel reduction(max : v2_max) if (n >= parallel_min_particles)
   {
-    const auto [i0, i1] = ranges.particles(n, std::size_t(omp_get_thread_num()),
-                                           std::size_t(omp_get_num_threads()));
+    const auto [i0, i1] = ranges.particles(n, std::size_t(omp_get_thread_num()), std::size_t(omp_get_num_threads()));
     v2_max = range(a, i0, i1);
   }
   return v2_max;
@@ -146,15 +164,15 @@ ForceTally cpu_run(System& s, Integrator& integ, std::int64_t steps, const Explo
   ForceTally t;
   if (steps <= 0) return t;
   setup(s);
-  const bool fold = integ.fold_starts == Integrator::FoldStarts::always ||
-                    (integ.fold_starts == Integrator::FoldStarts::beyond_cache &&
-                     Integrator::step_bytes(s) > fold_beyond_bytes);
+  const bool fold =
+      integ.fold_starts == Integrator::FoldStarts::always ||
+      (integ.fold_starts == Integrator::FoldStarts::beyond_cache && Integrator::step_bytes(s) > fold_beyond_bytes);
   const double half = 0.5 * dt / s.model.mass;
   double v2_max = verlet::kick_drift(s, half, dt);
   // the start of the next step when it is to be folded into its force call
   std::optional<StepStart> start;
   FoldedStart folded_start{};
-  bool bound_checked = false;  // the contact list's check for this step's drift is made
+  bool bound_checked = false;      // the contact list's check for this step's drift is made
   std::optional<StepStart> after;  // the start of the next step when the force call makes it (NextStart)
   for (std::int64_t k = 0; k < steps; ++k) {
     const bool last = k + 1 == steps;

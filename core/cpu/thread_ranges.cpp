@@ -15,16 +15,14 @@ const ThreadRanges& thread_ranges(const System& s) {
   return r ? *r : none;
 }
 
-std::pair<std::size_t, std::size_t> ThreadRanges::particles(std::size_t n, std::size_t t,
-                                                                   std::size_t nt) const {
+std::pair<std::size_t, std::size_t> ThreadRanges::particles(std::size_t n, std::size_t t, std::size_t nt) const {
   const std::size_t blocks = (n + force_block_size - 1) / force_block_size;
   if (bounds.size() == nt + 1 && nblocks == blocks && bounds.front() == 0 && bounds.back() == blocks)
     return {std::min(n, bounds[t] * force_block_size), std::min(n, bounds[t + 1] * force_block_size)};
   return {n * t / nt, n * (t + 1) / nt};
 }
 
-const CrossBonds& ThreadRanges::cross_bonds(std::size_t t, const Bonds& b, std::size_t lo,
-                                                   std::size_t hi) {
+const CrossBonds& ThreadRanges::cross_bonds(std::size_t t, const Bonds& b, std::size_t lo, std::size_t hi) {
   std::vector<CrossBonds>& kept = cross.at(t);
   for (std::size_t k = 0; k < kept.size(); ++k)
     if (kept[k].lo == lo && kept[k].hi == hi && kept[k].generation == b.half.generation) {
@@ -67,8 +65,7 @@ void bounds_from_rates(ThreadRanges& r, const BondHalfList& hl, std::size_t n, s
   }
 }
 
-void plan_ranges(ThreadRanges& r, const BondHalfList& hl, std::size_t n, std::size_t nblocks,
-                 std::size_t nt) {
+void plan_ranges(ThreadRanges& r, const BondHalfList& hl, std::size_t n, std::size_t nblocks, std::size_t nt) {
   if (r.cross.size() < nt) r.cross.resize(nt);
   if (r.bounds.size() == nt + 1 && r.nblocks == nblocks && r.rate.size() == nt) return;
   r.rate.assign(nt, 0.0);

@@ -10,7 +10,10 @@ namespace gp {
 struct BondHarmonic {
   double k;
   double force(double r, double r_eq) const { return k * (r - r_eq); }
-  double energy(double r, double r_eq) const { const double s = r - r_eq; return 0.5 * k * s * s; }
+  double energy(double r, double r_eq) const {
+    const double s = r - r_eq;
+    return 0.5 * k * s * s;
+  }
 };
 
 struct BondElastic {

@@ -38,11 +38,14 @@ concept BondLaw = requires(const L& law, const Model& m, const Effects& fx, doub
   { law.r_eq(r0, e_p) } -> std::same_as<double>;
   { law.force(r, r0) } -> std::same_as<double>;
   { law.energy(r, r0) } -> std::same_as<double>;
-} && (L::rule != PlasticRule::clamp || requires(const L& law, double r, double r0, double e_p) {
-  { law.clamp(r, r0, e_p) } -> std::same_as<double>;
-}) && (L::rule != PlasticRule::screened || requires(const L& law, double r, double r0, double& e_p) {
-  { law.screen(r, r0, e_p) } -> std::same_as<std::int64_t>;
-  { law.update(r, r0, e_p) } -> std::same_as<bool>;
-});
+}
+&&(L::rule != PlasticRule::clamp ||
+   requires(const L& law, double r, double r0, double e_p) {
+     { law.clamp(r, r0, e_p) } -> std::same_as<double>;
+   }) &&
+    (L::rule != PlasticRule::screened || requires(const L& law, double r, double r0, double& e_p) {
+      { law.screen(r, r0, e_p) } -> std::same_as<std::int64_t>;
+      { law.update(r, r0, e_p) } -> std::same_as<bool>;
+    });
 
 }  // namespace gp

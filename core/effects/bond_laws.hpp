@@ -26,7 +26,8 @@ inline std::size_t bond_law_index(const Effects& fx, const Model& m) {
     ((BondLawAt<I>::chosen(fx, m) && (found = I, ++count, true)), ...);
     if (count != 1) throw std::logic_error("bond_law_index: the effects and model choose no bond law, or several");
     return found;
-  }(std::make_index_sequence<bond_law_count>{});
+  }
+  (std::make_index_sequence<bond_law_count>{});
 }
 
 }  // namespace gp

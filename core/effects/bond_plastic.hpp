@@ -31,8 +31,14 @@ struct BondPlastic {
     }
     const double r_eq = (1.0 + e_p) * r0;
     const double s = (r - r_eq) / r_eq;
-    if (s > eps_p) { e_p = r / ((1.0 + eps_p) * r0) - 1.0; return true; }
-    if (s < -eps_p) { e_p = r / ((1.0 - eps_p) * r0) - 1.0; return true; }
+    if (s > eps_p) {
+      e_p = r / ((1.0 + eps_p) * r0) - 1.0;
+      return true;
+    }
+    if (s < -eps_p) {
+      e_p = r / ((1.0 - eps_p) * r0) - 1.0;
+      return true;
+    }
     return false;
   }
   // The cap r0 rule as a clamp, e_p' = min(max(e_p, e - eps_p), e + eps_p):

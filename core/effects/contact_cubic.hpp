@@ -6,7 +6,10 @@ namespace gp {
 struct ContactCubic {
   double k_cubic;
   double force(double overlap) const { return k_cubic * overlap * overlap * overlap; }
-  double energy(double overlap) const { const double o2 = overlap * overlap; return 0.25 * k_cubic * o2 * o2; }
+  double energy(double overlap) const {
+    const double o2 = overlap * overlap;
+    return 0.25 * k_cubic * o2 * o2;
+  }
 };
 
 }  // namespace gp

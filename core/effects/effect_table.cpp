@@ -9,7 +9,10 @@ Effects effects_from_names(const std::vector<std::string>& names) {
   for (const std::string& n : names) {
     bool found = false;
     for (const EffectRow& row : effect_table)
-      if (row.name == n) { e.*row.flag = true; found = true; }
+      if (row.name == n) {
+        e.*row.flag = true;
+        found = true;
+      }
     if (!found) {
       std::string known;
       for (const EffectRow& row : effect_table) known += (known.empty() ? "" : ", ") + std::string(row.name);

@@ -11,7 +11,9 @@ struct PairDamping {
   double force(double rdot) const { return gamma * rdot; }
   static double weight(double r, double d) {
     double s = r / d;
-    s *= s; s *= s; s *= s;  // (r/d)^8
+    s *= s;
+    s *= s;
+    s *= s;  // (r/d)^8
     return 1.0 - s;
   }
 };

@@ -46,9 +46,9 @@ struct BondLoopArgs {
   const double* r0;
   double* e_p;
   std::uint8_t* activated;
-  double* half_e_p;            // BondHalfList::e_p, kept equal (null: no half list)
-  const std::uint32_t* slot;   // BondHalfList::slot
-  const Model* model;          // the bond law's parameters
+  double* half_e_p;           // BondHalfList::e_p, kept equal (null: no half list)
+  const std::uint32_t* slot;  // BondHalfList::slot
+  const Model* model;         // the bond law's parameters
   PairDamping damping;
 };
 
@@ -58,8 +58,7 @@ namespace detail {
 // force plus the pair damping; the single formula the vector passes (here
 // and in bond_half.hpp) and the scalar fix-up use.
 template <bool Damped, class Law>
-inline double bond_force_over_r(const Law& law, const PairDamping& damping, double r, double r_eq,
-                                double d_dot_dv) {
+inline double bond_force_over_r(const Law& law, const PairDamping& damping, double r, double r_eq, double d_dot_dv) {
   const double inv_r = 1.0 / r;
   double F = law.force(r, r_eq);
   if constexpr (Damped) F += damping.force(d_dot_dv * inv_r);
@@ -93,10 +92,14 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
       // 1. gather
       for (std::uint32_t q = 0; q < m; ++q) {
         const Vec3& xj = a.x[partner[q]];
-        dx[q] = xj.x - xi.x; dy[q] = xj.y - xi.y; dz[q] = xj.z - xi.z;
+        dx[q] = xj.x - xi.x;
+        dy[q] = xj.y - xi.y;
+        dz[q] = xj.z - xi.z;
         if constexpr (Damped) {
           const Vec3& vj = a.v[partner[q]];
-          dvx[q] = vj.x - vi.x; dvy[q] = vj.y - vi.y; dvz[q] = vj.z - vi.z;
+          dvx[q] = vj.x - vi.x;
+          dvy[q] = vj.y - vi.y;
+          dvz[q] = vj.z - vi.z;
         }
       }
       // 2. forces, vectorised
@@ -107,7 +110,9 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
 #pragma omp simd reduction(+ : any_flag) reduction(max : watched)
       for (std::uint32_t q = 0; q < m; ++q) {
         const Vec3 d = image(Vec3{dx[q], dy[q], dz[q]});
-        dx[q] = d.x; dy[q] = d.y; dz[q] = d.z;
+        dx[q] = d.x;
+        dy[q] = d.y;
+        dz[q] = d.z;
         const double r = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
         double ep_now = 0.0;  // a law without a yield rule reads no e_p
         if constexpr (Watch) watched = std::max(watched, std::fabs(r - r0[q]) / r0[q]);
@@ -171,7 +176,9 @@ void bond_rows(const BondLoopArgs& a, const Box& box, std::size_t i0, std::size_
         }
       }
       for (std::uint32_t q = 0; q < m; ++q) {
-        fi.x += s_[q] * dx[q]; fi.y += s_[q] * dy[q]; fi.z += s_[q] * dz[q];
+        fi.x += s_[q] * dx[q];
+        fi.y += s_[q] * dy[q];
+        fi.z += s_[q] * dz[q];
         if constexpr (Tally) {
           // each bond is met twice: half its energy and virial per visit
           t.e_bond += 0.5 * law.energy(r_[q], req_[q]);

@@ -26,7 +26,8 @@ void ExactSum::add_one(std::uint64_t bits) {
   hi = (hi ^ neg) - neg;
   limb_[k] += lo;
   limb_[k + 1] += hi;
-  if (--room_ == 0) [[unlikely]] normalise();
+  if (--room_ == 0) [[unlikely]]
+    normalise();
 }
 
 // The held terms at once. When none is NaN or infinite and their lowest
@@ -91,7 +92,11 @@ void ExactSum::flush() {
     a4 += hi & s3;
   }
   std::int64_t* l = limb_ + k0;
-  l[0] += a0; l[1] += a1; l[2] += a2; l[3] += a3; l[4] += a4;
+  l[0] += a0;
+  l[1] += a1;
+  l[2] += a2;
+  l[3] += a3;
+  l[4] += a4;
 }
 
 void ExactSum::merge(const ExactSum& o) {
@@ -101,8 +106,11 @@ void ExactSum::merge(const ExactSum& o) {
   c.flush();
   c.normalise();
   for (int k = 0; k < limbs; ++k) limb_[k] += c.limb_[k];
-  nan_ |= c.nan_; pos_inf_ |= c.pos_inf_; neg_inf_ |= c.neg_inf_;
-  neg_zero_ |= c.neg_zero_; other_ |= c.other_;
+  nan_ |= c.nan_;
+  pos_inf_ |= c.pos_inf_;
+  neg_inf_ |= c.neg_inf_;
+  neg_zero_ |= c.neg_zero_;
+  other_ |= c.other_;
   // both normalised: every limb but the top below 2^33 now, room for
   // carry_interval more terms before the next carry pass
 }
@@ -184,7 +192,7 @@ double ExactSum::value() const {
   if (t < 0) return c.neg_zero_ && !c.other_ ? -0.0 : 0.0;
   const int lead = std::countl_zero(std::uint32_t(d[t]));
   int P = digit_bits * t + 31 - lead;  // the highest set bit, worth 2^(P - 1074)
-  if (P < 53) {  // at most 53 bits from 2^-1074 up: exactly a double
+  if (P < 53) {                        // at most 53 bits from 2^-1074 up: exactly a double
     const std::uint64_t m = (t >= 1 ? std::uint64_t(d[1]) << 32 : 0) | std::uint64_t(d[0]);
     return sign * std::ldexp(double(m), -1074);
   }
@@ -212,15 +220,21 @@ void ExactSum::to_flat(std::int64_t* out) const {
   c.flush();
   c.normalise();
   for (int k = 0; k < limbs; ++k) out[k] = c.limb_[k];
-  out[limbs] = c.nan_; out[limbs + 1] = c.pos_inf_; out[limbs + 2] = c.neg_inf_;
-  out[limbs + 3] = c.neg_zero_; out[limbs + 4] = c.other_;
+  out[limbs] = c.nan_;
+  out[limbs + 1] = c.pos_inf_;
+  out[limbs + 2] = c.neg_inf_;
+  out[limbs + 3] = c.neg_zero_;
+  out[limbs + 4] = c.other_;
 }
 
 ExactSum ExactSum::from_flat(const std::int64_t* in) {
   ExactSum s;
   for (int k = 0; k < limbs; ++k) s.limb_[k] = in[k];
-  s.nan_ = in[limbs] != 0; s.pos_inf_ = in[limbs + 1] != 0; s.neg_inf_ = in[limbs + 2] != 0;
-  s.neg_zero_ = in[limbs + 3] != 0; s.other_ = in[limbs + 4] != 0;
+  s.nan_ = in[limbs] != 0;
+  s.pos_inf_ = in[limbs + 1] != 0;
+  s.neg_inf_ = in[limbs + 2] != 0;
+  s.neg_zero_ = in[limbs + 3] != 0;
+  s.other_ = in[limbs + 4] != 0;
   s.normalise();
   return s;
 }

@@ -48,7 +48,8 @@ class ExactSum {
   static constexpr int batch = 64;
   void add(double x) {
     held_terms_[held_] = x;
-    if (++held_ == batch) [[unlikely]] flush();
+    if (++held_ == batch) [[unlikely]]
+      flush();
   }
   ExactSum& operator+=(double x) {
     add(x);
@@ -66,11 +67,11 @@ class ExactSum {
   static ExactSum from_flat(const std::int64_t* in);
 
  private:
-  friend class ExactSym6;              // fills the buffers under its own count
-  void flush();                        // adds the held terms
-  void add_one(std::uint64_t bits);    // one term into its two limbs
+  friend class ExactSym6;             // fills the buffers under its own count
+  void flush();                       // adds the held terms
+  void add_one(std::uint64_t bits);   // one term into its two limbs
   void add_rare(std::uint64_t bits);  // -0, NaN and infinities: flags only
-  void normalise();                    // propagates carries: limbs 0..65 into [0, 2^32), the top limb signed
+  void normalise();                   // propagates carries: limbs 0..65 into [0, 2^32), the top limb signed
 
   std::int64_t limb_[limbs] = {};
   std::int32_t room_ = carry_interval;  // terms before the next carry pass
@@ -78,7 +79,7 @@ class ExactSum {
   // +inf, -inf, -0 terms, and terms other than -0 (finite ones counted in
   // normalise)
   std::int32_t nan_ = 0, pos_inf_ = 0, neg_inf_ = 0, neg_zero_ = 0, other_ = 0;
-  std::int32_t held_ = 0;              // terms in held_terms_, not yet in the limbs
+  std::int32_t held_ = 0;  // terms in held_terms_, not yet in the limbs
   double held_terms_[batch] = {};
 };
 
@@ -93,10 +94,14 @@ class ExactSym6 {
   // Adds the terms Sym6::add_outer adds, each as it computes it.
   void add_outer(const Vec3& a, const Vec3& b, double s = 1.0) {
     const std::int32_t n = held_;
-    v_[0].held_terms_[n] = s * a.x * b.x; v_[1].held_terms_[n] = s * a.y * b.y;
-    v_[2].held_terms_[n] = s * a.z * b.z; v_[3].held_terms_[n] = s * a.x * b.y;
-    v_[4].held_terms_[n] = s * a.x * b.z; v_[5].held_terms_[n] = s * a.y * b.z;
-    if (++held_ == ExactSum::batch) [[unlikely]] flush();
+    v_[0].held_terms_[n] = s * a.x * b.x;
+    v_[1].held_terms_[n] = s * a.y * b.y;
+    v_[2].held_terms_[n] = s * a.z * b.z;
+    v_[3].held_terms_[n] = s * a.x * b.y;
+    v_[4].held_terms_[n] = s * a.x * b.z;
+    v_[5].held_terms_[n] = s * a.y * b.z;
+    if (++held_ == ExactSum::batch) [[unlikely]]
+      flush();
   }
   void merge(const ExactSym6& o);
   Sym6 value() const;

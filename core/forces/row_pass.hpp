@@ -65,17 +65,32 @@ struct RowPass {
     if (fx.bonds && !s.bonds.empty()) {
       bond_kernel = row_tables::bond_table[16 * bond_law_index(fx, m) | (fx.damping ? 1 : 0) | (tally ? 2 : 0) |
                                            (s.box.orthogonal() ? 0 : 4) | (watch ? 8 : 0)];
-      ba = {p.x.data(), p.v.data(), p.f.data(), s.bonds.offset.data(), s.bonds.partner.data(),
-            s.bonds.r0.data(), s.bonds.e_p.data(), s.bonds.activated.data(),
-            s.bonds.half_valid() ? s.bonds.half.e_p.data() : nullptr, s.bonds.half.slot.data(),
-            &s.model, PairDamping{m.gamma}};
+      ba = {p.x.data(),
+            p.v.data(),
+            p.f.data(),
+            s.bonds.offset.data(),
+            s.bonds.partner.data(),
+            s.bonds.r0.data(),
+            s.bonds.e_p.data(),
+            s.bonds.activated.data(),
+            s.bonds.half_valid() ? s.bonds.half.e_p.data() : nullptr,
+            s.bonds.half.slot.data(),
+            &s.model,
+            PairDamping{m.gamma}};
     }
     if (fx.contacts) {
       if (!s.contacts.valid()) throw std::logic_error("compute_forces: contact list not built");
       contact_kernel = row_tables::contact_table[(fx.contact_cubic ? 1 : 0) | (fx.damping ? 2 : 0) |
                                                  (m.damping_weight ? 4 : 0) | (tally ? 8 : 0)];
-      ca = {p.x.data(), p.v.data(), p.f.data(), s.contacts.offset.data(), s.contacts.entries.data(),
-            ContactHarmonic{m.k_contact}, ContactCubic{m.k_cubic}, PairDamping{m.gamma}, m.d};
+      ca = {p.x.data(),
+            p.v.data(),
+            p.f.data(),
+            s.contacts.offset.data(),
+            s.contacts.entries.data(),
+            ContactHarmonic{m.k_contact},
+            ContactCubic{m.k_cubic},
+            PairDamping{m.gamma},
+            m.d};
     }
   }
 

@@ -16,10 +16,10 @@ namespace gp {
 
 // The totals of one force call.
 struct ForceTally {
-  double e_bond = 0.0;     // elastic energy of bonds, units k d^2
-  double e_contact = 0.0;  // energy of contacts (harmonic + cubic)
-  double e_wall = 0.0;     // energy of the spherical wall
-  Sym6 virial;             // sum over pairs of r_ij (x) f_ij, units k d^2
+  double e_bond = 0.0;                // elastic energy of bonds, units k d^2
+  double e_contact = 0.0;             // energy of contacts (harmonic + cubic)
+  double e_wall = 0.0;                // energy of the spherical wall
+  Sym6 virial;                        // sum over pairs of r_ij (x) f_ij, units k d^2
   std::uint64_t contact_entries = 0;  // 2 x pairs closer than d
   std::uint64_t yield_entries = 0;    // 2 x bonds whose e_p moved in this call
   double max_bond_strain = 0.0;       // largest |r - r0|/r0 of the call (System::watch_bond_strain only)
@@ -37,7 +37,9 @@ struct TallySums {
   double max_bond_strain = 0.0;
 
   void merge(const TallySums& o) {
-    e_bond.merge(o.e_bond); e_contact.merge(o.e_contact); e_wall.merge(o.e_wall);
+    e_bond.merge(o.e_bond);
+    e_contact.merge(o.e_contact);
+    e_wall.merge(o.e_wall);
     virial.merge(o.virial);
     contact_entries += o.contact_entries;
     yield_entries += o.yield_entries;
@@ -45,7 +47,9 @@ struct TallySums {
   }
   ForceTally value() const {
     ForceTally t;
-    t.e_bond = e_bond.value(); t.e_contact = e_contact.value(); t.e_wall = e_wall.value();
+    t.e_bond = e_bond.value();
+    t.e_contact = e_contact.value();
+    t.e_wall = e_wall.value();
     t.virial = virial.value();
     t.contact_entries = contact_entries;
     t.yield_entries = yield_entries;
@@ -58,20 +62,24 @@ struct TallySums {
   // with a maximum (MPI_DOUBLE, MPI_MAX).
   static constexpr std::size_t flat_words = 3 * ExactSum::flat_words + ExactSym6::flat_words + 2;
   void to_flat(std::int64_t* out) const {
-    e_bond.to_flat(out); e_contact.to_flat(out + ExactSum::flat_words);
+    e_bond.to_flat(out);
+    e_contact.to_flat(out + ExactSum::flat_words);
     e_wall.to_flat(out + 2 * ExactSum::flat_words);
     virial.to_flat(out + 3 * ExactSum::flat_words);
     std::int64_t* c = out + 3 * ExactSum::flat_words + ExactSym6::flat_words;
-    c[0] = std::int64_t(contact_entries); c[1] = std::int64_t(yield_entries);
+    c[0] = std::int64_t(contact_entries);
+    c[1] = std::int64_t(yield_entries);
   }
   // A sum of to_flat arrays; max_bond_strain is left 0.
   static TallySums from_flat(const std::int64_t* in) {
     TallySums t;
-    t.e_bond = ExactSum::from_flat(in); t.e_contact = ExactSum::from_flat(in + ExactSum::flat_words);
+    t.e_bond = ExactSum::from_flat(in);
+    t.e_contact = ExactSum::from_flat(in + ExactSum::flat_words);
     t.e_wall = ExactSum::from_flat(in + 2 * ExactSum::flat_words);
     t.virial = ExactSym6::from_flat(in + 3 * ExactSum::flat_words);
     const std::int64_t* c = in + 3 * ExactSum::flat_words + ExactSym6::flat_words;
-    t.contact_entries = std::uint64_t(c[0]); t.yield_entries = std::uint64_t(c[1]);
+    t.contact_entries = std::uint64_t(c[0]);
+    t.yield_entries = std::uint64_t(c[1]);
     return t;
   }
 };

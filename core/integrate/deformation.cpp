@@ -1,5 +1,5 @@
-#include "core/state/parallel.hpp"
 #include "core/integrate/deformation.hpp"
+#include "core/state/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -42,7 +42,8 @@ double StrainSchedule::rate_at(double t) const {
 void StrainSchedule::change_rate(double t, double rate) {
   if (segs_.empty() || std::isfinite(segs_.back().until_strain))
     throw std::logic_error("change_rate: the schedule has no open last segment");
-  if (!(rate > 0.0) || !std::isfinite(rate)) throw std::invalid_argument("change_rate: the rate must be positive and finite");
+  if (!(rate > 0.0) || !std::isfinite(rate))
+    throw std::invalid_argument("change_rate: the rate must be positive and finite");
   if (rate == segs_.back().rate) return;
   std::vector<RateSegment> segs = segs_;
   if (t <= t_start_.back()) {
@@ -76,7 +77,9 @@ Box Deformation::box_at(double t) const {
   const double dt = t - t_reference;
   const double f = compaction.empty() ? 1.0 : std::exp(-compaction.strain_at(dt));
   Box b = reference;
-  b.lx = reference.lx * f; b.ly = reference.ly * f; b.lz = reference.lz * f;
+  b.lx = reference.lx * f;
+  b.ly = reference.ly * f;
+  b.lz = reference.lz * f;
   // tilts: the reference tilt scales with the box, the shear adds gamma * edge
   b.xy = reference.xy * f + shear_rate_xy * dt * b.ly;
   b.xz = reference.xz * f + shear_rate_xz * dt * b.lz;
@@ -104,17 +107,24 @@ bool Deformation::flip(Box& box) {
   auto reduce = [](double tilt, double edge) { return -std::round(tilt / edge); };
   if (std::abs(box.yz) > 0.5 * box.ly * (1 + 1e-12)) {
     const int n = int(reduce(box.yz, box.ly));
-    box.xz += n * box.xy; box.yz += n * box.ly;
+    box.xz += n * box.xy;
+    box.yz += n * box.ly;
     // c' = c + n b: u_xz += n u_xy, u_yz += n
-    u_xz += n * u_xy; u_yz += n; flipped = true;
+    u_xz += n * u_xy;
+    u_yz += n;
+    flipped = true;
   }
   if (std::abs(box.xz) > 0.5 * box.lx * (1 + 1e-12)) {
     const int n = int(reduce(box.xz, box.lx));
-    box.xz += n * box.lx; u_xz += n; flipped = true;
+    box.xz += n * box.lx;
+    u_xz += n;
+    flipped = true;
   }
   if (std::abs(box.xy) > 0.5 * box.lx * (1 + 1e-12)) {
     const int n = int(reduce(box.xy, box.lx));
-    box.xy += n * box.lx; u_xy += n; flipped = true;
+    box.xy += n * box.lx;
+    u_xy += n;
+    flipped = true;
   }
   return flipped;
 }
@@ -142,7 +152,12 @@ void apply_strain(System& s, const double e[6]) {
   };
   Box to = from;
   const Vec3 a = map(from.a()), b = map(from.b()), cc = map(from.c());
-  to.lx = a.x; to.xy = b.x; to.ly = b.y; to.xz = cc.x; to.yz = cc.y; to.lz = cc.z;
+  to.lx = a.x;
+  to.xy = b.x;
+  to.ly = b.y;
+  to.xz = cc.x;
+  to.yz = cc.y;
+  to.lz = cc.z;
   to.lo = {0, 0, 0};
   to.lo = c - to.centre();
   for (Vec3& x : s.particles.x) x = c + map(x - c);

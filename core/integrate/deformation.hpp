@@ -79,18 +79,16 @@ class StrainSchedule {
 };
 
 struct Deformation {
-  Box reference;        // box at t_reference
+  Box reference;  // box at t_reference
   double t_reference = 0.0;
-  StrainSchedule compaction;  // per-edge true strain rate
+  StrainSchedule compaction;                                             // per-edge true strain rate
   double shear_rate_xy = 0.0, shear_rate_xz = 0.0, shear_rate_yz = 0.0;  // d(gamma)/dt, 1/tau
 
   // Lattice change from flips: the box in use has edge vectors
   // b' = b + u_xy a, c' = c + u_xz a + u_yz b (all the same lattice).
   int u_xy = 0, u_xz = 0, u_yz = 0;
 
-  bool active() const {
-    return !compaction.empty() || shear_rate_xy != 0 || shear_rate_xz != 0 || shear_rate_yz != 0;
-  }
+  bool active() const { return !compaction.empty() || shear_rate_xy != 0 || shear_rate_xz != 0 || shear_rate_yz != 0; }
   // Box at time t, before any flip.
   Box box_at(double t) const;
   // Box at time t with the flips so far (the box the system uses).
@@ -127,6 +125,5 @@ struct OrthogonalRemap {
 // in LAMMPS's box convention (xx, yy, zz, xy, xz, yz). The contact list is
 // invalidated.
 void apply_strain(System& s, const double strain[6]);
-
 
 }  // namespace gp

@@ -27,15 +27,16 @@ std::string format(const char* fmt, double a) {
 
 std::string Instability::message() const {
   std::string m = "unstable at step " + std::to_string(step) + ": ";
-  if (non_finite)
-    m += "particle " + std::to_string(particle_id) + " has a non-finite velocity";
+  if (non_finite) m += "particle " + std::to_string(particle_id) + " has a non-finite velocity";
   else
     m += "particle " + std::to_string(particle_id) + " moved " + format("%.3g", displacement) +
          " d in one step (a sound run moves far less than 0.1 d)";
   m += "; likely cause: " + cause;
   if (cause == "timestep too large") {
-    m += " (dt = " + format("%g", dt) + " tau; velocity Verlet with the pair damping is stable on this bond network "
-         "only below about " + format("%.3g", dt_limit) + " tau; the paper uses 0.1)";
+    m += " (dt = " + format("%g", dt) +
+         " tau; velocity Verlet with the pair damping is stable on this bond network "
+         "only below about " +
+         format("%.3g", dt_limit) + " tau; the paper uses 0.1)";
   } else if (cause == "strain rate too fast or compaction too far") {
     m += " (the compaction at " + format("%g", rate) + " per tau has pushed unbonded particles " +
          format("%.3g", max_overlap) + " d into each other, where the cubic term makes a contact " +
@@ -68,7 +69,9 @@ ExplosionGuard::ExplosionGuard(const System& s, ExplosionGuardOptions o) : opt_(
   std::vector<Vec3> u(n), w(n);
   std::uint64_t h = 0x9e3779b97f4a7c15ull;  // a fixed start: the estimate has the same bits every run
   auto next = [&h] {
-    h ^= h << 13; h ^= h >> 7; h ^= h << 17;
+    h ^= h << 13;
+    h ^= h >> 7;
+    h ^= h << 17;
     return double(h >> 11) * 0x1.0p-53 - 0.5;
   };
   for (Vec3& x : u) x = {next(), next(), next()};
@@ -83,10 +86,11 @@ ExplosionGuard::ExplosionGuard(const System& s, ExplosionGuardOptions o) : opt_(
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
         Vec3 acc{0, 0, 0};
-        for (std::size_t k = b.row_begin(i); k < b.row_end(i); ++k)
-          acc += dot(dir[k], u[i] - u[b.partner[k]]) * dir[k];
+        for (std::size_t k = b.row_begin(i); k < b.row_end(i); ++k) acc += dot(dir[k], u[i] - u[b.partner[k]]) * dir[k];
         w[i] = acc;
-        c[0].add(norm2(u[i])); c[1].add(dot(u[i], acc)); c[2].add(norm2(acc));
+        c[0].add(norm2(u[i]));
+        c[1].add(dot(u[i], acc));
+        c[2].add(norm2(acc));
       }
     }
     for (std::size_t k = 3; k < sums.size(); ++k) sums[k % 3].merge(sums[k]);
@@ -137,8 +141,15 @@ bool ExplosionGuard::check(const System& s, const Integrator& integ, Instability
     double worst_v2 = -1.0;
     for (std::size_t i = 0; i < n; ++i) {
       const double v2 = norm2(v[i]);
-      if (!std::isfinite(v2)) { worst = i; in.non_finite = true; break; }
-      if (v2 > worst_v2) { worst_v2 = v2; worst = i; }
+      if (!std::isfinite(v2)) {
+        worst = i;
+        in.non_finite = true;
+        break;
+      }
+      if (v2 > worst_v2) {
+        worst_v2 = v2;
+        worst = i;
+      }
     }
     in.step = s.step;
     in.particle_id = s.particles.id[worst];
@@ -159,7 +170,8 @@ bool ExplosionGuard::check(const System& s, const Integrator& integ, Instability
           if (q < r2) r2 = q;  // NaN never wins
         }
       in.max_overlap = s.model.d - std::sqrt(r2);
-      in.contact_stiffness = s.model.k_contact + (s.effects.contact_cubic ? 3.0 * s.model.k_cubic * in.max_overlap * in.max_overlap : 0.0);
+      in.contact_stiffness =
+          s.model.k_contact + (s.effects.contact_cubic ? 3.0 * s.model.k_cubic * in.max_overlap * in.max_overlap : 0.0);
     }
     // mu_max is estimated from below (dt_limit from above) and contacts only
     // lower the true limit: a dt within 10% of the estimate counts as beyond it

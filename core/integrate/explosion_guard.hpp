@@ -52,24 +52,24 @@ struct System;
 struct Integrator;
 
 struct ExplosionGuardOptions {
-  double max_step = 0.1;  // largest displacement per step allowed, units of model.d
+  double max_step = 0.1;      // largest displacement per step allowed, units of model.d
   int power_iterations = 60;  // for mu_max (the estimate is from below; 60 gets within a few %)
 };
 
 // What the guard found when a run went unstable.
 struct Instability {
-  std::int64_t step = 0;          // System::step of the state judged unstable
-  std::int64_t particle_id = 0;   // global id of the fastest particle
-  double displacement = 0.0;      // |v| dt of that particle, units of d (NaN or inf if not finite)
-  bool non_finite = false;        // a velocity was NaN or infinite
-  double dt = 0.0;                // timestep, tau
-  double dt_limit = 0.0;          // stability limit of the bond network, tau (inf without bonds)
-  double rate = 0.0;              // compaction rate at that time, 1/tau
-  double max_overlap = 0.0;       // deepest overlap d - r of unbonded particles, d (0 without contacts)
-  double contact_stiffness = 0.0; // that contact's stiffness k + 3 k_cubic (d - r)^2, k
+  std::int64_t step = 0;           // System::step of the state judged unstable
+  std::int64_t particle_id = 0;    // global id of the fastest particle
+  double displacement = 0.0;       // |v| dt of that particle, units of d (NaN or inf if not finite)
+  bool non_finite = false;         // a velocity was NaN or infinite
+  double dt = 0.0;                 // timestep, tau
+  double dt_limit = 0.0;           // stability limit of the bond network, tau (inf without bonds)
+  double rate = 0.0;               // compaction rate at that time, 1/tau
+  double max_overlap = 0.0;        // deepest overlap d - r of unbonded particles, d (0 without contacts)
+  double contact_stiffness = 0.0;  // that contact's stiffness k + 3 k_cubic (d - r)^2, k
   // "timestep too large", "strain rate too fast or compaction too far" or "overlapping particles"
   std::string cause;
-  std::string message() const;    // for a user: what happened, where, the likely cause, what to change
+  std::string message() const;  // for a user: what happened, where, the likely cause, what to change
 };
 
 class InstabilityError : public std::runtime_error {
@@ -98,8 +98,8 @@ class ExplosionGuard {
   // The largest |v|^2 that judgement allows at timestep dt, (max_step d / dt)^2.
   double v2_limit(double dt) const;
 
-  double mu_max() const { return mu_max_; }        // largest eigenvalue of N (0 without bonds)
-  double dt_limit() const { return dt_limit_; }    // tau
+  double mu_max() const { return mu_max_; }      // largest eigenvalue of N (0 without bonds)
+  double dt_limit() const { return dt_limit_; }  // tau
   const ExplosionGuardOptions& options() const { return opt_; }
 
  private:

@@ -49,8 +49,8 @@ double stretch_bound(const Box& a, const Box& b) {
 // coordinates and back): generous multiples of DBL_EPSILON times that
 // coordinate.
 double largest_coordinate(const Box& b, double reach) {
-  return std::max({std::fabs(b.lo.x), std::fabs(b.lo.y), std::fabs(b.lo.z)}) + b.lx + b.ly + b.lz +
-         std::fabs(b.xy) + std::fabs(b.xz) + std::fabs(b.yz) + reach;
+  return std::max({std::fabs(b.lo.x), std::fabs(b.lo.y), std::fabs(b.lo.z)}) + b.lx + b.ly + b.lz + std::fabs(b.xy) +
+         std::fabs(b.xz) + std::fabs(b.yz) + reach;
 }
 constexpr double step_round_off = 64 * DBL_EPSILON;
 constexpr double check_round_off = 256 * DBL_EPSILON;
@@ -160,8 +160,10 @@ void Integrator::finish_step(System& s, double half) {
   // second half kick, and the speeds the explosion guard tests
   double v2_end = 0.0;
   int non_finite = 0;
-#pragma omp parallel for simd schedule(static) reduction(max : v2_end) reduction(| : non_finite) \
-    if (n >= parallel_min_particles)
+#pragma omp parallel for simd schedule(static) reduction(max       \
+                                                         : v2_end) \
+    reduction(|                                                    \
+              : non_finite) if (n >= parallel_min_particles)
   for (std::size_t i = 0; i < n; ++i) {
     p.v[i] += half * p.f[i];
     const double v2 = norm2(p.v[i]);

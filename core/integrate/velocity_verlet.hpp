@@ -25,8 +25,8 @@ class ExplosionGuard;
 class Backend;
 
 struct Integrator {
-  double dt = 0.1;           // timestep, units of tau (paper: 0.1)
-  Deformation deformation;   // inactive by default
+  double dt = 0.1;          // timestep, units of tau (paper: 0.1)
+  Deformation deformation;  // inactive by default
 
   // Whether run() folds the start of a step into its force call: where a
   // step's data streams from memory, the fold saves a pass over x, v and f
@@ -90,7 +90,7 @@ struct Integrator {
     const System* system = nullptr;
     const void* velocities = nullptr;  // the particles' v.data()
     std::int64_t step = -1;
-    double v2_max = 0.0;     // over the finite |v|^2
+    double v2_max = 0.0;  // over the finite |v|^2
     bool non_finite = false;
   };
   EndSpeed end_speed;

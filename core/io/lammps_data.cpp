@@ -34,16 +34,16 @@
 #include "core/io/lammps_data.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <memory>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -65,7 +65,7 @@ struct Line {
   std::size_t number = 0;  // 1-based
   std::string text;        // the raw line
   std::vector<std::string> words;
-  std::string comment;     // text after '#', trimmed
+  std::string comment;  // text after '#', trimmed
 };
 
 std::string trim(const std::string& s) {
@@ -166,26 +166,57 @@ struct HeaderKey {
   int values;
 };
 constexpr HeaderKey header_keys[] = {
-    {"atoms", 1}, {"bonds", 1}, {"angles", 1}, {"dihedrals", 1}, {"impropers", 1},
-    {"atom types", 1}, {"bond types", 1}, {"angle types", 1}, {"dihedral types", 1}, {"improper types", 1},
-    {"extra bond per atom", 1}, {"extra angle per atom", 1}, {"extra dihedral per atom", 1},
-    {"extra improper per atom", 1}, {"extra special per atom", 1},
-    {"ellipsoids", 1}, {"lines", 1}, {"triangles", 1}, {"bodies", 1},
-    {"xlo xhi", 2}, {"ylo yhi", 2}, {"zlo zhi", 2}, {"xy xz yz", 3},
+    {"atoms", 1},
+    {"bonds", 1},
+    {"angles", 1},
+    {"dihedrals", 1},
+    {"impropers", 1},
+    {"atom types", 1},
+    {"bond types", 1},
+    {"angle types", 1},
+    {"dihedral types", 1},
+    {"improper types", 1},
+    {"extra bond per atom", 1},
+    {"extra angle per atom", 1},
+    {"extra dihedral per atom", 1},
+    {"extra improper per atom", 1},
+    {"extra special per atom", 1},
+    {"ellipsoids", 1},
+    {"lines", 1},
+    {"triangles", 1},
+    {"bodies", 1},
+    {"xlo xhi", 2},
+    {"ylo yhi", 2},
+    {"zlo zhi", 2},
+    {"xy xz yz", 3},
 };
 
 // Sections and the header count that says how many entries each has.
 const std::map<std::string, std::string>& section_counts() {
   static const std::map<std::string, std::string> m = {
-      {"Atoms", "atoms"}, {"Velocities", "atoms"}, {"Masses", "atom types"}, {"Bonds", "bonds"},
-      {"Angles", "angles"}, {"Dihedrals", "dihedrals"}, {"Impropers", "impropers"},
-      {"Ellipsoids", "ellipsoids"}, {"Lines", "lines"}, {"Triangles", "triangles"},
-      {"Pair Coeffs", "atom types"}, {"PairIJ Coeffs", "atom type pairs"}, {"Bond Coeffs", "bond types"},
-      {"Angle Coeffs", "angle types"}, {"Dihedral Coeffs", "dihedral types"},
-      {"Improper Coeffs", "improper types"}, {"BondBond Coeffs", "angle types"},
-      {"BondAngle Coeffs", "angle types"}, {"MiddleBondTorsion Coeffs", "dihedral types"},
-      {"EndBondTorsion Coeffs", "dihedral types"}, {"AngleTorsion Coeffs", "dihedral types"},
-      {"AngleAngleTorsion Coeffs", "dihedral types"}, {"BondBond13 Coeffs", "dihedral types"},
+      {"Atoms", "atoms"},
+      {"Velocities", "atoms"},
+      {"Masses", "atom types"},
+      {"Bonds", "bonds"},
+      {"Angles", "angles"},
+      {"Dihedrals", "dihedrals"},
+      {"Impropers", "impropers"},
+      {"Ellipsoids", "ellipsoids"},
+      {"Lines", "lines"},
+      {"Triangles", "triangles"},
+      {"Pair Coeffs", "atom types"},
+      {"PairIJ Coeffs", "atom type pairs"},
+      {"Bond Coeffs", "bond types"},
+      {"Angle Coeffs", "angle types"},
+      {"Dihedral Coeffs", "dihedral types"},
+      {"Improper Coeffs", "improper types"},
+      {"BondBond Coeffs", "angle types"},
+      {"BondAngle Coeffs", "angle types"},
+      {"MiddleBondTorsion Coeffs", "dihedral types"},
+      {"EndBondTorsion Coeffs", "dihedral types"},
+      {"AngleTorsion Coeffs", "dihedral types"},
+      {"AngleAngleTorsion Coeffs", "dihedral types"},
+      {"BondBond13 Coeffs", "dihedral types"},
       {"AngleAngle Coeffs", "improper types"},
   };
   return m;
@@ -199,9 +230,8 @@ struct AtomLayout {
 };
 const std::vector<AtomLayout>& atom_layouts() {
   static const std::vector<AtomLayout> v = {
-      {"bond", 6, 1, 2, 3, -1, -1},      {"molecular", 6, 1, 2, 3, -1, -1},
-      {"bpm/sphere", 8, 1, 2, 5, 3, 4},  {"full", 7, 1, 2, 4, -1, -1},
-      {"atomic", 5, -1, 1, 2, -1, -1},
+      {"bond", 6, 1, 2, 3, -1, -1}, {"molecular", 6, 1, 2, 3, -1, -1}, {"bpm/sphere", 8, 1, 2, 5, 3, 4},
+      {"full", 7, 1, 2, 4, -1, -1}, {"atomic", 5, -1, 1, 2, -1, -1},
   };
   return v;
 }
@@ -233,12 +263,16 @@ class Reader {
   }
   std::int64_t integer(const Line& l, std::size_t k, const std::string& field) const {
     std::int64_t v;
-    if (!parse_int(l.words[k], v)) fail(l.number, "expected an integer " + field + " in column " + std::to_string(k + 1) + ", got '" + l.words[k] + "'");
+    if (!parse_int(l.words[k], v))
+      fail(l.number,
+           "expected an integer " + field + " in column " + std::to_string(k + 1) + ", got '" + l.words[k] + "'");
     return v;
   }
   double real(const Line& l, std::size_t k, const std::string& field) const {
     double v;
-    if (!parse_double(l.words[k], v)) fail(l.number, "expected a finite number " + field + " in column " + std::to_string(k + 1) + ", got '" + l.words[k] + "'");
+    if (!parse_double(l.words[k], v))
+      fail(l.number,
+           "expected a finite number " + field + " in column " + std::to_string(k + 1) + ", got '" + l.words[k] + "'");
     return v;
   }
   std::int64_t count(const std::string& key) const {
@@ -299,7 +333,8 @@ void Reader::read_header() {
     }
     const std::size_t nv = l.words.size() - key_words;
     if (nv != std::size_t(key->values))
-      fail(l.number, "expected " + std::to_string(key->values) + " number(s) before '" + key->name + "', got " + quoted(join(l.words, 0, nv)));
+      fail(l.number, "expected " + std::to_string(key->values) + " number(s) before '" + key->name + "', got " +
+                         quoted(join(l.words, 0, nv)));
     if (count_line_.count(key->name))
       fail(l.number, std::string("expected one '") + key->name + "' line, got a second one (first at line " +
                          std::to_string(count_line_[key->name]) + ")");
@@ -309,7 +344,8 @@ void Reader::read_header() {
       if (name == axes[a]) {
         const double lo = real(l, 0, std::string("for ") + name.substr(0, 3));
         const double hi = real(l, 1, std::string("for ") + name.substr(4, 3));
-        if (!(hi > lo)) fail(l.number, "expected " + name.substr(4, 3) + " > " + name.substr(0, 3) + ", got " + quoted(l.text));
+        if (!(hi > lo))
+          fail(l.number, "expected " + name.substr(4, 3) + " > " + name.substr(0, 3) + ", got " + quoted(l.text));
         bounds_[a] = std::array<double, 2>{lo, hi};
         // "# lx L": the edge itself (hi - lo may differ from it in the last
         // bit); any other comment is the reader's to ignore, as LAMMPS does
@@ -339,8 +375,8 @@ void Reader::read_header() {
       // Counts of entries: each entry is a line of this file.
       if (!name.ends_with("types") && !name.starts_with("extra ") && std::uint64_t(n) > lines_.size())
         fail(l.number, "expected at most " + std::to_string(lines_.size()) + " " + name +
-                           " (one entry per line, and the file has " + std::to_string(lines_.size()) +
-                           " lines), got " + l.words[0]);
+                           " (one entry per line, and the file has " + std::to_string(lines_.size()) + " lines), got " +
+                           l.words[0]);
       if (name == "atoms" && n > std::int64_t(UINT32_MAX))
         fail(l.number, "expected fewer than 2^32 atoms (particle indices are 32-bit), got " + l.words[0]);
       counts_[name] = n;
@@ -391,7 +427,8 @@ void Reader::atoms_section(const Line& head, const std::vector<Line>& body) {
     in >> style;
     layout_ = layout_named(style);
     if (!layout_)
-      fail(head.number, "expected atom style bond, molecular, bpm/sphere, full or atomic after 'Atoms #', got '" + style + "'");
+      fail(head.number,
+           "expected atom style bond, molecular, bpm/sphere, full or atomic after 'Atoms #', got '" + style + "'");
   } else if (!body.empty()) {
     // No style comment: infer from the first line's column count.
     const std::size_t c = body[0].words.size();
@@ -399,8 +436,10 @@ void Reader::atoms_section(const Line& head, const std::vector<Line>& body) {
     else if (c == 8 || c == 11) layout_ = layout_named("bpm/sphere");
     else if (c == 7 || c == 10) layout_ = layout_named("full");
     else
-      fail(body[0].number, "expected 6 or 9 columns (atom_style bond/molecular), 7 or 10 (full) or 8 or 11 "
-                           "(bpm/sphere), got " + std::to_string(c) + "; name the style as 'Atoms # bond'");
+      fail(body[0].number,
+           "expected 6 or 9 columns (atom_style bond/molecular), 7 or 10 (full) or 8 or 11 "
+           "(bpm/sphere), got " +
+               std::to_string(c) + "; name the style as 'Atoms # bond'");
     if (c == 8 || c == 11) {
       // 8 columns are also atom_style atomic with image flags: the
       // bpm/sphere reading is taken only if diameter and density look like one.
@@ -427,7 +466,8 @@ void Reader::atoms_section(const Line& head, const std::vector<Line>& body) {
     if (a.mol < 0 || a.mol > INT32_MAX) fail(l.number, "expected a molecule id in [0, 2^31), got " + l.words[L.mol]);
     const std::int64_t t = integer(l, L.type, "atom type");
     if (t < 1 || t > count("atom types"))
-      fail(l.number, "expected an atom type in [1, " + std::to_string(count("atom types")) + "] (header's 'atom types'), got " + l.words[L.type]);
+      fail(l.number, "expected an atom type in [1, " + std::to_string(count("atom types")) +
+                         "] (header's 'atom types'), got " + l.words[L.type]);
     a.type = std::int32_t(t);
     if (L.diameter >= 0) {
       a.diameter = real(l, L.diameter, "diameter");
@@ -439,7 +479,8 @@ void Reader::atoms_section(const Line& head, const std::vector<Line>& body) {
     if (c == L.columns + 3)
       for (int k = 0; k < 3; ++k) {
         const std::int64_t im = integer(l, L.columns + k, std::string("image flag i") + "xyz"[k]);
-        if (im < INT32_MIN || im > INT32_MAX) fail(l.number, "expected an image flag within 32 bits, got " + l.words[L.columns + k]);
+        if (im < INT32_MIN || im > INT32_MAX)
+          fail(l.number, "expected an image flag within 32 bits, got " + l.words[L.columns + k]);
         a.image[k] = int(im);
       }
     atoms_.push_back(a);
@@ -474,7 +515,8 @@ void Reader::build(System& s) {
     // 1e-12: a tilt written as exactly half an edge may round to a hair above it.
     const double lim = 0.5 * (1.0 + 1e-12);
     if (std::abs(box.xy) > lim * box.lx || std::abs(box.xz) > lim * box.lx || std::abs(box.yz) > lim * box.ly)
-      fail(tilt_line_, "expected tilts with |xy|, |xz| <= lx/2 and |yz| <= ly/2, got " + quoted(lines_[tilt_line_ - 1].text));
+      fail(tilt_line_,
+           "expected tilts with |xy|, |xz| <= lx/2 and |yz| <= ly/2, got " + quoted(lines_[tilt_line_ - 1].text));
   }
 
   // Particles in file order; ids are global ids, molecule ids grain ids.
@@ -513,8 +555,10 @@ void Reader::build(System& s) {
         continue;
       }
       if (a.diameter != atoms_[0].diameter)
-        fail(a.line, "expected every diameter equal to the first atom's " + g17(atoms_[0].diameter) + " (the model has "
-                     "one particle diameter d), got " + g17(a.diameter));
+        fail(a.line, "expected every diameter equal to the first atom's " + g17(atoms_[0].diameter) +
+                         " (the model has "
+                         "one particle diameter d), got " +
+                         g17(a.diameter));
       // 1e-12 relative: densities written by hand to fewer digits than m.
       if (std::abs(m - s.model.mass) > 1e-12 * s.model.mass)
         fail(a.line, "expected every mass (density pi/6 diameter^3) equal to the first atom's, got a different one");
@@ -522,7 +566,8 @@ void Reader::build(System& s) {
   } else if (!masses_.empty()) {
     std::map<std::int64_t, std::pair<double, std::size_t>> mass;  // type -> (mass, line)
     for (const Line& l : masses_) {
-      if (l.words.size() != 2) fail(l.number, "expected 2 columns 'type mass' in Masses, got " + std::to_string(l.words.size()));
+      if (l.words.size() != 2)
+        fail(l.number, "expected 2 columns 'type mass' in Masses, got " + std::to_string(l.words.size()));
       const std::int64_t t = integer(l, 0, "atom type");
       if (t < 1 || t > count("atom types"))
         fail(l.number, "expected an atom type in [1, " + std::to_string(count("atom types")) + "], got " + l.words[0]);
@@ -574,38 +619,46 @@ void Reader::build(System& s) {
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> bond_line;
   std::unordered_map<std::int64_t, std::size_t> bond_ids;
   for (const Line& l : bonds_) {
-    if (l.words.size() != 4) fail(l.number, "expected 4 columns 'id type atom1 atom2' in Bonds, got " + std::to_string(l.words.size()));
+    if (l.words.size() != 4)
+      fail(l.number, "expected 4 columns 'id type atom1 atom2' in Bonds, got " + std::to_string(l.words.size()));
     const std::int64_t bid = integer(l, 0, "bond id");
     if (!bond_ids.emplace(bid, l.number).second)
       fail(l.number, "expected distinct bond ids, got id " + l.words[0] + " again (first at line " +
                          std::to_string(bond_ids[bid]) + ")");
     const std::int64_t bt = integer(l, 1, "bond type");
     if (bt < 1 || bt > count("bond types"))
-      fail(l.number, "expected a bond type in [1, " + std::to_string(count("bond types")) + "] (header's 'bond types'), got " + l.words[1]);
+      fail(l.number, "expected a bond type in [1, " + std::to_string(count("bond types")) +
+                         "] (header's 'bond types'), got " + l.words[1]);
     std::uint32_t ends[2];
     for (int e = 0; e < 2; ++e) {
       const std::int64_t id = integer(l, 2 + e, "atom id");
       auto it = index.find(id);
-      if (it == index.end()) fail(l.number, "expected bond atom " + std::to_string(e + 1) + " to be an atom in Atoms, got id " + l.words[2 + e]);
+      if (it == index.end())
+        fail(l.number,
+             "expected bond atom " + std::to_string(e + 1) + " to be an atom in Atoms, got id " + l.words[2 + e]);
       ends[e] = std::uint32_t(it->second);
     }
-    if (ends[0] == ends[1]) fail(l.number, "expected a bond between two different atoms, got atom " + l.words[2] + " twice");
+    if (ends[0] == ends[1])
+      fail(l.number, "expected a bond between two different atoms, got atom " + l.words[2] + " twice");
     const auto key = std::minmax(ends[0], ends[1]);
     if (auto [it, fresh] = bond_line.emplace(key, l.number); !fresh)
       fail(l.number, "expected each pair bonded once, got atoms " + l.words[2] + " and " + l.words[3] +
                          " again (first at line " + std::to_string(it->second) + ")");
     const double r = norm(box.minimum_image(p.x[ends[1]] - p.x[ends[0]]));
-    if (!(r > 0)) fail(l.number, "expected a bond of positive length, got atoms " + l.words[2] + " and " + l.words[3] + " at the same place");
+    if (!(r > 0))
+      fail(l.number,
+           "expected a bond of positive length, got atoms " + l.words[2] + " and " + l.words[3] + " at the same place");
     if (&l == &bonds_.front()) {
       bond_history_ = !l.comment.empty();
       history_line = l.number;
     }
     if (l.comment.empty() == bond_history_)
-      fail(l.number, bond_history_ ? "expected the comment '# r0 e_p' on every Bonds line, as on line " +
-                                         std::to_string(history_line) + ", got none"
-                                   : "expected no comment on any Bonds line, as on line " + std::to_string(history_line) +
-                                         " (r0 and e_p are recorded on every line or on none), got '# " +
-                                         l.comment.substr(0, 100) + "'");
+      fail(l.number, bond_history_
+                         ? "expected the comment '# r0 e_p' on every Bonds line, as on line " +
+                               std::to_string(history_line) + ", got none"
+                         : "expected no comment on any Bonds line, as on line " + std::to_string(history_line) +
+                               " (r0 and e_p are recorded on every line or on none), got '# " +
+                               l.comment.substr(0, 100) + "'");
     if (!bond_history_) {
       pairs.push_back({ends[0], ends[1], r, 0.0, false});
       continue;
@@ -619,7 +672,8 @@ void Reader::build(System& s) {
       fail(l.number, "expected a finite positive r0 as the comment's first field, got '" + c[0] + "'");
     // r_eq = (1 + e_p) r0 must be a positive length
     if (!parse_double(c[1], e_p) || !(e_p > -1) || !std::isfinite((1 + e_p) * r0))
-      fail(l.number, "expected a finite e_p > -1 (r_eq = (1 + e_p) r0 > 0) as the comment's second field, got '" + c[1] + "'");
+      fail(l.number,
+           "expected a finite e_p > -1 (r_eq = (1 + e_p) r0 > 0) as the comment's second field, got '" + c[1] + "'");
     bool activated = e_p != 0;  // without the flag: a bond whose e_p has moved
     if (c.size() == 3) {
       if (c[2] != "0" && c[2] != "1")
@@ -635,8 +689,9 @@ void Reader::add_line(std::string raw) {
   const std::size_t number = lines_.size() + 1;
   Line l;
   if (!split(number, std::move(raw), l))
-    fail(number, "expected at most " + std::to_string(max_columns) + " columns, got more (no section of a data "
-                 "file has more than 14)");
+    fail(number, "expected at most " + std::to_string(max_columns) +
+                     " columns, got more (no section of a data "
+                     "file has more than 14)");
   lines_.push_back(std::move(l));
 }
 
@@ -658,8 +713,9 @@ void Reader::read_lines() {
       const char* nl = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
       const char* stop = nl ? nl : end;
       if (line.size() + std::size_t(stop - p) > max_line_bytes)
-        fail(lines_.size() + 1, "line longer than " + std::to_string(max_line_bytes) +
-                                    " bytes (no line of a data file is longer than a few hundred; is this a data file?)");
+        fail(lines_.size() + 1,
+             "line longer than " + std::to_string(max_line_bytes) +
+                 " bytes (no line of a data file is longer than a few hundred; is this a data file?)");
       line.append(p, stop);
       pending = true;
       if (!nl) break;
@@ -679,7 +735,10 @@ System Reader::read() {
   pos_ = 1;  // line 1 is the title, always skipped (as LAMMPS does)
   read_header();
   while (pos_ < lines_.size()) {
-    if (lines_[pos_].words.empty()) { ++pos_; continue; }
+    if (lines_[pos_].words.empty()) {
+      ++pos_;
+      continue;
+    }
     read_section(lines_[pos_]);
   }
   System s;
@@ -718,7 +777,8 @@ System read_lammps_data(const std::string& path, DataFileInfo* info) {
 void write_lammps_data(const System& s, const std::string& path) {
   errno = 0;
   Out o{std::fopen(path.c_str(), "w")};
-  if (!o.f) throw DataFileError(path + ": cannot open the data file for writing: " + io_error_text(errno ? errno : EIO));
+  if (!o.f)
+    throw DataFileError(path + ": cannot open the data file for writing: " + io_error_text(errno ? errno : EIO));
   const Particles& p = s.particles;
   const std::size_t n = p.size();
   std::vector<std::size_t> order(n);
@@ -752,7 +812,11 @@ void write_lammps_data(const System& s, const std::string& path) {
     o.printf("\n");
   }
   if (!box.orthogonal()) {
-    o.put(box.xy); o.printf(" "); o.put(box.xz); o.printf(" "); o.put(box.yz);
+    o.put(box.xy);
+    o.printf(" ");
+    o.put(box.xz);
+    o.printf(" ");
+    o.put(box.yz);
     o.printf(" xy xz yz\n");
   }
   // The model has one particle mass: every type gets it.
@@ -765,13 +829,21 @@ void write_lammps_data(const System& s, const std::string& path) {
   o.printf("\nAtoms # bond\n\n");
   for (std::size_t i : order) {
     o.printf("%lld %d %d ", static_cast<long long>(p.id[i]), p.grain[i], p.type[i]);
-    o.put(p.x[i].x); o.printf(" "); o.put(p.x[i].y); o.printf(" "); o.put(p.x[i].z);
+    o.put(p.x[i].x);
+    o.printf(" ");
+    o.put(p.x[i].y);
+    o.printf(" ");
+    o.put(p.x[i].z);
     o.printf(" %d %d %d\n", p.image[i][0], p.image[i][1], p.image[i][2]);
   }
   o.printf("\nVelocities\n\n");
   for (std::size_t i : order) {
     o.printf("%lld ", static_cast<long long>(p.id[i]));
-    o.put(p.v[i].x); o.printf(" "); o.put(p.v[i].y); o.printf(" "); o.put(p.v[i].z);
+    o.put(p.v[i].x);
+    o.printf(" ");
+    o.put(p.v[i].y);
+    o.printf(" ");
+    o.put(p.v[i].z);
     o.printf("\n");
   }
   if (!bonds.empty()) {

@@ -54,22 +54,47 @@ void write_lammps_dump(const System& s, std::ostream& out) {
 
   std::string t;
   t.reserve(256 + n * 200);
-  t += "ITEM: TIMESTEP # grainpress " + version_string() + "\n" + std::to_string(s.step) + "\nITEM: NUMBER OF ATOMS\n" + std::to_string(n) + "\n";
+  t += "ITEM: TIMESTEP # grainpress " + version_string() + "\n" + std::to_string(s.step) + "\nITEM: NUMBER OF ATOMS\n" +
+       std::to_string(n) + "\n";
   const double xhi = b.lo.x + b.lx, yhi = b.lo.y + b.ly, zhi = b.lo.z + b.lz;
   if (b.orthogonal()) {
     t += "ITEM: BOX BOUNDS pp pp pp\n";
-    put(t, b.lo.x); t += ' '; put(t, xhi); t += '\n';
-    put(t, b.lo.y); t += ' '; put(t, yhi); t += '\n';
-    put(t, b.lo.z); t += ' '; put(t, zhi); t += '\n';
+    put(t, b.lo.x);
+    t += ' ';
+    put(t, xhi);
+    t += '\n';
+    put(t, b.lo.y);
+    t += ' ';
+    put(t, yhi);
+    t += '\n';
+    put(t, b.lo.z);
+    t += ' ';
+    put(t, zhi);
+    t += '\n';
   } else {
     // LAMMPS's convention: x bounds enclose all four x-extents of the tilted cell.
     const double xmin = std::min({0.0, b.xy, b.xz, b.xy + b.xz});
     const double xmax = std::max({0.0, b.xy, b.xz, b.xy + b.xz});
     const double ymin = std::min(0.0, b.yz), ymax = std::max(0.0, b.yz);
     t += "ITEM: BOX BOUNDS xy xz yz pp pp pp\n";
-    put(t, b.lo.x + xmin); t += ' '; put(t, xhi + xmax); t += ' '; put(t, b.xy); t += '\n';
-    put(t, b.lo.y + ymin); t += ' '; put(t, yhi + ymax); t += ' '; put(t, b.xz); t += '\n';
-    put(t, b.lo.z); t += ' '; put(t, zhi); t += ' '; put(t, b.yz); t += '\n';
+    put(t, b.lo.x + xmin);
+    t += ' ';
+    put(t, xhi + xmax);
+    t += ' ';
+    put(t, b.xy);
+    t += '\n';
+    put(t, b.lo.y + ymin);
+    t += ' ';
+    put(t, yhi + ymax);
+    t += ' ';
+    put(t, b.xz);
+    t += '\n';
+    put(t, b.lo.z);
+    t += ' ';
+    put(t, zhi);
+    t += ' ';
+    put(t, b.yz);
+    t += '\n';
   }
   t += "ITEM: ATOMS id type mol x y z ix iy iz vx vy vz fx fy fz excess\n";
   for (std::size_t i : order) {
@@ -77,10 +102,22 @@ void write_lammps_dump(const System& s, std::ostream& out) {
     std::array<int, 3> im = p.image[i];
     b.wrap(x, im);  // leaves positions inside the cell bit for bit
     t += std::to_string(p.id[i]) + ' ' + std::to_string(p.type[i]) + ' ' + std::to_string(p.grain[i]);
-    for (int k = 0; k < 3; ++k) { t += ' '; put(t, x[k]); }
-    for (int k = 0; k < 3; ++k) { t += ' '; t += std::to_string(im[k]); }
-    for (int k = 0; k < 3; ++k) { t += ' '; put(t, p.v[i][k]); }
-    for (int k = 0; k < 3; ++k) { t += ' '; put(t, p.f[i][k]); }
+    for (int k = 0; k < 3; ++k) {
+      t += ' ';
+      put(t, x[k]);
+    }
+    for (int k = 0; k < 3; ++k) {
+      t += ' ';
+      t += std::to_string(im[k]);
+    }
+    for (int k = 0; k < 3; ++k) {
+      t += ' ';
+      put(t, p.v[i][k]);
+    }
+    for (int k = 0; k < 3; ++k) {
+      t += ' ';
+      put(t, p.f[i][k]);
+    }
     t += ' ';
     put(t, excess[i]);
     t += '\n';

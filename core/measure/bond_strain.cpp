@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/forces/forces.hpp"
 #include "core/forces/exact_sum.hpp"
+#include "core/forces/forces.hpp"
 #include "core/system/system.hpp"
 
 namespace gp {
@@ -93,7 +93,9 @@ BondStrainStats bond_strain_stats(const System& s, const StrainHistogramOptions&
 #pragma omp parallel for schedule(static)
   for (std::size_t blk = 0; blk < nblocks; ++blk) {
     BlockSums& t = blocks[blk];
-    t.comp = out.compression; t.tens = out.tension; t.lin = out.linear;
+    t.comp = out.compression;
+    t.tens = out.tension;
+    t.lin = out.linear;
     const std::size_t i1 = std::min(n, (blk + 1) * force_block_size);
     for (std::size_t i = blk * force_block_size; i < i1; ++i)
       // each bond once: the copy in the row of its lower index
@@ -104,21 +106,31 @@ BondStrainStats bond_strain_stats(const System& s, const StrainHistogramOptions&
         const double e = (r - b.r0[k]) / b.r0[k];
         const double a = std::abs(e);
         ++t.bonds;
-        t.e.add(e); t.abs_e.add(a); t.e2.add(e * e);
+        t.e.add(e);
+        t.abs_e.add(a);
+        t.e2.add(e * e);
         t.max = std::max(t.max, a);
         if (b.activated[k]) ++t.plastic;
-        if (e < 0) { ++t.compression; count(t.comp, a); }
-        else count(t.tens, a);
+        if (e < 0) {
+          ++t.compression;
+          count(t.comp, a);
+        } else count(t.tens, a);
         count(t.lin, e);
       }
   }
   // exact sums and integer counts: the same totals in any order of the blocks
   ExactSum e, abs_e, e2;
   for (const BlockSums& t : blocks) {
-    e.merge(t.e); abs_e.merge(t.abs_e); e2.merge(t.e2);
+    e.merge(t.e);
+    abs_e.merge(t.abs_e);
+    e2.merge(t.e2);
     out.max = std::max(out.max, t.max);
-    out.bonds += t.bonds; out.compression_bonds += t.compression; out.plastic_bonds += t.plastic;
-    merge(out.compression, t.comp); merge(out.tension, t.tens); merge(out.linear, t.lin);
+    out.bonds += t.bonds;
+    out.compression_bonds += t.compression;
+    out.plastic_bonds += t.plastic;
+    merge(out.compression, t.comp);
+    merge(out.tension, t.tens);
+    merge(out.linear, t.lin);
   }
   out.tension_bonds = out.bonds - out.compression_bonds;
   if (out.bonds > 0) {

@@ -31,10 +31,10 @@ struct StrainHistogramOptions {
 };
 
 struct StrainHistogram {
-  std::vector<double> edges;            // bins + 1 edges, increasing
-  std::vector<std::uint64_t> counts;    // bins
-  std::uint64_t underflow = 0;          // value < edges.front()
-  std::uint64_t overflow = 0;           // value >= edges.back()
+  std::vector<double> edges;          // bins + 1 edges, increasing
+  std::vector<std::uint64_t> counts;  // bins
+  std::uint64_t underflow = 0;        // value < edges.front()
+  std::uint64_t overflow = 0;         // value >= edges.back()
 
   std::uint64_t total() const;
   // The bin of a value: -1 for underflow, bins() for overflow. Decided by

@@ -1,5 +1,5 @@
-#include "core/state/parallel.hpp"
 #include "core/measure/excess_strain.hpp"
+#include "core/state/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -19,10 +19,17 @@ LinearFit least_squares(const double* x, const double* y, std::size_t n) {
   if (n < 2) throw std::invalid_argument("least_squares: need at least 2 points, got " + std::to_string(n));
   // centred sums: no cancellation between large means and small slopes
   double mx = 0, my = 0;
-  for (std::size_t i = 0; i < n; ++i) { mx += x[i]; my += y[i]; }
-  mx /= double(n); my /= double(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= double(n);
+  my /= double(n);
   double sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < n; ++i) { sxx += (x[i] - mx) * (x[i] - mx); sxy += (x[i] - mx) * (y[i] - my); }
+  for (std::size_t i = 0; i < n; ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+  }
   if (!(sxx > 0)) throw std::invalid_argument("least_squares: all x are equal");
   f.slope = sxy / sxx;
   f.intercept = my - f.slope * mx;
@@ -72,8 +79,7 @@ Ramp ramp(System c, const ModuliOptions& o, bool shear, double strain) {
   integ.dt = o.dt;
   integ.backend = o.backend;
   integ.setup(c);
-  const std::int64_t steps =
-      o.steps > 0 ? o.steps : std::max<std::int64_t>(1, std::llround(strain / (o.rate * o.dt)));
+  const std::int64_t steps = o.steps > 0 ? o.steps : std::max<std::int64_t>(1, std::llround(strain / (o.rate * o.dt)));
   // the rate that reaches exactly `strain` after `steps` steps
   const double rate = strain / (double(steps) * o.dt);
   Deformation& def = integ.deformation;

@@ -41,12 +41,12 @@ struct ModuliOptions {
   // Rate of the fitted strain variable, 1/tau: volumetric for compaction
   // (per-edge rate = rate/3), d(gamma)/dt for shear. Ignored when steps > 0.
   double rate = 1e-5;
-  std::int64_t steps = 0;          // > 0: each deformation takes exactly this many steps
-  double dt = 0.1;                 // timestep, tau
-  std::int64_t relax_steps = 0;    // steps without deformation before measuring
-  std::int64_t samples = 50;       // stress samples per deformation (>= 3), evenly in strain, plus the start
-  bool bulk = true;                // measure K_P
-  bool shear = true;               // measure G_P
+  std::int64_t steps = 0;        // > 0: each deformation takes exactly this many steps
+  double dt = 0.1;               // timestep, tau
+  std::int64_t relax_steps = 0;  // steps without deformation before measuring
+  std::int64_t samples = 50;     // stress samples per deformation (>= 3), evenly in strain, plus the start
+  bool bulk = true;              // measure K_P
+  bool shear = true;             // measure G_P
   // Fit the stress minus that of an undeformed copy run alongside (twice the
   // cost): removes the relaxation of a state that is not quite at rest.
   bool subtract_control = true;
@@ -66,13 +66,13 @@ struct LinearFit {
 LinearFit least_squares(const double* x, const double* y, std::size_t n);
 
 struct ModuliResult {
-  double K_P = 0.0, K_P_err = 0.0;  // k/d
-  double G_P = 0.0, G_P_err = 0.0;  // k/d
-  double nu_P = 0.0, nu_P_err = 0.0;  // errors of K_P and G_P propagated as independent
-  double P0 = 0.0;                  // pressure of the (relaxed) state before deforming, k/d
-  double sigma_xy0 = 0.0;           // shear stress before shearing, k/d
+  double K_P = 0.0, K_P_err = 0.0;               // k/d
+  double G_P = 0.0, G_P_err = 0.0;               // k/d
+  double nu_P = 0.0, nu_P_err = 0.0;             // errors of K_P and G_P propagated as independent
+  double P0 = 0.0;                               // pressure of the (relaxed) state before deforming, k/d
+  double sigma_xy0 = 0.0;                        // shear stress before shearing, k/d
   std::int64_t steps_bulk = 0, steps_shear = 0;  // steps each deformation took
-  std::uint64_t yielded_bonds = 0;  // bonds that became plastically active during the measurement
+  std::uint64_t yielded_bonds = 0;               // bonds that became plastically active during the measurement
 };
 
 // Throws std::invalid_argument for bad options.

@@ -25,14 +25,14 @@ struct PhiOptions {
   std::size_t points = 10'000'000;  // total sample points (the paper: 1e7)
   enum class Sampler { random, sobol } sampler = Sampler::random;
   std::uint64_t seed = 1;
-  std::size_t replicas = 16;   // sobol only: independent random shifts (>= 2)
-  double bin_width = 1.0;      // cell-grid bin edge, units of model.d (speed only, never the result)
+  std::size_t replicas = 16;  // sobol only: independent random shifts (>= 2)
+  double bin_width = 1.0;     // cell-grid bin edge, units of model.d (speed only, never the result)
 };
 
 struct PhiResult {
-  double phi = 0.0;      // solid volume fraction
-  double phi_err = 0.0;  // one standard error of phi
-  std::size_t points = 0;  // points actually used (sobol: replicas * floor(points / replicas))
+  double phi = 0.0;             // solid volume fraction
+  double phi_err = 0.0;         // one standard error of phi
+  std::size_t points = 0;       // points actually used (sobol: replicas * floor(points / replicas))
   std::size_t hulls = 0;        // grains that contributed a convex hull
   std::size_t flat_grains = 0;  // grains with fewer than 4 non-coplanar particles (hull of zero volume)
 };

@@ -29,7 +29,11 @@ Sobol3::Point Sobol3::natural(std::uint64_t n) const {
   if (n >> bits) throw std::out_of_range("Sobol3: more than 2^32 points");
   Point x{0, 0, 0};
   for (int k = 0; n != 0; ++k, n >>= 1)
-    if (n & 1u) { x[0] ^= v_[0][k]; x[1] ^= v_[1][k]; x[2] ^= v_[2][k]; }
+    if (n & 1u) {
+      x[0] ^= v_[0][k];
+      x[1] ^= v_[1][k];
+      x[2] ^= v_[2][k];
+    }
   return x;
 }
 

@@ -31,7 +31,9 @@ class Sobol3 {
   // Steps x from gray(i - 1) to gray(i), i >= 1.
   void step(Point& x, std::uint64_t i) const {
     const int c = __builtin_ctzll(i);
-    x[0] ^= v_[0][c]; x[1] ^= v_[1][c]; x[2] ^= v_[2][c];
+    x[0] ^= v_[0][c];
+    x[1] ^= v_[1][c];
+    x[2] ^= v_[2][c];
   }
   static double to_unit(std::uint32_t u) { return double(u) * 0x1p-32; }
 

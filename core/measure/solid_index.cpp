@@ -30,9 +30,9 @@ struct HullCells {
   std::vector<SolidIndex::Plane> planes;  // in the grain's unwrapped frame
   std::vector<std::size_t> full;          // wrapped bins entirely inside
   struct Leaf {
-    std::size_t bin;                   // wrapped bin
-    Vec3 shift;                        // h q: primary-cell point + shift = point in the hull frame
-    std::vector<std::uint32_t> planes; // facets that can reject a point of this bin
+    std::size_t bin;                    // wrapped bin
+    Vec3 shift;                         // h q: primary-cell point + shift = point in the hull frame
+    std::vector<std::uint32_t> planes;  // facets that can reject a point of this bin
   };
   std::vector<Leaf> leaves;
 };
@@ -66,7 +66,7 @@ void classify(const Grid& g, const std::vector<SolidIndex::Plane>& pl, const lon
     const SolidIndex::Plane& q = pl[f];
     int outside = 0;
     for (int m = 0; m < 8; ++m) outside += (q.nx * c[m].x + q.ny * c[m].y + q.nz * c[m].z + q.b > 0.0);
-    if (outside == 8) return;         // range entirely outside this facet
+    if (outside == 8) return;  // range entirely outside this facet
     if (outside > 0) keep.push_back(f);
   }
   if (keep.empty()) {  // range entirely inside the hull
@@ -96,7 +96,10 @@ void classify(const Grid& g, const std::vector<SolidIndex::Plane>& pl, const lon
 // Hull of one grain: unwrap around its centre, Qhull, classify bins.
 HullCells hull_cells(const System& s, const Grid& g, const std::vector<std::size_t>& members) {
   HullCells out;
-  if (members.size() < 4) { out.flat = true; return out; }
+  if (members.size() < 4) {
+    out.flat = true;
+    return out;
+  }
   const Box& box = s.box;
   // Unwrap about the grain's centre, not about its first particle: seen from a
   // surface particle the far side of a grain of radius R lies up to 2R away,
@@ -113,7 +116,10 @@ HullCells hull_cells(const System& s, const Grid& g, const std::vector<std::size
     double sn[3] = {0, 0, 0}, cs[3] = {0, 0, 0};
     for (std::size_t i : members) {
       const Vec3 f = box.to_fractional(s.particles.x[i]);
-      for (int k = 0; k < 3; ++k) { sn[k] += std::sin(two_pi * f[k]); cs[k] += std::cos(two_pi * f[k]); }
+      for (int k = 0; k < 3; ++k) {
+        sn[k] += std::sin(two_pi * f[k]);
+        cs[k] += std::cos(two_pi * f[k]);
+      }
     }
     Vec3 fc;
     for (int k = 0; k < 3; ++k) fc[k] = std::atan2(sn[k], cs[k]) / two_pi;
@@ -132,9 +138,14 @@ HullCells hull_cells(const System& s, const Grid& g, const std::vector<std::size
   Vec3 fmin{1e300, 1e300, 1e300}, fmax{-1e300, -1e300, -1e300};
   for (std::size_t i : members) {
     const Vec3 d = box.minimum_image(s.particles.x[i] - ref);
-    xyz.push_back(d.x); xyz.push_back(d.y); xyz.push_back(d.z);
+    xyz.push_back(d.x);
+    xyz.push_back(d.y);
+    xyz.push_back(d.z);
     const Vec3 f = box.to_fractional(ref + d);
-    for (int k = 0; k < 3; ++k) { fmin[k] = std::min(fmin[k], f[k]); fmax[k] = std::max(fmax[k], f[k]); }
+    for (int k = 0; k < 3; ++k) {
+      fmin[k] = std::min(fmin[k], f[k]);
+      fmax[k] = std::max(fmax[k], f[k]);
+    }
   }
   // Qhull in its reentrant C form: one qhT per call, so grains can run in
   // parallel. Messages go to /dev/null: a flat grain is expected, not an error.
@@ -161,7 +172,11 @@ HullCells hull_cells(const System& s, const Grid& g, const std::vector<std::size
       return out;
     }
   }
-  if (out.planes.size() < 4) { out.flat = true; out.planes.clear(); return out; }
+  if (out.planes.size() < 4) {
+    out.flat = true;
+    out.planes.clear();
+    return out;
+  }
   long lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
     lo[k] = long(std::floor(fmin[k] * double(g.nb[k])));

@@ -48,14 +48,16 @@ class SolidIndex {
     return false;
   }
 
-  std::size_t hulls() const { return hulls_; }            // grains with a hull of non-zero volume
-  std::size_t flat_grains() const { return flat_; }       // grains whose particles span no volume
+  std::size_t hulls() const { return hulls_; }       // grains with a hull of non-zero volume
+  std::size_t flat_grains() const { return flat_; }  // grains whose particles span no volume
   std::size_t bins() const { return bin_.size() - 1; }
   std::size_t full_bins() const { return full_bins_; }
   std::size_t sphere_entries() const { return centre_.size(); }
   std::size_t hull_entries() const { return entry_.empty() ? 0 : entry_.size() - 1; }
 
-  struct Plane { double nx, ny, nz, b; };  // unit outward normal, n.x + b <= 0 inside
+  struct Plane {
+    double nx, ny, nz, b;
+  };  // unit outward normal, n.x + b <= 0 inside
 
  private:
   std::size_t bin_of(const Vec3& f) const {
@@ -76,16 +78,18 @@ class SolidIndex {
 
   Box box_;
   std::size_t nb_[3] = {1, 1, 1};
-  double r2_ = 0.25;                         // sphere radius squared, d^2
+  double r2_ = 0.25;  // sphere radius squared, d^2
   // Per bin (plus a sentinel): first sphere centre and first hull entry; the
   // ranges end where the next bin's begin. Bit 31 of `hull` marks a bin
   // entirely inside some hull. Packed together so a point touches one line.
   static constexpr std::uint32_t full_flag = 0x80000000u;
-  struct Bin { std::uint32_t sphere = 0, hull = 0; };
+  struct Bin {
+    std::uint32_t sphere = 0, hull = 0;
+  };
   std::vector<Bin> bin_;
-  std::vector<std::uint32_t> entry_;         // entry e holds planes [entry_[e], entry_[e+1]) (one past the end: sentinel)
-  std::vector<Plane> plane_;                 // facet planes, offsets already shifted to the primary cell
-  std::vector<Vec3> centre_;                 // sphere image centres, cartesian, d
+  std::vector<std::uint32_t> entry_;  // entry e holds planes [entry_[e], entry_[e+1]) (one past the end: sentinel)
+  std::vector<Plane> plane_;          // facet planes, offsets already shifted to the primary cell
+  std::vector<Vec3> centre_;          // sphere image centres, cartesian, d
   std::size_t hulls_ = 0, flat_ = 0, full_bins_ = 0;
 };
 

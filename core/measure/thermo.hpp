@@ -26,9 +26,9 @@ struct Thermo {
   double e_bond = 0.0;
   double e_contact = 0.0;
   double e_wall = 0.0;
-  std::uint64_t contacts = 0;   // non-bonded pairs closer than d
-  double frac_plastic = 0.0;    // fraction of bonds plastically activated
-  double max_strain = 0.0;      // max |r - r0|/r0 over bonds
+  std::uint64_t contacts = 0;  // non-bonded pairs closer than d
+  double frac_plastic = 0.0;   // fraction of bonds plastically activated
+  double max_strain = 0.0;     // max |r - r0|/r0 over bonds
 };
 
 // `tally` must be the tally of the force call of the current state.

@@ -21,7 +21,9 @@ struct CellGrid {
       n[k] = std::max(1, static_cast<int>(std::floor(w[k] / reach)));
       // a sphere of radius `reach` spans reach / w[k] in fractional units
       range[k] = static_cast<int>(std::ceil(reach / (w[k] / n[k]) - 1e-12));
-      if (range[k] > 127) throw std::runtime_error("contact list: box too flat for the contact range (width " + std::to_string(w[k]) + ")");
+      if (range[k] > 127)
+        throw std::runtime_error("contact list: box too flat for the contact range (width " + std::to_string(w[k]) +
+                                 ")");
     }
   }
   int cell_of(double s, int k) const {

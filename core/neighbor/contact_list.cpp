@@ -1,5 +1,5 @@
-#include "core/state/parallel.hpp"
 #include "core/neighbor/contact_list.hpp"
+#include "core/state/parallel.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -66,7 +66,8 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
     std::vector<ContactEntry> row;
     for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {
       row.clear();
-      const int ci[3] = {int(cell[i] % g.n[0]), int(cell[i] / g.n[0] % g.n[1]), int(cell[i] / (std::size_t(g.n[0]) * g.n[1]))};
+      const int ci[3] = {int(cell[i] % g.n[0]), int(cell[i] / g.n[0] % g.n[1]),
+                         int(cell[i] / (std::size_t(g.n[0]) * g.n[1]))};
       // loop over the stencil of cells (and the periodic images they stand for)
       for (int oz = -g.range[2]; oz <= g.range[2]; ++oz) {
         const int cz = ci[2] + oz, wz = int(std::floor(double(cz) / g.n[2])), mz = cz - wz * g.n[2];

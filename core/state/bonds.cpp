@@ -14,19 +14,29 @@ Bonds Bonds::from_pairs(std::size_t n, const std::vector<BondPair>& pairs) {
   Bonds b;
   b.offset.assign(n + 1, 0);
   for (const BondPair& p : pairs) {
-    if (p.i == p.j || p.i >= n || p.j >= n) throw std::invalid_argument("bond joins a particle to itself or to a missing particle");
+    if (p.i == p.j || p.i >= n || p.j >= n)
+      throw std::invalid_argument("bond joins a particle to itself or to a missing particle");
     ++b.offset[p.i + 1];
     ++b.offset[p.j + 1];
   }
   std::partial_sum(b.offset.begin(), b.offset.end(), b.offset.begin());
   const std::size_t m = b.offset[n];
-  b.partner.resize(m); b.r0.resize(m); b.e_p.resize(m); b.activated.resize(m);
+  b.partner.resize(m);
+  b.r0.resize(m);
+  b.e_p.resize(m);
+  b.activated.resize(m);
   std::vector<std::uint32_t> fill(b.offset.begin(), b.offset.end() - 1);
   auto put = [&](std::uint32_t from, std::uint32_t to, const BondPair& p) {
     const std::uint32_t k = fill[from]++;
-    b.partner[k] = to; b.r0[k] = p.r0; b.e_p[k] = p.e_p; b.activated[k] = p.activated;
+    b.partner[k] = to;
+    b.r0[k] = p.r0;
+    b.e_p[k] = p.e_p;
+    b.activated[k] = p.activated;
   };
-  for (const BondPair& p : pairs) { put(p.i, p.j, p); put(p.j, p.i, p); }
+  for (const BondPair& p : pairs) {
+    put(p.i, p.j, p);
+    put(p.j, p.i, p);
+  }
   // Sort each row by partner: canonical order, and neighbours close in memory.
   std::vector<std::uint32_t> idx;
   for (std::size_t i = 0; i < n; ++i) {
@@ -41,7 +51,10 @@ Bonds Bonds::from_pairs(std::size_t n, const std::vector<BondPair>& pairs) {
       for (std::uint32_t k = lo; k < hi; ++k) tmp[k - lo] = arr[idx[k - lo]];
       std::copy(tmp.begin(), tmp.end(), arr.begin() + lo);
     };
-    reorder(b.partner); reorder(b.r0); reorder(b.e_p); reorder(b.activated);
+    reorder(b.partner);
+    reorder(b.r0);
+    reorder(b.e_p);
+    reorder(b.activated);
   }
   b.derive_half();
   return b;
@@ -59,7 +72,11 @@ void Bonds::derive_half() {
     throw std::length_error("bonds: " + std::to_string(n) + " particles, more than the " +
                             std::to_string(BondHalfList::max_particles) + " the bond pass can address");
   const std::size_t nb = count();
-  h.ends.reserve(nb); h.upper.reserve(nb); h.lower.resize(nb); h.r0.reserve(nb); h.e_p.reserve(nb);
+  h.ends.reserve(nb);
+  h.upper.reserve(nb);
+  h.lower.resize(nb);
+  h.r0.reserve(nb);
+  h.e_p.reserve(nb);
   for (std::size_t i = 0; i < n; ++i) {
     h.first[i] = std::uint32_t(h.size());
     std::uint32_t k = offset[i];
@@ -68,7 +85,9 @@ void Bonds::derive_half() {
     for (; k < offset[i + 1]; ++k) {
       h.slot[k] = std::uint32_t(h.size());
       h.ends.push_back(BondHalfList::encode(std::uint32_t(i), partner[k]));
-      h.upper.push_back(k); h.r0.push_back(r0[k]); h.e_p.push_back(e_p[k]);
+      h.upper.push_back(k);
+      h.r0.push_back(r0[k]);
+      h.e_p.push_back(e_p[k]);
     }
   }
   h.first[n] = std::uint32_t(h.size());
@@ -102,7 +121,10 @@ void Bonds::permute(const std::vector<std::size_t>& order) {
   std::vector<std::uint32_t> new_index(n);
   for (std::size_t k = 0; k < n; ++k) new_index[order[k]] = std::uint32_t(k);
   std::vector<BondPair> ps = pairs();
-  for (BondPair& p : ps) { p.i = new_index[p.i]; p.j = new_index[p.j]; }
+  for (BondPair& p : ps) {
+    p.i = new_index[p.i];
+    p.j = new_index[p.j];
+  }
   *this = from_pairs(n, ps);
 }
 

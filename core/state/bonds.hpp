@@ -69,12 +69,12 @@ struct CrossBonds {
 };
 
 struct Bonds {
-  std::vector<std::uint32_t> offset;     // row k is [offset[k], offset[k+1])
-  std::vector<std::uint32_t> partner;    // other particle of each entry
-  std::vector<double> r0;                // built length of each entry
-  std::vector<double> e_p;               // plastic strain of each entry
-  std::vector<std::uint8_t> activated;   // 1 once e_p has ever moved
-  BondHalfList half;                     // derived by from_pairs
+  std::vector<std::uint32_t> offset;    // row k is [offset[k], offset[k+1])
+  std::vector<std::uint32_t> partner;   // other particle of each entry
+  std::vector<double> r0;               // built length of each entry
+  std::vector<double> e_p;              // plastic strain of each entry
+  std::vector<std::uint8_t> activated;  // 1 once e_p has ever moved
+  BondHalfList half;                    // derived by from_pairs
 
   std::size_t count() const { return partner.size() / 2; }
   bool empty() const { return partner.empty(); }

@@ -19,7 +19,9 @@ void Box::wrap(Vec3& x, std::array<int, 3>& image) const {
   // per period; a point left a round-off outside a face is clamped later by
   // the cell binning, never moved again.
   x -= h_times({double(nx), double(ny), double(nz)});
-  image[0] += nx; image[1] += ny; image[2] += nz;
+  image[0] += nx;
+  image[1] += ny;
+  image[2] += nz;
 }
 
 }  // namespace gp

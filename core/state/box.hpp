@@ -40,9 +40,7 @@ struct Box {
     return {lo.x + lx * s.x + xy * s.y + xz * s.z, lo.y + ly * s.y + yz * s.z, lo.z + lz * s.z};
   }
   // h times a vector of fractional displacements (no origin).
-  Vec3 h_times(const Vec3& s) const {
-    return {lx * s.x + xy * s.y + xz * s.z, ly * s.y + yz * s.z, lz * s.z};
-  }
+  Vec3 h_times(const Vec3& s) const { return {lx * s.x + xy * s.y + xz * s.z, ly * s.y + yz * s.z, lz * s.z}; }
 
   // Nearest periodic image of a displacement (see PeriodicImage).
   Vec3 minimum_image(const Vec3& d) const;
@@ -70,7 +68,10 @@ struct PeriodicImage {
   Vec3 operator()(Vec3 d) const {
     const double nz = __builtin_nearbyint(d.z * ilz);
     d.z -= nz * lz;
-    if constexpr (Triclinic) { d.y -= nz * yz; d.x -= nz * xz; }
+    if constexpr (Triclinic) {
+      d.y -= nz * yz;
+      d.x -= nz * xz;
+    }
     const double ny = __builtin_nearbyint(d.y * ily);
     d.y -= ny * ly;
     if constexpr (Triclinic) d.x -= ny * xy;

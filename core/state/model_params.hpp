@@ -58,13 +58,25 @@ struct ModelParam {
 namespace model_param_rows {
 constexpr ModelParam number(std::string_view name, double Model::*m, std::string_view unit, double value, double lower,
                             bool lower_open, double upper, bool in_campaign, InJobId id, std::string_view what) {
-  return {name, ParamKind::number, m, nullptr, nullptr, nullptr, unit, value, lower, lower_open, upper, in_campaign, id,
-          what};
+  return {name,  ParamKind::number, m,     nullptr,     nullptr, nullptr, unit, value,
+          lower, lower_open,        upper, in_campaign, id,      what};
 }
 constexpr ModelParam loose(std::string_view name, double Model::*m, std::string_view unit, double value,
                            std::string_view what) {
-  return {name, ParamKind::number, m, nullptr, nullptr, nullptr, unit, value, -std::numeric_limits<double>::infinity(),
-          false, std::numeric_limits<double>::infinity(), false, InJobId::never, what};
+  return {name,
+          ParamKind::number,
+          m,
+          nullptr,
+          nullptr,
+          nullptr,
+          unit,
+          value,
+          -std::numeric_limits<double>::infinity(),
+          false,
+          std::numeric_limits<double>::infinity(),
+          false,
+          InJobId::never,
+          what};
 }
 inline constexpr double inf = std::numeric_limits<double>::infinity();
 }  // namespace model_param_rows
@@ -114,9 +126,15 @@ constexpr bool model_params_defaults_agree() {
   const Model m{};
   for (const ModelParam& p : model_params) {
     switch (p.kind) {
-      case ParamKind::number: if (m.*p.number != p.value) return false; break;
-      case ParamKind::flag: if ((m.*p.flag ? 1.0 : 0.0) != p.value) return false; break;
-      case ParamKind::cap: if (double(m.*p.cap == PlasticCap::r0 ? 0 : 1) != p.value) return false; break;
+      case ParamKind::number:
+        if (m.*p.number != p.value) return false;
+        break;
+      case ParamKind::flag:
+        if ((m.*p.flag ? 1.0 : 0.0) != p.value) return false;
+        break;
+      case ParamKind::cap:
+        if (double(m.*p.cap == PlasticCap::r0 ? 0 : 1) != p.value) return false;
+        break;
       case ParamKind::point: {
         const Vec3 v = m.*p.point;
         if (v.x != p.value || v.y != p.value || v.z != p.value) return false;

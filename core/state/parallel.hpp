@@ -17,4 +17,4 @@ inline constexpr std::size_t force_block_size = 512;
 // docs/performance.md). The last-level cache one core sees on this machine
 // kind is 32 MiB (the operating system reports the whole package's).
 inline constexpr std::size_t fold_beyond_bytes = std::size_t(32) << 20;
-}
+}  // namespace gp

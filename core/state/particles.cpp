@@ -10,8 +10,13 @@ static void apply(std::vector<T>& a, const std::vector<std::size_t>& order) {
 }
 
 void Particles::permute(const std::vector<std::size_t>& order) {
-  apply(id, order); apply(type, order); apply(grain, order);
-  apply(x, order); apply(v, order); apply(f, order); apply(image, order);
+  apply(id, order);
+  apply(type, order);
+  apply(grain, order);
+  apply(x, order);
+  apply(v, order);
+  apply(f, order);
+  apply(image, order);
 }
 
 }  // namespace gp

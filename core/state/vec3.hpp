@@ -7,9 +7,24 @@ namespace gp {
 struct Vec3 {
   double x = 0.0, y = 0.0, z = 0.0;
 
-  constexpr Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-  constexpr Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-  constexpr Vec3& operator*=(double s) { x *= s; y *= s; z *= s; return *this; }
+  constexpr Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  constexpr Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
+  constexpr Vec3& operator*=(double s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
   constexpr double operator[](int a) const { return a == 0 ? x : (a == 1 ? y : z); }
   constexpr double& operator[](int a) { return a == 0 ? x : (a == 1 ? y : z); }
   friend constexpr bool operator==(const Vec3&, const Vec3&) = default;
@@ -30,13 +45,23 @@ constexpr Vec3 cross(const Vec3& a, const Vec3& b) {
 // Symmetric 3x3 tensor in Voigt order xx, yy, zz, xy, xz, yz (LAMMPS's order).
 struct Sym6 {
   double v[6] = {0, 0, 0, 0, 0, 0};
-  constexpr Sym6& operator+=(const Sym6& o) { for (int k = 0; k < 6; ++k) v[k] += o.v[k]; return *this; }
-  constexpr Sym6& operator*=(double s) { for (double& c : v) c *= s; return *this; }
+  constexpr Sym6& operator+=(const Sym6& o) {
+    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
+    return *this;
+  }
+  constexpr Sym6& operator*=(double s) {
+    for (double& c : v) c *= s;
+    return *this;
+  }
   constexpr double trace() const { return v[0] + v[1] + v[2]; }
   // Adds the outer product a (x) b, symmetrised.
   constexpr void add_outer(const Vec3& a, const Vec3& b, double s = 1.0) {
-    v[0] += s * a.x * b.x; v[1] += s * a.y * b.y; v[2] += s * a.z * b.z;
-    v[3] += s * a.x * b.y; v[4] += s * a.x * b.z; v[5] += s * a.y * b.z;
+    v[0] += s * a.x * b.x;
+    v[1] += s * a.y * b.y;
+    v[2] += s * a.z * b.z;
+    v[3] += s * a.x * b.y;
+    v[4] += s * a.x * b.z;
+    v[5] += s * a.y * b.z;
   }
 };
 

@@ -8,7 +8,6 @@
 #include <string>
 #include <utility>
 
-
 namespace gp {
 
 void System::sort_spatially() {
@@ -68,10 +67,12 @@ void System::check() const {
     if (bonds.half_valid()) {
       const BondHalfList& h = bonds.half;
       for (std::size_t b = 0; b < h.e_p.size(); ++b)
-        if (std::memcmp(&h.e_p[b], &bonds.e_p[h.upper[b]], 8) != 0 || std::memcmp(&h.e_p[b], &bonds.e_p[h.lower[b]], 8) != 0 ||
+        if (std::memcmp(&h.e_p[b], &bonds.e_p[h.upper[b]], 8) != 0 ||
+            std::memcmp(&h.e_p[b], &bonds.e_p[h.lower[b]], 8) != 0 ||
             std::memcmp(&h.r0[b], &bonds.r0[h.upper[b]], 8) != 0)
           throw std::invalid_argument("bond between particles " + std::to_string(p.id[h.lower_end(b)]) + " and " +
-                                      std::to_string(p.id[h.upper_end(b)]) + ": the half list's copy of r0 or e_p differs");
+                                      std::to_string(p.id[h.upper_end(b)]) +
+                                      ": the half list's copy of r0 or e_p differs");
     }
   }
   if (!(model.eps_p > 0)) throw std::invalid_argument("eps_p must be positive");

@@ -40,14 +40,16 @@ int main(int argc, char** argv) {
     for (std::int64_t k = 0; k < steps; k += stretch) {
       gp::test::put_tally(integ.run(s, std::min(stretch, steps - k), nullptr), tallies);
       const gp::DomainStats& st = *gp::domain_stats(s);
-      arrived += st.arrived; builds += st.builds; forward_bytes += st.forward_bytes;
+      arrived += st.arrived;
+      builds += st.builds;
+      forward_bytes += st.forward_bytes;
       ghosts_max = std::max(ghosts_max, st.ghosts);
       owned_min = std::min(owned_min, st.owned);
     }
     const gp::DomainStats& st = *gp::domain_stats(s);
     // each rank's counts, one line each, on rank 0
-    double mine[6] = {double(st.owned), double(ghosts_max), double(owned_min), double(arrived), double(builds),
-                      double(forward_bytes)};
+    double mine[6] = {double(st.owned), double(ghosts_max), double(owned_min),
+                      double(arrived),  double(builds),     double(forward_bytes)};
     std::vector<double> all(6 * std::size_t(size));
     MPI_Gather(mine, 6, MPI_DOUBLE, all.data(), 6, MPI_DOUBLE, 0, MPI_COMM_WORLD);
     if (rank == 0) {
@@ -57,7 +59,8 @@ int main(int argc, char** argv) {
       f.write(reinterpret_cast<const char*>(p.v.data()), std::streamsize(p.v.size() * sizeof(gp::Vec3)));
       f.write(reinterpret_cast<const char*>(p.f.data()), std::streamsize(p.f.size() * sizeof(gp::Vec3)));
       f.write(reinterpret_cast<const char*>(s.bonds.e_p.data()), std::streamsize(s.bonds.e_p.size() * sizeof(double)));
-      f.write(reinterpret_cast<const char*>(s.nonaffine.data()), std::streamsize(s.nonaffine.size() * sizeof(gp::Vec3)));
+      f.write(reinterpret_cast<const char*>(s.nonaffine.data()),
+              std::streamsize(s.nonaffine.size() * sizeof(gp::Vec3)));
       std::ofstream(out + ".tally", std::ios::binary)
           .write(reinterpret_cast<const char*>(tallies.data()), std::streamsize(tallies.size() * sizeof(double)));
       std::ofstream t(out + ".stats");

@@ -20,9 +20,10 @@ int main(int argc, char** argv) {
   const gp::System s = gp::grain_packing(n, R, seed, &r);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-  std::printf("bench_build: %zu grains of R = %g d: %zu particles, %zu bonds (%.3f per particle), "
-              "DEM phi %.4f, expansion %.5f, phi (hulls of R) %.4f\n",
-              n, R, s.size(), s.bonds.count(), r.bonds_per_particle, r.dem_phi, r.expansion, r.phi);
+  std::printf(
+      "bench_build: %zu grains of R = %g d: %zu particles, %zu bonds (%.3f per particle), "
+      "DEM phi %.4f, expansion %.5f, phi (hulls of R) %.4f\n",
+      n, R, s.size(), s.bonds.count(), r.bonds_per_particle, r.dem_phi, r.expansion, r.phi);
   std::printf("bench_build: %.2f s wall, %.2f s CPU (all threads)\n", wall, cpu);
   return 0;
 }

@@ -20,6 +20,9 @@
 // times a cache line's trip between the two CPUs before and after.
 #include <omp.h>
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/utsname.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -30,17 +33,14 @@
 #include <thread>
 #include <utility>
 #include <vector>
-#include <pthread.h>
-#include <sched.h>
-#include <sys/utsname.h>
 
+#include "core/backend/backend.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/replicate.hpp"
-#include "core/backend/backend.hpp"
 #include "core/cpu/forces.hpp"
-#include "core/io/lammps_data.hpp"
 #include "core/integrate/explosion_guard.hpp"
 #include "core/integrate/velocity_verlet.hpp"
+#include "core/io/lammps_data.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/system/system.hpp"
 
@@ -91,7 +91,11 @@ double half_list_ns(System& s, int reps) {
   const std::vector<BondPair> pairs = s.bonds.pairs();
   std::vector<std::uint32_t> bi(pairs.size()), bj(pairs.size());
   std::vector<double> r0(pairs.size());
-  for (std::size_t k = 0; k < pairs.size(); ++k) { bi[k] = pairs[k].i; bj[k] = pairs[k].j; r0[k] = pairs[k].r0; }
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    bi[k] = pairs[k].i;
+    bj[k] = pairs[k].j;
+    r0[k] = pairs[k].r0;
+  }
   const PeriodicImage<false> image(s.box);
   std::vector<Vec3>& x = s.particles.x;
   std::vector<Vec3>& v = s.particles.v;
@@ -124,8 +128,8 @@ std::pair<double, double> paths_ns(System s, const Effects& fx) {
     for (int path = 0; path < 2; ++path) {
       const auto t0 = clk::now();
       for (int r = 0; r < 10; ++r) cpu_forces(s, {false, path == 0 ? BondPath::rows : BondPath::once});
-      best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
-                                            (10.0 * double(s.size())));
+      best[path] = std::min(best[path],
+                            1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (10.0 * double(s.size())));
     }
   return {best[0], best[1]};
 }
@@ -153,8 +157,8 @@ double alu_block_seconds(int threads) {
 }
 
 struct Scaling {
-  double one, two;            // ns per particle-step, best round of each (one: on either CPU)
-  double alu_one, alu_two;    // seconds of one ALU block per thread, best round of each
+  double one, two;          // ns per particle-step, best round of each (one: on either CPU)
+  double alu_one, alu_two;  // seconds of one ALU block per thread, best round of each
   // One thread pinned to each of the first two CPUs in turn (when there are
   // two): the best round on each, and each round's efficiency of two
   // threads against the two CPUs' own speeds of the moment.
@@ -195,7 +199,9 @@ void on_cpu(int cpu, F&& f) {
 // the minute, and with it the time two threads lose on the lines of their
 // boundary (measured: docs/performance.md).
 double line_one_way_ns(int cpu_a, int cpu_b) {
-  struct alignas(128) Line { std::atomic<long> turn{0}; };
+  struct alignas(128) Line {
+    std::atomic<long> turn{0};
+  };
   Line line;
   const long n = 200'000;
   double best = 1e30;
@@ -204,7 +210,8 @@ double line_one_way_ns(int cpu_a, int cpu_b) {
     std::thread other([&] {
       on_cpu(cpu_b, [&] {
         for (long i = 0; i < n; ++i) {
-          while (line.turn.load(std::memory_order_acquire) != 2 * i + 1) {}
+          while (line.turn.load(std::memory_order_acquire) != 2 * i + 1) {
+          }
           line.turn.store(2 * i + 2, std::memory_order_release);
         }
       });
@@ -214,7 +221,8 @@ double line_one_way_ns(int cpu_a, int cpu_b) {
       const auto t0 = clk::now();
       for (long i = 0; i < n; ++i) {
         line.turn.store(2 * i + 1, std::memory_order_release);
-        while (line.turn.load(std::memory_order_acquire) != 2 * i + 2) {}
+        while (line.turn.load(std::memory_order_acquire) != 2 * i + 2) {
+        }
       }
       ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / double(2 * n);
     });
@@ -258,8 +266,7 @@ Scaling scaling_ns(System s, int rounds) {
     integ.step(s, false);  // wake the threads
     const auto t0 = clk::now();
     integ.run(s, steps);  // as jobs run their stretches
-    const double ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
-                      (double(steps) * double(s.size()));
+    const double ns = 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (double(steps) * double(s.size()));
     const int t = threads - 1;
     best[t] = std::min(best[t], ns);
     alu[t] = std::min(alu[t], alu_block_seconds(threads));
@@ -308,14 +315,14 @@ Fusion fusion_ns(System s, int threads, int rounds) {
                           : path == 3 ? Integrator::FoldStarts::always
                                       : Integrator::FoldStarts::beyond_cache;
       const auto t0 = clk::now();
-      if (path == 0) for (int k = 0; k < steps; ++k) integ.step(s, k + 1 == steps);  // run() tallies its last
+      if (path == 0)
+        for (int k = 0; k < steps; ++k) integ.step(s, k + 1 == steps);  // run() tallies its last
       else integ.run(s, steps, path >= 2 ? &guard : nullptr);
       best[path] = std::min(best[path], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
                                             (double(steps) * double(s.size())));
     }
   return {best[0], best[1], best[2], best[3], Integrator::step_bytes(s)};
 }
-
 
 // The clock each of `threads` threads runs at, all at once: a chain of
 // dependent integer adds retires one add per cycle, so adds per second is
@@ -366,8 +373,8 @@ TallyCost tally_ns(System s) {
     for (int k = 0; k < 3; ++k) {
       const auto t0 = clk::now();
       for (int r = 0; r < 10; ++r) cpu_forces(s, {k == 2, k == 0 ? BondPath::once : BondPath::rows});
-      best[k] = std::min(best[k], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
-                                      (10.0 * double(s.size())));
+      best[k] =
+          std::min(best[k], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (10.0 * double(s.size())));
     }
   return {best[0], best[1], best[2]};
 }
@@ -379,7 +386,8 @@ int main(int argc, char** argv) {
   const int only_threads = argc > 4 ? std::atoi(argv[4]) : 0;
   if (only != "all" && only != "elastic" && only != "plastic" && only != "full" && only != "paths" &&
       only != "scaling" && only != "fusion" && only != "tally") {
-    std::fprintf(stderr, "bench_core: model must be all, elastic, plastic, full, paths, scaling, fusion or tally, not '%s'\n",
+    std::fprintf(stderr,
+                 "bench_core: model must be all, elastic, plastic, full, paths, scaling, fusion or tally, not '%s'\n",
                  only.c_str());
     return 2;
   }
@@ -406,8 +414,8 @@ int main(int argc, char** argv) {
   // GP_BENCH_REPLICATE=r runs the solid repeated r x r x r times
   if (const char* rep = std::getenv("GP_BENCH_REPLICATE"); rep && std::atoi(rep) > 1) {
     s = replicated(s, std::atoi(rep));
-    std::printf("# replicated %d x %d x %d: %zu particles, %zu bonds\n", std::atoi(rep), std::atoi(rep),
-                std::atoi(rep), s.size(), s.bonds.count());
+    std::printf("# replicated %d x %d x %d: %zu particles, %zu bonds\n", std::atoi(rep), std::atoi(rep), std::atoi(rep),
+                s.size(), s.bonds.count());
   }
   s.sort_spatially();  // as every job does before it runs (campaign/run/jobs.cpp)
   print_clocks("before");
@@ -429,9 +437,8 @@ int main(int argc, char** argv) {
       if (only_threads > 0 && t != only_threads) continue;
       const Result r = run(s, models[m], t, steps);
       if (t == 1) one[m] = r.ns_per_particle_step;
-      std::printf("%-22s %8d %16.2f %13.1f%% %8llu %8llu", names[m], t, r.ns_per_particle_step,
-                  100 * r.rebuild_share, static_cast<unsigned long long>(r.builds),
-                  static_cast<unsigned long long>(r.exact_checks));
+      std::printf("%-22s %8d %16.2f %13.1f%% %8llu %8llu", names[m], t, r.ns_per_particle_step, 100 * r.rebuild_share,
+                  static_cast<unsigned long long>(r.builds), static_cast<unsigned long long>(r.exact_checks));
       if (t == 2 && one[m] > 0) std::printf("   speed-up %.2fx", one[m] / r.ns_per_particle_step);
       std::printf("\n");
     }
@@ -441,8 +448,10 @@ int main(int argc, char** argv) {
     int rounds = only == "scaling" ? 40 : 15;
     if (const char* r = std::getenv("GP_BENCH_ROUNDS"); r && std::atoi(r) > 0) rounds = std::atoi(r);
     const Scaling sc = scaling_ns(s, rounds);
-    std::printf("# full model, whole steps, 1 and 2 threads alternating in one process, best of %d rounds of 50: "
-                "%.2f and %.2f ns/particle-step, speed-up %.2fx\n", rounds, sc.one, sc.two, sc.one / sc.two);
+    std::printf(
+        "# full model, whole steps, 1 and 2 threads alternating in one process, best of %d rounds of 50: "
+        "%.2f and %.2f ns/particle-step, speed-up %.2fx\n",
+        rounds, sc.one, sc.two, sc.one / sc.two);
     std::printf("# the VM's ceiling in the same rounds: a compute-only loop on 2 threads does %.2fx the work of 1\n",
                 2.0 * sc.alu_one / sc.alu_two);
     if (sc.pinned && !sc.efficiency.empty()) {
@@ -451,12 +460,13 @@ int main(int argc, char** argv) {
       const double median = e.size() % 2 ? e[e.size() / 2] : 0.5 * (e[e.size() / 2 - 1] + e[e.size() / 2]);
       std::printf("# a cache line from CPU %d to CPU %d, one way: %.0f ns before the rounds, %.0f after\n", sc.cpu[0],
                   sc.cpu[1], sc.line_ns[0], sc.line_ns[1]);
-      std::printf("# one thread pinned to CPU %d and to CPU %d in each round: best %.2f and %.2f ns/particle-step; "
-                  "2 threads against the sum of the two CPUs' rates of the same round, efficiency median %.3f "
-                  "(quartiles %.3f-%.3f; the best round's pair %.3f): a speed-up of %.2fx on two equally fast "
-                  "CPUs\n",
-                  sc.cpu[0], sc.cpu[1], sc.on_cpu[0], sc.on_cpu[1], median, e[e.size() / 4], e[(3 * e.size()) / 4],
-                  (1.0 / sc.two) / (1.0 / sc.on_cpu[0] + 1.0 / sc.on_cpu[1]), 2.0 * median);
+      std::printf(
+          "# one thread pinned to CPU %d and to CPU %d in each round: best %.2f and %.2f ns/particle-step; "
+          "2 threads against the sum of the two CPUs' rates of the same round, efficiency median %.3f "
+          "(quartiles %.3f-%.3f; the best round's pair %.3f): a speed-up of %.2fx on two equally fast "
+          "CPUs\n",
+          sc.cpu[0], sc.cpu[1], sc.on_cpu[0], sc.on_cpu[1], median, e[e.size() / 4], e[(3 * e.size()) / 4],
+          (1.0 / sc.two) / (1.0 / sc.on_cpu[0] + 1.0 / sc.on_cpu[1]), 2.0 * median);
     }
   }
   if (only == "fusion" || only == "all")
@@ -465,24 +475,26 @@ int main(int argc, char** argv) {
       int rounds = 15;
       if (const char* env = std::getenv("GP_BENCH_ROUNDS"); env && std::atoi(env) > 0) rounds = std::atoi(env);
       const Fusion r = fusion_ns(s, t, rounds);
-      std::printf("# full model, %d thread%s, whole steps one at a time against runs of 50 (each step's end fused with "
-                  "the next one's start), alternating, best of %d: %.2f and %.2f ns/particle-step, %.3fx; "
-                  "runs with the explosion guard, as jobs run them, with each fused start a pass of its own: "
-                  "%.2f, %.3fx; folded into the next force call: %.2f, %.3fx (a step's data %.1f MB: "
-                  "runs fold above %.1f)\n",
-                  t, t == 1 ? "" : "s", rounds, r.stepped, r.fused, r.stepped / r.fused, r.guarded,
-                  r.stepped / r.guarded, r.folded, r.stepped / r.folded, double(r.step_bytes) / 1e6, double(fold_beyond_bytes) / 1e6);
+      std::printf(
+          "# full model, %d thread%s, whole steps one at a time against runs of 50 (each step's end fused with "
+          "the next one's start), alternating, best of %d: %.2f and %.2f ns/particle-step, %.3fx; "
+          "runs with the explosion guard, as jobs run them, with each fused start a pass of its own: "
+          "%.2f, %.3fx; folded into the next force call: %.2f, %.3fx (a step's data %.1f MB: "
+          "runs fold above %.1f)\n",
+          t, t == 1 ? "" : "s", rounds, r.stepped, r.fused, r.stepped / r.fused, r.guarded, r.stepped / r.guarded,
+          r.folded, r.stepped / r.folded, double(r.step_bytes) / 1e6, double(fold_beyond_bytes) / 1e6);
     }
   if (only == "tally" || only == "all" || only == "paths")
     for (int t : {1, 2}) {
       if (only_threads > 0 && t != only_threads) continue;
       omp_set_num_threads(t);
       const TallyCost c = tally_ns(s);
-      std::printf("# tallied force call (a thermo row), full model, %d thread%s, best of 15 alternating rounds: "
-                  "%.2f ns/particle, against untallied %.2f by every row (+%.1f%%) and %.2f by each bond once "
-                  "(+%.1f%%)\n",
-                  t, t == 1 ? "" : "s", c.tallied, c.rows, 100 * (c.tallied / c.rows - 1), c.once,
-                  100 * (c.tallied / c.once - 1));
+      std::printf(
+          "# tallied force call (a thermo row), full model, %d thread%s, best of 15 alternating rounds: "
+          "%.2f ns/particle, against untallied %.2f by every row (+%.1f%%) and %.2f by each bond once "
+          "(+%.1f%%)\n",
+          t, t == 1 ? "" : "s", c.tallied, c.rows, 100 * (c.tallied / c.rows - 1), c.once,
+          100 * (c.tallied / c.once - 1));
     }
   if (only != "all" && only != "paths") {
     print_clocks("after");
@@ -491,15 +503,18 @@ int main(int argc, char** argv) {
   omp_set_num_threads(1);
   const int reps = 50;
   const double half = half_list_ns(s, reps);
-  std::printf("# force call alone, 1 thread, best of 15 alternating rounds: every row (each bond twice) "
-              "against each bond once\n");
+  std::printf(
+      "# force call alone, 1 thread, best of 15 alternating rounds: every row (each bond twice) "
+      "against each bond once\n");
   for (int m = 0; m < 3; ++m) {
     const auto [rows, once] = paths_ns(s, models[m]);
     std::printf("#   %-22s rows %7.2f ns/particle, once %7.2f ns/particle (%.2fx)\n", names[m], rows, once,
                 rows / once);
   }
-  std::printf("# bond force loop of a serial half list that scatters to both ends (elastic, damped): "
-              "%.2f ns/particle\n", half);
+  std::printf(
+      "# bond force loop of a serial half list that scatters to both ends (elastic, damped): "
+      "%.2f ns/particle\n",
+      half);
   // Shared trajectories (issue 7): the trunk job watches its bond strain on
   // every force call. Force calls of the full model without and with the
   // watch, alternating, best of 5 (the VM's noise is one-sided).
@@ -514,8 +529,8 @@ int main(int argc, char** argv) {
         w.watch_bond_strain = on != 0;
         const auto t0 = clk::now();
         for (int r = 0; r < 20; ++r) compute_forces(w, false);
-        best[on] = std::min(best[on], 1e9 * std::chrono::duration<double>(clk::now() - t0).count() /
-                                          (20.0 * double(w.size())));
+        best[on] = std::min(best[on],
+                            1e9 * std::chrono::duration<double>(clk::now() - t0).count() / (20.0 * double(w.size())));
       }
     std::printf("# strain watch, 1 thread, full-model force call: %.2f ns/particle without, %.2f with (+%.1f%%)\n",
                 best[0], best[1], 100 * (best[1] / best[0] - 1));

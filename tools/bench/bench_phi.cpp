@@ -60,10 +60,11 @@ void run(const char* name, const gp::System& s) {
   {
     const auto t0 = std::chrono::steady_clock::now();
     const gp::SolidIndex idx(s);
-    std::printf("%s: %zu particles, %zu hulls, box %.1f^3, %zu bins (%zu full), %zu sphere and %zu hull entries, "
-                "index build %.3f s (%d threads)\n",
-                name, s.size(), idx.hulls(), s.box.lx, idx.bins(), idx.full_bins(), idx.sphere_entries(),
-                idx.hull_entries(), seconds_since(t0), omp_get_max_threads());
+    std::printf(
+        "%s: %zu particles, %zu hulls, box %.1f^3, %zu bins (%zu full), %zu sphere and %zu hull entries, "
+        "index build %.3f s (%d threads)\n",
+        name, s.size(), idx.hulls(), s.box.lx, idx.bins(), idx.full_bins(), idx.sphere_entries(), idx.hull_entries(),
+        seconds_since(t0), omp_get_max_threads());
   }
   std::printf("%-8s %-7s %9s %8s %10s %8s %12s %10s %12s\n", "sampler", "threads", "points", "total_s", "ns/point",
               "cpu_s", "cpu_ns/point", "phi", "phi_err");
