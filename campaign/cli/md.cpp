@@ -158,7 +158,7 @@ int run_md(const MdOptions& o, const World& w) {
     const bool want = (k % every == 0) || k == o.steps;
     ForceTally t;
     try {
-      t = integ.run(s, stretch, &guard);
+      t = integ.run(s, stretch, &guard, want);
     } catch (const InstabilityError& e) {
       // judged on the whole state, alike on every rank
       if (root) std::fprintf(stderr, "grainpress md: %s; no dump written\n", e.info().message().c_str());

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "campaign/run/jobs.hpp"
+#include "core/backend/backend.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/replicate.hpp"
 #include "core/integrate/explosion_guard.hpp"
@@ -122,7 +123,6 @@ Cost probe_cost(const CampaignSpec& c, const Plan& plan, const ProbeOptions& o) 
   // In rounds of about probe_round_steps steps: the figure is the median
   // round's, so that a moment of another process's load does not decide it.
   std::int64_t steps = 0;
-  ForceTally tally;
   std::vector<double> per_step;  // seconds per step of each round
   const auto t0 = clk::now();
   while (steps < o.steps && (steps == 0 || seconds_since(t0) < o.budget_seconds)) {
@@ -130,7 +130,7 @@ Cost probe_cost(const CampaignSpec& c, const Plan& plan, const ProbeOptions& o) 
     std::int64_t in_round = 0;
     while (in_round < probe_round_steps && steps < o.steps) {
       const std::int64_t k = std::min<std::int64_t>({stretch, o.steps - steps, probe_round_steps - in_round});
-      tally = integ.run(s, k, &guard);
+      integ.run(s, k, &guard, false);  // untallied, as a compaction's stretches that end at no row
       steps += k;
       in_round += k;
     }
@@ -139,9 +139,11 @@ Cost probe_cost(const CampaignSpec& c, const Plan& plan, const ProbeOptions& o) 
   std::sort(per_step.begin(), per_step.end());
   const std::size_t m = per_step.size();
   const double step_seconds_each = m % 2 ? per_step[m / 2] : 0.5 * (per_step[m / 2 - 1] + per_step[m / 2]);
-  // One row, as a compaction takes it every thermo_every steps.
+  // One row, as a compaction takes it every thermo_every steps: its
+  // stretch's tallied last force call (here the same forces again, tallied)
+  // and the measurements.
   const auto t1 = clk::now();
-  const Thermo th = measure_thermo(s, tally);
+  const Thermo th = measure_thermo(s, compute_forces(s, true));
   PhiOptions po;
   po.points = run::tracking_points;
   po.seed = seed;

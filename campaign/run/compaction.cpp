@@ -515,7 +515,7 @@ bool Compaction::run_stretches() {
     if (group_) k = group_->leader_says(int(k));  // the kill hook's step is the leader's (its environment)
     const bool want = (s_.step + k) % every == 0;
     // throws InstabilityError at the step the guard objects to, before it reaches a row or a checkpoint
-    const ForceTally tally = integ_.run(s_, k, &guard);
+    const ForceTally tally = integ_.run(s_, k, &guard, want);  // tallied only for a row
     out_.particle_steps += std::int64_t(n) * k;
     bool due = false, stop = false;
     together([&] {

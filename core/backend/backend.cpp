@@ -29,7 +29,7 @@ class ReferenceBackend final : public PlainSteps<&reference_forces> {
   ForceTally run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard) const override {
     ForceTally t;
     for (std::int64_t k = 0; k < steps; ++k) {
-      t = step(s, integ, k + 1 == steps);
+      t = step(s, integ, k + 1 == steps && integ.tally_last);
       if (guard) guard->require_stable(s, integ);
     }
     return t;
@@ -64,7 +64,12 @@ void Integrator::setup(System& s) { backend_of(*this).setup(s, *this); }
 
 ForceTally Integrator::step(System& s, bool tally) { return backend_of(*this).step(s, *this, tally); }
 
-ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* guard) {
+ForceTally Integrator::run(System& s, std::int64_t steps, const ExplosionGuard* guard, bool tally) {
+  tally_last = tally;
+  struct Restore {
+    bool& flag;
+    ~Restore() { flag = true; }
+  } restore{tally_last};  // also when the guard throws
   return backend_of(*this).run(s, *this, steps, guard);
 }
 

@@ -20,7 +20,7 @@ class ExplosionGuard;
 ForceTally cpu_step_forces(System& s, bool tally);
 
 // `steps` steps of integ, fused where nothing looks between them; the
-// tally is that of the last step (Integrator::run).
+// tally is that of the last step, when integ.tally_last (Integrator::run).
 ForceTally cpu_run(System& s, Integrator& integ, std::int64_t steps, const ExplosionGuard* guard);
 
 }  // namespace gp

@@ -62,7 +62,13 @@ struct Integrator {
   // is the CPU layer's run (core/cpu/run.hpp); the reference's is step()
   // after step().
   // Throws InstabilityError as require_stable does, at the step it would.
-  ForceTally run(System& s, std::int64_t steps, const ExplosionGuard* guard = nullptr);
+  // With `tally` false the last step is not tallied either (a stretch that
+  // ends at no row: a tallied force call costs many untallied ones) and the
+  // tally returned is zero, unless the backend tallies anyway (the domain
+  // decomposition's does); the steps' bits are the same.
+  ForceTally run(System& s, std::int64_t steps, const ExplosionGuard* guard = nullptr, bool tally = true);
+  // The `tally` of the run in progress, for the backends' run().
+  bool tally_last = true;
 
   // A bound on every particle's displacement since the contact list's last
   // exact check, grown by each drift (velocity_verlet.cpp), so that the
