@@ -12,7 +12,11 @@
 // comparison of 1 and 2 threads, "fusion" only that of
 // stepping one step at a time against Integrator::run (and, with the
 // explosion guard, its fused starts as passes against folded into the
-// force call), "tally" only the cost of a tallied force call (a thermo row). GP_BENCH_REPLICATE=r repeats the solid
+// force call), "tally" only the cost of a tallied force call (a thermo row).
+// The models' runs are guarded, as md's and jobs' are. GP_BENCH_DATA=FILE
+// runs a scene read from a data file instead of the solid (the grain
+// workload: a packing of 64 grains of R = 3 d); GP_BENCH_STRETCH=k runs the
+// models' steps in stretches of k steps, as a job's between rows. GP_BENCH_REPLICATE=r repeats the solid
 // r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size).
 // GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15) and of "fusion" (15).
 // "scaling" also pins one thread to each of the first two CPUs in every
@@ -71,13 +75,22 @@ Integrator compaction(System& s, const Effects& fx) {
   return integ;
 }
 
-Result run(System s, const Effects& fx, int threads, int steps) {
+// Guarded, as md and jobs run; in one stretch (as md without --thermo) or,
+// with `stretch` > 0, in stretches of that many steps whose last step is
+// untallied but for the run's last (as a job's stretches between rows).
+Result run(System s, const Effects& fx, int threads, int steps, int stretch) {
   omp_set_num_threads(threads);
   Integrator integ = compaction(s, fx);
+  const ExplosionGuard guard(s);
   const std::uint64_t b0 = s.contacts.builds, c0 = integ.exact_checks;
   const double bs0 = s.contacts.build_seconds;
   const auto t0 = clk::now();
-  integ.run(s, steps);  // as jobs run their stretches
+  if (stretch <= 0) integ.run(s, steps, &guard);
+  for (int done = 0; stretch > 0 && done < steps;) {
+    const int k = std::min(stretch, steps - done);
+    done += k;
+    integ.run(s, k, &guard, done == steps);
+  }
   const double secs = std::chrono::duration<double>(clk::now() - t0).count();
   return {1e9 * secs / (double(steps) * double(s.size())), (s.contacts.build_seconds - bs0) / secs,
           s.contacts.builds - b0, integ.exact_checks - c0};
@@ -392,8 +405,19 @@ int main(int argc, char** argv) {
   // the 40k solid takes a minute); r0 is re-read as the distance at load,
   // which is how the solid was bonded.
   const char* cache = std::getenv("GP_BENCH_SOLID");
+  // GP_BENCH_DATA=FILE.data runs that scene instead (a packing of grains:
+  // `grainpress build packing`), with the bonds' r0 and e_p it records
+  const char* data = std::getenv("GP_BENCH_DATA");
   System s;
-  if (cache && std::filesystem::exists(cache)) {
+  if (data) {
+    if (!std::filesystem::exists(data)) {
+      std::fprintf(stderr, "bench_core: GP_BENCH_DATA: no such file '%s'\n", data);
+      return 2;
+    }
+    s = read_lammps_data(data);
+    std::printf("# read %zu particles, %zu bonds from %s (GP_BENCH_DATA: this scene, not the bulk solid)\n", s.size(),
+                s.bonds.count(), data);
+  } else if (cache && std::filesystem::exists(cache)) {
     s = read_lammps_data(cache);
     std::printf("# read %zu particles, %zu bonds from %s\n", s.size(), s.bonds.count(), cache);
   } else {
@@ -409,6 +433,9 @@ int main(int argc, char** argv) {
     std::printf("# replicated %d x %d x %d: %zu particles, %zu bonds\n", std::atoi(rep), std::atoi(rep),
                 std::atoi(rep), s.size(), s.bonds.count());
   }
+  // GP_BENCH_STRETCH=k runs the models' steps in stretches of k, as a job does between rows (64 for these sizes)
+  const int stretch = std::getenv("GP_BENCH_STRETCH") ? std::atoi(std::getenv("GP_BENCH_STRETCH")) : 0;
+  if (stretch > 0) std::printf("# in stretches of %d steps, untallied but for the last\n", stretch);
   s.sort_spatially();  // as every job does before it runs (campaign/run/jobs.cpp)
   print_clocks("before");
   Effects elastic{};
@@ -427,7 +454,7 @@ int main(int argc, char** argv) {
     for (int t : {1, 2}) {
       if (only != "all" && only != keys[m]) continue;  // "paths": none
       if (only_threads > 0 && t != only_threads) continue;
-      const Result r = run(s, models[m], t, steps);
+      const Result r = run(s, models[m], t, steps, stretch);
       if (t == 1) one[m] = r.ns_per_particle_step;
       std::printf("%-22s %8d %16.2f %13.1f%% %8llu %8llu", names[m], t, r.ns_per_particle_step,
                   100 * r.rebuild_share, static_cast<unsigned long long>(r.builds),
