@@ -201,8 +201,8 @@ ForceTally cpu_run(System& s, Integrator& integ, std::int64_t steps, const Explo
       next_start = made_after(*after, remap, guard != nullptr);
     }
     KickPreview preview{half, guard ? guard->v2_limit(dt) : DBL_MAX, fold};
-    t = cpu_forces(s, {last && integ.tally_last, BondPath::once, guard || fold ? &preview : nullptr, start ? &folded_start : nullptr,
-                       after ? &next_start : nullptr});
+    t = cpu_forces(s, {last && integ.tally_last, BondPath::once, guard || fold ? &preview : nullptr,
+                       start ? &folded_start : nullptr, after ? &next_start : nullptr});
     if (start) ++integ.folded_steps;
     start.reset();
     fuse = fuse && (guard == nullptr || preview.sound);
