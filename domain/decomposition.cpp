@@ -850,7 +850,7 @@ ForceTally DomainBackend::run(System& s, Integrator& integ, std::int64_t steps, 
       d.reset();
       d.emplace(*this, s);
     }
-    t = d->step(integ, k + 1 == steps);
+    t = d->step(integ, k + 1 == steps && integ.tally_last);
     if (guard && !d->sound(*guard, integ)) {
       // the diagnosis from the whole state, the same on every rank
       d->gather();
