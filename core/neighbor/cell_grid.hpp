@@ -34,6 +34,25 @@ struct CellGrid {
   std::size_t index_of(const Vec3& s) const {
     return (std::size_t(cell_of(s.z, 2)) * n[1] + cell_of(s.y, 1)) * n[0] + cell_of(s.x, 0);
   }
+  // Calls visit(cell, wx, wy, wz, shift) for every cell of the stencil
+  // around cell `c` (z-major) with the periodic image (wx, wy, wz) it stands
+  // for and that image's shift h n: one walk for every build, so all list
+  // the same candidates with the same bits.
+  template <class Visit>
+  void for_each_stencil_cell(std::size_t c, const Box& box, Visit&& visit) const {
+    const int ci[3] = {int(c % n[0]), int(c / n[0] % n[1]), int(c / (std::size_t(n[0]) * n[1]))};
+    for (int oz = -range[2]; oz <= range[2]; ++oz) {
+      const int cz = ci[2] + oz, wz = int(std::floor(double(cz) / n[2])), mz = cz - wz * n[2];
+      for (int oy = -range[1]; oy <= range[1]; ++oy) {
+        const int cy = ci[1] + oy, wy = int(std::floor(double(cy) / n[1])), my = cy - wy * n[1];
+        for (int ox = -range[0]; ox <= range[0]; ++ox) {
+          const int cx = ci[0] + ox, wx = int(std::floor(double(cx) / n[0])), mx = cx - wx * n[0];
+          visit((std::size_t(mz) * n[1] + my) * n[0] + mx, wx, wy, wz,
+                box.h_times({double(wx), double(wy), double(wz)}));
+        }
+      }
+    }
+  }
 };
 
 }  // namespace gp

@@ -66,28 +66,17 @@ void ContactList::build(Particles& p, const Bonds* bonds, const Box& box, bool w
     std::vector<ContactEntry> row;
     for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {
       row.clear();
-      const int ci[3] = {int(cell[i] % g.n[0]), int(cell[i] / g.n[0] % g.n[1]),
-                         int(cell[i] / (std::size_t(g.n[0]) * g.n[1]))};
-      // loop over the stencil of cells (and the periodic images they stand for)
-      for (int oz = -g.range[2]; oz <= g.range[2]; ++oz) {
-        const int cz = ci[2] + oz, wz = int(std::floor(double(cz) / g.n[2])), mz = cz - wz * g.n[2];
-        for (int oy = -g.range[1]; oy <= g.range[1]; ++oy) {
-          const int cy = ci[1] + oy, wy = int(std::floor(double(cy) / g.n[1])), my = cy - wy * g.n[1];
-          for (int ox = -g.range[0]; ox <= g.range[0]; ++ox) {
-            const int cx = ci[0] + ox, wx = int(std::floor(double(cx) / g.n[0])), mx = cx - wx * g.n[0];
-            const std::size_t c = (std::size_t(mz) * g.n[1] + my) * g.n[0] + mx;
-            const Vec3 shift = box.h_times({double(wx), double(wy), double(wz)});
-            for (std::uint32_t q = bins.start[c]; q < bins.start[c + 1]; ++q) {
-              const std::uint32_t j = bins.order[q];
-              if (j == i && wx == 0 && wy == 0 && wz == 0) continue;
-              const Vec3 d = (p.x[j] - p.x[i]) + shift;
-              if (norm2(d) >= reach2) continue;
-              if (bonds && !bonds->empty() && bonds->bonded(i, j)) continue;
-              row.push_back({j, std::int8_t(wx), std::int8_t(wy), std::int8_t(wz)});
-            }
-          }
+      // the stencil of cells and the periodic images they stand for
+      g.for_each_stencil_cell(cell[i], box, [&](std::size_t cc, int wx, int wy, int wz, const Vec3& shift) {
+        for (std::uint32_t q = bins.start[cc]; q < bins.start[cc + 1]; ++q) {
+          const std::uint32_t j = bins.order[q];
+          if (j == i && wx == 0 && wy == 0 && wz == 0) continue;
+          const Vec3 d = (p.x[j] - p.x[i]) + shift;
+          if (norm2(d) >= reach2) continue;
+          if (bonds && !bonds->empty() && bonds->bonded(i, j)) continue;
+          row.push_back({j, std::int8_t(wx), std::int8_t(wy), std::int8_t(wz)});
         }
-      }
+      });
       std::sort(row.begin(), row.end(), [](const ContactEntry& a, const ContactEntry& c) {
         if (a.j != c.j) return a.j < c.j;
         if (a.iz != c.iz) return a.iz < c.iz;
