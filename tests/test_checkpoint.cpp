@@ -5,12 +5,14 @@
 #include <hdf5.h>
 
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <unistd.h>
 
@@ -249,6 +251,19 @@ TEST_CASE("A run resumed from a checkpoint continues with the same bits as one n
   require_identical(sc.s, c.system);
 }
 
+TEST_CASE("The same state written twice gives the same bytes - the file holds no clock time", "[checkpoint]") {
+  // HDF5 stamps object headers with the time of day unless told not to;
+  // the writer tells it, so a checkpoint depends on the state alone.
+  const Scene sc = make_scene();
+  const fs::path dir = scratch("same_bytes");
+  write_checkpoint(dir / "a.h5", sc.s, make_extra(sc));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // the stamps count seconds
+  write_checkpoint(dir / "b.h5", sc.s, make_extra(sc));
+  const std::vector<char> a = slurp(dir / "a.h5"), b = slurp(dir / "b.h5");
+  REQUIRE(a.size() > 1000);
+  CHECK(a == b);
+}
+
 TEST_CASE("A checkpoint file is laid out as H5MD 1.1", "[checkpoint]") {
   const Scene sc = make_scene();
   const fs::path file = scratch("h5md") / "c.h5";
@@ -329,6 +344,35 @@ TEST_CASE("Truncated or corrupted checkpoints are rejected with an exception - n
     const auto [addr, size] = first_chunk(bad, "/grainpress/bonds/e_p");
     flip_byte(bad, std::size_t(addr + size / 2));
     CHECK_THROWS_AS(read_checkpoint(bad), CheckpointError);
+  }
+  SECTION("a chunk index that gives a chunk fewer bytes than its checksum") {
+    // HDF5 1.10's Fletcher32 filter reads before its buffer on such a chunk
+    // (tests/fuzz/regressions/checkpoint/hdf5_fletcher32_chunk_shorter_than_checksum.h5);
+    // the reader refuses it first. The v1 B-tree key of a chunk starts with its
+    // stored size (4 bytes) 24 bytes after the node's "TREE" signature (HDF5
+    // file format specification, "Version 1 B-trees"), followed by its address.
+    const fs::path bad = dir / "short_chunk.h5";
+    const auto [addr, size] = first_chunk(good, "/particles/all/position/value");
+    std::vector<char> b = bytes;
+    std::size_t patched = 0;
+    for (std::size_t p = 0; p + 80 < b.size(); ++p) {
+      if (std::memcmp(b.data() + p, "TREE", 4) != 0 || b[p + 4] != 1) continue;
+      std::uint32_t stored = 0;
+      std::memcpy(&stored, b.data() + p + 24, 4);
+      bool points_at_chunk = false;
+      for (std::size_t q = p + 32; q + 8 <= p + 24 + 8 + 8 * 4 + 8; ++q) {
+        std::uint64_t a = 0;
+        std::memcpy(&a, b.data() + q, 8);
+        points_at_chunk = points_at_chunk || a == addr;
+      }
+      if (stored != size || !points_at_chunk) continue;
+      const std::uint32_t two = 2;
+      std::memcpy(b.data() + p + 24, &two, 4);
+      ++patched;
+    }
+    REQUIRE(patched == 1);
+    spit(bad, b, b.size());
+    CHECK_THROWS_WITH(read_checkpoint(bad), Catch::Contains("position/value") && Catch::Contains("stored in 2 bytes"));
   }
   SECTION("a missing file") { CHECK_THROWS_AS(read_checkpoint(dir / "none.h5"), CheckpointError); }
   SECTION("a file that is not HDF5") {

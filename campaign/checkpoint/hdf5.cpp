@@ -72,7 +72,10 @@ Writer::Writer(const std::string& name, const std::string& path) : File(path) {
   H5FD_file_image_callbacks_t cb = {image_malloc, image_memcpy, image_realloc, image_free,
                                     udata_copy,   udata_free,   &image_};
   check(H5Pset_file_image_callbacks(fapl, &cb), "file image callbacks", path);
-  file = Hid(check(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "cannot create"), H5Fclose);
+  // no modification times in object headers: the same state gives the same bytes
+  Hid fcpl(check(H5Pcreate(H5P_FILE_CREATE), "property list"), H5Pclose);
+  check(H5Pset_obj_track_times(fcpl, false), "object times", path);
+  file = Hid(check(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, fcpl, fapl), "cannot create"), H5Fclose);
 }
 
 Writer::~Writer() {
@@ -122,9 +125,10 @@ void* Writer::udata_copy(void* u) { return u; }  // the property list's copies s
 herr_t Writer::udata_free(void*) { return 0; }
 
 Hid Writer::group(const std::string& name) {
-  return Hid(
-      check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create group " + name),
-      H5Gclose);
+  Hid gcpl(check(H5Pcreate(H5P_GROUP_CREATE), "property list"), H5Pclose);
+  check(H5Pset_obj_track_times(gcpl, false), "object times of", name);
+  return Hid(check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), "cannot create group " + name),
+             H5Gclose);
 }
 
 void Writer::text(const std::string& name, const std::string& s) {
@@ -137,6 +141,7 @@ void Writer::text(const std::string& name, const std::string& s) {
   Hid dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "property list"), H5Pclose);
   check(H5Pset_chunk(dcpl, 1, &one), "chunking of", name);
   check(H5Pset_fletcher32(dcpl), "Fletcher32 filter of", name);
+  check(H5Pset_obj_track_times(dcpl, false), "object times of", name);
   Hid ds(check(H5Dcreate2(file, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name),
          H5Dclose);
   std::string buf = s;
@@ -193,6 +198,40 @@ std::vector<hsize_t> Reader::dims_of(hid_t space) {
   return d;
 }
 
+void Reader::check_chunks(hid_t ds, const std::string& name) {
+  Hid dcpl(check(H5Dget_create_plist(ds), "creation properties of " + name), H5Pclose);
+  if (H5Pget_layout(dcpl) != H5D_CHUNKED) fail(name + " is not chunked as grainpress writes it (damaged file?)");
+  unsigned flags = 0, cd[8];
+  std::size_t ncd = 8;
+  char filter_name[64];
+  unsigned filter_config = 0;
+  if (H5Pget_nfilters(dcpl) != 1 ||
+      H5Pget_filter2(dcpl, 0, &flags, &ncd, cd, sizeof filter_name, filter_name, &filter_config) !=
+          H5Z_FILTER_FLETCHER32)
+    fail(name + " is not filtered by Fletcher32 alone as grainpress writes it (damaged file?)");
+  Hid space(check(H5Dget_space(ds), "dataspace of " + name), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank < 1 || rank > 8) fail("bad dataspace of " + name);
+  std::vector<hsize_t> chunk(rank);
+  if (H5Pget_chunk(dcpl, rank, chunk.data()) != rank) fail("bad chunk shape of " + name);
+  Hid type(check(H5Dget_type(ds), "type of " + name), H5Tclose);
+  hsize_t expected = H5Tget_size(type);
+  for (hsize_t c : chunk) expected *= c;
+  expected += 4;  // the Fletcher32 checksum after the chunk's bytes
+  hsize_t n = 0;
+  check(H5Dget_num_chunks(ds, space, &n), "cannot count the chunks of", name);
+  std::vector<hsize_t> offset(rank);
+  for (hsize_t k = 0; k < n; ++k) {
+    unsigned mask = 0;
+    haddr_t addr = 0;
+    hsize_t size = 0;
+    check(H5Dget_chunk_info(ds, space, k, offset.data(), &mask, &addr, &size), "cannot locate a chunk of", name);
+    if (mask != 0 || size != expected)
+      fail(name + ": chunk " + std::to_string(k) + " is stored in " + std::to_string(size) + " bytes, expected " +
+           std::to_string(expected) + " (damaged file?)");
+  }
+}
+
 hsize_t Reader::length(const std::string& name) {
   Hid ds(check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "missing dataset " + name), H5Dclose);
   Hid space(check(H5Dget_space(ds), "dataspace of " + name), H5Sclose);
@@ -210,6 +249,7 @@ std::string Reader::text(const std::string& name) {
   H5Tset_size(type, len);
   H5Tset_strpad(type, H5T_STR_NULLPAD);
   std::string buf(len, '\0');
+  check_chunks(ds, name);
   check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()),
         "cannot read (checksum mismatch or truncated file?)", name);
   buf.resize(std::strlen(buf.c_str()));

@@ -200,6 +200,7 @@ class Writer : public File {
     Hid dcpl(check(H5Pcreate(H5P_DATASET_CREATE), "property list"), H5Pclose);
     check(H5Pset_chunk(dcpl, int(chunk.size()), chunk.data()), "chunking of", name);
     check(H5Pset_fletcher32(dcpl), "Fletcher32 filter of", name);
+    check(H5Pset_obj_track_times(dcpl, false), "object times of", name);
     Hid ds(check(H5Dcreate2(file, name.c_str(), file_type<T>(), space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
                  "cannot create " + name),
            H5Dclose);
@@ -246,6 +247,13 @@ class Reader : public File {
 
   std::vector<hsize_t> dims_of(hid_t space);
 
+  // Refuses a dataset whose layout is not the writer's (chunked, Fletcher32
+  // alone) or one of whose chunks is not stored in the chunk's bytes and the
+  // 4-byte checksum. HDF5 1.10's Fletcher32 filter reads before its buffer
+  // (and crashes) on a chunk shorter than its checksum, a size only a damaged
+  // chunk index can give; no read reaches the filter without this check.
+  void check_chunks(hid_t ds, const std::string& name);
+
   template <class T>
   std::vector<T> dataset(const std::string& name, const std::vector<hsize_t>& expected, bool hash = true) {
     Hid ds(check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "missing dataset " + name), H5Dclose);
@@ -255,6 +263,7 @@ class Reader : public File {
     std::size_t count = 1;
     for (hsize_t x : d) count *= x;
     std::vector<T> v(count);
+    check_chunks(ds, name);
     if (count > 0)
       check(H5Dread(ds, mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
             "cannot read (checksum mismatch or truncated file?)", name);

@@ -19,7 +19,11 @@
 
 namespace {
 
+// The seed's bytes depend on nothing of the machine (the writer stores no
+// object times; the author is fixed here), so the fixed-seed mutations of
+// run.sh try the same inputs everywhere: CI runs a prefix of a local run.
 void write_seed(const char* path) {
+  setenv("USER", "fuzz", 1);
   gp::System s;
   s.box.lo = {0, 0, 0};
   s.box.lx = s.box.ly = s.box.lz = 4;

@@ -11,9 +11,11 @@
 # input in build/fuzz/crashes/; once fixed, copy it into
 # tests/fuzz/regressions/TARGET/ (the unit tests replay those too).
 #
-# The mutations follow a fixed random seed (GP_FUZZ_SEED, default 1), so a
-# run from the same corpus tries the same inputs in the same order: a short
-# run in CI fails the same way again, not by chance. GP_FUZZ_SEED=0 draws a
+# The mutations follow a fixed random seed (GP_FUZZ_SEED, default 1), and the
+# seed inputs are the same bytes on every machine (the checkpoint seed stores
+# no times, user or path), so a run from the same corpus tries the same inputs
+# in the same order: a short run in CI tries a prefix of what a longer run
+# from a fresh corpus tried here, and fails the same way again, not by chance. GP_FUZZ_SEED=0 draws a
 # new seed each run (libFuzzer's default), which a long run wants.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
