@@ -159,49 +159,8 @@ class Decomposed {
     return x;
   }
 
-  // The rank that owns a position: its sub-box in fractional coordinates,
-  // modulo the periods.
-  void cell_of(const Vec3& x, int c[3], double frac[3]) const {
-    const Vec3 s = d_.sys.box.to_fractional(x);
-    for (int k = 0; k < 3; ++k) {
-      const double u = s[k] - std::floor(s[k]);
-      const double t = u * grid_.n[k];
-      c[k] = std::clamp(int(std::floor(t)), 0, grid_.n[k] - 1);
-      frac[k] = t - c[k];
-    }
-  }
-  int rank_of(const int c[3]) const { return (c[2] * grid_.n[1] + c[1]) * grid_.n[0] + c[0]; }
-  int owner(const Vec3& x) const {
-    int c[3];
-    double f[3];
-    cell_of(x, c, f);
-    return rank_of(c);
-  }
-  // The other ranks within the communication distance of x (each once).
-  void destinations(const Vec3& x, const double delta[3], std::vector<int>& out) const {
-    int c[3];
-    double f[3];
-    cell_of(x, c, f);
-    int cand[3][3], nc[3];
-    for (int k = 0; k < 3; ++k) {
-      const int n = grid_.n[k];
-      nc[k] = 0;
-      cand[k][nc[k]++] = c[k];
-      if (n == 1) continue;
-      if (f[k] < delta[k]) cand[k][nc[k]++] = (c[k] + n - 1) % n;
-      if (f[k] > 1.0 - delta[k]) cand[k][nc[k]++] = (c[k] + 1) % n;
-    }
-    out.clear();
-    for (int a = 0; a < nc[0]; ++a)
-      for (int b = 0; b < nc[1]; ++b)
-        for (int e = 0; e < nc[2]; ++e) {
-          const int cc[3] = {cand[0][a], cand[1][b], cand[2][e]};
-          const int r = rank_of(cc);
-          if (r != rank_) out.push_back(r);
-        }
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-  }
+  // Ownership and ghosts on the box as it is now (domain/grid.hpp).
+  SubBoxes sub_boxes() const { return SubBoxes(d_.sys.box, grid_, r_comm_); }
 
   // All ranks throw the same error when one has one.
   void agree(const std::string& error) {
@@ -334,10 +293,11 @@ class Decomposed {
     l.contacts.build_seconds = 0.0;
     // the particles of this sub-box, as records
     const Particles& p = s.particles;
+    const SubBoxes sub = sub_boxes();
     std::vector<double> buf;
     std::vector<std::size_t> at;
     for (std::size_t g = 0; g < s.size(); ++g) {
-      if (owner(p.x[g]) != rank_) continue;
+      if (sub.owner(p.x[g]) != rank_) continue;
       at.push_back(buf.size());
       Writer w{buf};
       w.put(double(g));
@@ -406,17 +366,15 @@ class Decomposed {
     System& l = d_.sys;
     Particles& p = l.particles;
     const std::size_t n = d_.owned;
-    const auto w = l.box.perpendicular_widths();
-    double delta[3];
-    for (int k = 0; k < 3; ++k) delta[k] = r_comm_ * grid_.n[k] / w[k] * (1 + 1e-9) + 1e-12;
     if (!grid_misfit(l.box, r_comm_, grid_).empty())
       throw DomainError("domain decomposition at step " + std::to_string(l.step) + ": " +
                         grid_misfit(l.box, r_comm_, grid_));
     std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
     d_.send_list.assign(std::size_t(size_), {});
     std::vector<int> dest;
+    const SubBoxes sub = sub_boxes();
     for (std::size_t i = 0; i < n; ++i) {
-      destinations(p.x[i], delta, dest);
+      sub.ghost_ranks(p.x[i], dest);
       for (int r : dest) {
         Writer wr{out[r]};
         wr.put(double(d_.key[i]));
@@ -544,8 +502,9 @@ class Decomposed {
     std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
     std::vector<double> stay;
     std::vector<std::size_t> stay_at;
+    const SubBoxes sub = sub_boxes();
     for (std::size_t i = 0; i < d_.owned; ++i) {
-      const int r = owner(p.x[i]);
+      const int r = sub.owner(p.x[i]);
       if (r == rank_) {
         stay_at.push_back(stay.size());
         put_owned(i, stay);

@@ -1,5 +1,6 @@
 #include "domain/grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -96,6 +97,55 @@ ProcessorGrid choose_grid(const Box& box, double r_comm, int ranks) {
     throw std::runtime_error(o.str());
   }
   return best;
+}
+
+SubBoxes::SubBoxes(const Box& box, const ProcessorGrid& grid, double r_comm) : box_(box), grid_(grid) {
+  const auto w = box.perpendicular_widths();
+  // a hair wider than the distance, so that no particle at it is missed by round-off
+  for (int k = 0; k < 3; ++k) delta_[k] = r_comm * grid.n[k] / w[k] * (1 + 1e-9) + 1e-12;
+}
+
+void SubBoxes::cell_of(const Vec3& x, int c[3], double frac[3]) const {
+  const Vec3 s = box_.to_fractional(x);
+  for (int k = 0; k < 3; ++k) {
+    const double u = s[k] - std::floor(s[k]);
+    const double t = u * grid_.n[k];
+    c[k] = std::clamp(int(std::floor(t)), 0, grid_.n[k] - 1);
+    frac[k] = t - c[k];
+  }
+}
+
+int SubBoxes::owner(const Vec3& x) const {
+  int c[3];
+  double f[3];
+  cell_of(x, c, f);
+  return rank_of(c);
+}
+
+void SubBoxes::ghost_ranks(const Vec3& x, std::vector<int>& out) const {
+  int c[3];
+  double f[3];
+  cell_of(x, c, f);
+  const int self = rank_of(c);
+  int cand[3][3], nc[3];
+  for (int k = 0; k < 3; ++k) {
+    const int n = grid_.n[k];
+    nc[k] = 0;
+    cand[k][nc[k]++] = c[k];
+    if (n == 1) continue;
+    if (f[k] < delta_[k]) cand[k][nc[k]++] = (c[k] + n - 1) % n;
+    if (f[k] > 1.0 - delta_[k]) cand[k][nc[k]++] = (c[k] + 1) % n;
+  }
+  out.clear();
+  for (int a = 0; a < nc[0]; ++a)
+    for (int b = 0; b < nc[1]; ++b)
+      for (int e = 0; e < nc[2]; ++e) {
+        const int cc[3] = {cand[0][a], cand[1][b], cand[2][e]};
+        const int r = rank_of(cc);
+        if (r != self) out.push_back(r);
+      }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
 }
 
 }  // namespace gp

@@ -7,6 +7,7 @@
 // only on the sub-boxes next to its own.
 #include <array>
 #include <string>
+#include <vector>
 
 #include "core/state/box.hpp"
 
@@ -40,5 +41,27 @@ int largest_rank_count(const Box& box, double r_comm);
 // fits (LAMMPS's `processors * * *`); throws std::runtime_error naming the
 // largest rank count that fits when none does.
 ProcessorGrid choose_grid(const Box& box, double r_comm, int ranks);
+
+// Which rank owns a position and which others hold it as a ghost, for one
+// box, grid and communication distance: the one definition the
+// decomposition runs (domain/decomposition.cpp) and its communication is
+// counted by without running it (domain/traffic.hpp). A rank is
+// (c * Q + b) * P + a for the sub-box (a, b, c).
+class SubBoxes {
+ public:
+  SubBoxes(const Box& box, const ProcessorGrid& grid, double r_comm);
+  // the rank whose sub-box holds x in fractional coordinates, modulo the periods
+  int owner(const Vec3& x) const;
+  // the ranks other than x's owner whose sub-box is within the
+  // communication distance of x (sorted, each once), into `out`
+  void ghost_ranks(const Vec3& x, std::vector<int>& out) const;
+
+ private:
+  void cell_of(const Vec3& x, int c[3], double frac[3]) const;
+  int rank_of(const int c[3]) const { return (c[2] * grid_.n[1] + c[1]) * grid_.n[0] + c[0]; }
+  Box box_;
+  ProcessorGrid grid_;
+  double delta_[3];  // the communication distance in each sub-box's fractional width
+};
 
 }  // namespace gp

@@ -1,0 +1,110 @@
+// The communication of a decomposition counted without running it
+// (domain/traffic.hpp) is what the decomposition does: the owned particles,
+// ghosts and forward bytes of every rank equal the counts a run under
+// mpirun reports (tests/mpi/domain_probe.cpp), and the counts balance.
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "campaign_fixture.hpp"
+#include "domain/traffic.hpp"
+#include "domain_scenes.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The yielding solid of domain_scenes.hpp as a run starts it: its forces
+// and contact list set up, so the communication distance is the run's.
+gp::System solid_set_up() {
+  gp::test::DomainScene d = gp::test::domain_scene("solid");
+  d.integ.setup(d.system);
+  return std::move(d.system);
+}
+
+struct RankCounts {
+  double owned = -1, ghosts = -1, builds = -1, forward_bytes = -1;
+};
+
+// One step of the solid under mpirun on `grid`; each rank's counts as the probe writes them.
+std::vector<RankCounts> probe_one_step(const gp::ProcessorGrid& grid) {
+  const fs::path dir = gp_test::scratch_dir("domain_traffic_" + grid.text());
+  const fs::path out = dir / "state.bin";
+  const std::string cmd =
+      "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x "
+      "OMP_NUM_THREADS -np " +
+      std::to_string(grid.ranks()) + " " + GP_DOMAIN_PROBE + " solid 1 1 " + out.string() + " " + grid.text() + " >" +
+      (dir / "log").string() + " 2>&1";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  std::vector<RankCounts> ranks(std::size_t(grid.ranks()));
+  std::ifstream in(out.string() + ".stats");
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream l(line);
+    std::string word;
+    int r = -1;
+    if (!(l >> word) || word != "rank" || !(l >> r) || r < 0 || r >= grid.ranks()) continue;
+    RankCounts& c = ranks[std::size_t(r)];
+    for (double x; l >> word >> x;) {
+      if (word == "owned") c.owned = x;
+      if (word == "ghosts_max") c.ghosts = x;
+      if (word == "builds") c.builds = x;
+      if (word == "forward_bytes") c.forward_bytes = x;
+    }
+  }
+  return ranks;
+}
+
+}  // namespace
+
+TEST_CASE("Counted communication balances - every particle owned once and every ghost sent once", "[domain]") {
+  const gp::System s = solid_set_up();
+  const double r_comm = gp::communication_distance(s);
+  for (const char* text : {"1x1x1", "2x1x1", "3x1x1", "2x2x1", "2x2x2", "3x2x1"}) {
+    const gp::ProcessorGrid grid = gp::parse_grid(text);
+    INFO("grid " << text);
+    const std::vector<gp::RankTraffic> t = gp::count_traffic(s, grid, r_comm);
+    REQUIRE(t.size() == std::size_t(grid.ranks()));
+    std::size_t owned = 0, ghosts = 0, sends = 0, links_out = 0, links_in = 0;
+    for (const gp::RankTraffic& r : t) {
+      owned += r.owned;
+      ghosts += r.ghosts;
+      sends += r.ghost_sends;
+      links_out += std::size_t(r.send_to);
+      links_in += std::size_t(r.recv_from);
+      CHECK(r.owned > 0);
+      CHECK(r.send_to <= grid.ranks() - 1);
+    }
+    CHECK(owned == s.size());
+    CHECK(ghosts == sends);
+    CHECK(links_out == links_in);
+    if (grid.ranks() == 1) CHECK(ghosts == 0);
+    else CHECK(ghosts > 0);
+  }
+}
+
+TEST_CASE(
+    "Counted communication is what the decomposition does - owned ghosts and forward bytes of every rank on 2 3 4 and "
+    "8 ranks",
+    "[domain][mpi]") {
+  const gp::System s = solid_set_up();
+  const double r_comm = gp::communication_distance(s);
+  for (const char* text : {"2x1x1", "3x1x1", "2x2x1", "2x2x2"}) {
+    const gp::ProcessorGrid grid = gp::parse_grid(text);
+    INFO("grid " << text);
+    const std::vector<gp::RankTraffic> t = gp::count_traffic(s, grid, r_comm);
+    const std::vector<RankCounts> run = probe_one_step(grid);
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      INFO("rank " << r);
+      // one step that builds no contact list: the ghosts chosen at the
+      // call's start are the ones forwarded (the solid's list lasts tens of steps)
+      REQUIRE(run[r].builds == 0);
+      CHECK(run[r].owned == double(t[r].owned));
+      CHECK(run[r].ghosts == double(t[r].ghosts));
+      CHECK(run[r].forward_bytes == double(t[r].forward_bytes()));
+    }
+  }
+}
