@@ -22,6 +22,8 @@ namespace gp {
 namespace {
 
 constexpr int tag_forward = 7301;
+constexpr int tag_counts = 7302;
+constexpr int tag_exchange = 7303;
 
 // The rank's part of the system, kept with the whole one (System::scratch)
 // so that its buffers and the integrator's drift bound survive from call to
@@ -196,6 +198,50 @@ class Decomposed {
     std::vector<double> got(total);
     MPI_Alltoallv(flat.data(), counts_out.data(), displ_out.data(), MPI_DOUBLE, got.data(), counts_in.data(),
                   displ_in.data(), MPI_DOUBLE, comm_);
+    return got;
+  }
+
+  // What alltoallv returns, in the same order, when out[r] is empty for
+  // every rank r not in `peers` (sorted): messages to and from the peers
+  // alone, so a build costs a rank its neighbours' latency, not the
+  // communicator's (the grid's adjacent sub-boxes: SubBoxes::adjacent_ranks).
+  std::vector<double> exchange(const std::vector<std::vector<double>>& out, std::vector<int>& counts_in,
+                               const std::vector<int>& peers) {
+    counts_in.assign(std::size_t(size_), 0);
+    for (int r = 0; r < size_; ++r)
+      if (!out[r].empty() && !std::binary_search(peers.begin(), peers.end(), r))
+        throw std::logic_error("domain decomposition: rank " + std::to_string(rank_) + " has data for rank " +
+                               std::to_string(r) + ", which is not a neighbour");
+    const std::size_t np = peers.size();
+    std::vector<int> n_out(np), n_in(np, 0);
+    std::vector<MPI_Request> req;
+    req.reserve(2 * np);
+    for (std::size_t q = 0; q < np; ++q) {
+      n_out[q] = int(out[peers[q]].size());
+      req.emplace_back();
+      MPI_Irecv(&n_in[q], 1, MPI_INT, peers[q], tag_counts, comm_, &req.back());
+      req.emplace_back();
+      MPI_Isend(&n_out[q], 1, MPI_INT, peers[q], tag_counts, comm_, &req.back());
+    }
+    MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
+    req.clear();
+    std::size_t total = 0;
+    for (int n : n_in) total += std::size_t(n);
+    std::vector<double> got(total);
+    std::size_t at = 0;
+    for (std::size_t q = 0; q < np; ++q) {
+      counts_in[peers[q]] = n_in[q];
+      if (n_in[q] > 0) {
+        req.emplace_back();
+        MPI_Irecv(got.data() + at, n_in[q], MPI_DOUBLE, peers[q], tag_exchange, comm_, &req.back());
+      }
+      at += std::size_t(n_in[q]);
+      if (n_out[q] > 0) {
+        req.emplace_back();
+        MPI_Isend(out[peers[q]].data(), n_out[q], MPI_DOUBLE, peers[q], tag_exchange, comm_, &req.back());
+      }
+    }
+    MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
     return got;
   }
 
@@ -384,7 +430,7 @@ class Decomposed {
       }
     }
     std::vector<int> counts;
-    const std::vector<double> got = alltoallv(out, counts);
+    const std::vector<double> got = exchange(out, counts, sub.adjacent_ranks(rank_));
     const std::size_t ng = got.size() / 7;
     p.id.resize(n + ng);
     p.type.resize(n + ng);
@@ -503,6 +549,8 @@ class Decomposed {
     std::vector<double> stay;
     std::vector<std::size_t> stay_at;
     const SubBoxes sub = sub_boxes();
+    const std::vector<int> peers = sub.adjacent_ranks(rank_);
+    int far = 0;  // a particle for a rank that is not a neighbour (a box flip moves many)
     for (std::size_t i = 0; i < d_.owned; ++i) {
       const int r = sub.owner(p.x[i]);
       if (r == rank_) {
@@ -510,10 +558,13 @@ class Decomposed {
         put_owned(i, stay);
       } else {
         put_owned(i, out[r]);
+        far |= !std::binary_search(peers.begin(), peers.end(), r);
       }
     }
+    MPI_Allreduce(MPI_IN_PLACE, &far, 1, MPI_INT, MPI_MAX, comm_);
     std::vector<int> counts;
-    const std::vector<double> got = alltoallv(out, counts);
+    const std::vector<double> got = far ? alltoallv(out, counts) : exchange(out, counts, peers);
+    d_.stats.far_migrations += far;
     std::vector<const double*> records;
     for (std::size_t a : stay_at) records.push_back(stay.data() + a);
     const std::size_t kept = records.size();
@@ -796,6 +847,7 @@ ForceTally DomainBackend::run(System& s, Integrator& integ, std::int64_t steps, 
       so_far.builds += st.builds;
       so_far.arrived += st.arrived;
       so_far.forward_bytes += st.forward_bytes;
+      so_far.far_migrations += st.far_migrations;
       d.reset();
       d.emplace(*this, s);
     }
@@ -812,6 +864,7 @@ ForceTally DomainBackend::run(System& s, Integrator& integ, std::int64_t steps, 
   part.stats.builds += so_far.builds;
   part.stats.arrived += so_far.arrived;
   part.stats.forward_bytes += so_far.forward_bytes;
+  part.stats.far_migrations += so_far.far_migrations;
   return t;
 }
 

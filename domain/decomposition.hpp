@@ -34,8 +34,13 @@
 // exact), positions are wrapped, particles that left their sub-box migrate
 // to their new owner with their bond rows (r0, e_p, activated), the ghosts
 // are chosen afresh and the contact rows built from the same cell grid as
-// one process (core/neighbor/cell_grid.hpp). A box flip invalidates the
-// list and so migrates. A bond whose partner is no longer within the
+// one process (core/neighbor/cell_grid.hpp). Migration and ghosts go to
+// the adjacent sub-boxes' ranks alone (point-to-point messages, in the
+// order an all-to-all would give); only when a particle's new owner is not
+// adjacent, which a box flip makes (it moves fractional coordinates by a
+// period's share), does that build's migration run as an all-to-all over
+// the communicator (one reduction decides, the same on every rank). A box
+// flip invalidates the list and so migrates. A bond whose partner is no longer within the
 // communication distance at a build is an error naming the bond.
 //
 // Each call begins from the whole system (every rank holds it) and ends by
@@ -71,8 +76,7 @@
 // in parallel (parallel HDF5: today the group's leader writes the gathered
 // system, an ordinary checkpoint any rank count resumes); the CPU layer's fast path (half
 // bond list, fused and folded steps) under decomposition: a rank runs the
-// reference kernels; messages to neighbours only at migration (it uses
-// MPI_Alltoallv over all ranks; forward communication is neighbour-only).
+// reference kernels.
 #include <mpi.h>
 
 #include <cstdint>
@@ -95,12 +99,13 @@ class DomainError : public std::runtime_error {
 // What the last call on a system did, for tests and benchmarks.
 struct DomainStats {
   ProcessorGrid grid;
-  double r_comm = 0.0;              // communication distance, d
-  std::size_t owned = 0;            // this rank's particles at the end of the call
-  std::size_t ghosts = 0;           // this rank's ghosts at the end of the call
-  std::uint64_t builds = 0;         // contact-list builds (each with migration) in the call
-  std::uint64_t arrived = 0;        // particles this rank received by migration in the call
-  std::uint64_t forward_bytes = 0;  // bytes this rank sent by forward communication in the call
+  double r_comm = 0.0;               // communication distance, d
+  std::size_t owned = 0;             // this rank's particles at the end of the call
+  std::size_t ghosts = 0;            // this rank's ghosts at the end of the call
+  std::uint64_t builds = 0;          // contact-list builds (each with migration) in the call
+  std::uint64_t arrived = 0;         // particles this rank received by migration in the call
+  std::uint64_t forward_bytes = 0;   // bytes this rank sent by forward communication in the call
+  std::uint64_t far_migrations = 0;  // builds whose migration went beyond the neighbours (all-to-all)
 };
 
 class DomainBackend final : public Backend {

@@ -69,14 +69,38 @@ int largest_rank_count(const Box& box, double r_comm) {
   return int(std::min<long long>(total, std::numeric_limits<int>::max()));
 }
 
+namespace {
+// The least-surface grid of `ranks` that fits, if one does.
+bool least_surface_grid(const std::array<double, 3>& w, double r_comm, int ranks, ProcessorGrid& best);
+}  // namespace
+
 ProcessorGrid choose_grid(const Box& box, double r_comm, int ranks) {
   if (ranks < 1) throw std::invalid_argument("choose_grid: the rank count must be positive");
   const auto w = box.perpendicular_widths();
   ProcessorGrid best;
+  if (least_surface_grid(w, r_comm, ranks, best)) return best;
+  std::ostringstream o;
+  o << "no grid of " << ranks << " ranks fits this scene: sub-boxes must be at least the communication distance "
+    << r_comm << " d thick (box widths " << w[0] << " x " << w[1] << " x " << w[2] << " d); at most "
+    << largest_rank_count(box, r_comm) << " ranks fit";
+  // a count that factors badly (a prime, or a power of two against a cube's
+  // edge) may lie below that largest one: name the nearest count below it that fits
+  for (int fewer = ranks - 1, tries = 0; fewer >= 1 && tries < 10000; --fewer, ++tries)
+    if (least_surface_grid(w, r_comm, fewer, best)) {
+      o << "; the most ranks up to " << ranks << " that fit: " << fewer << " (grid " << best.text() << ")";
+      break;
+    }
+  throw std::runtime_error(o.str());
+}
+
+namespace {
+bool least_surface_grid(const std::array<double, 3>& w, double r_comm, int ranks, ProcessorGrid& out) {
+  ProcessorGrid best;
   double best_surface = std::numeric_limits<double>::infinity();
-  for (int px = 1; px <= ranks; ++px) {
+  // thinner sub-boxes never fit where thicker ones do not: stop there
+  for (int px = 1; px <= ranks && fits(w, r_comm, px, 0); ++px) {
     if (ranks % px) continue;
-    for (int py = 1; py <= ranks / px; ++py) {
+    for (int py = 1; py <= ranks / px && fits(w, r_comm, py, 1); ++py) {
       if ((ranks / px) % py) continue;
       const int pz = ranks / px / py;
       if (!fits(w, r_comm, px, 0) || !fits(w, r_comm, py, 1) || !fits(w, r_comm, pz, 2)) continue;
@@ -89,15 +113,11 @@ ProcessorGrid choose_grid(const Box& box, double r_comm, int ranks) {
       }
     }
   }
-  if (!std::isfinite(best_surface)) {
-    std::ostringstream o;
-    o << "no grid of " << ranks << " ranks fits this scene: sub-boxes must be at least the communication distance "
-      << r_comm << " d thick (box widths " << w[0] << " x " << w[1] << " x " << w[2] << " d); at most "
-      << largest_rank_count(box, r_comm) << " ranks fit";
-    throw std::runtime_error(o.str());
-  }
-  return best;
+  if (!std::isfinite(best_surface)) return false;
+  out = best;
+  return true;
 }
+}  // namespace
 
 SubBoxes::SubBoxes(const Box& box, const ProcessorGrid& grid, double r_comm) : box_(box), grid_(grid) {
   const auto w = box.perpendicular_widths();
@@ -146,6 +166,23 @@ void SubBoxes::ghost_ranks(const Vec3& x, std::vector<int>& out) const {
       }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
+std::vector<int> SubBoxes::adjacent_ranks(int rank) const {
+  const int c[3] = {rank % grid_.n[0], (rank / grid_.n[0]) % grid_.n[1], rank / (grid_.n[0] * grid_.n[1])};
+  std::vector<int> out;
+  for (int a = -1; a <= 1; ++a)
+    for (int b = -1; b <= 1; ++b)
+      for (int e = -1; e <= 1; ++e) {
+        const int d[3] = {a, b, e};
+        int cc[3];
+        for (int k = 0; k < 3; ++k) cc[k] = (c[k] + d[k] + grid_.n[k]) % grid_.n[k];
+        const int r = rank_of(cc);
+        if (r != rank) out.push_back(r);
+      }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 }  // namespace gp

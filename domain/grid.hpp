@@ -55,6 +55,10 @@ class SubBoxes {
   // the ranks other than x's owner whose sub-box is within the
   // communication distance of x (sorted, each once), into `out`
   void ghost_ranks(const Vec3& x, std::vector<int>& out) const;
+  // the ranks whose sub-boxes touch `rank`'s, periods included (sorted,
+  // each once, not `rank`): every rank a ghost of its particles can go to,
+  // and every new owner of a particle that moved less than a sub-box
+  std::vector<int> adjacent_ranks(int rank) const;
 
  private:
   void cell_of(const Vec3& x, int c[3], double frac[3]) const;

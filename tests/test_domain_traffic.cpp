@@ -27,18 +27,19 @@ gp::System solid_set_up() {
 }
 
 struct RankCounts {
-  double owned = -1, ghosts = -1, builds = -1, forward_bytes = -1;
+  double owned = -1, ghosts = -1, arrived = -1, builds = -1, forward_bytes = -1, far_migrations = -1;
 };
 
-// One step of the solid under mpirun on `grid`; each rank's counts as the probe writes them.
-std::vector<RankCounts> probe_one_step(const gp::ProcessorGrid& grid) {
-  const fs::path dir = gp_test::scratch_dir("domain_traffic_" + grid.text());
+// A scene of domain_scenes.hpp run for `steps` in one stretch under mpirun
+// on `grid`; each rank's counts as the probe writes them.
+std::vector<RankCounts> probe_counts(const gp::ProcessorGrid& grid, const std::string& scene, int steps) {
+  const fs::path dir = gp_test::scratch_dir("domain_traffic_" + scene + "_" + grid.text());
   const fs::path out = dir / "state.bin";
   const std::string cmd =
       "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x "
       "OMP_NUM_THREADS -np " +
-      std::to_string(grid.ranks()) + " " + GP_DOMAIN_PROBE + " solid 1 1 " + out.string() + " " + grid.text() + " >" +
-      (dir / "log").string() + " 2>&1";
+      std::to_string(grid.ranks()) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
+      std::to_string(steps) + " " + out.string() + " " + grid.text() + " >" + (dir / "log").string() + " 2>&1";
   REQUIRE(std::system(cmd.c_str()) == 0);
   std::vector<RankCounts> ranks(std::size_t(grid.ranks()));
   std::ifstream in(out.string() + ".stats");
@@ -51,8 +52,10 @@ std::vector<RankCounts> probe_one_step(const gp::ProcessorGrid& grid) {
     for (double x; l >> word >> x;) {
       if (word == "owned") c.owned = x;
       if (word == "ghosts_max") c.ghosts = x;
+      if (word == "arrived") c.arrived = x;
       if (word == "builds") c.builds = x;
       if (word == "forward_bytes") c.forward_bytes = x;
+      if (word == "far_migrations") c.far_migrations = x;
     }
   }
   return ranks;
@@ -96,7 +99,7 @@ TEST_CASE(
     const gp::ProcessorGrid grid = gp::parse_grid(text);
     INFO("grid " << text);
     const std::vector<gp::RankTraffic> t = gp::count_traffic(s, grid, r_comm);
-    const std::vector<RankCounts> run = probe_one_step(grid);
+    const std::vector<RankCounts> run = probe_counts(grid, "solid", 1);
     for (std::size_t r = 0; r < t.size(); ++r) {
       INFO("rank " << r);
       // one step that builds no contact list: the ghosts chosen at the
@@ -107,4 +110,39 @@ TEST_CASE(
       CHECK(run[r].forward_bytes == double(t[r].forward_bytes()));
     }
   }
+}
+
+TEST_CASE("Particles migrate to neighbouring sub-boxes only - a flip of the box migrates through all ranks",
+          "[domain][mpi]") {
+  // 4 sub-boxes along a: ranks 0 and 2 are not neighbours, so a migration
+  // between them would need the all-to-all (the bits are the decomposition
+  // tests'; here which exchange ran)
+  const gp::ProcessorGrid grid = gp::parse_grid("4x1x1");
+  double builds = 0, arrived = 0, far = 0;
+  // the drifting gas crosses several sub-boxes in 300 steps, one build at a time
+  for (const RankCounts& r : probe_counts(grid, "drifting", 300)) {
+    builds += r.builds;
+    arrived += r.arrived;
+    far += r.far_migrations;
+  }
+  CHECK(builds > 0);
+  CHECK(arrived > 0);  // particles did change owner, to neighbours
+  CHECK(far == 0);
+  // the sheared box's tilt flips within 300 steps: fractional a moves by b's
+  double tilted_far = 0;
+  for (const RankCounts& r : probe_counts(grid, "tilted", 300)) tilted_far += r.far_migrations;
+  CHECK(tilted_far > 0);
+}
+
+TEST_CASE("A rank count that factors into no grid that fits is refused naming the most ranks below it that fit",
+          "[domain]") {
+  // a cube of 32 d with 2.1 d to keep fits 15 sub-boxes per edge: 3,375
+  // ranks in all, but 1,024 = 2^10 needs 16 along one edge
+  const gp::Box cube = gp::Box::cube(32.0);
+  CHECK(gp::largest_rank_count(cube, 2.1) == 3375);
+  CHECK_THROWS_WITH(gp::choose_grid(cube, 2.1, 1024), Catch::Contains("no grid of 1024 ranks fits") &&
+                                                          Catch::Contains("at most 3375 ranks fit") &&
+                                                          Catch::Contains("the most ranks up to 1024 that fit: 1014"));
+  // and the grid named does fit
+  CHECK(gp::grid_misfit(cube, 2.1, gp::choose_grid(cube, 2.1, 1014)).empty());
 }

@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
     gp::Integrator& integ = scene.integ;
     integ.backend = &backend;
     integ.setup(s);
-    std::uint64_t arrived = 0, builds = 0, forward_bytes = 0;
+    std::uint64_t arrived = 0, builds = 0, forward_bytes = 0, far = 0;
     std::size_t ghosts_max = 0, owned_min = s.size();
     std::vector<double> tallies;
     for (std::int64_t k = 0; k < steps; k += stretch) {
@@ -43,15 +43,16 @@ int main(int argc, char** argv) {
       arrived += st.arrived;
       builds += st.builds;
       forward_bytes += st.forward_bytes;
+      far += st.far_migrations;
       ghosts_max = std::max(ghosts_max, st.ghosts);
       owned_min = std::min(owned_min, st.owned);
     }
     const gp::DomainStats& st = *gp::domain_stats(s);
     // each rank's counts, one line each, on rank 0
-    double mine[6] = {double(st.owned), double(ghosts_max), double(owned_min),
-                      double(arrived),  double(builds),     double(forward_bytes)};
-    std::vector<double> all(6 * std::size_t(size));
-    MPI_Gather(mine, 6, MPI_DOUBLE, all.data(), 6, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    double mine[7] = {double(st.owned), double(ghosts_max),    double(owned_min), double(arrived),
+                      double(builds),   double(forward_bytes), double(far)};
+    std::vector<double> all(7 * std::size_t(size));
+    MPI_Gather(mine, 7, MPI_DOUBLE, all.data(), 7, MPI_DOUBLE, 0, MPI_COMM_WORLD);
     if (rank == 0) {
       std::ofstream f(out, std::ios::binary);
       const gp::Particles& p = s.particles;
@@ -68,9 +69,9 @@ int main(int argc, char** argv) {
       t << "builds_total " << s.contacts.builds << "\n";
       t << "activated " << s.bonds.count_activated() << "\n";
       for (int r = 0; r < size; ++r)
-        t << "rank " << r << " owned " << all[6 * r] << " ghosts_max " << all[6 * r + 1] << " owned_min "
-          << all[6 * r + 2] << " arrived " << all[6 * r + 3] << " builds " << all[6 * r + 4] << " forward_bytes "
-          << all[6 * r + 5] << "\n";
+        t << "rank " << r << " owned " << all[7 * r] << " ghosts_max " << all[7 * r + 1] << " owned_min "
+          << all[7 * r + 2] << " arrived " << all[7 * r + 3] << " builds " << all[7 * r + 4] << " forward_bytes "
+          << all[7 * r + 5] << " far_migrations " << all[7 * r + 6] << "\n";
     }
   } catch (const std::exception& e) {
     // the decomposition's own errors are every rank's, others perhaps one
