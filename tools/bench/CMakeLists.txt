@@ -4,5 +4,8 @@ foreach(src ${GP_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE gp_core)
+  if(name STREQUAL "bench_comm")
+    target_link_libraries(${name} PRIVATE gp_domain)  # the decomposition's rules, counted without MPI calls
+  endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()

@@ -17,7 +17,8 @@
 // runs a scene read from a data file instead of the solid (the grain
 // workload: a packing of 64 grains of R = 3 d); GP_BENCH_STRETCH=k runs the
 // models' steps in stretches of k steps, as a job's between rows. GP_BENCH_REPLICATE=r repeats the solid
-// r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size).
+// r x r x r times (r = 2: 322,440 particles; r = 5: 5,038,125, the paper's size); with
+// GP_BENCH_WRITE=FILE it writes that solid as a data file and stops.
 // GP_BENCH_ROUNDS=k sets the rounds of "scaling" (40 when run alone, else 15) and of "fusion" (15).
 // "scaling" also pins one thread to each of the first two CPUs in every
 // round, for two threads' efficiency against both CPUs' own speeds, and
@@ -440,6 +441,12 @@ int main(int argc, char** argv) {
     s = replicated(s, std::atoi(rep));
     std::printf("# replicated %d x %d x %d: %zu particles, %zu bonds\n", std::atoi(rep), std::atoi(rep), std::atoi(rep),
                 s.size(), s.bonds.count());
+    // GP_BENCH_WRITE=FILE.data writes the replicated solid (for `grainpress md` on it) and stops
+    if (const char* out = std::getenv("GP_BENCH_WRITE")) {
+      write_lammps_data(s, out);
+      std::printf("# wrote %s\n", out);
+      return 0;
+    }
   }
   // GP_BENCH_STRETCH=k runs the models' steps in stretches of k, as a job does between rows (64 for these sizes)
   const int stretch = std::getenv("GP_BENCH_STRETCH") ? std::atoi(std::getenv("GP_BENCH_STRETCH")) : 0;
