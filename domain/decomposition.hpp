@@ -70,12 +70,13 @@
 // Not yet (issue 22's later items): the whole system is still held by
 // every rank between calls and gathered at the end of each (measurements,
 // dumps and checkpoints read it as one process's), so memory and the
-// per-call cost are O(N) per rank; phi and the bond-strain statistics are
-// computed over that whole system (by one rank in `grainpress measure`),
-// not split over the ranks; checkpoints written and read
-// in parallel (parallel HDF5: today the group's leader writes the gathered
-// system, an ordinary checkpoint any rank count resumes); the CPU layer's fast path (half
-// bond list, fused and folded steps) under decomposition: a rank runs the
+// per-call cost are O(N) per rank; phi's Monte Carlo points are split over
+// a group's ranks (integer counts added: count_phi), but every rank still
+// builds the hulls of the whole system, and the bond-strain statistics are
+// one rank's; checkpoints are not written or read in parallel (parallel
+// HDF5: today the group's leader writes the gathered system, an ordinary
+// checkpoint any rank count resumes); the CPU layer's fast path (half bond
+// list, fused and folded steps) under decomposition: a rank runs the
 // reference kernels.
 #include <mpi.h>
 

@@ -14,9 +14,9 @@
 // construction (said on stderr).
 // Under mpirun: `moduli` steps its copies decomposed over the ranks
 // (domain/decomposition.hpp), with the numbers of one process to the bit;
-// `phi` and `strains` are computed by rank 0 alone over the whole system
-// read from the file (a Monte Carlo over the whole state: nothing to
-// split). Rank 0 prints. An error on one rank stops every rank
+// `phi` is counted by every rank over its share of the points (each reads
+// the whole file; rank 0 adds the integer counts: one process's phi);
+// `strains` is computed by rank 0 alone over the whole system. Rank 0 prints. An error on one rank stops every rank
 // (MPI_Abort) with its message; a grid too fine for the scene is refused
 // by every rank alike (exit 2).
 // Every numeric option is checked (options.hpp: exit 2 for a bad one), and a
@@ -122,13 +122,21 @@ System load(const MeasureCommon& c, DataFileInfo* info = nullptr) {
 }
 
 int run_phi(const PhiCmd& o, const World& w) {
-  if (w.rank != 0) return 0;  // rank 0 alone: over the whole system
   const System s = load(o.c);
   PhiOptions p;
   p.points = o.points;
   p.sampler = o.sampler == "sobol" ? PhiOptions::Sampler::sobol : PhiOptions::Sampler::random;
   p.seed = o.seed;
-  const PhiResult r = measure_phi(s, p);
+  // under mpirun each rank counts its share of the points and rank 0 adds
+  // the counts (integers): one process's phi, the points' work split
+  PhiCounts counts = count_phi(s, p, w.rank, w.size);
+  if (w.size > 1) {
+    const int n = int(counts.hits.size());
+    MPI_Reduce(w.rank == 0 ? MPI_IN_PLACE : counts.hits.data(), counts.hits.data(), n, MPI_UINT64_T, MPI_SUM, 0,
+               MPI_COMM_WORLD);
+  }
+  if (w.rank != 0) return 0;
+  const PhiResult r = phi_from_counts(counts, p);
   require_finite("phi", r.phi, broken_state_cause());
   require_finite("the error of phi", r.phi_err, broken_state_cause());
   if (o.c.json) {

@@ -341,6 +341,15 @@ void Compaction::report_passed() const {
 }
 
 // ---------------------------------------------------------------- a row
+// phi of the state as it is; in a group each rank counts its share of the
+// points and the group adds the counts, one process's bits at 1/K the work
+PhiResult Compaction::row_phi(const PhiOptions& po) const {
+  if (!group_ || group_->size() == 1) return measure_phi(s_, po);
+  PhiCounts c = count_phi(s_, po, group_->rank(), group_->size());
+  group_->sum(c.hits);
+  return phi_from_counts(c, po);
+}
+
 void Compaction::take_row(const ForceTally& tally) {
   const Thermo th = measure_thermo(s_, tally);
   if (!finite(th))
@@ -349,7 +358,7 @@ void Compaction::take_row(const ForceTally& tally) {
   PhiOptions po;
   po.points = tracking_points;
   po.seed = tracking_seed(job_.trajectory.empty() ? job_.id : job_.trajectory, s_.step);
-  const PhiResult tracked = measure_phi(s_, po);
+  const PhiResult tracked = row_phi(po);
   // Near a phi this row judges, the thresholds are judged on a phi of many
   // more points (an unbiased crossing: jobs.cpp, "phi near a threshold");
   // the row keeps the tracked phi, so the rows never depend on the targets.
@@ -362,7 +371,7 @@ void Compaction::take_row(const ForceTally& tally) {
       (prot_.stop.has_phi() && near(prot_.stop.phi))) {
     po.points = near_threshold_points;
     po.seed = near_threshold_seed(po.seed);
-    judged = measure_phi(s_, po);
+    judged = row_phi(po);
   }
   const double phi = judged.phi;
   last_phi_ = tracked.phi;

@@ -18,6 +18,7 @@
 #include "campaign/run/progress.hpp"
 #include "campaign/run/trunk.hpp"
 #include "core/integrate/velocity_verlet.hpp"
+#include "core/measure/packing_fraction.hpp"
 
 namespace gp::run {
 
@@ -52,6 +53,7 @@ class Compaction {
   void report_passed() const;
   // One row: thermo and phi of the current state; judges targets, segment ends, stop.
   void take_row(const ForceTally& tally);
+  PhiResult row_phi(const PhiOptions& po) const;
   void flush();
   checkpoint::CheckpointExtra extra_now() const;
   void checkpoint_now();

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "campaign/plan/plan.hpp"
 #include "campaign/run/sink.hpp"
@@ -33,6 +34,12 @@ class JobGroup {
   virtual std::string first_error(const std::string& mine) const = 0;
   // The leader's `value`, on every rank.
   virtual int leader_says(int value) const = 0;
+  // This rank's place in the group (the leader's is 0) and the group's size.
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // `v` added element by element over the group, on every rank (integers:
+  // exact in any order; the group's split of a row's phi).
+  virtual void sum(std::vector<std::uint64_t>& v) const = 0;
 };
 
 // What a job may touch while it runs.

@@ -69,6 +69,10 @@ int RankGroup::leader_says(int value) const {
   return value;
 }
 
+void RankGroup::sum(std::vector<std::uint64_t>& v) const {
+  MPI_Allreduce(MPI_IN_PLACE, v.data(), int(v.size()), MPI_UINT64_T, MPI_SUM, comm_);
+}
+
 void RankGroup::announce(const std::string& job_id) const { bcast_string(job_id, 0, comm_); }
 std::string RankGroup::next_job() const { return bcast_string({}, 0, comm_); }
 

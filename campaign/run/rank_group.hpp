@@ -35,7 +35,9 @@ class RankGroup final : public JobGroup {
   std::string next_job() const;
 
   int index() const { return index_; }  // which group: world rank / k
-  int size() const { return size_; }
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  void sum(std::vector<std::uint64_t>& v) const override;
 
  private:
   MPI_Comm comm_ = MPI_COMM_NULL;

@@ -16,6 +16,7 @@
 // OpenMP threads (verdicts are counted as integers per replica).
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace gp {
 
@@ -39,5 +40,16 @@ struct PhiResult {
 
 // Throws std::invalid_argument on bad options (no points, d <= 0, replicas < 2, ...).
 PhiResult measure_phi(const System& s, const PhiOptions& opt = {});
+
+// phi split over the ranks of a group: each counts the solid points of its
+// share (share k of `shares`: a contiguous range of each replica's point
+// indices), the group adds the counts (integers: exact in any order) and
+// phi_from_counts gives the bits measure_phi gives in one process.
+struct PhiCounts {
+  std::vector<std::uint64_t> hits;  // solid points, one per replica (random: one)
+  std::size_t hulls = 0, flat_grains = 0;
+};
+PhiCounts count_phi(const System& s, const PhiOptions& opt, int share, int shares);
+PhiResult phi_from_counts(const PhiCounts& counts, const PhiOptions& opt);
 
 }  // namespace gp
