@@ -350,7 +350,8 @@ void setup_measure(CLI::App& app) {
       ->check(finite_positive());
   m->add_option("--rate", mod->m.rate, "strain rate of each deformation, 1/tau (volumetric for K_P)")
       ->check(finite_positive());
-  m->add_option("--steps", mod->m.steps, "steps per deformation (overrides --rate)")->check(count(1, max_steps));
+  m->add_option("--steps", mod->m.steps, "steps per deformation, overriding --rate (default: from --rate)")
+      ->check(count(1, max_steps));
   m->add_option("--dt", mod->m.dt, "timestep, tau")->check(finite_positive());
   m->add_option("--relax", mod->m.relax_steps, "steps without deformation first")->check(count(0, max_steps));
   m->add_option("--samples", mod->m.samples, "stress samples per deformation")->check(count(2, 1000000));
