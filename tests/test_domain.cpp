@@ -24,137 +24,31 @@
 #include "domain_scenes.hpp"
 
 using namespace gp_test;
-
-namespace {
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// x, v, f, then e_p, then the tracked non-affine displacements: the probe's layout
-std::string state_bytes(const gp::System& s) {
-  std::string b;
-  const auto put = [&](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
-  put(s.particles.x.data(), s.size() * sizeof(gp::Vec3));
-  put(s.particles.v.data(), s.size() * sizeof(gp::Vec3));
-  put(s.particles.f.data(), s.size() * sizeof(gp::Vec3));
-  put(s.bonds.e_p.data(), s.bonds.e_p.size() * sizeof(double));
-  put(s.nonaffine.data(), s.nonaffine.size() * sizeof(gp::Vec3));
-  return b;
-}
-
-// "" when a and b are the same bits, else where they first differ (which
-// array, which particle or entry)
-std::string difference(const std::string& a, const std::string& b, std::size_t n) {
-  if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
-  const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
-  if (at == a.size()) return "";
-  const std::size_t vec = at / sizeof(gp::Vec3);
-  const char* what[3] = {"x", "v", "f"};
-  if (vec < 3 * n) return std::string(what[vec / n]) + " of particle " + std::to_string(vec % n);
-  return "e_p of bond entry or non-affine displacement at byte " + std::to_string(at - 3 * n * sizeof(gp::Vec3));
-}
-
-struct Serial {
-  gp::System s;
-  std::string bytes;
-  std::string tally;  // each stretch's last tally, as the probe writes it
-};
-
-std::string as_bytes(const std::vector<double>& v) {
-  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
-}
-
-// "" when the tallies are the same bits, else the first field that differs
-std::string tally_difference(const std::string& a, const std::string& b) {
-  if (a.size() != b.size()) return "tally sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
-  const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
-  if (at == a.size()) return "";
-  const char* field[gp::test::tally_words] = {"e_bond",    "e_contact",       "e_wall",        "virial xx",
-                                              "virial yy", "virial zz",       "virial xy",     "virial xz",
-                                              "virial yz", "contact_entries", "yield_entries", "max_bond_strain"};
-  const std::size_t w = at / sizeof(double);
-  return std::string(field[w % gp::test::tally_words]) + " of stretch " + std::to_string(w / gp::test::tally_words);
-}
-
-// The scene run in this process by the CPU backend, in stretches as the probe runs it.
-Serial serial(const std::string& scene, std::int64_t steps, std::int64_t stretch) {
-  gp::test::DomainScene d = gp::test::domain_scene(scene);
-  d.integ.setup(d.system);
-  std::vector<double> tallies;
-  for (std::int64_t k = 0; k < steps; k += stretch)
-    gp::test::put_tally(d.integ.run(d.system, std::min(stretch, steps - k)), tallies);
-  std::string bytes = state_bytes(d.system);
-  return {std::move(d.system), std::move(bytes), as_bytes(tallies)};
-}
-
-struct Probe {
-  int status = -1;
-  std::string bytes, tally, stats, log;
-};
-
-Probe probe(int np, const std::string& scene, std::int64_t steps, std::int64_t stretch, const std::string& grid = "") {
-  const fs::path dir = scratch_dir("domain_" + scene + "_" + std::to_string(np) + "_" + grid);
-  const fs::path out = dir / "state.bin";
-  // as root, Open MPI needs to be told; --oversubscribe: more ranks than the machine's cores
-  const std::string cmd =
-      "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x "
-      "OMP_NUM_THREADS -np " +
-      std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
-      std::to_string(stretch) + " " + out.string() + " " + grid + " >" + (dir / "log").string() + " 2>&1";
-  Probe p;
-  p.status = std::system(cmd.c_str());
-  p.bytes = read_bytes(out);
-  p.tally = read_bytes(out.string() + ".tally");
-  p.stats = read_bytes(out.string() + ".stats");
-  p.log = read_bytes(dir / "log");
-  return p;
-}
-
-// A number after `word` in the probe's counts, for every line that has it.
-std::vector<double> counts_of(const std::string& stats, const std::string& word) {
-  std::vector<double> out;
-  std::istringstream in(stats);
-  for (std::string line; std::getline(in, line);) {
-    std::istringstream l(line);
-    for (std::string w; l >> w;)
-      if (w == word) {
-        double x;
-        l >> x;
-        out.push_back(x);
-      }
-  }
-  return out;
-}
-
-}  // namespace
+using namespace gp::test;
 
 TEST_CASE(
     "Domain decomposition gives one process's bits and tallies - compaction of a yielding solid on 1 2 3 4 and 8 ranks",
     "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 50;
-  const Serial one = serial("solid", steps, stretch);
+  const OneProcess one = one_process("solid", steps, stretch);
   // the run yields bonds and rebuilds the contact list (it migrates)
   REQUIRE(one.s.bonds.count_activated() > 100);
   REQUIRE(one.s.contacts.builds > 2);
   std::string one_rank;
   for (int np : {1, 2, 3, 4, 8}) {
     INFO("np = " << np);
-    const Probe p = probe(np, "solid", steps, stretch);
+    const Probe p = run_probe(np, "solid", steps, stretch);
     INFO(p.log);
     REQUIRE(p.status == 0);
-    CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
     // energies, virial and counts of every stretch's last step: one process's bits
     CHECK(tally_difference(p.tally, one.tally) == "");
     if (np == 1) one_rank = p.bytes;
     // 8 ranks cut all three edges (the least surface in a cube)
     if (np == 8) CHECK(p.stats.find("grid 2 2 2\n") == 0);
-    CHECK(difference(p.bytes, one_rank, one.s.size()) == "");
+    CHECK(first_difference(p.bytes, one_rank, one.s.size()) == "");
     // the same contact-list builds as one process
-    CHECK(counts_of(p.stats, "builds_total") == std::vector<double>{double(one.s.contacts.builds)});
+    CHECK(numbers_after(p.stats, "builds_total") == std::vector<double>{double(one.s.contacts.builds)});
   }
 }
 
@@ -164,17 +58,17 @@ TEST_CASE(
     "[mpi][domain]") {
   const std::int64_t steps = 300, stretch = 60;
   const gp::test::DomainScene start = gp::test::domain_scene("tilted");
-  const Serial one = serial("tilted", steps, stretch);
+  const OneProcess one = one_process("tilted", steps, stretch);
   // the tilt went past half an edge and flipped
   REQUIRE(start.system.box.xy > 0.4 * start.system.box.lx);
   REQUIRE(one.s.box.xy < 0.0);
   REQUIRE(one.s.bonds.count_activated() > 0);
   for (int np : {1, 2, 3, 4, 8}) {
     INFO("np = " << np);
-    const Probe p = probe(np, "tilted", steps, stretch);
+    const Probe p = run_probe(np, "tilted", steps, stretch);
     INFO(p.log);
     REQUIRE(p.status == 0);
-    CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
     CHECK(tally_difference(p.tally, one.tally) == "");
   }
 }
@@ -183,7 +77,7 @@ TEST_CASE("Domain decomposition gives one process's bits - particles crossing se
           "[mpi][domain]") {
   const std::int64_t steps = 300;
   const gp::test::DomainScene start = gp::test::domain_scene("drifting");
-  const Serial one = serial("drifting", steps, steps);
+  const OneProcess one = one_process("drifting", steps, steps);
   // on grid 4x1x1 a sub-box is 3 d along a: some particle moved across at
   // least two of them (unwrapped displacement along a beyond 6 d)
   double longest = 0.0;
@@ -195,13 +89,13 @@ TEST_CASE("Domain decomposition gives one process's bits - particles crossing se
   for (auto [np, grid] :
        {std::pair{4, std::string("4x1x1")}, std::pair{2, std::string("")}, std::pair{3, std::string("1x3x1")}}) {
     INFO("np = " << np << " grid " << grid);
-    const Probe p = probe(np, "drifting", steps, steps, grid);
+    const Probe p = run_probe(np, "drifting", steps, steps, grid);
     INFO(p.log);
     REQUIRE(p.status == 0);
-    CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+    CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
     // particles migrated within the one call
     double arrived = 0;
-    for (double a : counts_of(p.stats, "arrived")) arrived += a;
+    for (double a : numbers_after(p.stats, "arrived")) arrived += a;
     CHECK(arrived > double(one.s.size()));
   }
 }
@@ -220,22 +114,22 @@ TEST_CASE("Domain decomposition gives one process's bits - bonds across a period
     across += periodic && two_ranks;
   }
   REQUIRE(across > 50);
-  const Serial one = serial("solid", steps, stretch);
-  const Probe p = probe(2, "solid", steps, stretch, "2x1x1");
+  const OneProcess one = one_process("solid", steps, stretch);
+  const Probe p = run_probe(2, "solid", steps, stretch, "2x1x1");
   INFO(p.log);
   REQUIRE(p.status == 0);
-  CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+  CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
 }
 
 TEST_CASE("Domain decomposition gives one process's bits - sub-boxes with no particles", "[mpi][domain]") {
   const std::int64_t steps = 200, stretch = 50;
-  const Serial one = serial("half_empty", steps, stretch);
-  const Probe p = probe(4, "half_empty", steps, stretch, "4x1x1");
+  const OneProcess one = one_process("half_empty", steps, stretch);
+  const Probe p = run_probe(4, "half_empty", steps, stretch, "4x1x1");
   INFO(p.log);
   REQUIRE(p.status == 0);
-  CHECK(difference(p.bytes, one.bytes, one.s.size()) == "");
+  CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
   // ranks 2 and 3 held nothing (owned 0 at some call)
-  const std::vector<double> owned_min = counts_of(p.stats, "owned_min");
+  const std::vector<double> owned_min = numbers_after(p.stats, "owned_min");
   REQUIRE(owned_min.size() == 4);
   CHECK(owned_min[2] == 0);
   CHECK(owned_min[3] == 0);
@@ -244,22 +138,22 @@ TEST_CASE("Domain decomposition gives one process's bits - sub-boxes with no par
 TEST_CASE("Domain decomposition refuses a grid thinner than the communication distance before the run",
           "[mpi][domain]") {
   // 7 sub-boxes along a of 11.3 d: 1.6 d each, below the 1.8 d the scene needs
-  const Probe p = probe(7, "solid", 10, 10, "7x1x1");
+  const Probe p = run_probe(7, "solid", 10, 10, "7x1x1");
   CHECK(p.status != 0);
   CHECK(p.bytes.empty());
   CHECK_THAT(p.log,
              Catch::Contains("grid 7x1x1 is too fine for this scene") && Catch::Contains("at most 216 ranks fit"));
   // a grid of another size than the communicator
-  const Probe q = probe(2, "solid", 10, 10, "2x2x1");
+  const Probe q = run_probe(2, "solid", 10, 10, "2x2x1");
   CHECK(q.status != 0);
   CHECK_THAT(q.log, Catch::Contains("grid 2x2x1 has 4 sub-boxes for 2 ranks"));
 }
 
 TEST_CASE("Domain decomposition stops with the bond that outgrew the communication distance", "[mpi][domain]") {
   // one process runs it (its bond is 1 d + 2 skins long well before the end)
-  const Serial one = serial("tearing", 100, 100);
+  const OneProcess one = one_process("tearing", 100, 100);
   REQUIRE(norm(one.s.particles.x[1] - one.s.particles.x[0]) > 3.0);
-  const Probe p = probe(2, "tearing", 100, 100, "2x1x1");
+  const Probe p = run_probe(2, "tearing", 100, 100, "2x1x1");
   CHECK(p.status != 0);
   CHECK_THAT(p.log,
              Catch::Contains("the bond between particles 1 and 2 has outgrown the communication distance 1.6 d"));
@@ -299,23 +193,22 @@ TEST_CASE(
   REQUIRE(grainpress("build bulk --side 8 --seed 3 --phi-points 0 --threads 1 --out " + data) == 0);
   const std::string md = std::string(GP_BINARY) + " md --data " + data +
                          " --steps 300 --thermo 100 --eps-p 0.01 --rate 1e-3 --threads 1 --dump ";
-  const std::string mpirun =
-      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  const std::string mpirun = gp::test::mpirun + "-np ";
   REQUIRE(std::system((md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>&1").c_str()) == 0);
-  const std::string one = read_bytes(dir / "one.dump");
+  const std::string one = file_bytes(dir / "one.dump");
   REQUIRE(one.size() > 10000);
   for (int np : {2, 3}) {
     INFO("np = " << np);
     const fs::path dump = dir / ("np" + std::to_string(np) + ".dump"), log = dir / ("np" + std::to_string(np) + ".txt");
     const int rc =
         std::system((mpirun + std::to_string(np) + " " + md + dump.string() + " >" + log.string() + " 2>&1").c_str());
-    INFO(read_bytes(log));
+    INFO(file_bytes(log));
     REQUIRE(rc == 0);
     // the dump holds x, v, f to the bit (%.17g): one process's
-    CHECK(read_bytes(dump) == one);
+    CHECK(file_bytes(dump) == one);
     // the table is printed once, by rank 0
     // (and its line naming the grid)
-    const std::string out = read_bytes(log), serial_out = read_bytes(dir / "one.txt");
+    const std::string out = file_bytes(log), serial_out = file_bytes(dir / "one.txt");
     CHECK(std::count(out.begin(), out.end(), '\n') == std::count(serial_out.begin(), serial_out.end(), '\n') + 1);
   }
   // 4 sub-boxes of 2 d along a: thinner than the 2.1 d the scene needs (bonds of up to 1.5 d plus two skins)
@@ -323,7 +216,7 @@ TEST_CASE(
   const int rc = std::system(
       (mpirun + "4 " + md + (dir / "refused.dump").string() + " --grid 4x1x1 >" + log.string() + " 2>&1").c_str());
   CHECK(rc != 0);
-  CHECK_THAT(read_bytes(log),
+  CHECK_THAT(file_bytes(log),
              Catch::Contains("grid 4x1x1 is too fine for this scene") && Catch::Contains("ranks fit this scene"));
   CHECK(!fs::exists(dir / "refused.dump"));
   // a run that blows up (dt 0.5 tau, beyond the bonds' limit of about 0.18)
@@ -336,7 +229,7 @@ TEST_CASE(
   REQUIRE(WIFEXITED(rc1));
   CHECK(WEXITSTATUS(rc1) == 3);
   CHECK(rc2 != 0);
-  const std::string one_text = read_bytes(u1), two_text = read_bytes(u2);
+  const std::string one_text = file_bytes(u1), two_text = file_bytes(u2);
   const std::size_t at = one_text.find("unstable at step");
   REQUIRE(at != std::string::npos);
   const std::string diagnosis = one_text.substr(at, one_text.find('\n', at) - at);
@@ -349,8 +242,7 @@ TEST_CASE(
     "under compaction and a sheared tilted box",
     "[mpi][domain][cli]") {
   const fs::path dir = scratch_dir("domain_md_thermo");
-  const std::string mpirun =
-      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  const std::string mpirun = gp::test::mpirun + "-np ";
   // the scenes' yielding solid (moving: it rebuilds its contact list and
   // migrates) and its sheared tilted box (xy = 0.45 lx, xz = 0.1 lx), as data files
   const std::string bulk = (dir / "bulk.data").string(), tilted = (dir / "tilted.data").string();
@@ -365,16 +257,15 @@ TEST_CASE(
                            " --steps 300 --thermo 50 --eps-p 0.005 --rate 2e-3 --thermo-exact";
     const fs::path one = dir / "one.txt", one_err = dir / "one.err";
     REQUIRE(std::system((md + " --threads 1 >" + one.string() + " 2>" + one_err.string()).c_str()) == 0);
-    const std::string table = read_bytes(one);
+    const std::string table = file_bytes(one);
     INFO(table);
     REQUIRE(std::count(table.begin(), table.end(), '\n') == 8);  // header, step 0 and six rows
     // the last row has contacts and yielded bonds; the run rebuilt its list
-    std::istringstream last(table.substr(table.rfind('\n', table.size() - 2) + 1));
-    std::vector<double> col{std::istream_iterator<double>(last), std::istream_iterator<double>()};
+    const std::vector<double> col = last_row(table);
     REQUIRE(col.size() == 16);
     CHECK(col[13] > 0);
     CHECK(col[14] > 0.01);
-    const std::string log = read_bytes(one_err);
+    const std::string log = file_bytes(one_err);
     CHECK(log.find(" 1 contact list builds") == std::string::npos);
     // one thread per rank (2,048 particles: below parallel_min_particles, threads would not engage)
     for (int np : {1, 2, 3, 4, 8}) {
@@ -383,9 +274,9 @@ TEST_CASE(
       const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
       const std::string cmd = mpirun + std::to_string(np) + " " + md + " --threads " + std::to_string(threads);
       const int rc = std::system((cmd + " >" + out.string() + " 2>" + err.string()).c_str());
-      INFO(read_bytes(err));
+      INFO(file_bytes(err));
       REQUIRE(rc == 0);
-      CHECK(read_bytes(out) == table);
+      CHECK(file_bytes(out) == table);
     }
   }
 }
@@ -435,10 +326,10 @@ TEST_CASE("A killed rank of grainpress md under mpirun stops the other instead o
   bool running = false;
   for (int k = 0; k < 600 && !running; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    running = read_bytes(log).find("\n         0 ") != std::string::npos;
+    running = file_bytes(log).find("\n         0 ") != std::string::npos;
   }
   std::vector<pid_t> ranks = children_of(mpirun);
-  INFO(read_bytes(log));
+  INFO(file_bytes(log));
   REQUIRE(running);
   REQUIRE(ranks.size() == 2);
   std::sort(ranks.begin(), ranks.end());
@@ -470,5 +361,5 @@ TEST_CASE("A killed rank of grainpress md under mpirun stops the other instead o
     if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   CHECK(gone);
-  CHECK_THAT(read_bytes(log), Catch::Contains("exited on signal 9"));
+  CHECK_THAT(file_bytes(log), Catch::Contains("exited on signal 9"));
 }

@@ -23,99 +23,9 @@
 #include "domain_scenes.hpp"
 
 using namespace gp_test;
+using namespace gp::test;
 
 namespace {
-
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// the probe's layout: x, v, f, e_p, the tracked non-affine displacements
-std::string state_of(const gp::System& s) {
-  std::string b;
-  const auto put = [&](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
-  put(s.particles.x.data(), s.size() * sizeof(gp::Vec3));
-  put(s.particles.v.data(), s.size() * sizeof(gp::Vec3));
-  put(s.particles.f.data(), s.size() * sizeof(gp::Vec3));
-  put(s.bonds.e_p.data(), s.bonds.e_p.size() * sizeof(double));
-  put(s.nonaffine.data(), s.nonaffine.size() * sizeof(gp::Vec3));
-  return b;
-}
-
-// "" when the same bits, else where they first differ
-std::string first_difference(const std::string& a, const std::string& b, std::size_t n) {
-  if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
-  const std::size_t at = std::size_t(std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
-  if (at == a.size()) return "";
-  const std::size_t vec = at / sizeof(gp::Vec3);
-  const char* what[3] = {"x", "v", "f"};
-  if (vec < 3 * n) return std::string(what[vec / n]) + " of particle " + std::to_string(vec % n);
-  return "e_p or non-affine displacement at byte " + std::to_string(at - 3 * n * sizeof(gp::Vec3));
-}
-
-struct OneProcess {
-  gp::System s;
-  std::string bytes, tally;
-  std::vector<double> tallies;
-};
-
-// The scene run here by the CPU backend on one thread, in the probe's stretches.
-OneProcess one_process(const std::string& scene, std::int64_t steps, std::int64_t stretch) {
-  const int threads = omp_get_max_threads();
-  omp_set_num_threads(1);
-  gp::test::DomainScene d = gp::test::domain_scene(scene);
-  d.integ.setup(d.system);
-  std::vector<double> tallies;
-  for (std::int64_t k = 0; k < steps; k += stretch)
-    gp::test::put_tally(d.integ.run(d.system, std::min(stretch, steps - k)), tallies);
-  omp_set_num_threads(threads);
-  std::string bytes = state_of(d.system);
-  std::string tally(reinterpret_cast<const char*>(tallies.data()), tallies.size() * sizeof(double));
-  return {std::move(d.system), std::move(bytes), std::move(tally), std::move(tallies)};
-}
-
-struct Run {
-  int status = -1;
-  std::string bytes, tally, stats, log;
-};
-
-Run run_probe(int np, int threads, const std::string& scene, std::int64_t steps, std::int64_t stretch,
-              const std::string& grid = "") {
-  const fs::path dir = scratch_dir("domain_cases_" + scene + "_" + std::to_string(np) + "_" + std::to_string(threads) +
-                                   "_" + std::to_string(steps) + "_" + grid);
-  const fs::path out = dir / "state.bin";
-  const std::string cmd = "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=" + std::to_string(threads) +
-                          " mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x OMP_NUM_THREADS -np " +
-                          std::to_string(np) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
-                          std::to_string(stretch) + " " + out.string() + " " + grid + " >" + (dir / "log").string() +
-                          " 2>&1";
-  Run r;
-  r.status = std::system(cmd.c_str());
-  r.bytes = file_bytes(out);
-  r.tally = file_bytes(out.string() + ".tally");
-  r.stats = file_bytes(out.string() + ".stats");
-  r.log = file_bytes(dir / "log");
-  return r;
-}
-
-// the numbers after `word` on the probe's count lines
-std::vector<double> numbers_after(const std::string& stats, const std::string& word) {
-  std::vector<double> out;
-  std::istringstream in(stats);
-  for (std::string line; std::getline(in, line);) {
-    std::istringstream l(line);
-    for (std::string w; l >> w;)
-      if (w == word) {
-        double x;
-        l >> x;
-        out.push_back(x);
-      }
-  }
-  return out;
-}
 
 std::string grid_line(const std::string& stats) { return stats.substr(0, stats.find('\n')); }
 
@@ -135,7 +45,7 @@ TEST_CASE(
   REQUIRE(one.s.contacts.builds > 2);
   for (int np : {1, 2, 3, 4}) {
     INFO("np = " << np);
-    const Run r = run_probe(np, 1, "packing", steps, stretch);
+    const Probe r = run_probe(np, "packing", steps, stretch);
     INFO(r.log);
     REQUIRE(r.status == 0);
     CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
@@ -151,11 +61,11 @@ TEST_CASE(
   const OneProcess one = one_process("sheared_long", steps, stretch);
   // the first call's grid cuts a (the longest width), the last call's
   // does not (the shear made a's width the least)
-  const Run first = run_probe(2, 1, "sheared_long", stretch, stretch);
+  const Probe first = run_probe(2, "sheared_long", stretch, stretch);
   INFO(first.log);
   REQUIRE(first.status == 0);
   CHECK(grid_line(first.stats) == "grid 2 1 1");
-  const Run r = run_probe(2, 1, "sheared_long", steps, stretch);
+  const Probe r = run_probe(2, "sheared_long", steps, stretch);
   INFO(r.log);
   REQUIRE(r.status == 0);
   CHECK(grid_line(r.stats).rfind("grid 1 ", 0) == 0);
@@ -170,7 +80,7 @@ TEST_CASE(
   // the whole run in one call: the grid is chosen afresh between two steps
   const std::int64_t steps = 400;
   const OneProcess one = one_process("sheared_long", steps, steps);
-  const Run r = run_probe(2, 1, "sheared_long", steps, steps);
+  const Probe r = run_probe(2, "sheared_long", steps, steps);
   INFO(r.log);
   REQUIRE(r.status == 0);
   CHECK(grid_line(r.stats).rfind("grid 1 ", 0) == 0);
@@ -192,13 +102,13 @@ TEST_CASE(
   REQUIRE(one.s.box.lx < 5.0);
   // 3 ranks: at the start 3 sub-boxes along one edge fit (the first
   // stretch runs as one process does), at step 84 no grid of 3 does
-  const Run start = run_probe(3, 1, "thinning", stretch, stretch);
+  const Probe start = run_probe(3, "thinning", stretch, stretch);
   INFO(start.log);
   REQUIRE(start.status == 0);
   CHECK(first_difference(start.bytes, one_process("thinning", stretch, stretch).bytes, one.s.size()) == "");
   for (const std::string grid : {"", "3x1x1"}) {
     INFO("grid '" << grid << "'");
-    const Run r = run_probe(3, 1, "thinning", steps, stretch, grid);
+    const Probe r = run_probe(3, "thinning", steps, stretch, grid);
     INFO(r.log);
     CHECK(r.status != 0);
     CHECK(r.bytes.empty());
@@ -216,7 +126,7 @@ TEST_CASE(
   const std::int64_t steps = 300, stretch = 100;
   const OneProcess one = one_process("threads", steps, stretch);
   REQUIRE(one.s.bonds.count_activated() > 100);
-  const Run r = run_probe(2, 2, "threads", steps, stretch);
+  const Probe r = run_probe(2, "threads", steps, stretch, "", 2);
   INFO(r.log);
   REQUIRE(r.status == 0);
   CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
@@ -235,13 +145,13 @@ TEST_CASE(
   // compared there: here each stretch's tally (energies, virial, counts,
   // largest bond strain) as well
   const OneProcess solid = one_process("solid", 100, 50);
-  const Run periodic = run_probe(2, 1, "solid", 100, 50, "2x1x1");
+  const Probe periodic = run_probe(2, "solid", 100, 50, "2x1x1");
   INFO(periodic.log);
   REQUIRE(periodic.status == 0);
   CHECK(first_difference(periodic.bytes, solid.bytes, solid.s.size()) == "");
   CHECK(periodic.tally == solid.tally);
   const OneProcess half = one_process("half_empty", 200, 50);
-  const Run empty = run_probe(4, 1, "half_empty", 200, 50, "4x1x1");
+  const Probe empty = run_probe(4, "half_empty", 200, 50, "4x1x1");
   INFO(empty.log);
   REQUIRE(empty.status == 0);
   CHECK(first_difference(empty.bytes, half.bytes, half.s.size()) == "");
@@ -262,16 +172,14 @@ TEST_CASE(
   // compacted at 5e-3 / tau for 400 steps: the grains meet and bonds yield
   const std::string md = std::string(GP_BINARY) + " md --data " + data +
                          " --steps 400 --thermo 100 --eps-p 0.005 --rate 5e-3 --thermo-exact --threads 1 --dump ";
-  const std::string mpirun =
-      "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np ";
+  const std::string mpirun = gp::test::mpirun + "-np ";
   REQUIRE(std::system(
               (md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>/dev/null").c_str()) == 0);
   const std::string table = file_bytes(dir / "one.txt"), dump = file_bytes(dir / "one.dump");
   INFO(table);
   REQUIRE(std::count(table.begin(), table.end(), '\n') == 6);  // header, step 0 and four rows
   // the last row counts contacts (column 14 of 16)
-  std::istringstream last(table.substr(table.rfind('\n', table.size() - 2) + 1));
-  std::vector<double> col{std::istream_iterator<double>(last), std::istream_iterator<double>()};
+  const std::vector<double> col = last_row(table);
   REQUIRE(col.size() == 16);
   CHECK(col[13] > 0);
   REQUIRE(dump.size() > 10000);

@@ -18,13 +18,6 @@ using namespace gp_test;
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 struct Output {
   int rc = -1;
   std::string out, err;
@@ -33,14 +26,11 @@ struct Output {
 // grainpress `args` on np ranks (np 0: one plain process, no mpirun)
 Output run(const fs::path& dir, int np, const std::string& args) {
   const fs::path out = dir / ("np" + std::to_string(np) + ".out"), err = dir / ("np" + std::to_string(np) + ".err");
-  const std::string launch =
-      np == 0 ? std::string()
-              : "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -np " +
-                    std::to_string(np) + " ";
+  const std::string launch = np == 0 ? std::string() : gp::test::mpirun + "-np " + std::to_string(np) + " ";
   Output o;
   o.rc = std::system((launch + GP_BINARY + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
-  o.out = read_text(out);
-  o.err = read_text(err);
+  o.out = gp::test::file_bytes(out);
+  o.err = gp::test::file_bytes(err);
   return o;
 }
 
