@@ -1,11 +1,13 @@
 #include "campaign/cli/format.hpp"
 
 #include <algorithm>
-#include <cstdio>
+
+#include "campaign/store/json_string.hpp"
 
 namespace gp::cli {
 
 using store::Cell;
+using store::json_string;
 using store::QueryResult;
 
 namespace {
@@ -13,28 +15,6 @@ std::string csv_field(const std::string& v) {
   if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
   std::string q = "\"";
   for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
-std::string json_string(const std::string& v) {
-  std::string q = "\"";
-  for (unsigned char c : v) {
-    switch (c) {
-      case '"': q += "\\\""; break;
-      case '\\': q += "\\\\"; break;
-      case '\n': q += "\\n"; break;
-      case '\r': q += "\\r"; break;
-      case '\t': q += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          q += buf;
-        } else {
-          q += char(c);
-        }
-    }
-  }
   return q + "\"";
 }
 

@@ -1,29 +1,13 @@
 #include "campaign/store/params_json.hpp"
 
-#include <cstdio>
 #include <set>
 #include <stdexcept>
+
+#include "campaign/store/json_string.hpp"
 
 namespace gp::store {
 
 namespace {
-
-std::string json_string(std::string_view v) {
-  std::string q = "\"";
-  for (unsigned char c : v) {
-    if (c == '"' || c == '\\') {
-      q += '\\';
-      q += char(c);
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      q += buf;
-    } else {
-      q += char(c);
-    }
-  }
-  return q + "\"";
-}
 
 // Whether `w` is a number as JSON writes one: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][-+]?[0-9]+)?
 bool json_number(std::string_view w) {
