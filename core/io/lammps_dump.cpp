@@ -19,6 +19,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -41,6 +42,28 @@ void put(std::string& out, double v) {
   out += buf;
 }
 
+void put(std::string& out, int v) { out += std::to_string(v); }
+
+// One line of a box's bounds: the numbers, a space between them.
+void put_line(std::string& out, std::initializer_list<double> v) {
+  const char* space = "";
+  for (double x : v) {
+    out += space;
+    put(out, x);
+    space = " ";
+  }
+  out += '\n';
+}
+
+// Three columns of an atom's row (a Vec3 or the image flags), each after a space.
+template <class Three>
+void put_columns(std::string& out, const Three& v) {
+  for (int k = 0; k < 3; ++k) {
+    out += ' ';
+    put(out, v[k]);
+  }
+}
+
 }  // namespace
 
 void write_lammps_dump(const System& s, std::ostream& out) {
@@ -59,42 +82,18 @@ void write_lammps_dump(const System& s, std::ostream& out) {
   const double xhi = b.lo.x + b.lx, yhi = b.lo.y + b.ly, zhi = b.lo.z + b.lz;
   if (b.orthogonal()) {
     t += "ITEM: BOX BOUNDS pp pp pp\n";
-    put(t, b.lo.x);
-    t += ' ';
-    put(t, xhi);
-    t += '\n';
-    put(t, b.lo.y);
-    t += ' ';
-    put(t, yhi);
-    t += '\n';
-    put(t, b.lo.z);
-    t += ' ';
-    put(t, zhi);
-    t += '\n';
+    put_line(t, {b.lo.x, xhi});
+    put_line(t, {b.lo.y, yhi});
+    put_line(t, {b.lo.z, zhi});
   } else {
     // LAMMPS's convention: x bounds enclose all four x-extents of the tilted cell.
     const double xmin = std::min({0.0, b.xy, b.xz, b.xy + b.xz});
     const double xmax = std::max({0.0, b.xy, b.xz, b.xy + b.xz});
     const double ymin = std::min(0.0, b.yz), ymax = std::max(0.0, b.yz);
     t += "ITEM: BOX BOUNDS xy xz yz pp pp pp\n";
-    put(t, b.lo.x + xmin);
-    t += ' ';
-    put(t, xhi + xmax);
-    t += ' ';
-    put(t, b.xy);
-    t += '\n';
-    put(t, b.lo.y + ymin);
-    t += ' ';
-    put(t, yhi + ymax);
-    t += ' ';
-    put(t, b.xz);
-    t += '\n';
-    put(t, b.lo.z);
-    t += ' ';
-    put(t, zhi);
-    t += ' ';
-    put(t, b.yz);
-    t += '\n';
+    put_line(t, {b.lo.x + xmin, xhi + xmax, b.xy});
+    put_line(t, {b.lo.y + ymin, yhi + ymax, b.xz});
+    put_line(t, {b.lo.z, zhi, b.yz});
   }
   t += "ITEM: ATOMS id type mol x y z ix iy iz vx vy vz fx fy fz excess\n";
   for (std::size_t i : order) {
@@ -102,22 +101,10 @@ void write_lammps_dump(const System& s, std::ostream& out) {
     std::array<int, 3> im = p.image[i];
     b.wrap(x, im);  // leaves positions inside the cell bit for bit
     t += std::to_string(p.id[i]) + ' ' + std::to_string(p.type[i]) + ' ' + std::to_string(p.grain[i]);
-    for (int k = 0; k < 3; ++k) {
-      t += ' ';
-      put(t, x[k]);
-    }
-    for (int k = 0; k < 3; ++k) {
-      t += ' ';
-      t += std::to_string(im[k]);
-    }
-    for (int k = 0; k < 3; ++k) {
-      t += ' ';
-      put(t, p.v[i][k]);
-    }
-    for (int k = 0; k < 3; ++k) {
-      t += ' ';
-      put(t, p.f[i][k]);
-    }
+    put_columns(t, x);
+    put_columns(t, im);
+    put_columns(t, p.v[i]);
+    put_columns(t, p.f[i]);
     t += ' ';
     put(t, excess[i]);
     t += '\n';
