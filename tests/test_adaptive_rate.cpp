@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "core/backend/backend.hpp"
@@ -19,6 +20,10 @@
 using namespace gp;
 
 namespace {
+
+// Round-off: a correctly rounded operation (+ - * / sqrt), and a decimal
+// literal read into a double, is off by at most eps / 2 of its value.
+constexpr double eps = std::numeric_limits<double>::epsilon();
 
 AdaptiveRate bounds(double target, double lo, double hi, double factor = 1.25) {
   AdaptiveRate a;
@@ -82,18 +87,24 @@ TEST_CASE(
     "[adaptive][integrate]") {
   const AdaptiveRate a = bounds(1e-4, 1e-9, 1e-4);
   const double rho = 1.23, d = 1.0;
-  // I = rate d sqrt(rho / P) = 1e-4 at P = 0.01: rate = 1e-4 sqrt(0.01 / 1.23) (to round-off)
+  // I = rate d sqrt(rho / P) = 1e-4 at P = 0.01: rate = 1e-4 sqrt(0.01 / 1.23)
+  // (to round-off: the rate and its expected value are each a quotient, its
+  // square root and a product, d = 1 dividing exactly: six half-ulps apart at
+  // most, 3 eps; I back from the rate: three more, a quotient, a root and a
+  // product, the literals cancelling in sqrt(0.01 / rho) sqrt(rho / 0.01))
   const double rate = a.target(0.01, rho, d);
-  CHECK(rate == Approx(1e-4 * std::sqrt(0.01 / rho)).epsilon(1e-14));
-  CHECK(rate * d * std::sqrt(rho / 0.01) == Approx(1e-4).epsilon(1e-14));
+  CHECK(rate == Approx(1e-4 * std::sqrt(0.01 / rho)).epsilon(3 * eps));
+  CHECK(rate * d * std::sqrt(rho / 0.01) == Approx(1e-4).epsilon(3 * eps));
   CHECK(a.target(0.0, rho, d) == 1e-9);
   CHECK(a.target(-0.3, rho, d) == 1e-9);
   CHECK(a.target(1e-30, rho, d) == 1e-9);  // the criterion asks for less: held at the bound
   CHECK(a.target(1e6, rho, d) == 1e-4);    // and for more
   CHECK(a.target(std::nan(""), rho, d) == 1e-9);
-  // From one row to the next: at most the factor, up or down, and within the bounds.
-  CHECK(a.next(1e-6, 1e6, rho, d) == Approx(1.25e-6).epsilon(1e-15));
-  CHECK(a.next(1e-6, 0.0, rho, d) == Approx(0.8e-6).epsilon(1e-15));
+  // From one row to the next: at most the factor, up or down, and within the
+  // bounds (to round-off: the literal 1e-6, its product or quotient by 1.25
+  // and the literal expected, three half-ulps, within 2 eps).
+  CHECK(a.next(1e-6, 1e6, rho, d) == Approx(1.25e-6).epsilon(2 * eps));
+  CHECK(a.next(1e-6, 0.0, rho, d) == Approx(0.8e-6).epsilon(2 * eps));
   CHECK(a.next(0.9e-4, 1e6, rho, d) == 1e-4);
   CHECK(a.next(1.1e-9, 0.0, rho, d) == 1e-9);
   CHECK(a.next(rate, 0.01, rho, d) == rate);  // at its target it stays
@@ -115,14 +126,20 @@ TEST_CASE("A change of rate continues the strain where it was - the steps after 
   s.change_rate(100.0, 2e-5);  // at the start of the segment just begun: it takes the rate instead
   s.change_rate(150.0, 2e-5);  // the same rate: nothing changes
   REQUIRE(s.segments().size() == 2);
-  // Tolerances: strains of 1e-3 from sums of a few products, a few ulps.
-  CHECK(s.strain_at(100.0) == Approx(1e-3).epsilon(1e-14));
-  CHECK(s.strain_at(150.0) == Approx(1e-3 + 50 * 2e-5).epsilon(1e-14));
+  // Tolerances, round-off: a strain is the sum of its segments' strains,
+  // each a rate (a rounded literal) times a difference of times, the
+  // segments' starts being quotients and sums: at most 8 roundings a segment,
+  // each at most eps / 2 of a strain no larger than the one checked; with
+  // three segments and the expected value's 7 (its literals, products and
+  // sums), under 32 half-ulps: 16 eps.
+  const double strain_tol = 16 * eps;
+  CHECK(s.strain_at(100.0) == Approx(1e-3).epsilon(strain_tol));
+  CHECK(s.strain_at(150.0) == Approx(1e-3 + 50 * 2e-5).epsilon(strain_tol));
   CHECK(s.rate_at(99.0) == 1e-5);
   CHECK(s.rate_at(100.5) == 2e-5);
   s.change_rate(200.0, 1e-9);
   CHECK(s.segments().size() == 3);
-  CHECK(s.strain_at(300.0) == Approx(1e-3 + 100 * 2e-5 + 100 * 1e-9).epsilon(1e-14));
+  CHECK(s.strain_at(300.0) == Approx(1e-3 + 100 * 2e-5 + 100 * 1e-9).epsilon(strain_tol));
   StrainSchedule closed(std::vector<RateSegment>{{1e-5, 0.01}, {1e-4}});
   CHECK_THROWS_AS(closed.change_rate(2000.0, 0.0), std::invalid_argument);
   StrainSchedule none;
@@ -187,7 +204,8 @@ TEST_CASE(
   CHECK(hi <= 1e-5);
   CHECK(lo == 1e-9);  // at step 0, at rest
   CHECK(hi == 1e-5);  // reached
-  // Never more than the factor from one row to the next.
+  // Never more than the factor from one row to the next (to round-off: the
+  // product 1.25 x rate rounds once, by at most eps / 2, as next() rounds it).
   for (std::size_t k = 1; k < adapt.rows.size(); ++k)
-    CHECK(adapt.rows[k].rate <= 1.25 * adapt.rows[k - 1].rate * (1 + 1e-15));
+    CHECK(adapt.rows[k].rate <= 1.25 * adapt.rows[k - 1].rate * (1 + eps));
 }
