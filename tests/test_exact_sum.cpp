@@ -32,6 +32,45 @@ namespace {
 
 std::uint64_t bits_of(double x) { return std::bit_cast<std::uint64_t>(x); }
 
+// The six components of two tensors are the same bits.
+void require_same_bits(const Sym6& a, const Sym6& b) {
+  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(a.v[c]) == bits_of(b.v[c]));
+}
+
+std::vector<std::int64_t> flat_of(const ExactSum& s) {
+  std::vector<std::int64_t> f(ExactSum::flat_words);
+  s.to_flat(f.data());
+  return f;
+}
+
+// The parts' flat forms summed element-wise, as MPI_Allreduce with MPI_SUM
+// sums them (an ExactSum's or a TallySums').
+template <class Parts>
+std::vector<std::int64_t> summed_flat(const std::vector<Parts>& parts) {
+  std::vector<std::int64_t> sum(Parts::flat_words, 0), one(Parts::flat_words);
+  for (const Parts& p : parts) {
+    p.to_flat(one.data());
+    for (std::size_t k = 0; k < one.size(); ++k) sum[k] += one[k];
+  }
+  return sum;
+}
+
+// n terms of 53 bits with exponents in [lo, lo + span) and random signs, and
+// their binary128 sum, exact while every partial sum fits 113 bits (the
+// callers keep span + 53 + log2(n) below that).
+std::vector<double> window_terms(int n, int lo, int span, std::uint64_t seed, __float128& q) {
+  std::mt19937_64 g(seed);
+  std::vector<double> t;
+  q = 0;
+  for (int i = 0; i < n; ++i) {
+    double x = std::ldexp(1.0 + uniform(g), lo + int(g() % std::uint64_t(span)));
+    if (g() & 1) x = -x;
+    t.push_back(x);
+    q += x;
+  }
+  return t;
+}
+
 double exact_sum(const std::vector<double>& terms) {
   ExactSum s;
   for (double x : terms) s.add(x);
@@ -73,12 +112,7 @@ double split_sum(std::vector<double> terms, int parts, std::uint64_t seed) {
 double flat_sum(const std::vector<double>& terms, int parts) {
   std::vector<ExactSum> partial(static_cast<std::size_t>(parts));
   for (std::size_t i = 0; i < terms.size(); ++i) partial[i % std::size_t(parts)].add(terms[i]);
-  std::vector<std::int64_t> sum(ExactSum::flat_words, 0), one(ExactSum::flat_words);
-  for (const ExactSum& p : partial) {
-    p.to_flat(one.data());
-    for (std::size_t k = 0; k < one.size(); ++k) sum[k] += one[k];
-  }
-  return ExactSum::from_flat(sum.data()).value();
+  return ExactSum::from_flat(summed_flat(partial).data()).value();
 }
 
 }  // namespace
@@ -138,15 +172,8 @@ TEST_CASE("An exact sum is the correctly rounded sum of the terms", "[forces][ex
     // at most 60 + 53 + 12 bits, within binary128's 113, so its sum is exact
     // and its conversion to double the single correct rounding
     for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-      std::mt19937_64 g(seed);
-      std::vector<double> t;
-      __float128 q = 0;
-      for (int i = 0; i < 4000; ++i) {
-        double x = std::ldexp(1.0 + uniform(g), int(g() % 48) - 30);
-        if (g() & 1) x = -x;
-        t.push_back(x);
-        q += x;
-      }
+      __float128 q;
+      const std::vector<double> t = window_terms(4000, -30, 48, seed, q);
       INFO("seed " << seed);
       REQUIRE(bits_of(exact_sum(t)) == bits_of(double(q)));
     }
@@ -202,7 +229,7 @@ System tallied_scene() {
 }
 
 void require_same_bits(const ForceTally& a, const ForceTally& b) {
-  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(a.virial.v[c]) == bits_of(b.virial.v[c]));
+  require_same_bits(a.virial, b.virial);
   REQUIRE(bits_of(a.e_bond) == bits_of(b.e_bond));
   REQUIRE(bits_of(a.e_contact) == bits_of(b.e_contact));
   REQUIRE(bits_of(a.e_wall) == bits_of(b.e_wall));
@@ -246,7 +273,7 @@ TEST_CASE("The force tally kinetic tensor and bond strain sums have the same bit
   REQUIRE(tallies[0].contact_entries > 0);
   REQUIRE(tallies[0].yield_entries > 0);
   require_same_bits(tallies[0], tallies[1]);
-  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(kinetic[0].v[c]) == bits_of(kinetic[1].v[c]));
+  require_same_bits(kinetic[0], kinetic[1]);
   REQUIRE(bits_of(strains[0].mean) == bits_of(strains[1].mean));
   REQUIRE(bits_of(strains[0].rms) == bits_of(strains[1].rms));
 }
@@ -266,7 +293,7 @@ TEST_CASE("The force tally kinetic tensor and bond strain sums have the same bit
     const ForceTally tb = compute_forces(b, true);
     require_same_bits(ta, tb);
     const Sym6 kb = kinetic_tensor(b);
-    for (int c = 0; c < 6; ++c) REQUIRE(bits_of(ka.v[c]) == bits_of(kb.v[c]));
+    require_same_bits(ka, kb);
     const BondStrainStats sb = bond_strain_stats(b, {});
     REQUIRE(bits_of(sa.mean) == bits_of(sb.mean));
     REQUIRE(bits_of(sa.mean_abs) == bits_of(sb.mean_abs));
@@ -295,46 +322,9 @@ TEST_CASE("A tally's flat form summed element-wise over parts gives the merged t
     p.yield_entries = g() % 100;
   }
   TallySums merged;
-  std::vector<std::int64_t> sum(TallySums::flat_words, 0), one(TallySums::flat_words);
-  for (const TallySums& p : parts) {
-    merged.merge(p);
-    p.to_flat(one.data());
-    for (std::size_t k = 0; k < one.size(); ++k) sum[k] += one[k];
-  }
-  const ForceTally a = merged.value(), b = TallySums::from_flat(sum.data()).value();
-  for (int c = 0; c < 6; ++c) REQUIRE(bits_of(a.virial.v[c]) == bits_of(b.virial.v[c]));
-  REQUIRE(bits_of(a.e_bond) == bits_of(b.e_bond));
-  REQUIRE(bits_of(a.e_contact) == bits_of(b.e_contact));
-  REQUIRE(bits_of(a.e_wall) == bits_of(b.e_wall));
-  REQUIRE(a.contact_entries == b.contact_entries);
-  REQUIRE(a.yield_entries == b.yield_entries);
+  for (const TallySums& p : parts) merged.merge(p);
+  require_same_bits(merged.value(), TallySums::from_flat(summed_flat(parts).data()).value());
 }
-
-namespace {
-
-std::vector<std::int64_t> flat_of(const ExactSum& s) {
-  std::vector<std::int64_t> f(ExactSum::flat_words);
-  s.to_flat(f.data());
-  return f;
-}
-
-// n terms of 53 bits with exponents in [lo, lo + span) and random signs, and
-// their binary128 sum, exact while every partial sum fits 113 bits (the
-// callers keep span + 53 + log2(n) below that).
-std::vector<double> window_terms(int n, int lo, int span, std::uint64_t seed, __float128& q) {
-  std::mt19937_64 g(seed);
-  std::vector<double> t;
-  q = 0;
-  for (int i = 0; i < n; ++i) {
-    double x = std::ldexp(1.0 + uniform(g), lo + int(g() % std::uint64_t(span)));
-    if (g() & 1) x = -x;
-    t.push_back(x);
-    q += x;
-  }
-  return t;
-}
-
-}  // namespace
 
 // The terms are held in a buffer of ExactSum::batch and added a buffer at a
 // time: in one pass when their digits lie close together, term by term
@@ -500,8 +490,7 @@ TEST_CASE("An exact tensor sum's held terms count at merge value and to_flat as 
     std::vector<std::int64_t> merged(ExactSym6::flat_words);
     a.to_flat(merged.data());
     REQUIRE(merged == flat);
-    const Sym6 back = ExactSym6::from_flat(flat.data()).value();
-    for (int k = 0; k < 6; ++k) REQUIRE(bits_of(back.v[k]) == bits_of(v.v[k]));
+    require_same_bits(ExactSym6::from_flat(flat.data()).value(), v);
     t.add_outer({1.0, 2.0, 3.0}, {std::numeric_limits<double>::infinity(), 1.0, 1.0});  // held, then read
     REQUIRE(t.value().v[0] == std::numeric_limits<double>::infinity());
     ref[1].add(1.0 * 2.0 * 1.0);
