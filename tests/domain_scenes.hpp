@@ -270,6 +270,25 @@ inline Probe run_probe(int np, const std::string& scene, std::int64_t steps, std
   return p;
 }
 
+// What a grainpress command left: its exit status, standard output and error.
+struct Output {
+  int rc = -1;
+  std::string out, err;
+};
+
+// grainpress `args` on np ranks under mpirun (np 0: one plain process, no
+// mpirun), its output kept in dir/np<N>.out and .err.
+inline Output grainpress_on(const std::filesystem::path& dir, int np, const std::string& args) {
+  const std::filesystem::path out = dir / ("np" + std::to_string(np) + ".out"),
+                              err = dir / ("np" + std::to_string(np) + ".err");
+  const std::string launch = np == 0 ? std::string() : mpirun + "-np " + std::to_string(np) + " ";
+  Output o;
+  o.rc = std::system((launch + GP_BINARY + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
+  o.out = file_bytes(out);
+  o.err = file_bytes(err);
+  return o;
+}
+
 // The number after `word` in the probe's counts, for every line that has it.
 inline std::vector<double> numbers_after(const std::string& stats, const std::string& word) {
   std::vector<double> out;

@@ -242,7 +242,6 @@ TEST_CASE(
     "under compaction and a sheared tilted box",
     "[mpi][domain][cli]") {
   const fs::path dir = scratch_dir("domain_md_thermo");
-  const std::string mpirun = gp::test::mpirun + "-np ";
   // the scenes' yielding solid (moving: it rebuilds its contact list and
   // migrates) and its sheared tilted box (xy = 0.45 lx, xz = 0.1 lx), as data files
   const std::string bulk = (dir / "bulk.data").string(), tilted = (dir / "tilted.data").string();
@@ -253,11 +252,10 @@ TEST_CASE(
   for (const std::string& data : {bulk, tilted}) {
     INFO(data);
     // yields (eps_p 0.005) and rebuilds the contact list while compacted
-    const std::string md = std::string(GP_BINARY) + " md --data " + data +
-                           " --steps 300 --thermo 50 --eps-p 0.005 --rate 2e-3 --thermo-exact";
-    const fs::path one = dir / "one.txt", one_err = dir / "one.err";
-    REQUIRE(std::system((md + " --threads 1 >" + one.string() + " 2>" + one_err.string()).c_str()) == 0);
-    const std::string table = file_bytes(one);
+    const std::string md = "md --data " + data + " --steps 300 --thermo 50 --eps-p 0.005 --rate 2e-3 --thermo-exact";
+    const Output one = grainpress_on(dir, 0, md + " --threads 1");
+    REQUIRE(one.rc == 0);
+    const std::string table = one.out;
     INFO(table);
     REQUIRE(std::count(table.begin(), table.end(), '\n') == 8);  // header, step 0 and six rows
     // the last row has contacts and yielded bonds; the run rebuilt its list
@@ -265,18 +263,15 @@ TEST_CASE(
     REQUIRE(col.size() == 16);
     CHECK(col[13] > 0);
     CHECK(col[14] > 0.01);
-    const std::string log = file_bytes(one_err);
-    CHECK(log.find(" 1 contact list builds") == std::string::npos);
+    CHECK(one.err.find(" 1 contact list builds") == std::string::npos);
     // one thread per rank (2,048 particles: below parallel_min_particles, threads would not engage)
     for (int np : {1, 2, 3, 4, 8}) {
       const int threads = 1;
       INFO("np = " << np);
-      const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
-      const std::string cmd = mpirun + std::to_string(np) + " " + md + " --threads " + std::to_string(threads);
-      const int rc = std::system((cmd + " >" + out.string() + " 2>" + err.string()).c_str());
-      INFO(file_bytes(err));
-      REQUIRE(rc == 0);
-      CHECK(file_bytes(out) == table);
+      const Output p = grainpress_on(dir, np, md + " --threads " + std::to_string(threads));
+      INFO(p.err);
+      REQUIRE(p.rc == 0);
+      CHECK(p.out == table);
     }
   }
 }

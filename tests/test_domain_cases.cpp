@@ -170,12 +170,11 @@ TEST_CASE(
   const std::string data = (dir / "packing.data").string();
   REQUIRE(grainpress("build packing --grains 8 --radius 3 --seed 1 --phi-points 0 --threads 1 --out " + data) == 0);
   // compacted at 5e-3 / tau for 400 steps: the grains meet and bonds yield
-  const std::string md = std::string(GP_BINARY) + " md --data " + data +
-                         " --steps 400 --thermo 100 --eps-p 0.005 --rate 5e-3 --thermo-exact --threads 1 --dump ";
-  const std::string mpirun = gp::test::mpirun + "-np ";
-  REQUIRE(std::system(
-              (md + (dir / "one.dump").string() + " >" + (dir / "one.txt").string() + " 2>/dev/null").c_str()) == 0);
-  const std::string table = file_bytes(dir / "one.txt"), dump = file_bytes(dir / "one.dump");
+  const std::string md =
+      "md --data " + data + " --steps 400 --thermo 100 --eps-p 0.005 --rate 5e-3 --thermo-exact --threads 1 --dump ";
+  const Output one = grainpress_on(dir, 0, md + (dir / "one.dump").string());
+  REQUIRE(one.rc == 0);
+  const std::string table = one.out, dump = file_bytes(dir / "one.dump");
   INFO(table);
   REQUIRE(std::count(table.begin(), table.end(), '\n') == 6);  // header, step 0 and four rows
   // the last row counts contacts (column 14 of 16)
@@ -185,13 +184,11 @@ TEST_CASE(
   REQUIRE(dump.size() > 10000);
   for (int np : {2, 3, 4}) {
     INFO("np = " << np);
-    const fs::path out = dir / ("np" + std::to_string(np) + ".txt"), err = dir / ("np" + std::to_string(np) + ".err");
     const fs::path d = dir / ("np" + std::to_string(np) + ".dump");
-    const int rc = std::system(
-        (mpirun + std::to_string(np) + " " + md + d.string() + " >" + out.string() + " 2>" + err.string()).c_str());
-    INFO(file_bytes(err));
-    REQUIRE(rc == 0);
-    CHECK(file_bytes(out) == table);
+    const Output p = grainpress_on(dir, np, md + d.string());
+    INFO(p.err);
+    REQUIRE(p.rc == 0);
+    CHECK(p.out == table);
     CHECK(file_bytes(d) == dump);
   }
 }

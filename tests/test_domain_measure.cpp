@@ -15,26 +15,7 @@
 #include "domain_scenes.hpp"
 
 using namespace gp_test;
-
-namespace {
-
-struct Output {
-  int rc = -1;
-  std::string out, err;
-};
-
-// grainpress `args` on np ranks (np 0: one plain process, no mpirun)
-Output run(const fs::path& dir, int np, const std::string& args) {
-  const fs::path out = dir / ("np" + std::to_string(np) + ".out"), err = dir / ("np" + std::to_string(np) + ".err");
-  const std::string launch = np == 0 ? std::string() : gp::test::mpirun + "-np " + std::to_string(np) + " ";
-  Output o;
-  o.rc = std::system((launch + GP_BINARY + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
-  o.out = gp::test::file_bytes(out);
-  o.err = gp::test::file_bytes(err);
-  return o;
-}
-
-}  // namespace
+using namespace gp::test;
 
 TEST_CASE("grainpress measure under mpirun gives one process's moduli phi and strains on 1 2 and 3 ranks",
           "[mpi][domain][cli]") {
@@ -49,13 +30,13 @@ TEST_CASE("grainpress measure under mpirun gives one process's moduli phi and st
   const std::string strains = "measure strains --data " + data + " --threads 1 --json";
   for (const std::string& args : {moduli, phi, strains}) {
     INFO(args);
-    const Output one = run(dir, 0, args);
+    const Output one = grainpress_on(dir, 0, args);
     INFO(one.err);
     REQUIRE(one.rc == 0);
     REQUIRE(one.out.find("{\"file\"") == 0);
     for (int np : {1, 2, 3}) {
       INFO("np = " << np);
-      const Output p = run(dir, np, args);
+      const Output p = grainpress_on(dir, np, args);
       INFO(p.err);
       REQUIRE(p.rc == 0);
       CHECK(p.out == one.out);  // printed once, by rank 0, with every bit
@@ -69,7 +50,7 @@ TEST_CASE("grainpress measure moduli under mpirun refuses a grid too fine and st
   const std::string data = (dir / "solid.data").string();
   gp::write_lammps_data(gp::test::yielding_solid(3), data);
   // 7 ranks: 7x1x1 leaves sub-boxes of 1.6 d, thinner than the 1.8 d the scene needs
-  const Output refused = run(dir, 7, "measure moduli --data " + data + " --steps 20 --samples 4 --threads 1");
+  const Output refused = grainpress_on(dir, 7, "measure moduli --data " + data + " --steps 20 --samples 4 --threads 1");
   CHECK(refused.rc != 0);
   CHECK(refused.out.empty());
   CHECK_THAT(refused.err,
@@ -80,7 +61,7 @@ TEST_CASE("grainpress measure moduli under mpirun refuses a grid too fine and st
   broken.particles.x[1] = broken.particles.x[0];
   const std::string bad = (dir / "broken.data").string();
   gp::write_lammps_data(broken, bad);
-  const Output stopped = run(dir, 2, "measure moduli --data " + bad + " --steps 20 --samples 4 --threads 1");
+  const Output stopped = grainpress_on(dir, 2, "measure moduli --data " + bad + " --steps 20 --samples 4 --threads 1");
   CHECK(stopped.rc != 0);
   CHECK(stopped.out.empty());
   CHECK_THAT(stopped.err, Catch::Contains("broken.data:") && Catch::Contains("expected a bond of positive length"));
