@@ -3,10 +3,6 @@
 // ghosts and forward bytes of every rank equal the counts a run under
 // mpirun reports (tests/mpi/domain_probe.cpp), and the counts balance.
 #include <catch2/catch.hpp>
-#include <cstdlib>
-#include <fstream>
-#include <numeric>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,8 +11,6 @@
 #include "domain_scenes.hpp"
 
 namespace {
-
-namespace fs = std::filesystem;
 
 // The yielding solid of domain_scenes.hpp as a run starts it: its forces
 // and contact list set up, so the communication distance is the run's.
@@ -31,33 +25,22 @@ struct RankCounts {
 };
 
 // A scene of domain_scenes.hpp run for `steps` in one stretch under mpirun
-// on `grid`; each rank's counts as the probe writes them.
+// on `grid`; each rank's counts as the probe writes them (one line a rank,
+// in rank order).
 std::vector<RankCounts> probe_counts(const gp::ProcessorGrid& grid, const std::string& scene, int steps) {
-  const fs::path dir = gp_test::scratch_dir("domain_traffic_" + scene + "_" + grid.text());
-  const fs::path out = dir / "state.bin";
-  const std::string cmd =
-      "ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS -x "
-      "OMP_NUM_THREADS -np " +
-      std::to_string(grid.ranks()) + " " + GP_DOMAIN_PROBE + " " + scene + " " + std::to_string(steps) + " " +
-      std::to_string(steps) + " " + out.string() + " " + grid.text() + " >" + (dir / "log").string() + " 2>&1";
-  REQUIRE(std::system(cmd.c_str()) == 0);
+  const gp::test::Probe p = gp::test::run_probe(grid.ranks(), scene, steps, steps, grid.text());
+  INFO(p.log);
+  REQUIRE(p.status == 0);
+  const auto field = [&](const char* word) {
+    std::vector<double> v = gp::test::numbers_after(p.stats, word);
+    REQUIRE(v.size() == std::size_t(grid.ranks()));
+    return v;
+  };
+  const std::vector<double> owned = field("owned"), ghosts = field("ghosts_max"), arrived = field("arrived"),
+                            builds = field("builds"), fwd = field("forward_bytes"), far = field("far_migrations");
   std::vector<RankCounts> ranks(std::size_t(grid.ranks()));
-  std::ifstream in(out.string() + ".stats");
-  for (std::string line; std::getline(in, line);) {
-    std::istringstream l(line);
-    std::string word;
-    int r = -1;
-    if (!(l >> word) || word != "rank" || !(l >> r) || r < 0 || r >= grid.ranks()) continue;
-    RankCounts& c = ranks[std::size_t(r)];
-    for (double x; l >> word >> x;) {
-      if (word == "owned") c.owned = x;
-      if (word == "ghosts_max") c.ghosts = x;
-      if (word == "arrived") c.arrived = x;
-      if (word == "builds") c.builds = x;
-      if (word == "forward_bytes") c.forward_bytes = x;
-      if (word == "far_migrations") c.far_migrations = x;
-    }
-  }
+  for (std::size_t r = 0; r < ranks.size(); ++r)
+    ranks[r] = {owned[r], ghosts[r], arrived[r], builds[r], fwd[r], far[r]};
   return ranks;
 }
 
