@@ -405,7 +405,10 @@ void Reader::read_section(const Line& head) {
                    "'), got " + std::to_string(k) + " before " +
                    (pos_ < lines_.size() ? quoted(lines_[pos_].text) : std::string("the end of the file")));
     }
-    body.push_back(lines_[pos_]);
+    // moved, not copied (a section is most of the file); Masses' lines are
+    // copied, as the mass check quotes them from lines_ later
+    if (name == "Masses") body.push_back(lines_[pos_]);
+    else body.push_back(std::move(lines_[pos_]));
   }
   // The next non-blank line must start another section (or the file ends).
   while (pos_ < lines_.size() && lines_[pos_].words.empty()) ++pos_;
