@@ -39,6 +39,7 @@
 #include <utility>
 #include <vector>
 
+#include "campaign/cli/mpi_world.hpp"
 #include "core/backend/backend.hpp"
 #include "core/build/bulk_solid.hpp"
 #include "core/build/replicate.hpp"
@@ -48,6 +49,7 @@
 #include "core/io/lammps_data.hpp"
 #include "core/measure/thermo.hpp"
 #include "core/system/system.hpp"
+#include "domain/decomposition.hpp"
 
 using namespace gp;
 using clk = std::chrono::steady_clock;
@@ -61,12 +63,17 @@ struct Result {
   std::uint64_t exact_checks;  // passes of the rebuild check the drift bound did not spare
 };
 
+// Under mpirun: the domain decomposition over the world's ranks (else null:
+// the CPU layer).
+const Backend* decomposed = nullptr;
+
 // The workload's integrator: eps_p 0.05, dt 0.1, compaction at 1e-4 per
 // tau, set up and stepped 20 times to warm the caches.
 Integrator compaction(System& s, const Effects& fx) {
   s.effects = fx;
   s.model.eps_p = 0.05;
   Integrator integ;
+  integ.backend = decomposed;
   integ.dt = 0.1;
   integ.deformation.reference = s.box;
   integ.deformation.t_reference = s.time;
@@ -393,7 +400,7 @@ TallyCost tally_ns(System s) {
   return {best[0], best[1], best[2]};
 }
 
-int main(int argc, char** argv) {
+int bench(int argc, char** argv, const gp::cli::World& world) {
   const double side = argc > 1 ? std::atof(argv[1]) : 32.0;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const std::string only = argc > 3 ? argv[3] : "all";
@@ -414,6 +421,19 @@ int main(int argc, char** argv) {
   // the 40k solid takes a minute); r0 is re-read as the distance at load,
   // which is how the solid was bonded.
   const char* cache = std::getenv("GP_BENCH_SOLID");
+  if (world.mpi) {
+    // every rank holds the scene (the decomposition's start): read, never built
+    // by each (nor written by several at once); the models' runs alone
+    const char* file = std::getenv("GP_BENCH_DATA") ? std::getenv("GP_BENCH_DATA") : cache;
+    if (!file || !std::filesystem::exists(file)) {
+      std::fprintf(stderr, "bench_core: under mpirun give GP_BENCH_SOLID or GP_BENCH_DATA, an existing data file\n");
+      return 2;
+    }
+    if (only != "elastic" && only != "plastic" && only != "full") {
+      std::fprintf(stderr, "bench_core: under mpirun the models' runs alone: model elastic, plastic or full\n");
+      return 2;
+    }
+  }
   // GP_BENCH_DATA=FILE.data runs that scene instead (a packing of grains:
   // `grainpress build packing`), with the bonds' r0 and e_p it records
   const char* data = std::getenv("GP_BENCH_DATA");
@@ -443,7 +463,7 @@ int main(int argc, char** argv) {
                 s.size(), s.bonds.count());
     // GP_BENCH_WRITE=FILE.data writes the replicated solid (for `grainpress md` on it) and stops
     if (const char* out = std::getenv("GP_BENCH_WRITE")) {
-      write_lammps_data(s, out);
+      if (world.rank == 0) write_lammps_data(s, out);
       std::printf("# wrote %s\n", out);
       return 0;
     }
@@ -452,6 +472,15 @@ int main(int argc, char** argv) {
   const int stretch = std::getenv("GP_BENCH_STRETCH") ? std::atoi(std::getenv("GP_BENCH_STRETCH")) : 0;
   if (stretch > 0) std::printf("# in stretches of %d steps, untallied but for the last\n", stretch);
   s.sort_spatially();  // as every job does before it runs (campaign/run/jobs.cpp)
+  std::unique_ptr<DomainBackend> domain;
+  if (world.mpi) {
+    domain = std::make_unique<DomainBackend>(MPI_COMM_WORLD);
+    decomposed = domain.get();
+    std::printf(
+        "# decomposed over %d ranks (grid %s, communication distance %g d); ns per particle-step of the "
+        "whole system's particles over the wall time\n",
+        world.size, domain->grid_for(s).text().c_str(), communication_distance(s));
+  }
   print_clocks("before");
   Effects elastic{};
   elastic.bonds = true;
@@ -571,4 +600,19 @@ int main(int argc, char** argv) {
   }
   print_clocks("after");
   return 0;
+}
+
+int main(int argc, char** argv) {
+  // under mpirun (bench_core's models over the domain decomposition) rank 0 prints
+  const gp::cli::World world = gp::cli::World::start();
+  if (world.rank > 0 && !std::freopen("/dev/null", "w", stdout)) return 1;
+  int rc = 1;
+  try {
+    rc = bench(argc, argv, world);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_core (rank %d): %s\n", world.rank, e.what());
+    if (world.mpi) MPI_Abort(MPI_COMM_WORLD, 1);
+  }
+  world.finish();
+  return rc;
 }
