@@ -50,6 +50,9 @@
 #include <sstream>
 #include <string_view>
 #include <unordered_map>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <vector>
 
 #include "core/io/io_error.hpp"
@@ -771,9 +774,17 @@ struct Out {
 }  // namespace
 
 System read_lammps_data(const std::string& path, DataFileInfo* info) {
-  Reader r(path);
-  System s = r.read();
-  if (info) info->bond_history = r.bond_history();
+  System s;
+  {
+    Reader r(path);
+    s = r.read();
+    if (info) info->bond_history = r.bond_history();
+  }
+#ifdef __GLIBC__
+  // the file's lines were many small blocks, freed now: give them back to
+  // the system rather than keep them for a run that never asks again
+  malloc_trim(0);
+#endif
   return s;
 }
 
