@@ -36,8 +36,8 @@
 #    each other.
 #  - The adaptive rate (issue 24): after the same approach, the rate from
 #    the inertial number I = rate d sqrt(rho / P) at each row, at I = 1e-3
-#    and 1e-4, within 1e-7 and 1e-4 per tau. Not run yet on this machine
-#    (docs/studies/accuracy.md says what the comparison still needs).
+#    3e-4 and 1e-4, within 1e-7 and 1e-4 per tau; beside them
+#    paper-small's schedule (keyed to phi, 3e-6 through jamming).
 #  - dt 0.0999 is the base within 0.1% in dt (its dt^2 error differs by
 #    0.2%) on a trajectory that is not the same bits: its difference from the
 #    base is the scatter between equivalent runs, the noise floor every other
@@ -87,7 +87,12 @@ sweep:
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
          {adaptive: {inertial_number: 1.0e-3, rate_min: 1.0e-7, rate_max: 1.0e-4}}]
       - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
+         {adaptive: {inertial_number: 3.0e-4, rate_min: 1.0e-7, rate_max: 1.0e-4}}]
+      - [{rate: 1.0e-4, until_strain: 0.03}, {rate: 1.0e-5, until_strain: 0.08},
          {adaptive: {inertial_number: 1.0e-4, rate_min: 1.0e-7, rate_max: 1.0e-4}}]
+      # campaigns/paper-small.yaml's schedule (keyed to phi: 3e-6 through jamming)
+      - [{rate: 1.0e-4, until_phi: 0.50}, {rate: 1.0e-5, until_phi: 0.545},
+         {rate: 3.0e-6, until_phi: 0.57}, {rate: 1.0e-5}]
     measure.phi.points: [1.0e+4, 1.0e+5, 1.0e+7]  # base 1e6
     measure.phi.sampler: [sobol]                # base random
     protocol.skin: [0.1, 0.5, 1.0]              # d (base 0.3)
