@@ -247,12 +247,17 @@ class Decomposed {
 
   bool tracks_nonaffine() const { return !s_.nonaffine.empty(); }
 
-  // One owned particle as a record (what migrates).
-  void put_owned(std::size_t i, std::vector<double>& b) const {
-    const Particles& p = d_.sys.particles;
-    const Bonds& bo = d_.sys.bonds;
+  // One particle of `from` as a record, what distribution and migration
+  // carry: its key, id, type, grain, x, v, f, image, [non-affine], and its
+  // bond row as (partner key, r0, e_p, activated); `partner_keys` holds the
+  // whole system's index of each bond entry's partner.
+  template <class PartnerKey>
+  void put_record(const System& from, std::size_t i, std::int64_t key, const PartnerKey* partner_keys,
+                  std::vector<double>& b) const {
+    const Particles& p = from.particles;
+    const Bonds& bo = from.bonds;
     Writer w{b};
-    w.put(double(d_.key[i]));
+    w.put(double(key));
     w.put(double(p.id[i]));
     w.put(p.type[i]);
     w.put(p.grain[i]);
@@ -260,15 +265,18 @@ class Decomposed {
     w.put(p.v[i]);
     w.put(p.f[i]);
     for (int k = 0; k < 3; ++k) w.put(p.image[i][k]);
-    if (tracks_nonaffine()) w.put(d_.sys.nonaffine[i]);
+    if (tracks_nonaffine()) w.put(from.nonaffine[i]);
     const std::size_t b0 = bo.offset.empty() ? 0 : bo.offset[i], b1 = bo.offset.empty() ? 0 : bo.offset[i + 1];
     w.put(double(b1 - b0));
     for (std::size_t k = b0; k < b1; ++k) {
-      w.put(double(d_.partner_key[k]));
+      w.put(double(partner_keys[k]));
       w.put(bo.r0[k]);
       w.put(bo.e_p[k]);
       w.put(bo.activated[k]);
     }
+  }
+  void put_owned(std::size_t i, std::vector<double>& b) const {
+    put_record(d_.sys, i, d_.key[i], d_.partner_key.data(), b);
   }
 
   // The owned particles from records, in increasing key; no ghosts yet.
@@ -345,24 +353,7 @@ class Decomposed {
     for (std::size_t g = 0; g < s.size(); ++g) {
       if (sub.owner(p.x[g]) != rank_) continue;
       at.push_back(buf.size());
-      Writer w{buf};
-      w.put(double(g));
-      w.put(double(p.id[g]));
-      w.put(p.type[g]);
-      w.put(p.grain[g]);
-      w.put(p.x[g]);
-      w.put(p.v[g]);
-      w.put(p.f[g]);
-      for (int k = 0; k < 3; ++k) w.put(p.image[g][k]);
-      if (tracks_nonaffine()) w.put(s.nonaffine[g]);
-      const std::size_t b0 = s.bonds.empty() ? 0 : s.bonds.row_begin(g), b1 = s.bonds.empty() ? 0 : s.bonds.row_end(g);
-      w.put(double(b1 - b0));
-      for (std::size_t k = b0; k < b1; ++k) {
-        w.put(double(s.bonds.partner[k]));
-        w.put(s.bonds.r0[k]);
-        w.put(s.bonds.e_p[k]);
-        w.put(s.bonds.activated[k]);
-      }
+      put_record(s, g, std::int64_t(g), s.bonds.partner.data(), buf);
     }
     std::vector<const double*> records;
     for (std::size_t a : at) records.push_back(buf.data() + a);
