@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -57,65 +58,29 @@ class Hid {
 // visit the same fields with the same bytes.
 std::uint64_t field_hash(const std::string& name, const void* data, std::size_t bytes);
 
+// The HDF5 types of the element types the checkpoint stores: in memory
+// (native) and in the file (little-endian, the width of the type).
 template <class T>
-hid_t mem_type();
-template <>
-inline hid_t mem_type<double>() {
-  return H5T_NATIVE_DOUBLE;
-}
-template <>
-inline hid_t mem_type<std::int64_t>() {
-  return H5T_NATIVE_INT64;
-}
-template <>
-inline hid_t mem_type<std::uint64_t>() {
-  return H5T_NATIVE_UINT64;
-}
-template <>
-inline hid_t mem_type<std::int32_t>() {
-  return H5T_NATIVE_INT32;
-}
-template <>
-inline hid_t mem_type<std::uint32_t>() {
-  return H5T_NATIVE_UINT32;
-}
-template <>
-inline hid_t mem_type<std::int8_t>() {
-  return H5T_NATIVE_INT8;
-}
-template <>
-inline hid_t mem_type<std::uint8_t>() {
-  return H5T_NATIVE_UINT8;
+hid_t mem_type() {
+  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
+  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
+  else if constexpr (std::is_same_v<T, std::uint64_t>) return H5T_NATIVE_UINT64;
+  else if constexpr (std::is_same_v<T, std::int32_t>) return H5T_NATIVE_INT32;
+  else if constexpr (std::is_same_v<T, std::uint32_t>) return H5T_NATIVE_UINT32;
+  else if constexpr (std::is_same_v<T, std::int8_t>) return H5T_NATIVE_INT8;
+  else if constexpr (std::is_same_v<T, std::uint8_t>) return H5T_NATIVE_UINT8;
+  else static_assert(sizeof(T) == 0, "no HDF5 type for this element type");
 }
 template <class T>
-hid_t file_type();
-template <>
-inline hid_t file_type<double>() {
-  return H5T_IEEE_F64LE;
-}
-template <>
-inline hid_t file_type<std::int64_t>() {
-  return H5T_STD_I64LE;
-}
-template <>
-inline hid_t file_type<std::uint64_t>() {
-  return H5T_STD_U64LE;
-}
-template <>
-inline hid_t file_type<std::int32_t>() {
-  return H5T_STD_I32LE;
-}
-template <>
-inline hid_t file_type<std::uint32_t>() {
-  return H5T_STD_U32LE;
-}
-template <>
-inline hid_t file_type<std::int8_t>() {
-  return H5T_STD_I8LE;
-}
-template <>
-inline hid_t file_type<std::uint8_t>() {
-  return H5T_STD_U8LE;
+hid_t file_type() {
+  if constexpr (std::is_same_v<T, double>) return H5T_IEEE_F64LE;
+  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_STD_I64LE;
+  else if constexpr (std::is_same_v<T, std::uint64_t>) return H5T_STD_U64LE;
+  else if constexpr (std::is_same_v<T, std::int32_t>) return H5T_STD_I32LE;
+  else if constexpr (std::is_same_v<T, std::uint32_t>) return H5T_STD_U32LE;
+  else if constexpr (std::is_same_v<T, std::int8_t>) return H5T_STD_I8LE;
+  else if constexpr (std::is_same_v<T, std::uint8_t>) return H5T_STD_U8LE;
+  else static_assert(sizeof(T) == 0, "no HDF5 type for this element type");
 }
 
 // "[2,3]": a dataset's shape for messages.
