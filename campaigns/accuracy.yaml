@@ -38,9 +38,11 @@
 #    the inertial number I = rate d sqrt(rho / P) at each row, at I = 1e-3
 #    3e-4 and 1e-4, within 1e-7 and 1e-4 per tau; beside them
 #    paper-small's schedule (keyed to phi, 3e-6 through jamming). Run
-#    2026-12-24 (docs/studies/accuracy.md, "The comparison"): none reaches
-#    the paper's ramp's P at phi 0.65-0.70 in 3 times fewer particle-steps;
-#    I = 3e-4 and 1e-4 spend ~90% of their steps at rate_min near jamming.
+#    2026-12-24 with seeds 2 and 3 (accuracy-seeds.yaml; docs/studies/
+#    accuracy.md, "The comparison"): I = 1e-3 is as close to the paper's
+#    ramp as equally slow schedules are, in 2.5-10x fewer particle-steps,
+#    but for P near phi 0.70 on seed 1 (+26%); I = 3e-4 and 1e-4 spend ~90%
+#    of their steps at rate_min near jamming and cost more than the ramp.
 #  - dt 0.0999 is the base within 0.1% in dt (its dt^2 error differs by
 #    0.2%) on a trajectory that is not the same bits: its difference from the
 #    base is the scatter between equivalent runs, the noise floor every other
