@@ -23,6 +23,8 @@
 #ifdef GP_DOMAIN_PROBE
 #include <omp.h>
 
+#include <catch2/catch.hpp>
+
 #include "campaign_fixture.hpp"
 #endif
 
@@ -268,6 +270,15 @@ inline Probe run_probe(int np, const std::string& scene, std::int64_t steps, std
   p.stats = file_bytes(out.string() + ".stats");
   p.log = file_bytes(dir / "log");
   return p;
+}
+
+// The probe ran to its end and left one process's state (x, v, f, e_p,
+// non-affine displacements) and every stretch's tally, to the bit.
+inline void require_one_process(const Probe& p, const OneProcess& one) {
+  INFO(p.log);
+  REQUIRE(p.status == 0);
+  CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
+  CHECK(tally_difference(p.tally, one.tally) == "");
 }
 
 // What a grainpress command left: its exit status, standard output and error.

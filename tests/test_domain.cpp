@@ -38,11 +38,8 @@ TEST_CASE(
   for (int np : {1, 2, 3, 4, 8}) {
     INFO("np = " << np);
     const Probe p = run_probe(np, "solid", steps, stretch);
-    INFO(p.log);
-    REQUIRE(p.status == 0);
-    CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
-    // energies, virial and counts of every stretch's last step: one process's bits
-    CHECK(tally_difference(p.tally, one.tally) == "");
+    // state, and energies, virial and counts of every stretch's last step
+    require_one_process(p, one);
     if (np == 1) one_rank = p.bytes;
     // 8 ranks cut all three edges (the least surface in a cube)
     if (np == 8) CHECK(p.stats.find("grid 2 2 2\n") == 0);
@@ -65,11 +62,7 @@ TEST_CASE(
   REQUIRE(one.s.bonds.count_activated() > 0);
   for (int np : {1, 2, 3, 4, 8}) {
     INFO("np = " << np);
-    const Probe p = run_probe(np, "tilted", steps, stretch);
-    INFO(p.log);
-    REQUIRE(p.status == 0);
-    CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
-    CHECK(tally_difference(p.tally, one.tally) == "");
+    require_one_process(run_probe(np, "tilted", steps, stretch), one);
   }
 }
 
@@ -90,9 +83,7 @@ TEST_CASE("Domain decomposition gives one process's bits - particles crossing se
        {std::pair{4, std::string("4x1x1")}, std::pair{2, std::string("")}, std::pair{3, std::string("1x3x1")}}) {
     INFO("np = " << np << " grid " << grid);
     const Probe p = run_probe(np, "drifting", steps, steps, grid);
-    INFO(p.log);
-    REQUIRE(p.status == 0);
-    CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
+    require_one_process(p, one);
     // particles migrated within the one call
     double arrived = 0;
     for (double a : numbers_after(p.stats, "arrived")) arrived += a;
@@ -100,8 +91,9 @@ TEST_CASE("Domain decomposition gives one process's bits - particles crossing se
   }
 }
 
-TEST_CASE("Domain decomposition gives one process's bits - bonds across a periodic face that is a sub-box face",
-          "[mpi][domain]") {
+TEST_CASE(
+    "Domain decomposition gives one process's bits and tallies - bonds across a periodic face that is a sub-box face",
+    "[mpi][domain]") {
   const std::int64_t steps = 100, stretch = 50;
   // grid 2x1x1: the periodic face at fractional a = 0 parts the two sub-boxes
   const gp::test::DomainScene start = gp::test::domain_scene("solid");
@@ -115,19 +107,14 @@ TEST_CASE("Domain decomposition gives one process's bits - bonds across a period
   }
   REQUIRE(across > 50);
   const OneProcess one = one_process("solid", steps, stretch);
-  const Probe p = run_probe(2, "solid", steps, stretch, "2x1x1");
-  INFO(p.log);
-  REQUIRE(p.status == 0);
-  CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
+  require_one_process(run_probe(2, "solid", steps, stretch, "2x1x1"), one);
 }
 
-TEST_CASE("Domain decomposition gives one process's bits - sub-boxes with no particles", "[mpi][domain]") {
+TEST_CASE("Domain decomposition gives one process's bits and tallies - sub-boxes with no particles", "[mpi][domain]") {
   const std::int64_t steps = 200, stretch = 50;
   const OneProcess one = one_process("half_empty", steps, stretch);
   const Probe p = run_probe(4, "half_empty", steps, stretch, "4x1x1");
-  INFO(p.log);
-  REQUIRE(p.status == 0);
-  CHECK(first_difference(p.bytes, one.bytes, one.s.size()) == "");
+  require_one_process(p, one);
   // ranks 2 and 3 held nothing (owned 0 at some call)
   const std::vector<double> owned_min = numbers_after(p.stats, "owned_min");
   REQUIRE(owned_min.size() == 4);

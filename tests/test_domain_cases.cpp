@@ -45,11 +45,7 @@ TEST_CASE(
   REQUIRE(one.s.contacts.builds > 2);
   for (int np : {1, 2, 3, 4}) {
     INFO("np = " << np);
-    const Probe r = run_probe(np, "packing", steps, stretch);
-    INFO(r.log);
-    REQUIRE(r.status == 0);
-    CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
-    CHECK(r.tally == one.tally);
+    require_one_process(run_probe(np, "packing", steps, stretch), one);
   }
 }
 
@@ -66,11 +62,8 @@ TEST_CASE(
   REQUIRE(first.status == 0);
   CHECK(grid_line(first.stats) == "grid 2 1 1");
   const Probe r = run_probe(2, "sheared_long", steps, stretch);
-  INFO(r.log);
-  REQUIRE(r.status == 0);
+  require_one_process(r, one);
   CHECK(grid_line(r.stats).rfind("grid 1 ", 0) == 0);
-  CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
-  CHECK(r.tally == one.tally);
 }
 
 TEST_CASE(
@@ -81,11 +74,8 @@ TEST_CASE(
   const std::int64_t steps = 400;
   const OneProcess one = one_process("sheared_long", steps, steps);
   const Probe r = run_probe(2, "sheared_long", steps, steps);
-  INFO(r.log);
-  REQUIRE(r.status == 0);
+  require_one_process(r, one);
   CHECK(grid_line(r.stats).rfind("grid 1 ", 0) == 0);
-  CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
-  CHECK(r.tally == one.tally);
   // the counts of the call's first grid are kept: every build counted
   const std::vector<double> builds = numbers_after(r.stats, "builds");
   REQUIRE(builds.size() == 2);
@@ -127,39 +117,11 @@ TEST_CASE(
   const OneProcess one = one_process("threads", steps, stretch);
   REQUIRE(one.s.bonds.count_activated() > 100);
   const Probe r = run_probe(2, "threads", steps, stretch, "", 2);
-  INFO(r.log);
-  REQUIRE(r.status == 0);
-  CHECK(first_difference(r.bytes, one.bytes, one.s.size()) == "");
-  CHECK(r.tally == one.tally);
+  require_one_process(r, one);
   // each rank held enough particles for its kernels to run on threads
   const std::vector<double> owned_min = numbers_after(r.stats, "owned_min");
   REQUIRE(owned_min.size() == 2);
   for (double n : owned_min) CHECK(n >= double(gp::parallel_min_particles));
-}
-
-TEST_CASE(
-    "Domain decomposition gives one process's tallies too - bonds across a periodic face that is a sub-box face and "
-    "sub-boxes with no particles",
-    "[mpi][domain]") {
-  // the scenes of tests/test_domain.cpp's two cases, whose bits are
-  // compared there: here each stretch's tally (energies, virial, counts,
-  // largest bond strain) as well
-  const OneProcess solid = one_process("solid", 100, 50);
-  const Probe periodic = run_probe(2, "solid", 100, 50, "2x1x1");
-  INFO(periodic.log);
-  REQUIRE(periodic.status == 0);
-  CHECK(first_difference(periodic.bytes, solid.bytes, solid.s.size()) == "");
-  CHECK(periodic.tally == solid.tally);
-  const OneProcess half = one_process("half_empty", 200, 50);
-  const Probe empty = run_probe(4, "half_empty", 200, 50, "4x1x1");
-  INFO(empty.log);
-  REQUIRE(empty.status == 0);
-  CHECK(first_difference(empty.bytes, half.bytes, half.s.size()) == "");
-  CHECK(empty.tally == half.tally);
-  const std::vector<double> owned_min = numbers_after(empty.stats, "owned_min");
-  REQUIRE(owned_min.size() == 4);
-  CHECK(owned_min[2] == 0);
-  CHECK(owned_min[3] == 0);
 }
 
 TEST_CASE(
