@@ -204,7 +204,7 @@ class Decomposed {
   // What alltoallv returns, in the same order, when out[r] is empty for
   // every rank r not in `peers` (sorted): messages to and from the peers
   // alone, so a build costs a rank its neighbours' latency, not the
-  // communicator's (the grid's adjacent sub-boxes: SubBoxes::adjacent_ranks).
+  // communicator's (the grid's adjacent sub-boxes: ProcessorGrid::adjacent_ranks).
   std::vector<double> exchange(const std::vector<std::vector<double>>& out, std::vector<int>& counts_in,
                                const std::vector<int>& peers) {
     counts_in.assign(std::size_t(size_), 0);
@@ -421,7 +421,7 @@ class Decomposed {
       }
     }
     std::vector<int> counts;
-    const std::vector<double> got = exchange(out, counts, sub.adjacent_ranks(rank_));
+    const std::vector<double> got = exchange(out, counts, grid_.adjacent_ranks(rank_));
     const std::size_t ng = got.size() / 7;
     p.id.resize(n + ng);
     p.type.resize(n + ng);
@@ -540,7 +540,7 @@ class Decomposed {
     std::vector<double> stay;
     std::vector<std::size_t> stay_at;
     const SubBoxes sub = sub_boxes();
-    const std::vector<int> peers = sub.adjacent_ranks(rank_);
+    const std::vector<int> peers = grid_.adjacent_ranks(rank_);
     int far = 0;  // a particle for a rank that is not a neighbour (a box flip moves many)
     for (std::size_t i = 0; i < d_.owned; ++i) {
       const int r = sub.owner(p.x[i]);

@@ -14,6 +14,23 @@ std::string ProcessorGrid::text() const {
   return std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" + std::to_string(n[2]);
 }
 
+std::vector<int> ProcessorGrid::adjacent_ranks(int rank) const {
+  const int c[3] = {rank % n[0], (rank / n[0]) % n[1], rank / (n[0] * n[1])};
+  std::vector<int> out;
+  for (int a = -1; a <= 1; ++a)
+    for (int b = -1; b <= 1; ++b)
+      for (int e = -1; e <= 1; ++e) {
+        const int d[3] = {a, b, e};
+        int cc[3];
+        for (int k = 0; k < 3; ++k) cc[k] = (c[k] + d[k] + n[k]) % n[k];
+        const int r = rank_of(cc);
+        if (r != rank) out.push_back(r);
+      }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 ProcessorGrid parse_grid(const std::string& text) {
   ProcessorGrid g;
   std::size_t at = 0;
@@ -166,23 +183,6 @@ void SubBoxes::ghost_ranks(const Vec3& x, std::vector<int>& out) const {
       }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
-}
-
-std::vector<int> SubBoxes::adjacent_ranks(int rank) const {
-  const int c[3] = {rank % grid_.n[0], (rank / grid_.n[0]) % grid_.n[1], rank / (grid_.n[0] * grid_.n[1])};
-  std::vector<int> out;
-  for (int a = -1; a <= 1; ++a)
-    for (int b = -1; b <= 1; ++b)
-      for (int e = -1; e <= 1; ++e) {
-        const int d[3] = {a, b, e};
-        int cc[3];
-        for (int k = 0; k < 3; ++k) cc[k] = (c[k] + d[k] + grid_.n[k]) % grid_.n[k];
-        const int r = rank_of(cc);
-        if (r != rank) out.push_back(r);
-      }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
 }
 
 }  // namespace gp

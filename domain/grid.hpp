@@ -19,6 +19,12 @@ struct ProcessorGrid {
   std::array<int, 3> n{1, 1, 1};  // sub-boxes along a, b, c
   int ranks() const { return n[0] * n[1] * n[2]; }
   std::string text() const;  // "PxQxR"
+  // The ranks whose sub-boxes touch `rank`'s, periods included (sorted,
+  // each once, not `rank`): every rank a ghost of its particles can go to,
+  // and every new owner of a particle that moved less than a sub-box. A
+  // rank is (c * Q + b) * P + a for the sub-box (a, b, c).
+  std::vector<int> adjacent_ranks(int rank) const;
+  int rank_of(const int c[3]) const { return (c[2] * n[1] + c[1]) * n[0] + c[0]; }
   friend bool operator==(const ProcessorGrid&, const ProcessorGrid&) = default;
 };
 
@@ -45,8 +51,8 @@ ProcessorGrid choose_grid(const Box& box, double r_comm, int ranks);
 // Which rank owns a position and which others hold it as a ghost, for one
 // box, grid and communication distance: the one definition the
 // decomposition runs (domain/decomposition.cpp) and its communication is
-// counted by without running it (domain/traffic.hpp). A rank is
-// (c * Q + b) * P + a for the sub-box (a, b, c).
+// counted by without running it (domain/traffic.hpp); ranks numbered as
+// ProcessorGrid::adjacent_ranks numbers them.
 class SubBoxes {
  public:
   SubBoxes(const Box& box, const ProcessorGrid& grid, double r_comm);
@@ -55,14 +61,10 @@ class SubBoxes {
   // the ranks other than x's owner whose sub-box is within the
   // communication distance of x (sorted, each once), into `out`
   void ghost_ranks(const Vec3& x, std::vector<int>& out) const;
-  // the ranks whose sub-boxes touch `rank`'s, periods included (sorted,
-  // each once, not `rank`): every rank a ghost of its particles can go to,
-  // and every new owner of a particle that moved less than a sub-box
-  std::vector<int> adjacent_ranks(int rank) const;
 
  private:
   void cell_of(const Vec3& x, int c[3], double frac[3]) const;
-  int rank_of(const int c[3]) const { return (c[2] * grid_.n[1] + c[1]) * grid_.n[0] + c[0]; }
+  int rank_of(const int c[3]) const { return grid_.rank_of(c); }
   Box box_;
   ProcessorGrid grid_;
   double delta_[3];  // the communication distance in each sub-box's fractional width
