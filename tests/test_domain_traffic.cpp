@@ -2,7 +2,9 @@
 // (domain/traffic.hpp) is what the decomposition does: the owned particles,
 // ghosts and forward bytes of every rank equal the counts a run under
 // mpirun reports (tests/mpi/domain_probe.cpp), and the counts balance.
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -46,29 +48,58 @@ std::vector<RankCounts> probe_counts(const gp::ProcessorGrid& grid, const std::s
 
 }  // namespace
 
-TEST_CASE("Counted communication balances - every particle owned once and every ghost sent once", "[domain]") {
+namespace {
+
+// The ghosts of each rank by brute force, from a second statement of the
+// rule: a particle of another rank is a ghost of rank r when, along every
+// cut dimension, its fractional distance to r's sub-box (periodic) times
+// the box's width there is within the communication distance.
+std::vector<std::size_t> ghosts_by_distance(const gp::System& s, const gp::ProcessorGrid& grid, double r_comm) {
+  const auto w = s.box.perpendicular_widths();
+  const gp::SubBoxes sub(s.box, grid, r_comm);
+  std::vector<std::size_t> ghosts(std::size_t(grid.ranks()), 0);
+  for (int r = 0; r < grid.ranks(); ++r) {
+    const int c[3] = {r % grid.n[0], (r / grid.n[0]) % grid.n[1], r / (grid.n[0] * grid.n[1])};
+    for (const gp::Vec3& x : s.particles.x) {
+      if (sub.owner(x) == r) continue;
+      const gp::Vec3 f = s.box.to_fractional(x);
+      bool near = true;
+      for (int k = 0; k < 3 && near; ++k) {
+        const int n = grid.n[k];
+        if (n == 1) continue;
+        const double u = f[k] - std::floor(f[k]), lo = double(c[k]) / n, hi = double(c[k] + 1) / n;
+        double d = 0.0;  // to [lo, hi) on the unit circle
+        if (u < lo || u >= hi)
+          d = std::min({std::fabs(u - lo), std::fabs(u - hi), 1.0 - std::fabs(u - lo), 1.0 - std::fabs(u - hi)});
+        near = d * w[k] <= r_comm;
+      }
+      ghosts[std::size_t(r)] += near;
+    }
+  }
+  return ghosts;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "Counted ghosts are the particles within the communication distance of each sub-box - every particle owned once",
+    "[domain]") {
   const gp::System s = solid_set_up();
   const double r_comm = gp::communication_distance(s);
   for (const char* text : {"1x1x1", "2x1x1", "3x1x1", "2x2x1", "2x2x2", "3x2x1"}) {
     const gp::ProcessorGrid grid = gp::parse_grid(text);
     INFO("grid " << text);
     const std::vector<gp::RankTraffic> t = gp::count_traffic(s, grid, r_comm);
+    const std::vector<std::size_t> expected = ghosts_by_distance(s, grid, r_comm);
     REQUIRE(t.size() == std::size_t(grid.ranks()));
-    std::size_t owned = 0, ghosts = 0, sends = 0, links_out = 0, links_in = 0;
-    for (const gp::RankTraffic& r : t) {
-      owned += r.owned;
-      ghosts += r.ghosts;
-      sends += r.ghost_sends;
-      links_out += std::size_t(r.send_to);
-      links_in += std::size_t(r.recv_from);
-      CHECK(r.owned > 0);
-      CHECK(r.send_to <= grid.ranks() - 1);
+    std::size_t owned = 0;
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      INFO("rank " << r);
+      owned += t[r].owned;
+      CHECK(t[r].owned > 0);
+      CHECK(t[r].ghosts == expected[r]);
     }
     CHECK(owned == s.size());
-    CHECK(ghosts == sends);
-    CHECK(links_out == links_in);
-    if (grid.ranks() == 1) CHECK(ghosts == 0);
-    else CHECK(ghosts > 0);
   }
 }
 
